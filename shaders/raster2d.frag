@@ -1,0 +1,9 @@
+#version 460
+// Graphics path fragment shader: flat colour, nothing else, so the
+// comparison with the other paths is purely about coverage.
+layout(location = 0) flat in vec4 v_color;
+layout(location = 0) out vec4 out_color;
+
+void main() {
+    out_color = v_color;
+}

@@ -1,0 +1,48 @@
+//! Constants shared by the Rust host and the GLSL shaders.
+//!
+//! This file is the single definition: `build.rs` `include!`s it to write the
+//! `trazo_constants.glsl` header that every shader includes, and the runtime
+//! shader compiler prepends the same header, so host and GPU cannot drift.
+
+/// Sub-pixel precision of vertex snapping (lavapipe's `subPixelPrecisionBits`).
+pub const SUBPIXEL_BITS: u32 = 8;
+/// One pixel in fixed point.
+pub const FIXED_ONE: i32 = 1 << SUBPIXEL_BITS;
+/// Workgroup size (x) of every 1D compute dispatch.
+pub const WORKGROUP_SIZE: u32 = 64;
+/// Scanlines per compute polygon work item: edges are set up once per band
+/// and then stepped incrementally (edge coherence) within it.
+pub const BAND_ROWS: u32 = 16;
+/// Most edge crossings one scanline of one polygon may have in the compute
+/// fill; polygons are limited to this many points so it cannot overflow.
+pub const MAX_POLYGON_POINTS: u32 = 256;
+/// Line algorithm codes, as stored in the compute path's line buffer.
+pub const ALGO_BRESENHAM: u32 = 0;
+pub const ALGO_BRESENHAM_CLASSIC: u32 = 1;
+pub const ALGO_BRESENHAM_FLOAT: u32 = 2;
+pub const ALGO_DDA: u32 = 3;
+/// Fill rule codes.
+pub const RULE_EVEN_ODD: u32 = 0;
+pub const RULE_NON_ZERO: u32 = 1;
+
+/// The `#define` block for GLSL: one line per constant above.
+pub fn glsl_header() -> String {
+    let items: [(&str, i64); 11] = [
+        ("SUBPIXEL_BITS", SUBPIXEL_BITS as i64),
+        ("FIXED_ONE", FIXED_ONE as i64),
+        ("WORKGROUP_SIZE", WORKGROUP_SIZE as i64),
+        ("BAND_ROWS", BAND_ROWS as i64),
+        ("MAX_POLYGON_POINTS", MAX_POLYGON_POINTS as i64),
+        ("ALGO_BRESENHAM", ALGO_BRESENHAM as i64),
+        ("ALGO_BRESENHAM_CLASSIC", ALGO_BRESENHAM_CLASSIC as i64),
+        ("ALGO_BRESENHAM_FLOAT", ALGO_BRESENHAM_FLOAT as i64),
+        ("ALGO_DDA", ALGO_DDA as i64),
+        ("RULE_EVEN_ODD", RULE_EVEN_ODD as i64),
+        ("RULE_NON_ZERO", RULE_NON_ZERO as i64),
+    ];
+    let mut s = String::from("// Generated from src/constants.rs; do not edit.\n");
+    for (name, value) in items {
+        s.push_str(&format!("#define {name} {value}\n"));
+    }
+    s
+}

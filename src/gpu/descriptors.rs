@@ -1,0 +1,127 @@
+//! Descriptor sets for storage buffers and storage images.
+//!
+//! Each render allocates its sets from a pool made for that render and
+//! destroys the pool afterwards: the scenes are small, and this keeps
+//! lifetimes obvious.
+
+use ash::vk;
+
+use super::buffer::Buffer;
+use super::context::Gpu;
+use super::error::{GpuResult, VkContext};
+
+/// What one binding points at.
+pub enum Resource<'a> {
+    Buffer(&'a Buffer),
+    StorageImage(vk::ImageView),
+}
+
+pub fn set_layout(
+    gpu: &Gpu,
+    kinds: &[vk::DescriptorType],
+    stages: vk::ShaderStageFlags,
+) -> GpuResult<vk::DescriptorSetLayout> {
+    let bindings: Vec<_> = kinds
+        .iter()
+        .enumerate()
+        .map(|(i, kind)| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(i as u32)
+                .descriptor_type(*kind)
+                .descriptor_count(1)
+                .stage_flags(stages)
+        })
+        .collect();
+    let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+    // SAFETY: valid device and create info.
+    unsafe { gpu.device.create_descriptor_set_layout(&info, None) }
+        .vk("vkCreateDescriptorSetLayout")
+}
+
+/// A pool that lives for one render.
+pub struct DescriptorPool {
+    raw: vk::DescriptorPool,
+}
+
+impl DescriptorPool {
+    pub fn new(gpu: &Gpu, max_sets: u32) -> GpuResult<DescriptorPool> {
+        let sizes = [
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: max_sets * 8,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_IMAGE,
+                descriptor_count: max_sets,
+            },
+        ];
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(max_sets)
+            .pool_sizes(&sizes);
+        // SAFETY: valid device and create info.
+        let raw = unsafe { gpu.device.create_descriptor_pool(&info, None) }
+            .vk("vkCreateDescriptorPool")?;
+        Ok(DescriptorPool { raw })
+    }
+
+    /// Allocates a set of `layout` and points binding i at `resources[i]`.
+    pub fn set(
+        &self,
+        gpu: &Gpu,
+        layout: vk::DescriptorSetLayout,
+        resources: &[Resource],
+    ) -> GpuResult<vk::DescriptorSet> {
+        let layouts = [layout];
+        let info = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(self.raw)
+            .set_layouts(&layouts);
+        // SAFETY: pool and layout belong to this device.
+        let set = unsafe { gpu.device.allocate_descriptor_sets(&info) }
+            .vk("vkAllocateDescriptorSets")?[0];
+        let buffers: Vec<[vk::DescriptorBufferInfo; 1]> = resources
+            .iter()
+            .map(|r| match r {
+                Resource::Buffer(b) => [vk::DescriptorBufferInfo {
+                    buffer: b.raw,
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }],
+                Resource::StorageImage(_) => [vk::DescriptorBufferInfo::default()],
+            })
+            .collect();
+        let images: Vec<[vk::DescriptorImageInfo; 1]> = resources
+            .iter()
+            .map(|r| match r {
+                Resource::StorageImage(view) => [vk::DescriptorImageInfo::default()
+                    .image_view(*view)
+                    .image_layout(vk::ImageLayout::GENERAL)],
+                Resource::Buffer(_) => [vk::DescriptorImageInfo::default()],
+            })
+            .collect();
+        let writes: Vec<_> = resources
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let w = vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(i as u32);
+                match r {
+                    Resource::Buffer(_) => w
+                        .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                        .buffer_info(&buffers[i]),
+                    Resource::StorageImage(_) => w
+                        .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
+                        .image_info(&images[i]),
+                }
+            })
+            .collect();
+        // SAFETY: the writes reference live buffers/views and this set.
+        unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
+        Ok(set)
+    }
+
+    pub fn destroy(self, gpu: &Gpu) {
+        // SAFETY: the submission using these sets has completed.
+        unsafe { gpu.device.destroy_descriptor_pool(self.raw, None) };
+    }
+}

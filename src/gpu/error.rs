@@ -1,0 +1,43 @@
+//! One error type for everything Vulkan-side.
+//!
+//! Every fallible Vulkan call maps its `vk::Result` through `VkContext`, which
+//! names the call, so an `Err` says what failed, not only how.
+
+use ash::vk;
+
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    #[error("cannot load the Vulkan loader (is libvulkan1 installed?): {0}")]
+    Loader(#[from] ash::LoadingError),
+    #[error("{call} failed: {result}")]
+    Vulkan {
+        call: &'static str,
+        result: vk::Result,
+    },
+    #[error("no Vulkan 1.3 device {0}")]
+    NoDevice(String),
+    #[error("device {device} lacks {what}")]
+    MissingFeature { device: String, what: String },
+    #[error("allocating {name}: {source}")]
+    Allocation {
+        name: String,
+        source: gpu_allocator::AllocationError,
+    },
+    #[error("shader {name}: {message}")]
+    Shader { name: String, message: String },
+    #[error("{0}")]
+    Limit(String),
+}
+
+pub type GpuResult<T> = Result<T, GpuError>;
+
+/// Attaches the name of the Vulkan call to its error code.
+pub(crate) trait VkContext<T> {
+    fn vk(self, call: &'static str) -> GpuResult<T>;
+}
+
+impl<T> VkContext<T> for Result<T, vk::Result> {
+    fn vk(self, call: &'static str) -> GpuResult<T> {
+        self.map_err(|result| GpuError::Vulkan { call, result })
+    }
+}

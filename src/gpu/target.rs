@@ -1,0 +1,153 @@
+//! The offscreen target: RGBA8 colour plus depth/stencil, and its readback.
+//!
+//! The readback buffer's rows are padded to the device's preferred copy
+//! pitch; [`Target::read_image`] honours that pitch instead of assuming rows
+//! are tightly packed.
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use image::RgbaImage;
+
+use super::buffer::Buffer;
+use super::context::Gpu;
+use super::error::{GpuError, GpuResult};
+use super::image::Image;
+use super::sync::{barrier, image_barrier, memory_barrier, Access};
+
+pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
+/// D32 depth; the stencil bits serve the graphics path's polygon fill.
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT_S8_UINT;
+
+pub struct Target {
+    pub color: Image,
+    pub depth: Image,
+    pub width: u32,
+    pub height: u32,
+    readback: Buffer,
+    row_pitch: u64,
+}
+
+impl Target {
+    pub fn new(gpu: &Gpu, width: u32, height: u32) -> GpuResult<Target> {
+        let max = gpu.info.max_image_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(GpuError::Limit(format!(
+                "target {width}x{height} is outside 1..={max} (the device's maxImageDimension2D)"
+            )));
+        }
+        let extent = vk::Extent2D { width, height };
+        let align = gpu.info.buffer_copy_row_pitch_alignment.max(4);
+        let row_pitch = (u64::from(width) * 4).div_ceil(align) * align;
+        let color = Image::new(
+            gpu,
+            "target colour",
+            extent,
+            COLOR_FORMAT,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT
+                | vk::ImageUsageFlags::STORAGE
+                | vk::ImageUsageFlags::TRANSFER_SRC
+                | vk::ImageUsageFlags::TRANSFER_DST,
+            vk::ImageAspectFlags::COLOR,
+        )?;
+        let depth = match Image::new(
+            gpu,
+            "target depth/stencil",
+            extent,
+            DEPTH_FORMAT,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL,
+        ) {
+            Ok(d) => d,
+            Err(e) => {
+                color.destroy(gpu);
+                return Err(e);
+            }
+        };
+        let readback = match Buffer::new(
+            gpu,
+            "target readback",
+            row_pitch * u64::from(height),
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        ) {
+            Ok(b) => b,
+            Err(e) => {
+                color.destroy(gpu);
+                depth.destroy(gpu);
+                return Err(e);
+            }
+        };
+        Ok(Target {
+            color,
+            depth,
+            width,
+            height,
+            readback,
+            row_pitch,
+        })
+    }
+
+    /// Records the copy of the colour image (last used as `from`) into the
+    /// readback buffer, made visible to the host.
+    pub fn record_readback(&self, gpu: &Gpu, cmd: vk::CommandBuffer, from: Access) {
+        let to_src = image_barrier(
+            self.color.raw,
+            vk::ImageAspectFlags::COLOR,
+            from,
+            Access::TRANSFER_READ,
+        );
+        barrier(&gpu.device, cmd, &[], &[to_src]);
+        let region = vk::BufferImageCopy::default()
+            .buffer_offset(0)
+            .buffer_row_length((self.row_pitch / 4) as u32)
+            .buffer_image_height(self.height)
+            .image_subresource(
+                vk::ImageSubresourceLayers::default()
+                    .aspect_mask(vk::ImageAspectFlags::COLOR)
+                    .layer_count(1),
+            )
+            .image_extent(vk::Extent3D {
+                width: self.width,
+                height: self.height,
+                depth: 1,
+            });
+        // SAFETY: recording state; the image is in TRANSFER_SRC_OPTIMAL.
+        unsafe {
+            gpu.device.cmd_copy_image_to_buffer(
+                cmd,
+                self.color.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.readback.raw,
+                &[region],
+            )
+        };
+        let transfer_write = Access {
+            layout: vk::ImageLayout::UNDEFINED,
+            ..Access::TRANSFER_WRITE
+        };
+        barrier(
+            &gpu.device,
+            cmd,
+            &[memory_barrier(transfer_write, Access::HOST_READ)],
+            &[],
+        );
+    }
+
+    /// The image last read back, row pitch removed.
+    pub fn read_image(&self) -> RgbaImage {
+        let bytes = self.readback.mapped();
+        let row = self.width as usize * 4;
+        let mut out = Vec::with_capacity(row * self.height as usize);
+        for y in 0..self.height as usize {
+            let start = y * self.row_pitch as usize;
+            out.extend_from_slice(&bytes[start..start + row]);
+        }
+        RgbaImage::from_raw(self.width, self.height, out).expect("buffer size matches the target")
+    }
+
+    pub fn destroy(self, gpu: &Gpu) {
+        self.readback.destroy(gpu);
+        self.depth.destroy(gpu);
+        self.color.destroy(gpu);
+    }
+}

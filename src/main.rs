@@ -1,0 +1,310 @@
+//! The `trazo` command line: render, compare and info.
+//!
+//! Exit status: 0 on success, 1 when `compare` finds differing pixels, 2 for
+//! bad input (scene files, sizes, device limits), 3 when the GPU fails.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use trazo::compare::{differing_pixels, write_failure_images};
+use trazo::gpu::GpuError;
+use trazo::raster::{Frame, RasterKind};
+use trazo::render::Renderer;
+use trazo::scene::file::{self, Limits, SceneError};
+use trazo::scene::{LineAlgorithm, Scene2D, Shape};
+
+#[derive(Parser)]
+#[command(
+    name = "trazo",
+    version,
+    about = "Headless Vulkan renderer: compute, graphics and CPU raster paths"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene (the embedded default scene when none is given) to PNG.
+    Render {
+        scene: Option<PathBuf>,
+        #[arg(short, long, default_value = "out.png")]
+        output: PathBuf,
+        #[arg(long, value_enum, default_value = "compute")]
+        raster: RasterKind,
+        /// Print the GPU time of each pass.
+        #[arg(long)]
+        stats: bool,
+    },
+    /// Render with all three paths and count differing pixels per pair.
+    Compare {
+        scene: PathBuf,
+        #[arg(long)]
+        json: bool,
+        /// Write actual and diff PNGs for differing pairs into this folder.
+        #[arg(long)]
+        diff_dir: Option<PathBuf>,
+    },
+    /// Print the device, the driver and the limits that matter.
+    Info,
+}
+
+/// Why the program stopped; each maps to an exit status.
+#[derive(Debug, thiserror::Error)]
+enum Failure {
+    #[error("{0}")]
+    Input(String),
+    #[error("{0}")]
+    Gpu(#[from] GpuError),
+    #[error("{0}")]
+    Io(String),
+}
+
+impl From<SceneError> for Failure {
+    fn from(e: SceneError) -> Failure {
+        Failure::Input(e.to_string())
+    }
+}
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render {
+            scene,
+            output,
+            raster,
+            stats,
+        } => render(scene.as_deref(), &output, raster, stats),
+        Command::Compare {
+            scene,
+            json,
+            diff_dir,
+        } => compare(&scene, json, diff_dir.as_deref()),
+        Command::Info => info(),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("trazo: {e}");
+            ExitCode::from(match e {
+                Failure::Input(_) => 2,
+                Failure::Gpu(GpuError::Limit(_)) => 2,
+                Failure::Gpu(_) | Failure::Io(_) => 3,
+            })
+        }
+    }
+}
+
+fn limits(renderer: Option<&Renderer>) -> Limits {
+    Limits {
+        max_dimension: renderer.map_or(16384, |r| r.gpu().info.max_image_dimension_2d),
+    }
+}
+
+fn load(path: Option<&Path>, limits: &Limits) -> Result<Scene2D, Failure> {
+    Ok(match path {
+        Some(p) => file::load(p, limits)?,
+        None => file::default_scene(limits)?,
+    })
+}
+
+/// Names the scene in errors that arise after loading (e.g. a device limit).
+fn in_scene(path: Option<&Path>, e: GpuError) -> Failure {
+    let name = path.map_or("default scene".to_string(), |p| p.display().to_string());
+    match e {
+        GpuError::Limit(msg) => Failure::Input(format!("{name}: width/height: {msg}")),
+        other => Failure::Gpu(other),
+    }
+}
+
+fn render(
+    path: Option<&Path>,
+    output: &Path,
+    raster: RasterKind,
+    stats: bool,
+) -> Result<ExitCode, Failure> {
+    let mut renderer = if raster == RasterKind::Cpu {
+        None
+    } else {
+        Some(Renderer::new()?)
+    };
+    let scene = load(path, &limits(renderer.as_ref()))?;
+    let frame = match renderer.as_mut() {
+        Some(r) => r
+            .render(raster, &scene, None)
+            .map_err(|e| in_scene(path, e))?,
+        None => trazo::render::cpu_frame(&scene, None),
+    };
+    frame
+        .image
+        .save(output)
+        .map_err(|e| Failure::Io(format!("{}: cannot write PNG: {e}", output.display())))?;
+    if stats {
+        print_stats(raster, &frame);
+    }
+    println!(
+        "wrote {} ({}x{}, {} raster)",
+        output.display(),
+        scene.width,
+        scene.height,
+        raster.name()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_stats(kind: RasterKind, frame: &Frame) {
+    let clock = if kind == RasterKind::Cpu {
+        "wall clock"
+    } else {
+        "GPU timestamps"
+    };
+    println!("{} passes ({clock}):", kind.name());
+    for p in &frame.passes {
+        println!("  {:<10} {:>10.3} ms", p.pass, p.ms);
+    }
+    println!("  {:<10} {:>10.3} ms", "raster", frame.total_ms);
+}
+
+fn compare(path: &Path, json: bool, diff_dir: Option<&Path>) -> Result<ExitCode, Failure> {
+    let mut renderer = Renderer::new()?;
+    let scene = load(Some(path), &limits(Some(&renderer)))?;
+    let other_lines: Vec<&'static str> = {
+        let mut names: Vec<_> = scene
+            .shapes
+            .iter()
+            .filter_map(|s| match s {
+                Shape::Line(l) if l.algorithm != LineAlgorithm::Bresenham => {
+                    Some(l.algorithm.name())
+                }
+                _ => None,
+            })
+            .collect();
+        names.sort();
+        names.dedup();
+        names
+    };
+    let mut render = |kind, lines_as| {
+        renderer
+            .render(kind, &scene, lines_as)
+            .map_err(|e| in_scene(Some(path), e))
+    };
+    let compute = render(RasterKind::Compute, None)?;
+    let graphics = render(RasterKind::Graphics, None)?;
+    let cpu = render(RasterKind::Cpu, None)?;
+    // The graphics path has Bresenham lines only: its pairs compare against
+    // the other paths drawing every line as Bresenham.
+    let (compute_b, cpu_b) = if other_lines.is_empty() {
+        (None, None)
+    } else {
+        let b = Some(LineAlgorithm::Bresenham);
+        (
+            Some(render(RasterKind::Compute, b)?),
+            Some(render(RasterKind::Cpu, b)?),
+        )
+    };
+    let compute_g = compute_b.as_ref().unwrap_or(&compute);
+    let cpu_g = cpu_b.as_ref().unwrap_or(&cpu);
+    let pairs = [
+        ("compute", compute_g, "graphics", &graphics),
+        ("compute", &compute, "cpu", &cpu),
+        ("graphics", &graphics, "cpu", cpu_g),
+    ];
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
+    let mut any_differ = false;
+    let mut rows = Vec::new();
+    for (a_name, a, b_name, b) in pairs {
+        let n = differing_pixels(&a.image, &b.image).len();
+        any_differ |= n > 0;
+        if n > 0 {
+            if let Some(dir) = diff_dir {
+                write_failure_images(
+                    dir,
+                    &format!("{stem}-{a_name}-{b_name}"),
+                    (a_name, &a.image),
+                    (b_name, &b.image),
+                )
+                .map_err(|e| Failure::Io(format!("{}: {e}", dir.display())))?;
+            }
+        }
+        rows.push((a_name, b_name, n));
+    }
+    if json {
+        let value = serde_json::json!({
+            "pairs": rows.iter().map(|(a, b, n)| serde_json::json!({"a": a, "b": b, "differing_pixels": n})).collect::<Vec<_>>(),
+            "timings_ms": {"compute": compute.total_ms, "graphics": graphics.total_ms, "cpu": cpu.total_ms},
+            "lines_compared_as_bresenham_with_graphics": other_lines,
+        });
+        println!("{value}");
+    } else {
+        println!(
+            "{} ({}x{}, {} shapes)",
+            path.display(),
+            scene.width,
+            scene.height,
+            scene.shapes.len()
+        );
+        if !other_lines.is_empty() {
+            println!(
+                "note: lines drawn with {} are compared between compute and cpu only; \
+                 the pairs with graphics draw every line as bresenham",
+                other_lines.join(", ")
+            );
+        }
+        for (a, b, n) in &rows {
+            println!("  {a:>8} vs {b:<8} {n:>8} differing pixels");
+        }
+        println!(
+            "  raster time: compute {:.3} ms (GPU), graphics {:.3} ms (GPU), cpu {:.3} ms (wall clock)",
+            compute.total_ms, graphics.total_ms, cpu.total_ms
+        );
+    }
+    Ok(if any_differ {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn info() -> Result<ExitCode, Failure> {
+    let renderer = Renderer::new()?;
+    let i = &renderer.gpu().info;
+    let v = i.api_version;
+    println!("device: {} ({:?})", i.name, i.device_type);
+    println!(
+        "driver: {} {} (Vulkan {}.{}.{})",
+        i.driver_name,
+        i.driver_info,
+        ash::vk::api_version_major(v),
+        ash::vk::api_version_minor(v),
+        ash::vk::api_version_patch(v)
+    );
+    println!(
+        "validation layer: {}",
+        if i.validation { "on" } else { "not installed" }
+    );
+    println!("maxImageDimension2D: {}", i.max_image_dimension_2d);
+    println!("maxViewportDimensions: {:?}", i.max_viewport_dimensions);
+    println!("viewportBoundsRange: {:?}", i.viewport_bounds_range);
+    println!("subPixelPrecisionBits: {}", i.sub_pixel_precision_bits);
+    println!(
+        "lineSubPixelPrecisionBits: {}",
+        i.line_sub_pixel_precision_bits
+    );
+    println!("maxStorageBufferRange: {}", i.max_storage_buffer_range);
+    println!(
+        "maxComputeWorkGroupCount: {:?}",
+        i.max_compute_work_group_count
+    );
+    println!(
+        "timestampPeriod: {} ns, timestampValidBits: {}",
+        i.timestamp_period_ns, i.timestamp_valid_bits
+    );
+    println!(
+        "shaderBufferInt64Atomics: {}",
+        i.shader_buffer_int64_atomics
+    );
+    Ok(ExitCode::SUCCESS)
+}

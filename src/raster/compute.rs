@@ -1,0 +1,377 @@
+//! The compute strategy: compute shaders rasterize with integer arithmetic.
+//!
+//! Primitives run in parallel, yet scene order is kept: every covered pixel
+//! takes `atomicMax` of the primitive's 1-based scene index in an id buffer,
+//! so the latest primitive wins whatever order the invocations run in. A
+//! resolve pass then maps ids to colours in the target. Lines run one
+//! invocation each; polygons one invocation per band of `BAND_ROWS`
+//! scanlines, which sets its edges up once and steps them incrementally.
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use gpu_allocator::MemoryLocation;
+
+use super::{Frame, PassTime};
+use crate::constants::{BAND_ROWS, FIXED_ONE, WORKGROUP_SIZE};
+use crate::gpu::buffer::Buffer;
+use crate::gpu::commands::{Submitter, Timer};
+use crate::gpu::descriptors::{DescriptorPool, Resource};
+use crate::gpu::pipeline::{self, Pipeline};
+use crate::gpu::shader::spirv;
+use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
+use crate::gpu::target::Target;
+use crate::gpu::{Gpu, GpuResult};
+use crate::scene::{LineAlgorithm, Scene2D, Shape};
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct GpuLine {
+    from: [i32; 2],
+    to: [i32; 2],
+    algorithm: u32,
+    id: u32,
+    pad: [u32; 2],
+}
+const _: () = assert!(std::mem::size_of::<GpuLine>() == 32);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct GpuPolygon {
+    first_point: u32,
+    point_count: u32,
+    rule: u32,
+    id: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuPolygon>() == 16);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct Push {
+    width: u32,
+    height: u32,
+    count: u32,
+    pad: u32,
+}
+
+/// What the compute shaders read, flattened from a scene.
+struct Batches {
+    lines: Vec<GpuLine>,
+    polygons: Vec<GpuPolygon>,
+    points: Vec<[i32; 2]>,
+    items: Vec<[u32; 2]>,
+    colors: Vec<u32>,
+}
+
+fn pack([r, g, b]: [u8; 3]) -> u32 {
+    u32::from_le_bytes([r, g, b, 255])
+}
+
+/// Rows whose centre lies in [y_min, y_max) of a polygon, cut to the target.
+fn covered_rows(y_min: i32, y_max: i32, height: u32) -> std::ops::Range<u32> {
+    let one = i64::from(FIXED_ONE);
+    let half = one / 2;
+    // smallest py with py*one + half >= y_min; rows end before the first
+    // py with py*one + half >= y_max
+    let first = (i64::from(y_min) - half).div_euclid(one)
+        + i64::from((i64::from(y_min) - half).rem_euclid(one) != 0);
+    let end = (i64::from(y_max) - half).div_euclid(one)
+        + i64::from((i64::from(y_max) - half).rem_euclid(one) != 0);
+    let first = first.clamp(0, i64::from(height)) as u32;
+    let end = end.clamp(0, i64::from(height)) as u32;
+    first..end.max(first)
+}
+
+fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>) -> Batches {
+    let mut b = Batches {
+        lines: Vec::new(),
+        polygons: Vec::new(),
+        points: Vec::new(),
+        items: Vec::new(),
+        colors: vec![pack(scene.background)],
+    };
+    for (index, shape) in scene.shapes.iter().enumerate() {
+        let id = index as u32 + 1;
+        match shape {
+            Shape::Line(line) => {
+                b.colors.push(pack(line.color));
+                b.lines.push(GpuLine {
+                    from: line.from,
+                    to: line.to,
+                    algorithm: lines_as.unwrap_or(line.algorithm).code(),
+                    id,
+                    pad: [0; 2],
+                });
+            }
+            Shape::Polygon(poly) => {
+                b.colors.push(pack(poly.color));
+                if poly.points.len() < 3 {
+                    continue;
+                }
+                let polygon = b.polygons.len() as u32;
+                b.polygons.push(GpuPolygon {
+                    first_point: b.points.len() as u32,
+                    point_count: poly.points.len() as u32,
+                    rule: poly.rule.code(),
+                    id,
+                });
+                b.points.extend_from_slice(&poly.points);
+                let y_min = poly.points.iter().map(|p| p[1]).min().unwrap_or(0);
+                let y_max = poly.points.iter().map(|p| p[1]).max().unwrap_or(0);
+                let rows = covered_rows(y_min, y_max, scene.height);
+                let mut y = rows.start;
+                while y < rows.end {
+                    b.items.push([polygon, y]);
+                    y += BAND_ROWS;
+                }
+            }
+        }
+    }
+    b
+}
+
+pub struct ComputeRaster {
+    lines: Pipeline,
+    polygons: Pipeline,
+    resolve: Pipeline,
+}
+
+impl ComputeRaster {
+    pub fn new(gpu: &Gpu) -> GpuResult<ComputeRaster> {
+        let sb = vk::DescriptorType::STORAGE_BUFFER;
+        let push = std::mem::size_of::<Push>() as u32;
+        let lines = pipeline::compute(gpu, &spirv("raster_lines.comp")?, &[sb, sb], push)?;
+        let polygons = match pipeline::compute(
+            gpu,
+            &spirv("raster_polygons.comp")?,
+            &[sb, sb, sb, sb],
+            push,
+        ) {
+            Ok(p) => p,
+            Err(e) => {
+                lines.destroy(gpu);
+                return Err(e);
+            }
+        };
+        let resolve = match pipeline::compute(
+            gpu,
+            &spirv("resolve.comp")?,
+            &[sb, sb, vk::DescriptorType::STORAGE_IMAGE],
+            push,
+        ) {
+            Ok(p) => p,
+            Err(e) => {
+                lines.destroy(gpu);
+                polygons.destroy(gpu);
+                return Err(e);
+            }
+        };
+        Ok(ComputeRaster {
+            lines,
+            polygons,
+            resolve,
+        })
+    }
+
+    pub fn destroy(self, gpu: &Gpu) {
+        self.lines.destroy(gpu);
+        self.polygons.destroy(gpu);
+        self.resolve.destroy(gpu);
+    }
+
+    /// Renders `scene` into `target`. `lines_as` overrides every line's
+    /// algorithm (used to compare with the graphics path, which has only
+    /// Bresenham lines).
+    pub fn render(
+        &self,
+        gpu: &Gpu,
+        submitter: &mut Submitter,
+        timer: &mut Timer,
+        target: &Target,
+        scene: &Scene2D,
+        lines_as: Option<LineAlgorithm>,
+    ) -> GpuResult<Frame> {
+        let batches = flatten(scene, lines_as);
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let mut buffers: Vec<Buffer> = Vec::new();
+        let result = (|| {
+            for (name, bytes) in [
+                (
+                    "compute lines",
+                    bytemuck::cast_slice::<_, u8>(&batches.lines),
+                ),
+                ("compute polygons", bytemuck::cast_slice(&batches.polygons)),
+                ("compute points", bytemuck::cast_slice(&batches.points)),
+                ("compute band items", bytemuck::cast_slice(&batches.items)),
+                ("compute colours", bytemuck::cast_slice(&batches.colors)),
+            ] {
+                buffers.push(Buffer::with_data(gpu, name, bytes, usage)?);
+            }
+            let pixels = u64::from(scene.width) * u64::from(scene.height);
+            buffers.push(Buffer::new(
+                gpu,
+                "compute id buffer",
+                pixels * 4,
+                usage | vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuOnly,
+            )?);
+            let pool = DescriptorPool::new(gpu, 3)?;
+            let r = self.record_and_run(
+                gpu, submitter, timer, target, scene, &batches, &buffers, &pool,
+            );
+            pool.destroy(gpu);
+            r
+        })();
+        for b in buffers {
+            b.destroy(gpu);
+        }
+        let passes = result?;
+        let total_ms = super::raster_ms(&passes);
+        Ok(Frame {
+            image: target.read_image(),
+            passes,
+            total_ms,
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn record_and_run(
+        &self,
+        gpu: &Gpu,
+        submitter: &mut Submitter,
+        timer: &mut Timer,
+        target: &Target,
+        scene: &Scene2D,
+        batches: &Batches,
+        buffers: &[Buffer],
+        pool: &DescriptorPool,
+    ) -> GpuResult<Vec<PassTime>> {
+        let [lines, polygons, points, items, colors, ids] = buffers else {
+            unreachable!("six buffers")
+        };
+        let line_set = pool.set(
+            gpu,
+            self.lines.set_layout,
+            &[Resource::Buffer(lines), Resource::Buffer(ids)],
+        )?;
+        let poly_set = pool.set(
+            gpu,
+            self.polygons.set_layout,
+            &[
+                Resource::Buffer(polygons),
+                Resource::Buffer(points),
+                Resource::Buffer(items),
+                Resource::Buffer(ids),
+            ],
+        )?;
+        let resolve_set = pool.set(
+            gpu,
+            self.resolve.set_layout,
+            &[
+                Resource::Buffer(ids),
+                Resource::Buffer(colors),
+                Resource::StorageImage(target.color.view),
+            ],
+        )?;
+        let (w, h) = (scene.width, scene.height);
+        let d = &gpu.device;
+        let stage = vk::ShaderStageFlags::COMPUTE;
+        let transfer = Access {
+            layout: vk::ImageLayout::UNDEFINED,
+            ..Access::TRANSFER_WRITE
+        };
+        let compute = Access {
+            layout: vk::ImageLayout::UNDEFINED,
+            ..Access::COMPUTE_RW
+        };
+        let max_groups = gpu.info.max_compute_work_group_count[0];
+        submitter.run(gpu, |cmd| {
+            timer.reset(gpu, cmd);
+            timer.mark(gpu, cmd, "start")?;
+            // SAFETY: recording state; `ids` is a transfer destination.
+            unsafe { d.cmd_fill_buffer(cmd, ids.raw, 0, vk::WHOLE_SIZE, 0) };
+            barrier(d, cmd, &[memory_barrier(transfer, compute)], &[]);
+            timer.mark(gpu, cmd, "clear")?;
+            for (pipe, set, count, label) in [
+                (&self.lines, line_set, batches.lines.len() as u32, "lines"),
+                (
+                    &self.polygons,
+                    poly_set,
+                    batches.items.len() as u32,
+                    "polygons",
+                ),
+            ] {
+                pipe.bind(gpu, cmd, Some(set));
+                pipe.push(
+                    gpu,
+                    cmd,
+                    stage,
+                    &Push {
+                        width: w,
+                        height: h,
+                        count,
+                        pad: 0,
+                    },
+                );
+                dispatch_1d(gpu, cmd, count.div_ceil(WORKGROUP_SIZE), max_groups);
+                timer.mark(gpu, cmd, label)?;
+            }
+            barrier(
+                d,
+                cmd,
+                &[memory_barrier(compute, compute)],
+                &[image_barrier(
+                    target.color.raw,
+                    vk::ImageAspectFlags::COLOR,
+                    Access::NONE,
+                    Access::COMPUTE_RW,
+                )],
+            );
+            self.resolve.bind(gpu, cmd, Some(resolve_set));
+            self.resolve.push(
+                gpu,
+                cmd,
+                stage,
+                &Push {
+                    width: w,
+                    height: h,
+                    count: 0,
+                    pad: 0,
+                },
+            );
+            // SAFETY: recording state; bound compute pipeline and set.
+            unsafe { d.cmd_dispatch(cmd, w.div_ceil(8), h.div_ceil(8), 1) };
+            timer.mark(gpu, cmd, "resolve")?;
+            target.record_readback(gpu, cmd, Access::COMPUTE_RW);
+            timer.mark(gpu, cmd, "readback")?;
+            Ok(())
+        })?;
+        timer.passes(gpu)
+    }
+}
+
+/// Dispatches `groups` workgroups along x, in chunks within the device limit
+/// (the shaders see the true index through the dispatch base).
+fn dispatch_1d(gpu: &Gpu, cmd: vk::CommandBuffer, groups: u32, max_groups: u32) {
+    let mut base = 0;
+    while base < groups {
+        let n = (groups - base).min(max_groups);
+        // SAFETY: recording state; the pipeline was created with DISPATCH_BASE.
+        unsafe { gpu.device.cmd_dispatch_base(cmd, base, 0, 0, n, 1, 1) };
+        base += n;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::covered_rows;
+
+    #[test]
+    fn rows_are_half_open_at_pixel_centres() {
+        // y from 1.5 px (a centre, inclusive) to 4.5 px (exclusive): rows 1..4
+        assert_eq!(covered_rows(384, 1152, 100), 1..4);
+        // just below a centre excludes it
+        assert_eq!(covered_rows(385, 1152, 100), 2..4);
+        assert_eq!(covered_rows(-10_000, 10_000, 8), 0..8);
+        assert_eq!(covered_rows(5000, 6000, 8), 8..8);
+    }
+}

@@ -1,0 +1,103 @@
+//! CPU reference rasterizer: the oracle both GPU paths are tested against.
+//!
+//! Plain Rust, integer arithmetic except where an algorithm is defined in
+//! f32, and then written one IEEE operation at a time so the compute shaders
+//! can repeat it bit for bit. Each algorithm emits pixels (lines, unclipped)
+//! or spans (polygons, clipped); [`render`] composites them in scene order.
+
+pub mod line;
+pub mod polygon;
+
+pub use line::line_pixels;
+pub use polygon::polygon_spans;
+
+use crate::scene::{Scene2D, Shape};
+use image::{Rgba, RgbaImage};
+
+/// Calls `out(x, y, index)` for every pixel of the target shape `index`
+/// covers, shapes in scene order, clipped to the target.
+pub fn for_each_pixel(scene: &Scene2D, mut out: impl FnMut(u32, u32, usize)) {
+    let (w, h) = (scene.width, scene.height);
+    for (index, shape) in scene.shapes.iter().enumerate() {
+        match shape {
+            Shape::Line(line) => line_pixels(line, &mut |x, y| {
+                if (0..w as i64).contains(&i64::from(x)) && (0..h as i64).contains(&i64::from(y)) {
+                    out(x as u32, y as u32, index);
+                }
+            }),
+            Shape::Polygon(poly) => polygon_spans(poly, w, h, &mut |y, x0, x1| {
+                for x in x0..x1 {
+                    out(x as u32, y as u32, index);
+                }
+            }),
+        }
+    }
+}
+
+/// Background, then every shape over the earlier ones. Alpha is 255.
+pub fn render(scene: &Scene2D) -> RgbaImage {
+    let rgba = |c: [u8; 3]| Rgba([c[0], c[1], c[2], 255]);
+    let mut image = RgbaImage::from_pixel(scene.width, scene.height, rgba(scene.background));
+    for_each_pixel(scene, |x, y, i| {
+        let color = match &scene.shapes[i] {
+            Shape::Line(l) => l.color,
+            Shape::Polygon(p) => p.color,
+        };
+        image.put_pixel(x, y, rgba(color));
+    });
+    image
+}
+
+/// How many shapes cover each pixel (row-major), for exactness tests.
+pub fn coverage_counts(scene: &Scene2D) -> Vec<u32> {
+    let mut counts = vec![0; scene.width as usize * scene.height as usize];
+    for_each_pixel(scene, |x, y, _| counts[(y * scene.width + x) as usize] += 1);
+    counts
+}
+
+/// The 1-based id of the topmost shape at each pixel (0 = background),
+/// row-major: what the compute path's id buffer holds before resolve.
+pub fn id_buffer(scene: &Scene2D) -> Vec<u32> {
+    let mut ids = vec![0; scene.width as usize * scene.height as usize];
+    for_each_pixel(scene, |x, y, i| {
+        ids[(y * scene.width + x) as usize] = i as u32 + 1
+    });
+    ids
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{FillRule, Line, LineAlgorithm, Polygon};
+
+    #[test]
+    fn later_shapes_win_and_lines_clip() {
+        let scene = Scene2D {
+            width: 8,
+            height: 6,
+            background: [9, 9, 9],
+            shapes: vec![
+                Shape::Polygon(Polygon {
+                    points: vec![[0, 0], [8 * 256, 0], [8 * 256, 6 * 256], [0, 6 * 256]],
+                    rule: FillRule::EvenOdd,
+                    color: [200, 0, 0],
+                }),
+                Shape::Line(Line {
+                    from: [-5, 2],
+                    to: [20, 2],
+                    algorithm: LineAlgorithm::Bresenham,
+                    color: [0, 200, 0],
+                }),
+            ],
+        };
+        let img = render(&scene);
+        assert_eq!(img.get_pixel(0, 2).0, [0, 200, 0, 255]);
+        assert_eq!(img.get_pixel(7, 2).0, [0, 200, 0, 255]);
+        assert_eq!(img.get_pixel(3, 3).0, [200, 0, 0, 255]);
+        let ids = id_buffer(&scene);
+        assert_eq!(ids[2 * 8 + 4], 2);
+        assert_eq!(ids[0], 1);
+        let counts = coverage_counts(&scene);
+        assert_eq!(counts.iter().sum::<u32>(), 48 + 8);
+    }
+}

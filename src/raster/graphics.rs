@@ -1,0 +1,401 @@
+//! The graphics strategy: the ordinary Vulkan pipeline, dynamic rendering.
+//!
+//! Lines use VK_EXT_line_rasterization's Bresenham mode. Triangles are drawn
+//! as they are. Other polygons are filled exactly with the stencil buffer: a
+//! triangle fan from the first vertex inverts the stencil (even-odd) or
+//! increments/decrements it by facing (non-zero), then a cover quad writes
+//! colour where the stencil is non-zero and resets it. Under the top-left
+//! rule every sample is decided consistently, so fan parity and winding equal
+//! the polygon's at every pixel centre, ties included.
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+
+use super::{Frame, PassTime};
+use crate::constants::FIXED_ONE;
+use crate::gpu::commands::{Submitter, Timer};
+use crate::gpu::pipeline::{self, GraphicsDesc, Pipeline, StencilMode};
+use crate::gpu::shader::spirv;
+use crate::gpu::sync::{barrier, image_barrier, Access};
+use crate::gpu::target::Target;
+use crate::gpu::{buffer::Buffer, Gpu, GpuError, GpuResult};
+use crate::scene::{FillRule, Scene2D, Shape};
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct Vertex {
+    pos: [i32; 2],
+    color: [u8; 4],
+}
+const _: () = assert!(std::mem::size_of::<Vertex>() == 12);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct Push {
+    center_fixed: [f32; 2],
+    inv_half_fixed: f32,
+    pad: f32,
+}
+const _: () = assert!(std::mem::size_of::<Push>() == 16);
+
+/// A run of vertices drawn with one pipeline.
+#[derive(Clone, Copy, Debug)]
+enum Draw {
+    Triangles {
+        first: u32,
+        count: u32,
+    },
+    Lines {
+        first: u32,
+        count: u32,
+    },
+    Polygon {
+        rule: FillRule,
+        fan_first: u32,
+        fan_count: u32,
+        cover_first: u32,
+    },
+}
+
+pub struct GraphicsRaster {
+    triangles: Pipeline,
+    lines: Pipeline,
+    invert: Pipeline,
+    winding: Pipeline,
+    cover: Pipeline,
+}
+
+impl GraphicsRaster {
+    pub fn new(gpu: &Gpu) -> GpuResult<GraphicsRaster> {
+        let vert = spirv("raster2d.vert")?;
+        let frag = spirv("raster2d.frag")?;
+        let make = |topology, stencil| {
+            pipeline::graphics(
+                gpu,
+                &GraphicsDesc {
+                    vert: &vert,
+                    frag: &frag,
+                    topology,
+                    attributes: &[
+                        (vk::Format::R32G32_SINT, 0),
+                        (vk::Format::R8G8B8A8_UNORM, 8),
+                    ],
+                    stride: 12,
+                    stencil,
+                    depth_test: false,
+                    cull_back: false,
+                    push_size: std::mem::size_of::<Push>() as u32,
+                },
+            )
+        };
+        let tri = vk::PrimitiveTopology::TRIANGLE_LIST;
+        let mut made = Vec::new();
+        for (topology, stencil) in [
+            (tri, StencilMode::Off),
+            (vk::PrimitiveTopology::LINE_LIST, StencilMode::Off),
+            (tri, StencilMode::Invert),
+            (tri, StencilMode::Winding),
+            (tri, StencilMode::Cover),
+        ] {
+            match make(topology, stencil) {
+                Ok(p) => made.push(p),
+                Err(e) => {
+                    made.into_iter().for_each(|p| p.destroy(gpu));
+                    return Err(e);
+                }
+            }
+        }
+        let mut it = made.into_iter();
+        let mut next = || it.next().expect("five pipelines");
+        Ok(GraphicsRaster {
+            triangles: next(),
+            lines: next(),
+            invert: next(),
+            winding: next(),
+            cover: next(),
+        })
+    }
+
+    pub fn destroy(self, gpu: &Gpu) {
+        for p in [
+            self.triangles,
+            self.lines,
+            self.invert,
+            self.winding,
+            self.cover,
+        ] {
+            p.destroy(gpu);
+        }
+    }
+
+    /// Renders `scene` into `target` (which must match its size).
+    pub fn render(
+        &self,
+        gpu: &Gpu,
+        submitter: &mut Submitter,
+        timer: &mut Timer,
+        target: &Target,
+        scene: &Scene2D,
+    ) -> GpuResult<Frame> {
+        let (vertices, draws) = build(scene);
+        let push = viewport_push(gpu, scene, &vertices)?;
+        let vbuf = Buffer::with_data(
+            gpu,
+            "graphics vertices",
+            bytemuck::cast_slice(&vertices),
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+        )?;
+        let result = submitter.run(gpu, |cmd| {
+            timer.reset(gpu, cmd);
+            timer.mark(gpu, cmd, "start")?;
+            self.record(gpu, cmd, target, scene, &vbuf, &draws, &push);
+            timer.mark(gpu, cmd, "draw")?;
+            target.record_readback(gpu, cmd, Access::COLOR_ATTACHMENT);
+            timer.mark(gpu, cmd, "readback")?;
+            Ok(())
+        });
+        vbuf.destroy(gpu);
+        result?;
+        let passes: Vec<PassTime> = timer.passes(gpu)?;
+        let total_ms = super::raster_ms(&passes);
+        Ok(Frame {
+            image: target.read_image(),
+            passes,
+            total_ms,
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn record(
+        &self,
+        gpu: &Gpu,
+        cmd: vk::CommandBuffer,
+        target: &Target,
+        scene: &Scene2D,
+        vbuf: &Buffer,
+        draws: &[Draw],
+        push: &(Push, vk::Viewport),
+    ) {
+        let d = &gpu.device;
+        let ds_aspect = vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL;
+        barrier(
+            d,
+            cmd,
+            &[],
+            &[
+                image_barrier(
+                    target.color.raw,
+                    vk::ImageAspectFlags::COLOR,
+                    Access::NONE,
+                    Access::COLOR_ATTACHMENT,
+                ),
+                image_barrier(
+                    target.depth.raw,
+                    ds_aspect,
+                    Access::NONE,
+                    Access::DEPTH_STENCIL_ATTACHMENT,
+                ),
+            ],
+        );
+        let [r, g, b] = scene.background;
+        let clear = vk::ClearColorValue {
+            float32: [r as f32 / 255.0, g as f32 / 255.0, b as f32 / 255.0, 1.0],
+        };
+        let color = [vk::RenderingAttachmentInfo::default()
+            .image_view(target.color.view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue { color: clear })];
+        let depth = vk::RenderingAttachmentInfo::default()
+            .image_view(target.depth.view)
+            .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .clear_value(vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            });
+        let area = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent: target.color.extent,
+        };
+        let info = vk::RenderingInfo::default()
+            .render_area(area)
+            .layer_count(1)
+            .color_attachments(&color)
+            .depth_attachment(&depth)
+            .stencil_attachment(&depth);
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        // SAFETY: recording state; attachments are in the layouts named above;
+        // every draw stays inside the vertex buffer built with `draws`.
+        unsafe {
+            d.cmd_begin_rendering(cmd, &info);
+            d.cmd_set_viewport(cmd, 0, &[push.1]);
+            d.cmd_set_scissor(cmd, 0, &[area]);
+            d.cmd_bind_vertex_buffers(cmd, 0, &[vbuf.raw], &[0]);
+            let mut bound: Option<vk::Pipeline> = None;
+            let mut use_pipeline = |p: &Pipeline| {
+                if bound != Some(p.raw) {
+                    p.bind(gpu, cmd, None);
+                    p.push(gpu, cmd, stages, &push.0);
+                    bound = Some(p.raw);
+                }
+            };
+            for draw in draws {
+                match *draw {
+                    Draw::Triangles { first, count } => {
+                        use_pipeline(&self.triangles);
+                        d.cmd_draw(cmd, count, 1, first, 0);
+                    }
+                    Draw::Lines { first, count } => {
+                        use_pipeline(&self.lines);
+                        d.cmd_draw(cmd, count, 1, first, 0);
+                    }
+                    Draw::Polygon {
+                        rule,
+                        fan_first,
+                        fan_count,
+                        cover_first,
+                    } => {
+                        use_pipeline(match rule {
+                            FillRule::EvenOdd => &self.invert,
+                            FillRule::NonZero => &self.winding,
+                        });
+                        d.cmd_draw(cmd, fan_count, 1, fan_first, 0);
+                        use_pipeline(&self.cover);
+                        d.cmd_draw(cmd, 6, 1, cover_first, 0);
+                    }
+                }
+            }
+            d.cmd_end_rendering(cmd);
+        }
+    }
+}
+
+fn rgba([r, g, b]: [u8; 3]) -> [u8; 4] {
+    [r, g, b, 255]
+}
+
+/// Vertices and draws in scene order; consecutive triangles (and lines) share
+/// one draw, which the pipeline still rasterizes in primitive order.
+fn build(scene: &Scene2D) -> (Vec<Vertex>, Vec<Draw>) {
+    let (w, h) = (
+        scene.width as i32 * FIXED_ONE,
+        scene.height as i32 * FIXED_ONE,
+    );
+    let mut vertices: Vec<Vertex> = Vec::new();
+    let mut draws: Vec<Draw> = Vec::new();
+    let half = FIXED_ONE / 2;
+    for shape in &scene.shapes {
+        let first = vertices.len() as u32;
+        match shape {
+            Shape::Line(line) => {
+                let color = rgba(line.color);
+                for p in [line.from, line.to] {
+                    vertices.push(Vertex {
+                        pos: [p[0] * FIXED_ONE + half, p[1] * FIXED_ONE + half],
+                        color,
+                    });
+                }
+                match draws.last_mut() {
+                    Some(Draw::Lines { count, .. }) => *count += 2,
+                    _ => draws.push(Draw::Lines { first, count: 2 }),
+                }
+            }
+            Shape::Polygon(poly) if poly.points.len() == 3 => {
+                let color = rgba(poly.color);
+                vertices.extend(poly.points.iter().map(|&pos| Vertex { pos, color }));
+                match draws.last_mut() {
+                    Some(Draw::Triangles { count, .. }) => *count += 3,
+                    _ => draws.push(Draw::Triangles { first, count: 3 }),
+                }
+            }
+            Shape::Polygon(poly) if poly.points.len() > 3 => {
+                let xs = poly.points.iter().map(|p| p[0]);
+                let ys = poly.points.iter().map(|p| p[1]);
+                // Cover quad: the bounding box grown by a pixel, cut to the target.
+                let x0 = (xs.clone().min().unwrap() - FIXED_ONE).max(0);
+                let x1 = (xs.max().unwrap() + FIXED_ONE).min(w);
+                let y0 = (ys.clone().min().unwrap() - FIXED_ONE).max(0);
+                let y1 = (ys.max().unwrap() + FIXED_ONE).min(h);
+                if x0 >= x1 || y0 >= y1 {
+                    continue; // wholly outside the target: nothing to draw
+                }
+                let color = rgba(poly.color);
+                let p0 = poly.points[0];
+                for pair in poly.points[1..].windows(2) {
+                    for pos in [p0, pair[0], pair[1]] {
+                        vertices.push(Vertex { pos, color });
+                    }
+                }
+                let cover_first = vertices.len() as u32;
+                for pos in [[x0, y0], [x1, y0], [x1, y1], [x0, y0], [x1, y1], [x0, y1]] {
+                    vertices.push(Vertex { pos, color });
+                }
+                draws.push(Draw::Polygon {
+                    rule: poly.rule,
+                    fan_first: first,
+                    fan_count: cover_first - first,
+                    cover_first,
+                });
+            }
+            Shape::Polygon(_) => {} // fewer than 3 points: rejected by the loader
+        }
+    }
+    (vertices, draws)
+}
+
+/// Picks a power-of-two viewport, centred on an integer pixel, that contains
+/// every vertex, so NDC -> framebuffer is exact and nothing is clipped
+/// geometrically (the scissor does the clipping).
+fn viewport_push(
+    gpu: &Gpu,
+    scene: &Scene2D,
+    vertices: &[Vertex],
+) -> GpuResult<(Push, vk::Viewport)> {
+    let max_dim = gpu.info.max_viewport_dimensions[0].min(gpu.info.max_viewport_dimensions[1]);
+    let size = 1i64 << (31 - max_dim.max(1).leading_zeros()); // largest power of two <= max_dim
+    let half = size / 2;
+    let one = i64::from(FIXED_ONE);
+    let mut lo = [0i64, 0];
+    let mut hi = [i64::from(scene.width) * one, i64::from(scene.height) * one];
+    for v in vertices {
+        for a in 0..2 {
+            lo[a] = lo[a].min(i64::from(v.pos[a]));
+            hi[a] = hi[a].max(i64::from(v.pos[a]));
+        }
+    }
+    let mut center = [0i64; 2];
+    for a in 0..2 {
+        center[a] = (lo[a] + hi[a]).div_euclid(2 * one);
+        let (min, max) = (center[a] - half, center[a] + half);
+        if lo[a] < min * one || hi[a] >= max * one {
+            return Err(GpuError::Limit(format!(
+                "the scene spans more than the device's {size}-pixel viewport"
+            )));
+        }
+        let bounds = gpu.info.viewport_bounds_range;
+        if (min as f32) < bounds[0] || (max as f32) > bounds[1] {
+            return Err(GpuError::Limit(format!(
+                "the scene's viewport [{min}, {max}) leaves the device's viewport bounds"
+            )));
+        }
+    }
+    let push = Push {
+        center_fixed: [(center[0] * one) as f32, (center[1] * one) as f32],
+        inv_half_fixed: 1.0 / (half * one) as f32,
+        pad: 0.0,
+    };
+    let viewport = vk::Viewport {
+        x: (center[0] - half) as f32,
+        y: (center[1] - half) as f32,
+        width: size as f32,
+        height: size as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    };
+    Ok((push, viewport))
+}

@@ -1,0 +1,59 @@
+//! Raster strategies behind one interface.
+//!
+//! `cpu` is the plain-Rust oracle; `compute` rasterizes with compute shaders
+//! and integer arithmetic; `graphics` uses the Vulkan graphics pipeline. All
+//! three take the same `Scene2D` and must produce the same pixels.
+
+pub mod compute;
+pub mod cpu;
+pub mod graphics;
+
+use image::RgbaImage;
+
+/// Which strategy draws a scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RasterKind {
+    Compute,
+    Graphics,
+    Cpu,
+}
+
+impl RasterKind {
+    pub const ALL: [RasterKind; 3] = [RasterKind::Compute, RasterKind::Graphics, RasterKind::Cpu];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            RasterKind::Compute => "compute",
+            RasterKind::Graphics => "graphics",
+            RasterKind::Cpu => "cpu",
+        }
+    }
+}
+
+/// Time spent in one named pass, in milliseconds.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PassTime {
+    pub pass: String,
+    pub ms: f64,
+}
+
+/// A rendered image plus how long it took.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    pub image: RgbaImage,
+    /// GPU passes timed with timestamp queries (empty for the CPU path).
+    pub passes: Vec<PassTime>,
+    /// Raster time (readback excluded): GPU timestamps for the GPU paths,
+    /// wall clock for the CPU path.
+    pub total_ms: f64,
+}
+
+/// Sum of the passes that draw, leaving out the copy back to the host.
+pub(crate) fn raster_ms(passes: &[PassTime]) -> f64 {
+    passes
+        .iter()
+        .filter(|p| p.pass != "readback")
+        .map(|p| p.ms)
+        .sum()
+}

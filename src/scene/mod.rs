@@ -1,0 +1,115 @@
+//! Scenes: what to draw, already validated and snapped.
+//!
+//! A `Scene2D` is the one input every raster strategy receives. Loading
+//! (`file`) does all checking and snapping, so the strategies can assume
+//! finite, in-range, fixed-point data and agree bit for bit.
+
+pub mod file;
+
+/// An 8-bit sRGB-less colour; alpha is always opaque.
+pub type Rgb = [u8; 3];
+
+/// Which line algorithm draws a line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LineAlgorithm {
+    /// Integer Bresenham whose ties follow the Vulkan pipeline on lavapipe.
+    Bresenham,
+    /// Textbook integer Bresenham (E >= 0 steps the minor axis).
+    BresenhamClassic,
+    /// Bresenham with a float error term: e += m; if e >= 0.5 { step; e -= 1 }.
+    BresenhamFloat,
+    /// Digital differential analyser: y += m each step, rounded.
+    Dda,
+}
+
+impl LineAlgorithm {
+    pub const ALL: [LineAlgorithm; 4] = [
+        LineAlgorithm::Bresenham,
+        LineAlgorithm::BresenhamClassic,
+        LineAlgorithm::BresenhamFloat,
+        LineAlgorithm::Dda,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            LineAlgorithm::Bresenham => "bresenham",
+            LineAlgorithm::BresenhamClassic => "bresenham-classic",
+            LineAlgorithm::BresenhamFloat => "bresenham-float",
+            LineAlgorithm::Dda => "dda",
+        }
+    }
+
+    /// The code the compute shaders switch on.
+    pub fn code(self) -> u32 {
+        use crate::constants::*;
+        match self {
+            LineAlgorithm::Bresenham => ALGO_BRESENHAM,
+            LineAlgorithm::BresenhamClassic => ALGO_BRESENHAM_CLASSIC,
+            LineAlgorithm::BresenhamFloat => ALGO_BRESENHAM_FLOAT,
+            LineAlgorithm::Dda => ALGO_DDA,
+        }
+    }
+}
+
+/// Polygon fill rule.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FillRule {
+    EvenOdd,
+    NonZero,
+}
+
+impl FillRule {
+    pub fn code(self) -> u32 {
+        match self {
+            FillRule::EvenOdd => crate::constants::RULE_EVEN_ODD,
+            FillRule::NonZero => crate::constants::RULE_NON_ZERO,
+        }
+    }
+}
+
+/// A line between two pixel indices; pixel (x, y) has its centre at
+/// (x + 0.5, y + 0.5). Half-open: the `to` pixel is not drawn.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Line {
+    pub from: [i32; 2],
+    pub to: [i32; 2],
+    pub algorithm: LineAlgorithm,
+    pub color: Rgb,
+}
+
+/// A closed polygon, vertices in fixed point (1/`FIXED_ONE` pixel), y down.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Polygon {
+    pub points: Vec<[i32; 2]>,
+    pub rule: FillRule,
+    pub color: Rgb,
+}
+
+/// One drawable, in drawing order.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    Line(Line),
+    Polygon(Polygon),
+}
+
+/// A validated 2D scene: later shapes are drawn over earlier ones.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene2D {
+    pub width: u32,
+    pub height: u32,
+    pub background: Rgb,
+    pub shapes: Vec<Shape>,
+}
+
+/// Largest |coordinate| (pixels) a scene may use. It keeps every vertex inside
+/// the graphics path's power-of-two viewport, where the float viewport
+/// transform is exact and no geometric clipping ever moves a vertex.
+pub const COORD_LIMIT: i32 = 8192;
+
+/// Round to the fixed-point grid, half to even, as lavapipe's `util_iround`.
+pub fn snap(v: f64) -> i32 {
+    let scaled = v * f64::from(crate::constants::FIXED_ONE);
+    scaled.round_ties_even() as i32
+}
