@@ -379,28 +379,27 @@ impl Checker<'_> {
     }
 
     fn shape(&self, path: &str, s: RawShape) -> Result<Shape, SceneError> {
-        let (kind, allowed, present): (&str, &str, [(&str, bool); 2]) = match s.kind {
+        // Keys that belong to the other kind.
+        let (kind, allowed, foreign): (&str, &str, &[(&str, bool)]) = match s.kind {
             ShapeKind::Line => (
                 "line",
                 "kind, from, to, algorithm, color",
-                [("points", s.points.is_some()), ("rule", s.rule.is_some())],
+                &[("points", s.points.is_some()), ("rule", s.rule.is_some())],
             ),
             ShapeKind::Polygon => (
                 "polygon",
                 "kind, points, rule, color",
-                [("from", s.from.is_some()), ("to", s.to.is_some())],
+                &[
+                    ("from", s.from.is_some()),
+                    ("to", s.to.is_some()),
+                    ("algorithm", s.algorithm.is_some()),
+                ],
             ),
         };
-        if let Some((key, _)) = present.iter().find(|(_, p)| *p) {
+        if let Some((key, _)) = foreign.iter().find(|(_, present)| *present) {
             return Err(self.invalid(
                 format!("{path}.{key}"),
                 format!("not a key of a {kind} (kind = \"{kind}\" takes {allowed})"),
-            ));
-        }
-        if let (ShapeKind::Polygon, Some(_)) = (s.kind, s.algorithm) {
-            return Err(self.invalid(
-                format!("{path}.algorithm"),
-                format!("not a key of a polygon (kind = \"polygon\" takes {allowed})"),
             ));
         }
         let missing = |key: &str| {
@@ -948,8 +947,15 @@ color = [9, 8, 7]
             m.starts_with("scene.toml: line 1, column 9: width: "),
             "{m}"
         );
-        let m = err("width = 64\n");
-        assert!(m.contains("missing field `height`"), "{m}");
+        // A missing top-level key has no path: the root table lacks it.
+        assert_eq!(
+            err("width = 64\n"),
+            "scene.toml: line 1, column 1: missing field `height`"
+        );
+        assert_eq!(
+            err(&with_head("lines = [{from = [0, 0]}]\n")),
+            "scene.toml: line 3, column 10: lines[0]: missing field `to`"
+        );
     }
 
     #[test]

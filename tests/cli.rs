@@ -1,0 +1,110 @@
+//! The command line as a user meets it: exit codes, one-line errors that
+//! name the file and the field, and no panics.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn trazo(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_trazo")).args(args).output().expect("run trazo");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("trazo-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Asserts a bad-input failure: exit 2, one line naming file and field.
+fn assert_bad_input(file: &str, text: &str, field: &str) {
+    let path = temp(file, text);
+    for raster in ["cpu", "compute"] {
+        let out = path.with_extension("png");
+        let (code, _, err) = trazo(&["render", path.to_str().unwrap(), "-o", out.to_str().unwrap(), "--raster", raster]);
+        assert_eq!(code, 2, "{file} ({raster}): exit code; stderr: {err}");
+        assert!(!err.contains("panicked"), "{file}: panicked: {err}");
+        assert!(!err.contains("validation"), "{file}: validation message: {err}");
+        let lines: Vec<&str> = err.lines().collect();
+        assert_eq!(lines.len(), 1, "{file}: expected one line, got: {err}");
+        assert!(lines[0].contains(file), "{file}: error does not name the file: {err}");
+        assert!(lines[0].contains(field), "{file}: error does not name the field {field:?}: {err}");
+    }
+}
+
+#[test]
+fn syntax_error_and_unknown_key() {
+    assert_bad_input("syntax.toml", "width = 16\nheight = = 3\n", "line 2");
+    assert_bad_input("unknown.toml", "width = 16\nheight = 16\n[[lines]]\nfrom = [0, 0]\nto = [3, 3]\ncolour = [1, 2, 3]\n", "colour");
+}
+
+#[test]
+fn nan_and_infinite_coordinates() {
+    assert_bad_input("nan.toml", "width = 16\nheight = 16\n[[polygons]]\npoints = [[0.0, 0.0], [nan, 3.0], [5.0, 5.0]]\n", "polygons[0].points[1]");
+    assert_bad_input("inf.toml", "width = 16\nheight = 16\n[[polygons]]\npoints = [[0.0, 0.0], [3.0, inf], [5.0, 5.0]]\n", "polygons[0].points[1]");
+}
+
+#[test]
+fn zero_oversized_and_past_device_limit_targets() {
+    assert_bad_input("zero.toml", "width = 0\nheight = 16\n", "width");
+    assert_bad_input("huge.toml", "width = 16\nheight = 1000000\n", "height");
+    assert_bad_input("past-limit.toml", "width = 16385\nheight = 4\n", "width");
+}
+
+#[test]
+fn polygon_with_too_few_points() {
+    assert_bad_input("two.toml", "width = 16\nheight = 16\n[[polygons]]\npoints = [[0.0, 0.0], [3.0, 3.0]]\n", "polygons[0].points");
+}
+
+#[test]
+fn missing_file() {
+    let (code, _, err) = trazo(&["render", "no-such-scene.toml", "--raster", "cpu"]);
+    assert_eq!(code, 2, "stderr: {err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("no-such-scene.toml"), "{err}");
+}
+
+#[test]
+fn default_render_and_compare_every_example() {
+    let dir = std::env::temp_dir().join(format!("trazo-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("default.png");
+    let (code, _, err) = trazo(&["render", "-o", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let img = image::open(&out).expect("a PNG").to_rgba8();
+    assert!(img.width() > 0 && img.pixels().any(|p| p.0[..3] != img.get_pixel(0, 0).0[..3]), "default scene is blank");
+
+    let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let mut scenes: Vec<_> = std::fs::read_dir(&assets)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    scenes.sort();
+    assert!(scenes.len() >= 4);
+    for scene in scenes {
+        let (code, stdout, err) = trazo(&["compare", scene.to_str().unwrap(), "--json"]);
+        assert_eq!(code, 0, "{}: {stdout} {err}", scene.display());
+        let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
+        let pairs = v["pairs"].as_array().unwrap();
+        assert_eq!(pairs.len(), 3);
+        for p in pairs {
+            assert_eq!(p["differing_pixels"], 0, "{}: {p}", scene.display());
+        }
+        for k in ["compute", "graphics", "cpu"] {
+            assert!(v["timings_ms"][k].as_f64().is_some(), "{}: timing {k}", scene.display());
+        }
+    }
+}
+
+#[test]
+fn info_names_the_device() {
+    let (code, stdout, err) = trazo(&["info"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("device:") && stdout.contains("maxImageDimension2D"), "{stdout}");
+}

@@ -1,0 +1,97 @@
+//! Shared test harness: one device for the whole test binary, validation
+//! checked around every use, and failure images written on mismatch.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::sync::{Mutex, MutexGuard, OnceLock};
+
+use image::RgbaImage;
+use trazo::compare::{differing_pixels, write_failure_images};
+use trazo::raster::RasterKind;
+use trazo::render::Renderer;
+use trazo::scene::{LineAlgorithm, Scene2D};
+
+static RENDERER: OnceLock<Mutex<Renderer>> = OnceLock::new();
+
+/// The shared renderer, locked. Tests in one binary run on several threads;
+/// the lock serializes GPU use so validation messages can be attributed to
+/// the test that caused them.
+pub struct Gpu {
+    guard: MutexGuard<'static, Renderer>,
+    messages_before: u32,
+}
+
+pub fn gpu() -> Gpu {
+    let m = RENDERER.get_or_init(|| {
+        let r = Renderer::new().expect("a Vulkan device (lavapipe: apt-get install mesa-vulkan-drivers)");
+        assert!(
+            r.gpu().info.validation,
+            "tests need the validation layer (apt-get install vulkan-validationlayers)"
+        );
+        Mutex::new(r)
+    });
+    let guard = m.lock().unwrap_or_else(|p| p.into_inner());
+    let messages_before = guard.gpu().validation_messages();
+    Gpu { guard, messages_before }
+}
+
+impl Gpu {
+    pub fn render(&mut self, kind: RasterKind, scene: &Scene2D, lines_as: Option<LineAlgorithm>) -> RgbaImage {
+        self.guard.render(kind, scene, lines_as).unwrap_or_else(|e| panic!("{} render failed: {e}", kind.name())).image
+    }
+
+    pub fn max_dimension(&self) -> u32 {
+        self.guard.gpu().info.max_image_dimension_2d
+    }
+}
+
+impl Drop for Gpu {
+    fn drop(&mut self) {
+        let now = self.guard.gpu().validation_messages();
+        if now != self.messages_before && !std::thread::panicking() {
+            panic!("{} validation message(s) during this test (printed above)", now - self.messages_before);
+        }
+    }
+}
+
+/// Where failure images go: target/test-failures/.
+pub fn failure_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target").join("test-failures")
+}
+
+/// Asserts two renders are identical; on failure writes actual and diff
+/// PNGs and lists (up to 40 of) the differing pixels.
+pub fn assert_same(name: &str, (a_name, a): (&str, &RgbaImage), (b_name, b): (&str, &RgbaImage)) {
+    let diff = differing_pixels(a, b);
+    if diff.is_empty() {
+        return;
+    }
+    let dir = failure_dir();
+    let _ = write_failure_images(&dir, name, (a_name, a), (b_name, b));
+    let shown: Vec<String> = diff
+        .iter()
+        .take(40)
+        .map(|&(x, y)| format!("({x},{y}) {a_name}={:?} {b_name}={:?}", &a.get_pixel(x, y).0[..3], &b.get_pixel(x, y).0[..3]))
+        .collect();
+    panic!(
+        "{name}: {a_name} and {b_name} differ in {} pixels (images in {}):\n  {}",
+        diff.len(),
+        dir.display(),
+        shown.join("\n  ")
+    );
+}
+
+/// Renders with all three paths and asserts compute == graphics == cpu.
+/// Lines with other algorithms are compared with graphics as Bresenham.
+pub fn assert_all_paths_agree(name: &str, scene: &Scene2D) {
+    let mut g = gpu();
+    let compute = g.render(RasterKind::Compute, scene, None);
+    let cpu = g.render(RasterKind::Cpu, scene, None);
+    assert_same(name, ("compute", &compute), ("cpu", &cpu));
+    let b = Some(LineAlgorithm::Bresenham);
+    let graphics = g.render(RasterKind::Graphics, scene, None);
+    let compute_b = g.render(RasterKind::Compute, scene, b);
+    let cpu_b = g.render(RasterKind::Cpu, scene, b);
+    assert_same(name, ("graphics", &graphics), ("cpu", &cpu_b));
+    assert_same(name, ("compute", &compute_b), ("graphics", &graphics));
+}

@@ -1,0 +1,198 @@
+//! Lines: compute == graphics == cpu, pixel for pixel, for every algorithm
+//! (the graphics path has Bresenham lines only; see `assert_all_paths_agree`).
+
+mod common;
+
+use common::{assert_all_paths_agree, assert_same, gpu};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use trazo::compare::differing_pixels;
+use trazo::raster::RasterKind;
+use trazo::scene::{Line, LineAlgorithm, Scene2D, Shape};
+
+fn line(from: [i32; 2], to: [i32; 2], algorithm: LineAlgorithm, index: usize) -> Shape {
+    // distinct colours, so a pixel drawn by the wrong line shows as a diff
+    let c = (index as u32).wrapping_mul(2_654_435_761);
+    let color = [(c >> 24) as u8 | 1, (c >> 16) as u8, (c >> 8) as u8];
+    Shape::Line(Line { from, to, algorithm, color })
+}
+
+fn scene(width: u32, height: u32, shapes: Vec<Shape>) -> Scene2D {
+    Scene2D { width, height, background: [0, 0, 0], shapes }
+}
+
+fn for_each_algorithm(name: &str, make: impl Fn(LineAlgorithm) -> Scene2D) {
+    for algorithm in LineAlgorithm::ALL {
+        assert_all_paths_agree(&format!("{name}-{}", algorithm.name()), &make(algorithm));
+    }
+}
+
+#[test]
+fn all_octants_horizontal_vertical_and_diagonal() {
+    let c = [32, 32];
+    let ends: Vec<[i32; 2]> = vec![
+        [60, 32], [4, 32], [32, 60], [32, 4], // horizontal, vertical
+        [60, 60], [4, 4], [60, 4], [4, 60], // 45 degrees
+        [60, 45], [60, 19], [4, 45], [4, 19], // x-major, four octants
+        [45, 60], [19, 60], [45, 4], [19, 4], // y-major, four octants
+    ];
+    for_each_algorithm("octants", |a| {
+        // one line per render row so none hides another
+        let shapes = ends.iter().enumerate().map(|(i, &e)| line(c, e, a, i)).collect();
+        scene(64, 64, shapes)
+    });
+    // and each alone, so overlaps near the centre hide nothing
+    for (i, &e) in ends.iter().enumerate() {
+        for_each_algorithm(&format!("octant-{i}"), |a| scene(64, 64, vec![line(c, e, a, 0)]));
+    }
+}
+
+#[test]
+fn zero_length_draws_nothing() {
+    for_each_algorithm("zero-length", |a| scene(16, 16, vec![line([5, 5], [5, 5], a, 0)]));
+    let mut g = gpu();
+    for algorithm in LineAlgorithm::ALL {
+        let img = g.render(RasterKind::Cpu, &scene(16, 16, vec![line([5, 5], [5, 5], algorithm, 0)]), None);
+        assert!(img.pixels().all(|p| p.0 == [0, 0, 0, 255]), "{} drew a zero-length line", algorithm.name());
+    }
+}
+
+#[test]
+fn exact_ties_slope_one_half_and_others() {
+    // Slopes whose ideal line passes exactly between two pixel centres.
+    let cases: Vec<([i32; 2], [i32; 2])> = vec![
+        ([2, 2], [12, 7]),   // 1/2
+        ([12, 7], [2, 2]),   // 1/2 reversed
+        ([2, 20], [12, 15]), // -1/2
+        ([3, 3], [9, 6]),    // 1/2
+        ([3, 30], [7, 20]),  // y-major 2/5 ... includes ties at odd steps
+        ([20, 3], [30, 9]),  // 3/5
+        ([20, 30], [26, 21]),
+        ([40, 40], [46, 43]),
+        ([41, 41], [47, 44]), // same line shifted by one pixel
+        ([50, 10], [44, 7]),
+        ([50, 20], [47, 26]),
+    ];
+    for (i, (a, b)) in cases.iter().enumerate() {
+        for_each_algorithm(&format!("tie-{i}"), |alg| scene(64, 40, vec![line(*a, *b, alg, 0)]));
+    }
+}
+
+#[test]
+fn lines_running_off_every_edge_are_clipped() {
+    let cases: Vec<([i32; 2], [i32; 2])> = vec![
+        ([10, 10], [-20, 14]),
+        ([10, 10], [40, -30]),
+        ([10, 10], [60, 13]),
+        ([10, 10], [12, 50]),
+        ([-5, -5], [40, 30]),
+        ([-100, 7], [100, 9]), // crosses the whole target
+        ([-30, -30], [-2, -1]), // wholly outside
+        ([7, -100], [9, 100]),
+    ];
+    for_each_algorithm("off-edge", |alg| {
+        let shapes = cases.iter().enumerate().map(|(i, (a, b))| line(*a, *b, alg, i)).collect();
+        scene(32, 24, shapes)
+    });
+    for (i, (a, b)) in cases.iter().enumerate() {
+        for_each_algorithm(&format!("off-edge-{i}"), |alg| scene(32, 24, vec![line(*a, *b, alg, 0)]));
+    }
+}
+
+/// Renders `lines` (one per tile) with `kind_a` and `kind_b` and, on a
+/// difference, names each line whose tile differs, with its pixels.
+fn check_tiled(name: &str, width: u32, tile: i32, lines: &[(Shape, [i32; 2])], graphics: bool) {
+    let s = scene(width, width, lines.iter().map(|(s, _)| s.clone()).collect());
+    let mut g = gpu();
+    let cpu = g.render(RasterKind::Cpu, &s, None);
+    let other_kind = if graphics { RasterKind::Graphics } else { RasterKind::Compute };
+    let other = g.render(other_kind, &s, None);
+    let diff = differing_pixels(&cpu, &other);
+    if !diff.is_empty() {
+        let mut report = Vec::new();
+        for (shape, origin) in lines {
+            let in_tile: Vec<_> = diff
+                .iter()
+                .filter(|&&(x, y)| {
+                    let (x, y) = (x as i32, y as i32);
+                    x >= origin[0] && x < origin[0] + tile && y >= origin[1] && y < origin[1] + tile
+                })
+                .collect();
+            if !in_tile.is_empty() {
+                report.push(format!("{shape:?}: differing pixels {in_tile:?}"));
+            }
+        }
+        drop(g);
+        assert_same(
+            name,
+            ("cpu", &cpu),
+            (other_kind.name(), &other),
+        );
+        panic!("{}", report.join("\n"));
+    }
+}
+
+/// Every line from a pixel centre to each offset in [-15, 15]^2, three times
+/// at different absolute positions (lavapipe's tie-breaks depend on them).
+#[test]
+fn exhaustive_short_lines_match_lavapipe() {
+    let tile = 34;
+    let per_row = 15;
+    let width = (tile * per_row) as u32;
+    for shift in 0..3 {
+        let mut lines = Vec::new();
+        let mut k = 0usize;
+        for dy in -15..=15 {
+            for dx in -15..=15 {
+                let t = k as i32 % (per_row * per_row);
+                let origin = [(t % per_row) * tile, (t / per_row) * tile];
+                let from = [origin[0] + 16 + shift, origin[1] + 16 + (2 - shift)];
+                lines.push((line(from, [from[0] + dx, from[1] + dy], LineAlgorithm::Bresenham, k), origin));
+                k += 1;
+                if lines.len() as i32 == per_row * per_row {
+                    check_tiled("exhaustive-lines", width, tile, &lines, true);
+                    check_tiled("exhaustive-lines", width, tile, &lines, false);
+                    lines.clear();
+                }
+            }
+        }
+        if !lines.is_empty() {
+            check_tiled("exhaustive-lines", width, tile, &lines, true);
+            check_tiled("exhaustive-lines", width, tile, &lines, false);
+        }
+    }
+}
+
+/// Seeded random lines, 10 240 per algorithm family, one per 32x32 tile.
+#[test]
+fn random_lines_property() {
+    let mut rng = Pcg64::seed_from_u64(0x7261_7a6f);
+    let tile = 32;
+    let width = 512u32;
+    let per_row = width as i32 / tile;
+    for batch in 0..40 {
+        let mut lines = Vec::new();
+        let algorithm = LineAlgorithm::ALL[batch % 4];
+        for t in 0..per_row * per_row {
+            let origin = [(t % per_row) * tile, (t / per_row) * tile];
+            let mut p = || [origin[0] + rng.random_range(0..tile), origin[1] + rng.random_range(0..tile)];
+            let (a, b) = (p(), p());
+            lines.push((line(a, b, algorithm, t as usize), origin));
+        }
+        check_tiled(&format!("random-lines-{batch}"), width, tile, &lines, false);
+        if algorithm == LineAlgorithm::Bresenham {
+            check_tiled(&format!("random-lines-{batch}"), width, tile, &lines, true);
+        }
+    }
+    // Bresenham against graphics gets its own 10 240 lines too.
+    for batch in 0..40 {
+        let mut lines = Vec::new();
+        for t in 0..per_row * per_row {
+            let origin = [(t % per_row) * tile, (t / per_row) * tile];
+            let mut p = || [origin[0] + rng.random_range(0..tile), origin[1] + rng.random_range(0..tile)];
+            let (a, b) = (p(), p());
+            lines.push((line(a, b, LineAlgorithm::Bresenham, t as usize), origin));
+        }
+        check_tiled(&format!("random-bresenham-{batch}"), width, tile, &lines, true);
+    }
+}
