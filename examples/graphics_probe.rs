@@ -9,9 +9,16 @@ use trazo::raster::graphics::GraphicsRaster;
 use trazo::scene::file::{self, Limits};
 
 fn main() -> anyhow::Result<()> {
-    let path = std::env::args().nth(1).ok_or_else(|| anyhow::anyhow!("usage: graphics_probe SCENE.toml"))?;
+    let path = std::env::args()
+        .nth(1)
+        .ok_or_else(|| anyhow::anyhow!("usage: graphics_probe SCENE.toml"))?;
     let gpu = Gpu::new()?;
-    let scene = file::load(path.as_ref(), &Limits { max_dimension: gpu.info.max_image_dimension_2d })?;
+    let scene = file::load(
+        path.as_ref(),
+        &Limits {
+            max_dimension: gpu.info.max_image_dimension_2d,
+        },
+    )?;
     let mut submitter = Submitter::new(&gpu)?;
     let mut timer = Timer::new(&gpu, 8)?;
     let target = Target::new(&gpu, scene.width, scene.height)?;

@@ -5,7 +5,10 @@ use std::path::PathBuf;
 use std::process::Command;
 
 fn trazo(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_trazo")).args(args).output().expect("run trazo");
+    let out = Command::new(env!("CARGO_BIN_EXE_trazo"))
+        .args(args)
+        .output()
+        .expect("run trazo");
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -26,27 +29,55 @@ fn assert_bad_input(file: &str, text: &str, field: &str) {
     let path = temp(file, text);
     for raster in ["cpu", "compute"] {
         let out = path.with_extension("png");
-        let (code, _, err) = trazo(&["render", path.to_str().unwrap(), "-o", out.to_str().unwrap(), "--raster", raster]);
+        let (code, _, err) = trazo(&[
+            "render",
+            path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--raster",
+            raster,
+        ]);
         assert_eq!(code, 2, "{file} ({raster}): exit code; stderr: {err}");
         assert!(!err.contains("panicked"), "{file}: panicked: {err}");
-        assert!(!err.contains("validation"), "{file}: validation message: {err}");
+        assert!(
+            !err.contains("validation"),
+            "{file}: validation message: {err}"
+        );
         let lines: Vec<&str> = err.lines().collect();
         assert_eq!(lines.len(), 1, "{file}: expected one line, got: {err}");
-        assert!(lines[0].contains(file), "{file}: error does not name the file: {err}");
-        assert!(lines[0].contains(field), "{file}: error does not name the field {field:?}: {err}");
+        assert!(
+            lines[0].contains(file),
+            "{file}: error does not name the file: {err}"
+        );
+        assert!(
+            lines[0].contains(field),
+            "{file}: error does not name the field {field:?}: {err}"
+        );
     }
 }
 
 #[test]
 fn syntax_error_and_unknown_key() {
     assert_bad_input("syntax.toml", "width = 16\nheight = = 3\n", "line 2");
-    assert_bad_input("unknown.toml", "width = 16\nheight = 16\n[[lines]]\nfrom = [0, 0]\nto = [3, 3]\ncolour = [1, 2, 3]\n", "colour");
+    assert_bad_input(
+        "unknown.toml",
+        "width = 16\nheight = 16\n[[lines]]\nfrom = [0, 0]\nto = [3, 3]\ncolour = [1, 2, 3]\n",
+        "colour",
+    );
 }
 
 #[test]
 fn nan_and_infinite_coordinates() {
-    assert_bad_input("nan.toml", "width = 16\nheight = 16\n[[polygons]]\npoints = [[0.0, 0.0], [nan, 3.0], [5.0, 5.0]]\n", "polygons[0].points[1]");
-    assert_bad_input("inf.toml", "width = 16\nheight = 16\n[[polygons]]\npoints = [[0.0, 0.0], [3.0, inf], [5.0, 5.0]]\n", "polygons[0].points[1]");
+    assert_bad_input(
+        "nan.toml",
+        "width = 16\nheight = 16\n[[polygons]]\npoints = [[0.0, 0.0], [nan, 3.0], [5.0, 5.0]]\n",
+        "polygons[0].points[1]",
+    );
+    assert_bad_input(
+        "inf.toml",
+        "width = 16\nheight = 16\n[[polygons]]\npoints = [[0.0, 0.0], [3.0, inf], [5.0, 5.0]]\n",
+        "polygons[0].points[1]",
+    );
 }
 
 #[test]
@@ -58,7 +89,11 @@ fn zero_oversized_and_past_device_limit_targets() {
 
 #[test]
 fn polygon_with_too_few_points() {
-    assert_bad_input("two.toml", "width = 16\nheight = 16\n[[polygons]]\npoints = [[0.0, 0.0], [3.0, 3.0]]\n", "polygons[0].points");
+    assert_bad_input(
+        "two.toml",
+        "width = 16\nheight = 16\n[[polygons]]\npoints = [[0.0, 0.0], [3.0, 3.0]]\n",
+        "polygons[0].points",
+    );
 }
 
 #[test]
@@ -77,7 +112,10 @@ fn default_render_and_compare_every_example() {
     let (code, _, err) = trazo(&["render", "-o", out.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let img = image::open(&out).expect("a PNG").to_rgba8();
-    assert!(img.width() > 0 && img.pixels().any(|p| p.0[..3] != img.get_pixel(0, 0).0[..3]), "default scene is blank");
+    assert!(
+        img.width() > 0 && img.pixels().any(|p| p.0[..3] != img.get_pixel(0, 0).0[..3]),
+        "default scene is blank"
+    );
 
     let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets");
     let mut scenes: Vec<_> = std::fs::read_dir(&assets)
@@ -97,7 +135,11 @@ fn default_render_and_compare_every_example() {
             assert_eq!(p["differing_pixels"], 0, "{}: {p}", scene.display());
         }
         for k in ["compute", "graphics", "cpu"] {
-            assert!(v["timings_ms"][k].as_f64().is_some(), "{}: timing {k}", scene.display());
+            assert!(
+                v["timings_ms"][k].as_f64().is_some(),
+                "{}: timing {k}",
+                scene.display()
+            );
         }
     }
 }
@@ -106,5 +148,8 @@ fn default_render_and_compare_every_example() {
 fn info_names_the_device() {
     let (code, stdout, err) = trazo(&["info"]);
     assert_eq!(code, 0, "{err}");
-    assert!(stdout.contains("device:") && stdout.contains("maxImageDimension2D"), "{stdout}");
+    assert!(
+        stdout.contains("device:") && stdout.contains("maxImageDimension2D"),
+        "{stdout}"
+    );
 }

@@ -14,11 +14,21 @@ fn line(from: [i32; 2], to: [i32; 2], algorithm: LineAlgorithm, index: usize) ->
     // distinct colours, so a pixel drawn by the wrong line shows as a diff
     let c = (index as u32).wrapping_mul(2_654_435_761);
     let color = [(c >> 24) as u8 | 1, (c >> 16) as u8, (c >> 8) as u8];
-    Shape::Line(Line { from, to, algorithm, color })
+    Shape::Line(Line {
+        from,
+        to,
+        algorithm,
+        color,
+    })
 }
 
 fn scene(width: u32, height: u32, shapes: Vec<Shape>) -> Scene2D {
-    Scene2D { width, height, background: [0, 0, 0], shapes }
+    Scene2D {
+        width,
+        height,
+        background: [0, 0, 0],
+        shapes,
+    }
 }
 
 fn for_each_algorithm(name: &str, make: impl Fn(LineAlgorithm) -> Scene2D) {
@@ -31,29 +41,57 @@ fn for_each_algorithm(name: &str, make: impl Fn(LineAlgorithm) -> Scene2D) {
 fn all_octants_horizontal_vertical_and_diagonal() {
     let c = [32, 32];
     let ends: Vec<[i32; 2]> = vec![
-        [60, 32], [4, 32], [32, 60], [32, 4], // horizontal, vertical
-        [60, 60], [4, 4], [60, 4], [4, 60], // 45 degrees
-        [60, 45], [60, 19], [4, 45], [4, 19], // x-major, four octants
-        [45, 60], [19, 60], [45, 4], [19, 4], // y-major, four octants
+        [60, 32],
+        [4, 32],
+        [32, 60],
+        [32, 4], // horizontal, vertical
+        [60, 60],
+        [4, 4],
+        [60, 4],
+        [4, 60], // 45 degrees
+        [60, 45],
+        [60, 19],
+        [4, 45],
+        [4, 19], // x-major, four octants
+        [45, 60],
+        [19, 60],
+        [45, 4],
+        [19, 4], // y-major, four octants
     ];
     for_each_algorithm("octants", |a| {
         // one line per render row so none hides another
-        let shapes = ends.iter().enumerate().map(|(i, &e)| line(c, e, a, i)).collect();
+        let shapes = ends
+            .iter()
+            .enumerate()
+            .map(|(i, &e)| line(c, e, a, i))
+            .collect();
         scene(64, 64, shapes)
     });
     // and each alone, so overlaps near the centre hide nothing
     for (i, &e) in ends.iter().enumerate() {
-        for_each_algorithm(&format!("octant-{i}"), |a| scene(64, 64, vec![line(c, e, a, 0)]));
+        for_each_algorithm(&format!("octant-{i}"), |a| {
+            scene(64, 64, vec![line(c, e, a, 0)])
+        });
     }
 }
 
 #[test]
 fn zero_length_draws_nothing() {
-    for_each_algorithm("zero-length", |a| scene(16, 16, vec![line([5, 5], [5, 5], a, 0)]));
+    for_each_algorithm("zero-length", |a| {
+        scene(16, 16, vec![line([5, 5], [5, 5], a, 0)])
+    });
     let mut g = gpu();
     for algorithm in LineAlgorithm::ALL {
-        let img = g.render(RasterKind::Cpu, &scene(16, 16, vec![line([5, 5], [5, 5], algorithm, 0)]), None);
-        assert!(img.pixels().all(|p| p.0 == [0, 0, 0, 255]), "{} drew a zero-length line", algorithm.name());
+        let img = g.render(
+            RasterKind::Cpu,
+            &scene(16, 16, vec![line([5, 5], [5, 5], algorithm, 0)]),
+            None,
+        );
+        assert!(
+            img.pixels().all(|p| p.0 == [0, 0, 0, 255]),
+            "{} drew a zero-length line",
+            algorithm.name()
+        );
     }
 }
 
@@ -74,7 +112,9 @@ fn exact_ties_slope_one_half_and_others() {
         ([50, 20], [47, 26]),
     ];
     for (i, (a, b)) in cases.iter().enumerate() {
-        for_each_algorithm(&format!("tie-{i}"), |alg| scene(64, 40, vec![line(*a, *b, alg, 0)]));
+        for_each_algorithm(&format!("tie-{i}"), |alg| {
+            scene(64, 40, vec![line(*a, *b, alg, 0)])
+        });
     }
 }
 
@@ -86,16 +126,22 @@ fn lines_running_off_every_edge_are_clipped() {
         ([10, 10], [60, 13]),
         ([10, 10], [12, 50]),
         ([-5, -5], [40, 30]),
-        ([-100, 7], [100, 9]), // crosses the whole target
+        ([-100, 7], [100, 9]),  // crosses the whole target
         ([-30, -30], [-2, -1]), // wholly outside
         ([7, -100], [9, 100]),
     ];
     for_each_algorithm("off-edge", |alg| {
-        let shapes = cases.iter().enumerate().map(|(i, (a, b))| line(*a, *b, alg, i)).collect();
+        let shapes = cases
+            .iter()
+            .enumerate()
+            .map(|(i, (a, b))| line(*a, *b, alg, i))
+            .collect();
         scene(32, 24, shapes)
     });
     for (i, (a, b)) in cases.iter().enumerate() {
-        for_each_algorithm(&format!("off-edge-{i}"), |alg| scene(32, 24, vec![line(*a, *b, alg, 0)]));
+        for_each_algorithm(&format!("off-edge-{i}"), |alg| {
+            scene(32, 24, vec![line(*a, *b, alg, 0)])
+        });
     }
 }
 
@@ -105,7 +151,11 @@ fn check_tiled(name: &str, width: u32, tile: i32, lines: &[(Shape, [i32; 2])], g
     let s = scene(width, width, lines.iter().map(|(s, _)| s.clone()).collect());
     let mut g = gpu();
     let cpu = g.render(RasterKind::Cpu, &s, None);
-    let other_kind = if graphics { RasterKind::Graphics } else { RasterKind::Compute };
+    let other_kind = if graphics {
+        RasterKind::Graphics
+    } else {
+        RasterKind::Compute
+    };
     let other = g.render(other_kind, &s, None);
     let diff = differing_pixels(&cpu, &other);
     if !diff.is_empty() {
@@ -123,11 +173,7 @@ fn check_tiled(name: &str, width: u32, tile: i32, lines: &[(Shape, [i32; 2])], g
             }
         }
         drop(g);
-        assert_same(
-            name,
-            ("cpu", &cpu),
-            (other_kind.name(), &other),
-        );
+        assert_same(name, ("cpu", &cpu), (other_kind.name(), &other));
         panic!("{}", report.join("\n"));
     }
 }
@@ -147,7 +193,15 @@ fn exhaustive_short_lines_match_lavapipe() {
                 let t = k as i32 % (per_row * per_row);
                 let origin = [(t % per_row) * tile, (t / per_row) * tile];
                 let from = [origin[0] + 16 + shift, origin[1] + 16 + (2 - shift)];
-                lines.push((line(from, [from[0] + dx, from[1] + dy], LineAlgorithm::Bresenham, k), origin));
+                lines.push((
+                    line(
+                        from,
+                        [from[0] + dx, from[1] + dy],
+                        LineAlgorithm::Bresenham,
+                        k,
+                    ),
+                    origin,
+                ));
                 k += 1;
                 if lines.len() as i32 == per_row * per_row {
                     check_tiled("exhaustive-lines", width, tile, &lines, true);
@@ -175,7 +229,12 @@ fn random_lines_property() {
         let algorithm = LineAlgorithm::ALL[batch % 4];
         for t in 0..per_row * per_row {
             let origin = [(t % per_row) * tile, (t / per_row) * tile];
-            let mut p = || [origin[0] + rng.random_range(0..tile), origin[1] + rng.random_range(0..tile)];
+            let mut p = || {
+                [
+                    origin[0] + rng.random_range(0..tile),
+                    origin[1] + rng.random_range(0..tile),
+                ]
+            };
             let (a, b) = (p(), p());
             lines.push((line(a, b, algorithm, t as usize), origin));
         }
@@ -189,10 +248,21 @@ fn random_lines_property() {
         let mut lines = Vec::new();
         for t in 0..per_row * per_row {
             let origin = [(t % per_row) * tile, (t / per_row) * tile];
-            let mut p = || [origin[0] + rng.random_range(0..tile), origin[1] + rng.random_range(0..tile)];
+            let mut p = || {
+                [
+                    origin[0] + rng.random_range(0..tile),
+                    origin[1] + rng.random_range(0..tile),
+                ]
+            };
             let (a, b) = (p(), p());
             lines.push((line(a, b, LineAlgorithm::Bresenham, t as usize), origin));
         }
-        check_tiled(&format!("random-bresenham-{batch}"), width, tile, &lines, true);
+        check_tiled(
+            &format!("random-bresenham-{batch}"),
+            width,
+            tile,
+            &lines,
+            true,
+        );
     }
 }

@@ -108,7 +108,8 @@ pub struct Scene2D {
 /// transform is exact and no geometric clipping ever moves a vertex.
 pub const COORD_LIMIT: i32 = 8192;
 
-/// Round to the fixed-point grid, half to even, as lavapipe's `util_iround`.
+/// Rounds to the fixed-point grid, half to even. Every path then receives
+/// these exact values, so no driver rounds a polygon vertex again.
 pub fn snap(v: f64) -> i32 {
     let scaled = v * f64::from(crate::constants::FIXED_ONE);
     scaled.round_ties_even() as i32

@@ -23,7 +23,8 @@ pub struct Gpu {
 
 pub fn gpu() -> Gpu {
     let m = RENDERER.get_or_init(|| {
-        let r = Renderer::new().expect("a Vulkan device (lavapipe: apt-get install mesa-vulkan-drivers)");
+        let r = Renderer::new()
+            .expect("a Vulkan device (lavapipe: apt-get install mesa-vulkan-drivers)");
         assert!(
             r.gpu().info.validation,
             "tests need the validation layer (apt-get install vulkan-validationlayers)"
@@ -32,12 +33,23 @@ pub fn gpu() -> Gpu {
     });
     let guard = m.lock().unwrap_or_else(|p| p.into_inner());
     let messages_before = guard.gpu().validation_messages();
-    Gpu { guard, messages_before }
+    Gpu {
+        guard,
+        messages_before,
+    }
 }
 
 impl Gpu {
-    pub fn render(&mut self, kind: RasterKind, scene: &Scene2D, lines_as: Option<LineAlgorithm>) -> RgbaImage {
-        self.guard.render(kind, scene, lines_as).unwrap_or_else(|e| panic!("{} render failed: {e}", kind.name())).image
+    pub fn render(
+        &mut self,
+        kind: RasterKind,
+        scene: &Scene2D,
+        lines_as: Option<LineAlgorithm>,
+    ) -> RgbaImage {
+        self.guard
+            .render(kind, scene, lines_as)
+            .unwrap_or_else(|e| panic!("{} render failed: {e}", kind.name()))
+            .image
     }
 
     pub fn max_dimension(&self) -> u32 {
@@ -49,14 +61,19 @@ impl Drop for Gpu {
     fn drop(&mut self) {
         let now = self.guard.gpu().validation_messages();
         if now != self.messages_before && !std::thread::panicking() {
-            panic!("{} validation message(s) during this test (printed above)", now - self.messages_before);
+            panic!(
+                "{} validation message(s) during this test (printed above)",
+                now - self.messages_before
+            );
         }
     }
 }
 
 /// Where failure images go: target/test-failures/.
 pub fn failure_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target").join("test-failures")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("target")
+        .join("test-failures")
 }
 
 /// Asserts two renders are identical; on failure writes actual and diff
@@ -71,7 +88,13 @@ pub fn assert_same(name: &str, (a_name, a): (&str, &RgbaImage), (b_name, b): (&s
     let shown: Vec<String> = diff
         .iter()
         .take(40)
-        .map(|&(x, y)| format!("({x},{y}) {a_name}={:?} {b_name}={:?}", &a.get_pixel(x, y).0[..3], &b.get_pixel(x, y).0[..3]))
+        .map(|&(x, y)| {
+            format!(
+                "({x},{y}) {a_name}={:?} {b_name}={:?}",
+                &a.get_pixel(x, y).0[..3],
+                &b.get_pixel(x, y).0[..3]
+            )
+        })
         .collect();
     panic!(
         "{name}: {a_name} and {b_name} differ in {} pixels (images in {}):\n  {}",

@@ -14,6 +14,11 @@
 //! for operation to get the same fixed-point parallelogram, and the pixels
 //! inside its four integer edge functions are then walked one major-axis step
 //! at a time, the edge functions themselves serving as the decision variable.
+//! Two details of that Mesa version decide pixels and differ from later Mesa:
+//! its end-point tests drop the start pixel of y-major lines going up, and
+//! its `util_iround` rounds ties away from zero. Both were checked against
+//! lavapipe itself (the graphics path), ties and far-from-origin lines
+//! included.
 
 use crate::constants::FIXED_ONE;
 use crate::scene::{Line, LineAlgorithm};
@@ -121,38 +126,29 @@ fn dda(from: [i32; 2], to: [i32; 2], out: &mut impl FnMut(i32, i32)) {
 /// allows to be off by 2.5 ULP; tests check it equals IEEE division.
 /// Requires `d != 0` and |n|, |d| < 2^24.
 pub fn div_rn(n: i32, d: i32) -> f32 {
-    debug_assert!(d != 0);
+    debug_assert!(d != 0 && n.unsigned_abs() < 1 << 24 && d.unsigned_abs() < 1 << 24);
     let negative = (n < 0) != (d < 0);
     if n == 0 {
         return if negative { -0.0 } else { 0.0 };
     }
     let (a, b) = (i64::from(n.unsigned_abs()), i64::from(d.unsigned_abs()));
-    // Scale a by 2^k so the integer quotient has exactly 24 bits.
+    // Scale a by 2^k (0 <= k <= 47) so the quotient has exactly 24 bits.
     let msb = |v: i64| 63 - v.leading_zeros() as i32;
     let mut k = 23 + msb(b) - msb(a);
-    if scaled(a, k) < (b << 23) {
+    if a << k < b << 23 {
         k += 1;
     }
-    let num = scaled(a, k);
-    let mut q = num / b;
-    let r = num - q * b;
+    let mut q = (a << k) / b;
+    let r = (a << k) - q * b;
     if 2 * r > b || (2 * r == b && q & 1 == 1) {
         q += 1;
     }
-    // q <= 2^24 and k >= -1 for these ranges, so both steps are exact.
-    let v = q as f32 * (-(k as f32)).exp2();
+    // q <= 2^24 and 2^-k are exact f32 values, and so is their product.
+    let v = q as f32 * f32::from_bits(((127 - k) as u32) << 23);
     if negative {
         -v
     } else {
         v
-    }
-}
-
-fn scaled(a: i64, k: i32) -> i64 {
-    if k >= 0 {
-        a << k
-    } else {
-        a >> -k
     }
 }
 
@@ -184,21 +180,39 @@ impl LinePlanes {
     }
 }
 
-/// `util_iround(FIXED_ONE * a)`: round half to even.
+/// `util_iround(FIXED_ONE * a)`. On x86-64 Mesa's `util_iround` is not
+/// round-half-to-even but `(int)(f + 0.5f)` (`f - 0.5f` below zero): ties
+/// round away from zero, after an f32 addition of its own.
 fn subpixel_snap(a: f32) -> i32 {
-    (FIXED_ONE as f32 * a).round_ties_even() as i32
+    let f = FIXED_ONE as f32 * a;
+    if f >= 0.0 {
+        (f + 0.5) as i32
+    } else {
+        (f - 0.5) as i32
+    }
 }
 
 fn fracf(f: f32) -> f32 {
     f - f.floor()
 }
 
-/// Repeats lavapipe's `try_setup_line` for a 1-pixel Bresenham line
-/// (`rectangular_lines` off, `pixel_offset` 0.5, `bottom_edge_rule` 0) on
-/// framebuffer-space vertices `v1`, `v2`. `None` for a zero-length line.
+/// Repeats lavapipe's `try_setup_line` (Mesa 22.3.6) for a 1-pixel
+/// Bresenham line (`rectangular_lines` off, `pixel_offset` 0.5,
+/// `bottom_edge_rule` 0) on framebuffer-space vertices `v1`, `v2`. `None`
+/// for a zero-length line.
 ///
 /// Each statement is one f32 operation in the driver's order; Rust never
-/// fuses or widens them, so ties fall exactly where the driver's do.
+/// fuses or widens them, so ties fall exactly where the driver's do. (The
+/// driver writes some constants as doubles, e.g. `-x1diff + 0.5`; each such
+/// expression is exact in double and rounded to float once, which is the
+/// f32 operation.)
+///
+/// In this Mesa version the "are we already drawing the end point" tests
+/// use the float signs of the end offsets, so with end points on pixel
+/// centres (all offsets 0) the start pixel of a y-major line going up
+/// (dy < 0) is not drawn, nor is the end pixel of any line.
+// The branches mirror the driver's one for one, on purpose.
+#[allow(clippy::if_same_then_else, clippy::manual_range_contains)]
 pub fn lavapipe_line_planes(v1: [f32; 2], v2: [f32; 2]) -> Option<LinePlanes> {
     let sign = |v: f32| v >= 0.0;
     let pixel_offset = 0.5f32;
@@ -248,23 +262,26 @@ pub fn lavapipe_line_planes(v1: [f32; 2], v2: [f32; 2]) -> Option<LinePlanes> {
             let yi = fracf(v2[1]) + x2diff * dydx;
             yi < 1.0 && yi > 0.0
         };
-        // Shift the end planes where the plane test would disagree.
+        // Whether the plane test alone would draw them.
+        let will_draw_start = sign(-x1diff) != sign(dx);
+        let will_draw_end = sign(x2diff) == sign(-dx) || x2diff == 0.0;
+        // Where they disagree, shift that end's plane by half a pixel.
         if dx < 0.0 {
             std::mem::swap(&mut a, &mut b);
-            if (x1diff <= 0.0) != draw_start {
+            if will_draw_start != draw_start {
                 x_offset_end = -x1diff - 0.5;
                 y_offset_end = x_offset_end * dydx;
             }
-            if (x2diff > 0.0) != draw_end {
+            if will_draw_end != draw_end {
                 x_offset = -x2diff - 0.5;
                 y_offset = x_offset * dydx;
             }
         } else {
-            if (x1diff > 0.0) != draw_start {
+            if will_draw_start != draw_start {
                 x_offset = -x1diff + 0.5;
                 y_offset = x_offset * dydx;
             }
-            if (x2diff <= 0.0) != draw_end {
+            if will_draw_end != draw_end {
                 x_offset_end = -x2diff + 0.5;
                 y_offset_end = x_offset_end * dydx;
             }
@@ -305,22 +322,24 @@ pub fn lavapipe_line_planes(v1: [f32; 2], v2: [f32; 2]) -> Option<LinePlanes> {
             let xi = fracf(v2[0]) + y2diff * dxdy;
             xi < 1.0 && xi >= 0.0
         };
+        let will_draw_start = sign(y1diff) == sign(dy);
+        let will_draw_end = sign(-y2diff) == sign(dy) || y2diff == 0.0;
         if dy > 0.0 {
             std::mem::swap(&mut a, &mut b);
-            if (y1diff > 0.0) != draw_start {
+            if will_draw_start != draw_start {
                 y_offset_end = -y1diff + 0.5;
                 x_offset_end = y_offset_end * dxdy;
             }
-            if (y2diff <= 0.0) != draw_end {
+            if will_draw_end != draw_end {
                 y_offset = -y2diff + 0.5;
                 x_offset = y_offset * dxdy;
             }
         } else {
-            if (y1diff <= 0.0) != draw_start {
+            if will_draw_start != draw_start {
                 y_offset = -y1diff - 0.5;
                 x_offset = y_offset * dxdy;
             }
-            if (y2diff > 0.0) != draw_end {
+            if will_draw_end != draw_end {
                 y_offset_end = -y2diff - 0.5;
                 x_offset_end = y_offset_end * dxdy;
             }
@@ -337,6 +356,7 @@ pub fn lavapipe_line_planes(v1: [f32; 2], v2: [f32; 2]) -> Option<LinePlanes> {
         ];
         y = [ya, yb, yb, ya];
     }
+
     let mut p = LinePlanes {
         x_major,
         c: [0; 4],
@@ -485,29 +505,38 @@ mod tests {
         v
     }
 
-    /// Every algorithm: one pixel per major step, starting at `from`, each
-    /// step a king move towards `to`, never reaching `to`, ending next to it.
+    /// Whether lavapipe drops the start pixel: y-major lines going up.
+    fn lavapipe_skips_start(algorithm: LineAlgorithm, from: [i32; 2], to: [i32; 2]) -> bool {
+        let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
+        algorithm == LineAlgorithm::Bresenham && dy < 0 && dy.abs() > dx.abs()
+    }
+
+    /// Every algorithm: one pixel per major step, starting at `from` (one
+    /// step on where lavapipe skips it), each step a king move towards `to`,
+    /// never reaching `to`, ending next to it.
     fn check_shape(algorithm: LineAlgorithm, from: [i32; 2], to: [i32; 2]) {
         let v = pixels(algorithm, from, to);
         let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
-        let n = dx.abs().max(dy.abs()) as usize;
-        assert_eq!(v.len(), n, "{algorithm:?} {from:?}->{to:?}: {v:?}");
+        let skip = usize::from(lavapipe_skips_start(algorithm, from, to));
+        let n = dx.abs().max(dy.abs()) as usize - skip;
+        let msg = format!("{algorithm:?} {from:?}->{to:?}: {v:?}");
+        assert_eq!(v.len(), n, "{msg}");
         if n == 0 {
             return;
         }
-        assert_eq!(v[0], from, "{algorithm:?} {from:?}->{to:?}: {v:?}");
+        if skip == 0 {
+            assert_eq!(v[0], from, "{msg}");
+        } else {
+            assert_eq!(v[0][1], from[1] - 1, "{msg}");
+            assert!((v[0][0] - from[0]).abs() <= 1, "{msg}");
+        }
         let last = v[n - 1];
-        assert!(
-            (last[0] - to[0]).abs().max((last[1] - to[1]).abs()) == 1,
-            "{algorithm:?} {from:?}->{to:?}: {v:?}"
-        );
+        let d = (last[0] - to[0]).abs().max((last[1] - to[1]).abs());
+        assert_eq!(d, 1, "{msg}");
         for w in v.windows(2) {
             let (sx, sy) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
             assert!(sx.abs() <= 1 && sy.abs() <= 1 && (sx, sy) != (0, 0));
-            assert!(
-                sx * dx >= 0 && sy * dy >= 0,
-                "{algorithm:?} {from:?}->{to:?}"
-            );
+            assert!(sx * dx >= 0 && sy * dy >= 0, "{msg}");
         }
         assert!(!v.contains(&to));
     }
@@ -533,7 +562,13 @@ mod tests {
             assert_eq!(pixels(algorithm, [9, 5], [2, 5]), h, "{algorithm:?}");
             let v: Vec<_> = (-3..4).map(|y| [7, y]).collect();
             assert_eq!(pixels(algorithm, [7, -3], [7, 4]), v, "{algorithm:?}");
-            let v: Vec<_> = (-2..=4).rev().map(|y| [7, y]).collect();
+            // Going up, lavapipe's Bresenham also drops the start pixel.
+            let top = if algorithm == LineAlgorithm::Bresenham {
+                3
+            } else {
+                4
+            };
+            let v: Vec<_> = (-2..=top).rev().map(|y| [7, y]).collect();
             assert_eq!(pixels(algorithm, [7, 4], [7, -3]), v, "{algorithm:?}");
             let d: Vec<_> = (0..6).map(|i| [10 - i, 20 + i]).collect();
             assert_eq!(pixels(algorithm, [10, 20], [4, 26]), d, "{algorithm:?}");
@@ -672,18 +707,15 @@ mod tests {
                 check([500, 300], [500 + dx, 300 + dy]);
             }
         }
-        for _ in 0..3000 {
-            let pt =
-                |rng: &mut Pcg64| [rng.random_range(-8192..8192), rng.random_range(-8192..8192)];
-            let from = pt(&mut rng);
-            let to = if rng.random_bool(0.5) {
-                pt(&mut rng)
-            } else {
-                [
-                    from[0] + rng.random_range(-40..40),
-                    from[1] + rng.random_range(-40..40),
-                ]
-            };
+        // Anywhere in the coordinate range; short lines, and a few long ones
+        // (the brute force is quadratic in length).
+        for i in 0..3000 {
+            let len = if i % 100 == 0 { 1500 } else { 60 };
+            let from = [rng.random_range(-8192..8192), rng.random_range(-8192..8192)];
+            let to = [
+                from[0] + rng.random_range(-len..=len),
+                from[1] + rng.random_range(-len..=len),
+            ];
             check(from, to);
         }
     }
@@ -715,22 +747,41 @@ mod tests {
         assert_eq!(pixels(LineAlgorithm::Bresenham, [2, 5], [9, 5]), want);
     }
 
-    /// Lines with no tie equal the classic Bresenham everywhere but the ends
-    /// (which lavapipe decides by its diamond-exit tests).
+    /// Lines with no tie equal the classic Bresenham, less the start pixel
+    /// of y-major lines going up: DESIGN.md's lavapipe measurements.
     #[test]
     fn lavapipe_equals_classic_without_ties() {
+        let (mut skipped, mut ties) = (0, 0);
         for dx in -31i32..=31 {
             for dy in -31i32..=31 {
                 let (from, to) = ([600, 400], [600 + dx, 400 + dy]);
                 let n = dx.abs().max(dy.abs());
-                let tie = (1..n).any(|i| exact_minor(from, to, i).1);
-                if n == 0 || tie {
+                let skip = usize::from(lavapipe_skips_start(LineAlgorithm::Bresenham, from, to));
+                skipped += skip;
+                if (1..n).any(|i| exact_minor(from, to, i).1) {
+                    ties += 1;
                     continue;
                 }
                 let c = pixels(LineAlgorithm::BresenhamClassic, from, to);
                 let l = pixels(LineAlgorithm::Bresenham, from, to);
-                assert_eq!(c, l, "{from:?}->{to:?}");
+                assert_eq!(c.get(skip..).unwrap_or_default(), l, "{from:?}->{to:?}");
             }
         }
+        assert_eq!((skipped, ties), (961, 1240));
+    }
+
+    /// Ties measured on lavapipe far from the origin, where the f32 set-up
+    /// rounds: the end plane's corner lands exactly on a 1/512 boundary and
+    /// util_iround rounds it up (round-half-even would round it down).
+    #[test]
+    fn lavapipe_far_tie_follows_util_iround() {
+        // 4301 + 884/2048, an f32 whose 256 multiple is exactly 1101166.5.
+        assert_eq!(subpixel_snap(4301.0 + 884.0 / 2048.0), 1101167);
+        assert_eq!(subpixel_snap(-0.001953125), -1);
+        assert_eq!(subpixel_snap(2.5 / 256.0), 3);
+        let v = pixels(LineAlgorithm::Bresenham, [4320, 288], [4301, 266]);
+        assert!(v.contains(&[4311, 277]) && !v.contains(&[4310, 277]));
+        let v = pixels(LineAlgorithm::Bresenham, [4448, 416], [4435, 398]);
+        assert!(v.contains(&[4442, 407]) && !v.contains(&[4441, 407]));
     }
 }
