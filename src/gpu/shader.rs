@@ -42,11 +42,14 @@ fn include(name: &str) -> Option<String> {
     source(name).map(str::to_string)
 }
 
+/// A shader name plus its sorted `#define`s: one variant.
+type VariantKey = (String, Vec<(String, Option<String>)>);
+
 /// Compiles shader variants from the embedded sources, caching each
 /// (shader, defines) pair so a variant is compiled once per process.
 pub struct ShaderCompiler {
     compiler: shaderc::Compiler,
-    cache: HashMap<(String, Vec<(String, Option<String>)>), Vec<u32>>,
+    cache: HashMap<VariantKey, Vec<u32>>,
 }
 
 impl ShaderCompiler {

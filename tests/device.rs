@@ -1,0 +1,82 @@
+//! Device lifetime: everything made is destroyed (the validation layer's leak
+//! report at vkDestroyDevice counts as a message), and Vulkan-side failures
+//! come back as `Err`, not panics.
+
+use trazo::gpu::GpuError;
+use trazo::raster::RasterKind;
+use trazo::render::Renderer;
+use trazo::scene::file::{default_scene, Limits};
+use trazo::scene::Scene2D;
+
+#[test]
+fn a_device_used_by_every_path_is_destroyed_without_leaks() {
+    let mut r = Renderer::new().expect("a Vulkan device");
+    assert!(r.gpu().info.validation, "tests need the validation layer");
+    let counter = r.gpu().message_counter();
+    let scene = default_scene(&Limits {
+        max_dimension: 4096,
+    })
+    .unwrap();
+    for kind in RasterKind::ALL {
+        r.render(kind, &scene, None).unwrap();
+    }
+    // a size change replaces the target
+    let small = Scene2D {
+        width: 7,
+        height: 5,
+        ..scene.clone()
+    };
+    r.render(RasterKind::Compute, &small, None).unwrap();
+    r.render(RasterKind::Graphics, &small, None).unwrap();
+    drop(r);
+    assert_eq!(
+        counter.count(),
+        0,
+        "validation messages (leaks are reported at device destruction)"
+    );
+}
+
+#[test]
+fn impossible_targets_are_errors() {
+    let mut r = Renderer::new().expect("a Vulkan device");
+    let counter = r.gpu().message_counter();
+    let max = r.gpu().info.max_image_dimension_2d;
+    for (w, h) in [(0, 4), (4, 0), (max + 1, 4)] {
+        let scene = Scene2D {
+            width: w,
+            height: h,
+            background: [0, 0, 0],
+            shapes: vec![],
+        };
+        for kind in [RasterKind::Compute, RasterKind::Graphics] {
+            match r.render(kind, &scene, None) {
+                Err(GpuError::Limit(msg)) => assert!(msg.contains("maxImageDimension2D"), "{msg}"),
+                other => panic!(
+                    "{w}x{h}: expected a limit error, got {:?}",
+                    other.map(|_| ())
+                ),
+            }
+        }
+    }
+    drop(r);
+    assert_eq!(counter.count(), 0);
+}
+
+#[test]
+fn an_empty_scene_is_its_background() {
+    let mut r = Renderer::new().expect("a Vulkan device");
+    let scene = Scene2D {
+        width: 9,
+        height: 3,
+        background: [12, 34, 56],
+        shapes: vec![],
+    };
+    for kind in RasterKind::ALL {
+        let img = r.render(kind, &scene, None).unwrap().image;
+        assert!(
+            img.pixels().all(|p| p.0 == [12, 34, 56, 255]),
+            "{}",
+            kind.name()
+        );
+    }
+}
