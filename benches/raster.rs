@@ -5,7 +5,7 @@
 
 use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{criterion_group, BenchmarkId, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use trazo::raster::RasterKind;
@@ -111,9 +111,62 @@ fn benches(c: &mut Criterion) {
     }
 }
 
+/// Medians of `RUNS` frames per case, and ratios to the first case of each
+/// group, all from this one run: the numbers worth quoting on a noisy machine.
+/// Cases of a group run round-robin, so drift hits them alike.
+fn summary() {
+    const RUNS: usize = 21;
+    let mut r = Renderer::new().expect("a Vulkan device");
+    println!("device: {} ({})", r.gpu().info.name, r.gpu().info.driver_info);
+    println!("medians of {RUNS} frames; GPU paths by timestamp queries, cpu by wall clock");
+    let lines = random_lines(2048, 1);
+    let triangles = random_polygons(2048, 3, 2);
+    let octagons = random_polygons(512, 8, 3);
+    type Case<'a> = (String, RasterKind, &'a Scene2D, Option<LineAlgorithm>);
+    let mut line_cases: Vec<Case> = Vec::new();
+    for kind in [RasterKind::Compute, RasterKind::Cpu] {
+        for alg in [LineAlgorithm::BresenhamClassic, LineAlgorithm::Bresenham, LineAlgorithm::BresenhamFloat, LineAlgorithm::Dda] {
+            line_cases.push((format!("{} {}", kind.name(), alg.name()), kind, &lines, Some(alg)));
+        }
+    }
+    line_cases.push(("graphics bresenham".into(), RasterKind::Graphics, &lines, None));
+    let poly = |scene| RasterKind::ALL.iter().rev().map(move |&k| (k.name().to_string(), k, scene, None)).collect::<Vec<Case>>();
+    for (title, cases) in [
+        ("2048 lines, 512x512 (ratios to compute bresenham-classic)", line_cases),
+        ("2048 triangles, 512x512 (ratios to cpu)", poly(&triangles)),
+        ("512 octagons, 512x512 (ratios to cpu)", poly(&octagons)),
+    ] {
+        let mut times = vec![Vec::with_capacity(RUNS); cases.len()];
+        for run in 0..=RUNS {
+            for (i, (_, kind, scene, lines_as)) in cases.iter().enumerate() {
+                let ms = r.render(*kind, scene, *lines_as).expect("render").total_ms;
+                if run > 0 {
+                    times[i].push(ms); // run 0 warms up
+                }
+            }
+        }
+        let medians: Vec<f64> = times
+            .iter_mut()
+            .map(|t| {
+                t.sort_by(f64::total_cmp);
+                t[RUNS / 2]
+            })
+            .collect();
+        println!("{title}:");
+        for ((label, ..), ms) in cases.iter().zip(&medians) {
+            println!("  {label:<28} {ms:>8.3} ms  x{:.2}", ms / medians[0]);
+        }
+    }
+}
+
 criterion_group! {
     name = raster;
     config = Criterion::default().sample_size(10).warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_secs(2));
     targets = benches
 }
-criterion_main!(raster);
+
+fn main() {
+    summary();
+    raster();
+    Criterion::default().configure_from_args().final_summary();
+}
