@@ -117,7 +117,11 @@ fn benches(c: &mut Criterion) {
 fn summary() {
     const RUNS: usize = 21;
     let mut r = Renderer::new().expect("a Vulkan device");
-    println!("device: {} ({})", r.gpu().info.name, r.gpu().info.driver_info);
+    println!(
+        "device: {} ({})",
+        r.gpu().info.name,
+        r.gpu().info.driver_info
+    );
     println!("medians of {RUNS} frames; GPU paths by timestamp queries, cpu by wall clock");
     let lines = random_lines(2048, 1);
     let triangles = random_polygons(2048, 3, 2);
@@ -125,14 +129,38 @@ fn summary() {
     type Case<'a> = (String, RasterKind, &'a Scene2D, Option<LineAlgorithm>);
     let mut line_cases: Vec<Case> = Vec::new();
     for kind in [RasterKind::Compute, RasterKind::Cpu] {
-        for alg in [LineAlgorithm::BresenhamClassic, LineAlgorithm::Bresenham, LineAlgorithm::BresenhamFloat, LineAlgorithm::Dda] {
-            line_cases.push((format!("{} {}", kind.name(), alg.name()), kind, &lines, Some(alg)));
+        for alg in [
+            LineAlgorithm::BresenhamClassic,
+            LineAlgorithm::Bresenham,
+            LineAlgorithm::BresenhamFloat,
+            LineAlgorithm::Dda,
+        ] {
+            line_cases.push((
+                format!("{} {}", kind.name(), alg.name()),
+                kind,
+                &lines,
+                Some(alg),
+            ));
         }
     }
-    line_cases.push(("graphics bresenham".into(), RasterKind::Graphics, &lines, None));
-    let poly = |scene| RasterKind::ALL.iter().rev().map(move |&k| (k.name().to_string(), k, scene, None)).collect::<Vec<Case>>();
+    line_cases.push((
+        "graphics bresenham".into(),
+        RasterKind::Graphics,
+        &lines,
+        None,
+    ));
+    let poly = |scene| {
+        RasterKind::ALL
+            .iter()
+            .rev()
+            .map(move |&k| (k.name().to_string(), k, scene, None))
+            .collect::<Vec<Case>>()
+    };
     for (title, cases) in [
-        ("2048 lines, 512x512 (ratios to compute bresenham-classic)", line_cases),
+        (
+            "2048 lines, 512x512 (ratios to compute bresenham-classic)",
+            line_cases,
+        ),
         ("2048 triangles, 512x512 (ratios to cpu)", poly(&triangles)),
         ("512 octagons, 512x512 (ratios to cpu)", poly(&octagons)),
     ] {

@@ -10,9 +10,17 @@ use trazo::scene::{Line, LineAlgorithm};
 
 fn pixels(from: [i32; 2], to: [i32; 2], algorithm: LineAlgorithm) -> BTreeSet<(i32, i32)> {
     let mut set = BTreeSet::new();
-    line_pixels(&Line { from, to, algorithm, color: [0; 3] }, &mut |x, y| {
-        set.insert((x, y));
-    });
+    line_pixels(
+        &Line {
+            from,
+            to,
+            algorithm,
+            color: [0; 3],
+        },
+        &mut |x, y| {
+            set.insert((x, y));
+        },
+    );
     set
 }
 
@@ -23,7 +31,10 @@ fn is_tie(dmaj: i32, dmin: i32, k: i32) -> bool {
 }
 
 fn main() {
-    let args: Vec<i32> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+    let args: Vec<i32> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
     let c = [*args.first().unwrap_or(&100), *args.get(1).unwrap_or(&100)];
     let (mut total, mut same, mut first_lost, mut tie_lines, mut other) = (0, 0, 0, 0, 0);
     // per octant: (tie pixels where the pipeline takes the larger minor
@@ -39,14 +50,24 @@ fn main() {
             let to = [c[0] + dx, c[1] + dy];
             let pipe = pixels(c, to, LineAlgorithm::Bresenham);
             let classic = pixels(c, to, LineAlgorithm::BresenhamClassic);
-            let (dmaj, dmin, x_major) = if dx.abs() >= dy.abs() { (dx, dy, true) } else { (dy, dx, false) };
+            let (dmaj, dmin, x_major) = if dx.abs() >= dy.abs() {
+                (dx, dy, true)
+            } else {
+                (dy, dx, false)
+            };
             let octant = format!(
                 "{}-major, d{} {}, d{} {}",
                 if x_major { "x" } else { "y" },
                 if x_major { "x" } else { "y" },
                 if dmaj > 0 { "> 0" } else { "< 0" },
                 if x_major { "y" } else { "x" },
-                if dmin > 0 { "> 0" } else if dmin < 0 { "< 0" } else { "= 0" },
+                if dmin > 0 {
+                    "> 0"
+                } else if dmin < 0 {
+                    "< 0"
+                } else {
+                    "= 0"
+                },
             );
             let entry = octants.entry(octant).or_default();
             // classify each tie step by the pixel the pipeline chose
@@ -56,11 +77,23 @@ fn main() {
                 }
                 let chosen: Vec<_> = pipe
                     .iter()
-                    .filter(|&&(x, y)| if x_major { (x - c[0]).abs() == k } else { (y - c[1]).abs() == k })
+                    .filter(|&&(x, y)| {
+                        if x_major {
+                            (x - c[0]).abs() == k
+                        } else {
+                            (y - c[1]).abs() == k
+                        }
+                    })
                     .collect();
                 let classic_at: Vec<_> = classic
                     .iter()
-                    .filter(|&&(x, y)| if x_major { (x - c[0]).abs() == k } else { (y - c[1]).abs() == k })
+                    .filter(|&&(x, y)| {
+                        if x_major {
+                            (x - c[0]).abs() == k
+                        } else {
+                            (y - c[1]).abs() == k
+                        }
+                    })
                     .collect();
                 let minor = |p: &(i32, i32)| if x_major { p.1 } else { p.0 };
                 if chosen == classic_at {
@@ -83,7 +116,11 @@ fn main() {
                 if (x, y) == (c[0], c[1]) {
                     continue;
                 }
-                let k = if x_major { (x - c[0]).abs() } else { (y - c[1]).abs() };
+                let k = if x_major {
+                    (x - c[0]).abs()
+                } else {
+                    (y - c[1]).abs()
+                };
                 if is_tie(dmaj, dmin, k) {
                     ties = true;
                 } else {
@@ -95,7 +132,9 @@ fn main() {
                 if examples.len() < 4 && (examples.is_empty() || x_major) {
                     let missing: Vec<_> = classic.difference(&pipe).collect();
                     let extra: Vec<_> = pipe.difference(&classic).collect();
-                    examples.push(format!("  {c:?} -> {to:?}: classic only {missing:?}, pipeline only {extra:?}"));
+                    examples.push(format!(
+                        "  {c:?} -> {to:?}: classic only {missing:?}, pipeline only {extra:?}"
+                    ));
                 }
             }
         }

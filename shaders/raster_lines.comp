@@ -24,12 +24,7 @@ layout(std430, set = 0, binding = 0) readonly buffer Lines {
 layout(std430, set = 0, binding = 1) buffer Ids {
     uint ids[];
 };
-layout(push_constant) uniform Push {
-    uint width;
-    uint height;
-    uint count;
-    uint pad;
-} pc;
+#include "compute_push.glsl"
 
 uint g_id;
 
@@ -37,8 +32,9 @@ uint g_id;
 
 void line_pixel(int x, int y) {
     // Clip, never wrap: negative coordinates fail the unsigned compare.
-    if (uint(x) < pc.width && uint(y) < pc.height) {
-        atomicMax(ids[uint(y) * pc.width + uint(x)], g_id);
+    int i = slice_index(x, y);
+    if (i >= 0) {
+        atomicMax(ids[i], g_id);
     }
 }
 

@@ -1,5 +1,5 @@
-// Compute-path polygons: one invocation per (polygon, band of BAND_ROWS
-// scanlines). Each sets up the polygon's edges at the band's first scanline
+// Compute-path polygons: one invocation per (polygon, band of scanlines,
+// chunk of columns). Each sets up the polygon's edges at the band's first scanline
 // with exact int64 division, then steps them scanline to scanline with an
 // integer quotient and remainder (edge coherence), as src/raster/cpu/
 // polygon.rs does; since nothing is rounded, per-band set-up gives exactly
@@ -26,20 +26,17 @@ layout(std430, set = 0, binding = 0) readonly buffer Polygons {
 layout(std430, set = 0, binding = 1) readonly buffer Points {
     ivec2 points[];
 };
-// x: polygon index; y: the band's first scanline (rows y..min(y + BAND_ROWS,
-// height)), already clipped to the target.
+// x: polygon index; rows y..z (already clipped to the target); columns
+// w..w + FILL_CHUNK. Items are sized on the host so that no invocation runs
+// more loop iterations than lavapipe allows (see LOOP_BUDGET in
+// src/constants.rs).
 layout(std430, set = 0, binding = 2) readonly buffer Items {
-    uvec2 items[];
+    uvec4 items[];
 };
 layout(std430, set = 0, binding = 3) buffer Ids {
     uint ids[];
 };
-layout(push_constant) uniform Push {
-    uint width;
-    uint height;
-    uint count;
-    uint pad;
-} pc;
+#include "compute_push.glsl"
 
 const int64_t ONE = int64_t(FIXED_ONE);
 const int64_t HALF = int64_t(FIXED_ONE / 2);
@@ -68,11 +65,17 @@ int64_t first_row(int64_t y) {
     return floor_div64(y - HALF + ONE - 1l, ONE);
 }
 
+int g_col0;
+
 void fill(uint row, int x0, int x1, uint id) {
-    int a = max(x0, 0);
-    int b = min(x1, int(pc.width));
+    int srow = int(row) - int(pc.slice_row0);
+    if (srow < 0 || srow >= int(pc.slice_rows)) {
+        return;
+    }
+    int a = max(x0, max(g_col0, 0));
+    int b = min(x1, min(g_col0 + FILL_CHUNK, int(pc.width)));
     for (int x = a; x < b; x++) {
-        atomicMax(ids[row * pc.width + uint(x)], id);
+        atomicMax(ids[srow * int(pc.width) + x], id);
     }
 }
 
@@ -83,7 +86,14 @@ void main() {
     }
     GpuPolygon poly = polys[items[item].x];
     int row0 = int(items[item].y);
-    int row1 = min(row0 + BAND_ROWS, int(pc.height));
+    int row1 = min(int(items[item].z), int(pc.height));
+    g_col0 = int(items[item].w);
+    // bands outside this slice of the id buffer have nothing to do
+    row0 = max(row0, int(pc.slice_row0));
+    row1 = min(row1, int(pc.slice_row0 + pc.slice_rows));
+    if (row0 >= row1) {
+        return;
+    }
     uint n = min(poly.point_count, uint(MAX_POLYGON_POINTS));
     if (n < 3u) {
         return;

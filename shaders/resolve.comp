@@ -17,16 +17,13 @@ layout(std430, set = 0, binding = 1) readonly buffer Colors {
 };
 layout(set = 0, binding = 2, rgba8) uniform writeonly image2D target;
 
-layout(push_constant) uniform Push {
-    uint width;
-    uint height;
-} pc;
+#include "compute_push.glsl"
 
 void main() {
-    uvec2 p = gl_GlobalInvocationID.xy;
-    if (p.x >= pc.width || p.y >= pc.height) {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy) + ivec2(0, int(pc.slice_row0));
+    int i = slice_index(p.x, p.y);
+    if (i < 0) {
         return;
     }
-    uint id = ids[p.y * pc.width + p.x];
-    imageStore(target, ivec2(p), unpackUnorm4x8(colors[id]));
+    imageStore(target, p, unpackUnorm4x8(colors[ids[i]]));
 }

@@ -13,6 +13,14 @@ pub const WORKGROUP_SIZE: u32 = 64;
 /// Scanlines per compute polygon work item: edges are set up once per band
 /// and then stepped incrementally (edge coherence) within it.
 pub const BAND_ROWS: u32 = 16;
+/// Columns of one compute polygon work item: spans are filled in chunks so
+/// no invocation loops too long (see `LOOP_BUDGET`).
+pub const FILL_CHUNK: u32 = 4096;
+/// Loop iterations one compute invocation may run. llvmpipe (lavapipe)
+/// silently ends every loop of an invocation once 65535 iterations have
+/// run in total (`LP_MAX_TGSI_LOOP_ITERATIONS`), so work items are sized on
+/// the host to stay below this, with a margin. Host-side only.
+pub const LOOP_BUDGET: u64 = 60_000;
 /// Most edge crossings one scanline of one polygon may have in the compute
 /// fill; polygons are limited to this many points so it cannot overflow.
 pub const MAX_POLYGON_POINTS: u32 = 256;
@@ -27,11 +35,12 @@ pub const RULE_NON_ZERO: u32 = 1;
 
 /// The `#define` block for GLSL: one line per constant above.
 pub fn glsl_header() -> String {
-    let items: [(&str, i64); 11] = [
+    let items: [(&str, i64); 12] = [
         ("SUBPIXEL_BITS", SUBPIXEL_BITS as i64),
         ("FIXED_ONE", FIXED_ONE as i64),
         ("WORKGROUP_SIZE", WORKGROUP_SIZE as i64),
         ("BAND_ROWS", BAND_ROWS as i64),
+        ("FILL_CHUNK", FILL_CHUNK as i64),
         ("MAX_POLYGON_POINTS", MAX_POLYGON_POINTS as i64),
         ("ALGO_BRESENHAM", ALGO_BRESENHAM as i64),
         ("ALGO_BRESENHAM_CLASSIC", ALGO_BRESENHAM_CLASSIC as i64),

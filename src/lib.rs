@@ -3,6 +3,24 @@
 //! Data flows one way: scene file -> [`scene::Scene2D`] -> raster strategy
 //! ([`raster`]) -> offscreen target ([`gpu::target`]) -> `image::RgbaImage`.
 //! The CPU strategy is the oracle the two GPU strategies are tested against.
+//!
+//! ```no_run
+//! use trazo::raster::RasterKind;
+//! use trazo::render::Renderer;
+//! use trazo::scene::file::{load, Limits};
+//!
+//! # fn main() -> anyhow::Result<()> {
+//! let mut renderer = Renderer::new()?;
+//! let limits = Limits { max_dimension: renderer.gpu().info.max_image_dimension_2d };
+//! let scene = load("assets/polygons.toml".as_ref(), &limits)?;
+//! let frame = renderer.render(RasterKind::Compute, &scene, None)?;
+//! frame.image.save("polygons.png")?;
+//! for pass in &frame.passes {
+//!     println!("{} {:.3} ms", pass.pass, pass.ms);
+//! }
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod compare;
 pub mod constants;

@@ -115,7 +115,7 @@ fn load(path: Option<&Path>, limits: &Limits) -> Result<Scene2D, Failure> {
 fn in_scene(path: Option<&Path>, e: GpuError) -> Failure {
     let name = path.map_or("default scene".to_string(), |p| p.display().to_string());
     match e {
-        GpuError::Limit(msg) => Failure::Input(format!("{name}: width/height: {msg}")),
+        GpuError::Limit(msg) => Failure::Input(format!("{name}: {msg}")),
         other => Failure::Gpu(other),
     }
 }

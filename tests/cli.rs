@@ -153,3 +153,51 @@ fn info_names_the_device() {
         "{stdout}"
     );
 }
+
+#[test]
+fn an_unknown_device_is_a_clear_error() {
+    let out = Command::new(env!("CARGO_BIN_EXE_trazo"))
+        .args(["info"])
+        .env("TRAZO_DEVICE", "no-such-gpu-xyz")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("TRAZO_DEVICE") && err.contains("no-such-gpu-xyz"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+#[test]
+fn a_scene_wider_than_the_viewport_is_bad_input_for_graphics_only() {
+    let path = temp(
+        "wide.toml",
+        "width = 16\nheight = 16\n[[polygons]]\npoints = [[-8192.0, 0.0], [8192.0, 3.0], [0.0, 10.0]]\n",
+    );
+    let out = path.with_extension("png");
+    let (code, _, err) = trazo(&[
+        "render",
+        path.to_str().unwrap(),
+        "--raster",
+        "graphics",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("wide.toml") && err.contains("viewport"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+    let (code, _, err) = trazo(&[
+        "render",
+        path.to_str().unwrap(),
+        "--raster",
+        "compute",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+}

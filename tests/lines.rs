@@ -275,7 +275,10 @@ fn random_lines_property() {
 fn lavapipe_drops_the_first_pixel_of_upward_y_major_lines() {
     let mut g = gpu();
     let pixels = |img: &image::RgbaImage| -> Vec<(u32, u32)> {
-        img.enumerate_pixels().filter(|(_, _, p)| p.0[..3] != [0, 0, 0]).map(|(x, y, _)| (x, y)).collect()
+        img.enumerate_pixels()
+            .filter(|(_, _, p)| p.0[..3] != [0, 0, 0])
+            .map(|(x, y, _)| (x, y))
+            .collect()
     };
     let up = |a| scene(8, 16, vec![line([3, 12], [3, 8], a, 0)]);
     let graphics = pixels(&g.render(RasterKind::Graphics, &up(LineAlgorithm::Bresenham), None));
@@ -283,11 +286,22 @@ fn lavapipe_drops_the_first_pixel_of_upward_y_major_lines() {
     let classic = pixels(&g.render(RasterKind::Cpu, &up(LineAlgorithm::BresenhamClassic), None));
     assert_eq!(classic, vec![(3, 9), (3, 10), (3, 11), (3, 12)]);
     // the same line going down keeps its first pixel and drops its last
-    let down = scene(8, 16, vec![line([3, 8], [3, 12], LineAlgorithm::Bresenham, 0)]);
+    let down = scene(
+        8,
+        16,
+        vec![line([3, 8], [3, 12], LineAlgorithm::Bresenham, 0)],
+    );
     let graphics = pixels(&g.render(RasterKind::Graphics, &down, None));
     assert_eq!(graphics, vec![(3, 8), (3, 9), (3, 10), (3, 11)]);
     // a y-major diagonal-ish line going up: first pixel (5, 20) missing
-    let steep = scene(16, 24, vec![line([5, 20], [8, 10], LineAlgorithm::Bresenham, 0)]);
+    let steep = scene(
+        16,
+        24,
+        vec![line([5, 20], [8, 10], LineAlgorithm::Bresenham, 0)],
+    );
     let graphics = pixels(&g.render(RasterKind::Graphics, &steep, None));
-    assert!(!graphics.contains(&(5, 20)) && graphics.len() == 9, "{graphics:?}");
+    assert!(
+        !graphics.contains(&(5, 20)) && graphics.len() == 9,
+        "{graphics:?}"
+    );
 }

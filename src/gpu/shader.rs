@@ -100,3 +100,58 @@ pub fn create_module(gpu: &Gpu, words: &[u32]) -> GpuResult<vk::ShaderModule> {
     // SAFETY: `words` is SPIR-V produced by shaderc.
     unsafe { gpu.device.create_shader_module(&info, None) }.vk("vkCreateShaderModule")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variants_compile_once_and_differ() {
+        let mut c = ShaderCompiler::new().unwrap();
+        let plain = c.compile("resolve.comp", &[]).unwrap().to_vec();
+        assert_eq!(plain[0], 0x0723_0203, "SPIR-V magic");
+        let again = c.compile("resolve.comp", &[]).unwrap().to_vec();
+        assert_eq!(plain, again);
+        assert_eq!(c.cached_variants(), 1);
+        // a define that changes the code gives another, cached, variant
+        let other = c
+            .compile("resolve.comp", &[("WORKGROUP_SIZE_UNUSED", Some("1"))])
+            .unwrap()
+            .to_vec();
+        assert_eq!(c.cached_variants(), 2);
+        assert_eq!(other[0], 0x0723_0203);
+        // define order does not matter for the cache
+        c.compile("raster_lines.comp", &[("A", Some("1")), ("B", None)])
+            .unwrap();
+        c.compile("raster_lines.comp", &[("B", None), ("A", Some("1"))])
+            .unwrap();
+        assert_eq!(c.cached_variants(), 3);
+    }
+
+    #[test]
+    fn compile_errors_name_the_shader() {
+        let mut c = ShaderCompiler::new().unwrap();
+        match c.compile("no_such.comp", &[]) {
+            Err(GpuError::Shader { name, .. }) => assert_eq!(name, "no_such.comp"),
+            other => panic!("{:?}", other.map(|w| w.len())),
+        }
+    }
+
+    #[test]
+    fn embedded_spirv_matches_runtime_compile() {
+        let mut c = ShaderCompiler::new().unwrap();
+        for name in [
+            "raster_lines.comp",
+            "raster_polygons.comp",
+            "resolve.comp",
+            "raster2d.vert",
+            "raster2d.frag",
+        ] {
+            assert_eq!(
+                spirv(name).unwrap(),
+                c.compile(name, &[]).unwrap(),
+                "{name}"
+            );
+        }
+    }
+}

@@ -32,11 +32,13 @@ impl Target {
         let max = gpu.info.max_image_dimension_2d;
         if width == 0 || height == 0 || width > max || height > max {
             return Err(GpuError::Limit(format!(
-                "target {width}x{height} is outside 1..={max} (the device's maxImageDimension2D)"
+                "width/height: target {width}x{height} is outside 1..={max} (the device's maxImageDimension2D)"
             )));
         }
         let extent = vk::Extent2D { width, height };
-        let align = gpu.info.buffer_copy_row_pitch_alignment.max(4);
+        // At least 256 bytes, as many drivers prefer, so the pitch-honouring
+        // readback is exercised even where the driver asks for none (lavapipe).
+        let align = gpu.info.buffer_copy_row_pitch_alignment.max(256);
         let row_pitch = (u64::from(width) * 4).div_ceil(align) * align;
         let color = Image::new(
             gpu,

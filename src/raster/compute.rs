@@ -12,7 +12,7 @@ use bytemuck::{Pod, Zeroable};
 use gpu_allocator::MemoryLocation;
 
 use super::{Frame, PassTime};
-use crate::constants::{BAND_ROWS, FIXED_ONE, WORKGROUP_SIZE};
+use crate::constants::{BAND_ROWS, FILL_CHUNK, FIXED_ONE, LOOP_BUDGET, WORKGROUP_SIZE};
 use crate::gpu::buffer::Buffer;
 use crate::gpu::commands::{Submitter, Timer};
 use crate::gpu::descriptors::{DescriptorPool, Resource};
@@ -44,21 +44,25 @@ struct GpuPolygon {
 }
 const _: () = assert!(std::mem::size_of::<GpuPolygon>() == 16);
 
+/// Mirrors `shaders/include/compute_push.glsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 struct Push {
     width: u32,
     height: u32,
     count: u32,
-    pad: u32,
+    slice_row0: u32,
+    slice_rows: u32,
+    pad: [u32; 3],
 }
+const _: () = assert!(std::mem::size_of::<Push>() == 32);
 
 /// What the compute shaders read, flattened from a scene.
 struct Batches {
     lines: Vec<GpuLine>,
     polygons: Vec<GpuPolygon>,
     points: Vec<[i32; 2]>,
-    items: Vec<[u32; 2]>,
+    items: Vec<[u32; 4]>,
     colors: Vec<u32>,
 }
 
@@ -81,7 +85,50 @@ fn covered_rows(y_min: i32, y_max: i32, height: u32) -> std::ops::Range<u32> {
     first..end.max(first)
 }
 
+/// Rows per polygon work item, the same for the whole dispatch: lanes of one
+/// SIMD vector share lavapipe's loop counter, so every item is bounded by the
+/// worst polygon. Per row an item runs at most: the active-edge loop (n),
+/// insertion-sort shifts (n(n-1)/2), the span loop (n) and the fill loop
+/// (FILL_CHUNK); set-up runs the edge loop once more.
+fn rows_per_item(max_points: u64) -> u32 {
+    let n = max_points;
+    let per_row = 2 * n + n * n.saturating_sub(1) / 2 + u64::from(FILL_CHUNK) + 1;
+    let rows = LOOP_BUDGET.saturating_sub(n) / per_row;
+    rows.clamp(1, u64::from(BAND_ROWS)) as u32
+}
+
+/// Columns a polygon can cover (its bounding box), cut to the target.
+fn covered_columns(points: &[[i32; 2]], width: u32) -> std::ops::Range<u32> {
+    let one = FIXED_ONE;
+    let x_min = points
+        .iter()
+        .map(|p| p[0])
+        .min()
+        .unwrap_or(0)
+        .div_euclid(one);
+    let x_max = points
+        .iter()
+        .map(|p| p[0])
+        .max()
+        .unwrap_or(0)
+        .div_euclid(one)
+        + 1;
+    let first = x_min.clamp(0, width as i32) as u32;
+    let end = x_max.clamp(0, width as i32) as u32;
+    first..end.max(first)
+}
+
 fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>) -> Batches {
+    let max_points = scene
+        .shapes
+        .iter()
+        .filter_map(|s| match s {
+            Shape::Polygon(p) => Some(p.points.len() as u64),
+            Shape::Line(_) => None,
+        })
+        .max()
+        .unwrap_or(0);
+    let band = rows_per_item(max_points);
     let mut b = Batches {
         lines: Vec::new(),
         polygons: Vec::new(),
@@ -118,10 +165,11 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>) -> Batches {
                 let y_min = poly.points.iter().map(|p| p[1]).min().unwrap_or(0);
                 let y_max = poly.points.iter().map(|p| p[1]).max().unwrap_or(0);
                 let rows = covered_rows(y_min, y_max, scene.height);
-                let mut y = rows.start;
-                while y < rows.end {
-                    b.items.push([polygon, y]);
-                    y += BAND_ROWS;
+                let cols = covered_columns(&poly.points, scene.width);
+                for y in rows.clone().step_by(band as usize) {
+                    for x in cols.clone().step_by(FILL_CHUNK as usize) {
+                        b.items.push([polygon, y, (y + band).min(rows.end), x]);
+                    }
                 }
             }
         }
@@ -206,11 +254,11 @@ impl ComputeRaster {
             ] {
                 buffers.push(Buffer::with_data(gpu, name, bytes, usage)?);
             }
-            let pixels = u64::from(scene.width) * u64::from(scene.height);
+            let rows = slice_rows(gpu, scene.width, scene.height);
             buffers.push(Buffer::new(
                 gpu,
                 "compute id buffer",
-                pixels * 4,
+                u64::from(rows) * u64::from(scene.width) * 4,
                 usage | vk::BufferUsageFlags::TRANSFER_DST,
                 MemoryLocation::GpuOnly,
             )?);
@@ -273,6 +321,7 @@ impl ComputeRaster {
             ],
         )?;
         let (w, h) = (scene.width, scene.height);
+        let rows = slice_rows(gpu, w, h);
         let d = &gpu.device;
         let stage = vk::ShaderStageFlags::COMPUTE;
         let transfer = Access {
@@ -283,42 +332,14 @@ impl ComputeRaster {
             layout: vk::ImageLayout::UNDEFINED,
             ..Access::COMPUTE_RW
         };
-        let max_groups = gpu.info.max_compute_work_group_count[0];
+        let max_groups = gpu.info.max_compute_work_group_count;
         submitter.run(gpu, |cmd| {
             timer.reset(gpu, cmd);
             timer.mark(gpu, cmd, "start")?;
-            // SAFETY: recording state; `ids` is a transfer destination.
-            unsafe { d.cmd_fill_buffer(cmd, ids.raw, 0, vk::WHOLE_SIZE, 0) };
-            barrier(d, cmd, &[memory_barrier(transfer, compute)], &[]);
-            timer.mark(gpu, cmd, "clear")?;
-            for (pipe, set, count, label) in [
-                (&self.lines, line_set, batches.lines.len() as u32, "lines"),
-                (
-                    &self.polygons,
-                    poly_set,
-                    batches.items.len() as u32,
-                    "polygons",
-                ),
-            ] {
-                pipe.bind(gpu, cmd, Some(set));
-                pipe.push(
-                    gpu,
-                    cmd,
-                    stage,
-                    &Push {
-                        width: w,
-                        height: h,
-                        count,
-                        pad: 0,
-                    },
-                );
-                dispatch_1d(gpu, cmd, count.div_ceil(WORKGROUP_SIZE), max_groups);
-                timer.mark(gpu, cmd, label)?;
-            }
             barrier(
                 d,
                 cmd,
-                &[memory_barrier(compute, compute)],
+                &[],
                 &[image_barrier(
                     target.color.raw,
                     vk::ImageAspectFlags::COLOR,
@@ -326,27 +347,72 @@ impl ComputeRaster {
                     Access::COMPUTE_RW,
                 )],
             );
-            self.resolve.bind(gpu, cmd, Some(resolve_set));
-            self.resolve.push(
-                gpu,
-                cmd,
-                stage,
-                &Push {
+            let mut row0 = 0;
+            while row0 < h {
+                let push = |count| Push {
                     width: w,
                     height: h,
-                    count: 0,
-                    pad: 0,
-                },
-            );
-            // SAFETY: recording state; bound compute pipeline and set.
-            unsafe { d.cmd_dispatch(cmd, w.div_ceil(8), h.div_ceil(8), 1) };
-            timer.mark(gpu, cmd, "resolve")?;
+                    count,
+                    slice_row0: row0,
+                    slice_rows: rows.min(h - row0),
+                    pad: [0; 3],
+                };
+                // SAFETY: recording state; `ids` is a transfer destination and
+                // the previous slice's resolve is ordered before by the barrier.
+                unsafe { d.cmd_fill_buffer(cmd, ids.raw, 0, vk::WHOLE_SIZE, 0) };
+                barrier(d, cmd, &[memory_barrier(transfer, compute)], &[]);
+                timer.mark(gpu, cmd, "clear")?;
+                for (pipe, set, count, label) in [
+                    (&self.lines, line_set, batches.lines.len() as u32, "lines"),
+                    (
+                        &self.polygons,
+                        poly_set,
+                        batches.items.len() as u32,
+                        "polygons",
+                    ),
+                ] {
+                    pipe.bind(gpu, cmd, Some(set));
+                    pipe.push(gpu, cmd, stage, &push(count));
+                    dispatch_1d(gpu, cmd, count.div_ceil(WORKGROUP_SIZE), max_groups[0]);
+                    timer.mark(gpu, cmd, label)?;
+                }
+                barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+                self.resolve.bind(gpu, cmd, Some(resolve_set));
+                self.resolve.push(gpu, cmd, stage, &push(0));
+                // SAFETY: recording state; bound compute pipeline and set.
+                unsafe { d.cmd_dispatch(cmd, w.div_ceil(8), push(0).slice_rows.div_ceil(8), 1) };
+                timer.mark(gpu, cmd, "resolve")?;
+                row0 += rows;
+                if row0 < h {
+                    barrier(d, cmd, &[memory_barrier(compute, transfer)], &[]);
+                }
+            }
             target.record_readback(gpu, cmd, Access::COMPUTE_RW);
             timer.mark(gpu, cmd, "readback")?;
             Ok(())
         })?;
-        timer.passes(gpu)
+        Ok(merge_by_pass(timer.passes(gpu)?))
     }
+}
+
+/// Rows of the target one id-buffer slice holds: as many as one storage
+/// buffer binding (maxStorageBufferRange) allows.
+fn slice_rows(gpu: &Gpu, width: u32, height: u32) -> u32 {
+    let per_row = u64::from(width) * 4;
+    let rows = u64::from(gpu.info.max_storage_buffer_range) / per_row.max(1);
+    rows.clamp(1, u64::from(height.max(1))) as u32
+}
+
+/// Sums the times of passes that repeat once per slice.
+fn merge_by_pass(passes: Vec<PassTime>) -> Vec<PassTime> {
+    let mut merged: Vec<PassTime> = Vec::new();
+    for p in passes {
+        match merged.iter_mut().find(|m| m.pass == p.pass) {
+            Some(m) => m.ms += p.ms,
+            None => merged.push(p),
+        }
+    }
+    merged
 }
 
 /// Dispatches `groups` workgroups along x, in chunks within the device limit
@@ -363,7 +429,7 @@ fn dispatch_1d(gpu: &Gpu, cmd: vk::CommandBuffer, groups: u32, max_groups: u32) 
 
 #[cfg(test)]
 mod tests {
-    use super::covered_rows;
+    use super::{covered_rows, rows_per_item};
 
     #[test]
     fn rows_are_half_open_at_pixel_centres() {
@@ -373,5 +439,16 @@ mod tests {
         assert_eq!(covered_rows(385, 1152, 100), 2..4);
         assert_eq!(covered_rows(-10_000, 10_000, 8), 0..8);
         assert_eq!(covered_rows(5000, 6000, 8), 8..8);
+    }
+
+    #[test]
+    fn work_items_stay_within_lavapipes_loop_limit() {
+        for n in [0, 3, 4, 16, 64, 128, 256] {
+            let rows = u64::from(rows_per_item(n));
+            let per_row = 2 * n + n * n.saturating_sub(1) / 2 + u64::from(super::FILL_CHUNK) + 1;
+            assert!(rows >= 1);
+            assert!(n + rows * per_row <= 65_535, "{n} points: {rows} rows");
+        }
+        assert_eq!(rows_per_item(3), 14);
     }
 }

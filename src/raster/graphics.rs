@@ -360,8 +360,12 @@ fn viewport_push(
     let size = 1i64 << (31 - max_dim.max(1).leading_zeros()); // largest power of two <= max_dim
     let half = size / 2;
     let one = i64::from(FIXED_ONE);
+    // the target's pixel centres, then every vertex
     let mut lo = [0i64, 0];
-    let mut hi = [i64::from(scene.width) * one, i64::from(scene.height) * one];
+    let mut hi = [
+        i64::from(scene.width) * one - 1,
+        i64::from(scene.height) * one - 1,
+    ];
     for v in vertices {
         for a in 0..2 {
             lo[a] = lo[a].min(i64::from(v.pos[a]));
@@ -370,17 +374,17 @@ fn viewport_push(
     }
     let mut center = [0i64; 2];
     for a in 0..2 {
-        center[a] = (lo[a] + hi[a]).div_euclid(2 * one);
+        center[a] = (lo[a] + hi[a] + one).div_euclid(2 * one);
         let (min, max) = (center[a] - half, center[a] + half);
         if lo[a] < min * one || hi[a] >= max * one {
             return Err(GpuError::Limit(format!(
-                "the scene spans more than the device's {size}-pixel viewport"
+                "shape coordinates: the graphics path needs every vertex and the target inside one {size}-pixel viewport (the device's maxViewportDimensions) to rasterize exactly, and this scene spans more"
             )));
         }
         let bounds = gpu.info.viewport_bounds_range;
         if (min as f32) < bounds[0] || (max as f32) > bounds[1] {
             return Err(GpuError::Limit(format!(
-                "the scene's viewport [{min}, {max}) leaves the device's viewport bounds"
+                "shape coordinates: the scene's viewport [{min}, {max}) leaves the device's viewportBoundsRange"
             )));
         }
     }

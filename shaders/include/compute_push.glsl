@@ -1,0 +1,24 @@
+// Push constants of every compute-path pass (the Rust twin is `Push` in
+// src/raster/compute.rs, 32 bytes). The id buffer holds one slice of the
+// target, rows slice_row0 .. slice_row0 + slice_rows, because one storage
+// buffer binding may not exceed maxStorageBufferRange (128 MiB on lavapipe).
+layout(push_constant) uniform Push {
+    uint width;       // target width
+    uint height;      // target height
+    uint count;       // invocations with work (lines or band items)
+    uint slice_row0;  // first target row held in the id buffer
+    uint slice_rows;  // rows held in the id buffer
+    uint pad0;
+    uint pad1;
+    uint pad2;
+} pc;
+
+// Index of target pixel (x, y) in the id buffer, or -1 when it is outside
+// the target or the slice (clipped, never wrapped).
+int slice_index(int x, int y) {
+    int row = y - int(pc.slice_row0);
+    if (uint(x) >= pc.width || y < 0 || uint(y) >= pc.height || uint(row) >= pc.slice_rows) {
+        return -1;
+    }
+    return row * int(pc.width) + x;
+}
