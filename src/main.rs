@@ -191,6 +191,10 @@ fn compare(path: &Path, json: bool, diff_dir: Option<&Path>) -> Result<ExitCode,
             .render(kind, &scene, lines_as)
             .map_err(|e| in_scene(Some(path), e))
     };
+    // One warm-up frame per GPU path, so the times below are not dominated
+    // by the driver compiling pipelines on first use.
+    render(RasterKind::Compute, None)?;
+    render(RasterKind::Graphics, None)?;
     let compute = render(RasterKind::Compute, None)?;
     let graphics = render(RasterKind::Graphics, None)?;
     let cpu = render(RasterKind::Cpu, None)?;
@@ -257,7 +261,8 @@ fn compare(path: &Path, json: bool, diff_dir: Option<&Path>) -> Result<ExitCode,
             println!("  {a:>8} vs {b:<8} {n:>8} differing pixels");
         }
         println!(
-            "  raster time: compute {:.3} ms (GPU), graphics {:.3} ms (GPU), cpu {:.3} ms (wall clock)",
+            "  raster time after a warm-up frame: compute {:.3} ms (GPU), graphics {:.3} ms (GPU), \
+             cpu {:.3} ms (wall clock)",
             compute.total_ms, graphics.total_ms, cpu.total_ms
         );
     }
