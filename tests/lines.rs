@@ -3,10 +3,9 @@
 
 mod common;
 
-use common::{assert_all_paths_agree, assert_same, gpu};
+use common::{assert_all_paths_agree, check_tiled, gpu};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
-use trazo::compare::differing_pixels;
 use trazo::raster::RasterKind;
 use trazo::scene::{Line, LineAlgorithm, Scene2D, Shape};
 
@@ -145,37 +144,15 @@ fn lines_running_off_every_edge_are_clipped() {
     }
 }
 
-/// Renders `lines` (one per tile) with `kind_a` and `kind_b` and, on a
-/// difference, names each line whose tile differs, with its pixels.
-fn check_tiled(name: &str, width: u32, tile: i32, lines: &[(Shape, [i32; 2])], graphics: bool) {
-    let s = scene(width, width, lines.iter().map(|(s, _)| s.clone()).collect());
-    let mut g = gpu();
-    let cpu = g.render(RasterKind::Cpu, &s, None);
-    let other_kind = if graphics {
-        RasterKind::Graphics
+/// One tiled batch of lines against the compute path and, when `graphics`,
+/// the graphics path.
+fn check_lines(name: &str, width: u32, tile: i32, lines: &[(Shape, [i32; 2])], graphics: bool) {
+    let kinds: &[RasterKind] = if graphics {
+        &[RasterKind::Compute, RasterKind::Graphics]
     } else {
-        RasterKind::Compute
+        &[RasterKind::Compute]
     };
-    let other = g.render(other_kind, &s, None);
-    let diff = differing_pixels(&cpu, &other);
-    if !diff.is_empty() {
-        let mut report = Vec::new();
-        for (shape, origin) in lines {
-            let in_tile: Vec<_> = diff
-                .iter()
-                .filter(|&&(x, y)| {
-                    let (x, y) = (x as i32, y as i32);
-                    x >= origin[0] && x < origin[0] + tile && y >= origin[1] && y < origin[1] + tile
-                })
-                .collect();
-            if !in_tile.is_empty() {
-                report.push(format!("{shape:?}: differing pixels {in_tile:?}"));
-            }
-        }
-        drop(g);
-        assert_same(name, ("cpu", &cpu), (other_kind.name(), &other));
-        panic!("{}", report.join("\n"));
-    }
+    check_tiled(name, width, tile, lines, kinds);
 }
 
 /// Every line from a pixel centre to each offset in [-15, 15]^2, three times
@@ -204,15 +181,15 @@ fn exhaustive_short_lines_match_lavapipe() {
                 ));
                 k += 1;
                 if lines.len() as i32 == per_row * per_row {
-                    check_tiled("exhaustive-lines", width, tile, &lines, true);
-                    check_tiled("exhaustive-lines", width, tile, &lines, false);
+                    check_lines("exhaustive-lines", width, tile, &lines, true);
+                    check_lines("exhaustive-lines", width, tile, &lines, false);
                     lines.clear();
                 }
             }
         }
         if !lines.is_empty() {
-            check_tiled("exhaustive-lines", width, tile, &lines, true);
-            check_tiled("exhaustive-lines", width, tile, &lines, false);
+            check_lines("exhaustive-lines", width, tile, &lines, true);
+            check_lines("exhaustive-lines", width, tile, &lines, false);
         }
     }
 }
@@ -238,9 +215,9 @@ fn random_lines_property() {
             let (a, b) = (p(), p());
             lines.push((line(a, b, algorithm, t as usize), origin));
         }
-        check_tiled(&format!("random-lines-{batch}"), width, tile, &lines, false);
+        check_lines(&format!("random-lines-{batch}"), width, tile, &lines, false);
         if algorithm == LineAlgorithm::Bresenham {
-            check_tiled(&format!("random-lines-{batch}"), width, tile, &lines, true);
+            check_lines(&format!("random-lines-{batch}"), width, tile, &lines, true);
         }
     }
     // Bresenham against graphics gets its own 10 240 lines too.
@@ -257,7 +234,7 @@ fn random_lines_property() {
             let (a, b) = (p(), p());
             lines.push((line(a, b, LineAlgorithm::Bresenham, t as usize), origin));
         }
-        check_tiled(
+        check_lines(
             &format!("random-bresenham-{batch}"),
             width,
             tile,

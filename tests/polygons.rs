@@ -3,14 +3,14 @@
 
 mod common;
 
-use common::{assert_all_paths_agree, assert_same, gpu};
+use common::{assert_all_paths_agree, check_tiled, gpu};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
-use trazo::compare::differing_pixels;
 use trazo::raster::RasterKind;
 use trazo::scene::{snap, FillRule, Polygon, Scene2D, Shape};
 
 const F: i32 = 256;
+const BOTH_GPU_PATHS: [RasterKind; 2] = [RasterKind::Compute, RasterKind::Graphics];
 
 fn color(index: usize) -> [u8; 3] {
     let c = (index as u32 + 1).wrapping_mul(2_654_435_761);
@@ -309,40 +309,6 @@ fn fill_rule_covers_every_pixel_exactly_once() {
     }
 }
 
-fn check_tiled(name: &str, width: u32, tile: i32, shapes: &[(Shape, [i32; 2])]) {
-    let s = scene(
-        width,
-        width,
-        shapes.iter().map(|(s, _)| s.clone()).collect(),
-    );
-    let mut g = gpu();
-    let cpu = g.render(RasterKind::Cpu, &s, None);
-    for kind in [RasterKind::Compute, RasterKind::Graphics] {
-        let other = g.render(kind, &s, None);
-        let diff = differing_pixels(&cpu, &other);
-        if diff.is_empty() {
-            continue;
-        }
-        let mut report = Vec::new();
-        for (shape, o) in shapes {
-            let hits: Vec<_> = diff
-                .iter()
-                .filter(|&&(x, y)| {
-                    let (x, y) = (x as i32, y as i32);
-                    x >= o[0] && x < o[0] + tile && y >= o[1] && y < o[1] + tile
-                })
-                .collect();
-            if !hits.is_empty() {
-                report.push(format!("{shape:?}: differing pixels {hits:?}"));
-            }
-        }
-        drop(g);
-        eprintln!("{}", report.join("\n"));
-        assert_same(name, ("cpu", &cpu), (kind.name(), &other));
-        unreachable!();
-    }
-}
-
 /// Seeded random triangles, 10 240 per run, one per 16x16 tile, on 1/256
 /// coordinates, both windings.
 #[test]
@@ -370,7 +336,13 @@ fn random_triangles_property() {
             let tri = vec![q(), q(), q()];
             shapes.push((fixed_poly(tri, FillRule::EvenOdd, t as usize), o));
         }
-        check_tiled(&format!("random-triangles-{batch}"), width, tile, &shapes);
+        check_tiled(
+            &format!("random-triangles-{batch}"),
+            width,
+            tile,
+            &shapes,
+            &BOTH_GPU_PATHS,
+        );
     }
 }
 
@@ -402,6 +374,12 @@ fn random_polygons_property() {
             };
             shapes.push((fixed_poly(pts, rule, t as usize), o));
         }
-        check_tiled(&format!("random-polygons-{batch}"), width, tile, &shapes);
+        check_tiled(
+            &format!("random-polygons-{batch}"),
+            width,
+            tile,
+            &shapes,
+            &BOTH_GPU_PATHS,
+        );
     }
 }

@@ -9,7 +9,7 @@ use image::RgbaImage;
 use trazo::compare::{differing_pixels, write_failure_images};
 use trazo::raster::RasterKind;
 use trazo::render::Renderer;
-use trazo::scene::{LineAlgorithm, Scene2D};
+use trazo::scene::{LineAlgorithm, Scene2D, Shape};
 
 static RENDERER: OnceLock<Mutex<Renderer>> = OnceLock::new();
 
@@ -78,7 +78,18 @@ pub fn failure_dir() -> PathBuf {
 
 /// Asserts two renders are identical; on failure writes actual and diff
 /// PNGs and lists (up to 40 of) the differing pixels.
-pub fn assert_same(name: &str, (a_name, a): (&str, &RgbaImage), (b_name, b): (&str, &RgbaImage)) {
+pub fn assert_same(name: &str, a: (&str, &RgbaImage), b: (&str, &RgbaImage)) {
+    assert_same_or_explain(name, a, b, |_| String::new());
+}
+
+/// As `assert_same`; on failure `explain` turns the differing pixels into
+/// extra lines for the message (e.g. the primitives that drew them).
+pub fn assert_same_or_explain(
+    name: &str,
+    (a_name, a): (&str, &RgbaImage),
+    (b_name, b): (&str, &RgbaImage),
+    explain: impl Fn(&[(u32, u32)]) -> String,
+) {
     let diff = differing_pixels(a, b);
     if diff.is_empty() {
         return;
@@ -97,11 +108,55 @@ pub fn assert_same(name: &str, (a_name, a): (&str, &RgbaImage), (b_name, b): (&s
         })
         .collect();
     panic!(
-        "{name}: {a_name} and {b_name} differ in {} pixels (images in {}):\n  {}",
+        "{name}: {a_name} and {b_name} differ in {} pixels (images in {}):\n  {}\n{}",
         diff.len(),
         dir.display(),
-        shown.join("\n  ")
+        shown.join("\n  "),
+        explain(&diff)
     );
+}
+
+/// Renders shapes laid out one per `tile`-sized square (origin given with
+/// each) with the cpu and each of `kinds`; on a difference, names every
+/// shape whose tile differs, with its differing pixels.
+pub fn check_tiled(
+    name: &str,
+    width: u32,
+    tile: i32,
+    shapes: &[(Shape, [i32; 2])],
+    kinds: &[RasterKind],
+) {
+    let scene = Scene2D {
+        width,
+        height: width,
+        background: [0, 0, 0],
+        shapes: shapes.iter().map(|(s, _)| s.clone()).collect(),
+    };
+    let mut g = gpu();
+    let cpu = g.render(RasterKind::Cpu, &scene, None);
+    let others: Vec<_> = kinds
+        .iter()
+        .map(|&k| (k, g.render(k, &scene, None)))
+        .collect();
+    drop(g);
+    for (kind, other) in &others {
+        assert_same_or_explain(name, ("cpu", &cpu), (kind.name(), other), |diff| {
+            let mut report = Vec::new();
+            for (shape, o) in shapes {
+                let hits: Vec<_> = diff
+                    .iter()
+                    .filter(|&&(x, y)| {
+                        let (x, y) = (x as i32, y as i32);
+                        x >= o[0] && x < o[0] + tile && y >= o[1] && y < o[1] + tile
+                    })
+                    .collect();
+                if !hits.is_empty() {
+                    report.push(format!("{shape:?}: differing pixels {hits:?}"));
+                }
+            }
+            report.join("\n")
+        });
+    }
 }
 
 /// Renders with all three paths and asserts compute == graphics == cpu.
