@@ -273,12 +273,7 @@ impl ComputeRaster {
             b.destroy(gpu);
         }
         let passes = result?;
-        let total_ms = super::raster_ms(&passes);
-        Ok(Frame {
-            image: target.read_image(),
-            passes,
-            total_ms,
-        })
+        Ok(Frame::new(target.read_image(), passes))
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -157,12 +157,7 @@ impl GraphicsRaster {
         vbuf.destroy(gpu);
         result?;
         let passes: Vec<PassTime> = timer.passes(gpu)?;
-        let total_ms = super::raster_ms(&passes);
-        Ok(Frame {
-            image: target.read_image(),
-            passes,
-            total_ms,
-        })
+        Ok(Frame::new(target.read_image(), passes))
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -49,11 +49,19 @@ pub struct Frame {
     pub total_ms: f64,
 }
 
-/// Sum of the passes that draw, leaving out the copy back to the host.
-pub(crate) fn raster_ms(passes: &[PassTime]) -> f64 {
-    passes
-        .iter()
-        .filter(|p| p.pass != "readback")
-        .map(|p| p.ms)
-        .sum()
+impl Frame {
+    /// A frame whose total is the sum of the passes that draw, leaving out
+    /// the copy back to the host.
+    pub fn new(image: RgbaImage, passes: Vec<PassTime>) -> Frame {
+        let total_ms = passes
+            .iter()
+            .filter(|p| p.pass != "readback")
+            .map(|p| p.ms)
+            .sum();
+        Frame {
+            image,
+            passes,
+            total_ms,
+        }
+    }
 }
