@@ -41,16 +41,17 @@ layout(std430, set = 0, binding = 3) buffer Ids {
 const int64_t ONE = int64_t(FIXED_ONE);
 const int64_t HALF = int64_t(FIXED_ONE / 2);
 
-// The band's edges. With |coordinates| <= COORD_LIMIT (2^13 pixels, 2^21
-// fixed) den <= 2^30, so the stepped state fits in 32 bits.
-int e_row[MAX_POLYGON_POINTS]; // first scanline the state is valid for
-int e_end[MAX_POLYGON_POINTS]; // one past the last scanline
-int e_x[MAX_POLYGON_POINTS];   // first pixel at/right of the crossing
-int e_num[MAX_POLYGON_POINTS]; // remainder, 0..den
-int e_q[MAX_POLYGON_POINTS];   // per scanline: x += q, num += r
-int e_r[MAX_POLYGON_POINTS];
-int e_den[MAX_POLYGON_POINTS];
-int e_w[MAX_POLYGON_POINTS];   // +1 down, -1 up
+// The band's edges. Coordinates lie within COORD_MARGIN of the target, so
+// an edge spans up to 2^15 pixels and den = FIXED_ONE * dy up to 2^31: the
+// stepped remainder state is int64; rows and pixel columns fit in int.
+int e_row[MAX_POLYGON_POINTS];     // first scanline the state is valid for
+int e_end[MAX_POLYGON_POINTS];     // one past the last scanline
+int e_x[MAX_POLYGON_POINTS];       // first pixel at/right of the crossing
+int64_t e_num[MAX_POLYGON_POINTS]; // remainder, 0..den
+int e_q[MAX_POLYGON_POINTS];       // per scanline: x += q, num += r
+int64_t e_r[MAX_POLYGON_POINTS];
+int64_t e_den[MAX_POLYGON_POINTS];
+int e_w[MAX_POLYGON_POINTS];       // +1 down, -1 up
 
 int c_x[MAX_POLYGON_POINTS];
 int c_w[MAX_POLYGON_POINTS];
@@ -128,10 +129,10 @@ void main() {
         e_row[edges] = int(row);
         e_end[edges] = int(min(end, int64_t(row1)));
         e_x[edges] = int(x);
-        e_num[edges] = int(num - x * den);
+        e_num[edges] = num - x * den;
         e_q[edges] = int(q);
-        e_r[edges] = int(step - q * den);
-        e_den[edges] = int(den);
+        e_r[edges] = step - q * den;
+        e_den[edges] = den;
         e_w[edges] = down ? 1 : -1;
         edges++;
     }

@@ -125,3 +125,32 @@ fn work_that_would_pass_lavapipes_loop_limit() {
         );
     }
 }
+
+/// The largest target the device allows (16384 x 16384 on lavapipe): every
+/// path draws it, the compute path in id-buffer slices.
+#[test]
+fn target_at_the_device_limit() {
+    let max = common::gpu().max_dimension();
+    let m = f64::from(max);
+    let p = |x: f64, y: f64| [snap(x), snap(y)];
+    let shapes = vec![
+        Shape::Polygon(Polygon {
+            points: vec![p(0.5, 0.5), p(m - 1.0, m * 0.01), p(m * 0.5, m - 0.5)],
+            rule: FillRule::EvenOdd,
+            color: [200, 30, 30],
+        }),
+        Shape::Line(Line {
+            from: [0, 0],
+            to: [max as i32 - 1, max as i32 - 1],
+            algorithm: LineAlgorithm::Bresenham,
+            color: [250, 250, 0],
+        }),
+    ];
+    let scene = Scene2D {
+        width: max,
+        height: max,
+        background: [0, 0, 0],
+        shapes,
+    };
+    assert_all_paths_agree("device-limit", &scene);
+}

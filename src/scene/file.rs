@@ -22,7 +22,7 @@ use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::{snap, FillRule, Line, LineAlgorithm, Polygon, Rgb, Scene2D, Shape, COORD_LIMIT};
+use super::{snap, FillRule, Line, LineAlgorithm, Polygon, Rgb, Scene2D, Shape, COORD_MARGIN};
 use crate::constants::MAX_POLYGON_POINTS;
 
 /// The scene a bare `trazo render` draws.
@@ -106,7 +106,11 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Scene2D, SceneError> {
 /// Parses scene text; `file` is the name errors are reported under.
 pub fn parse(text: &str, file: &str, limits: &Limits) -> Result<Scene2D, SceneError> {
     let raw: RawScene = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
-    Checker { file }.scene(raw, limits)
+    Checker {
+        file,
+        extent: [0, 0],
+    }
+    .scene(raw, limits)
 }
 
 /// The built-in default scene ([`DEFAULT_SCENE`]), checked against `limits`.
@@ -303,6 +307,9 @@ const DEFAULT_RULE: FillRule = FillRule::EvenOdd;
 
 struct Checker<'a> {
     file: &'a str,
+    /// The target's width and height, once checked (coordinates are
+    /// checked against the target they are drawn into).
+    extent: [u32; 2],
 }
 
 impl Checker<'_> {
@@ -329,6 +336,10 @@ impl Checker<'_> {
             ));
         }
 
+        let c = Checker {
+            file: self.file,
+            extent: [width, height],
+        };
         let mut shapes = Vec::new();
         match raw.shapes {
             Some(list) => {
@@ -340,18 +351,17 @@ impl Checker<'_> {
                     ));
                 }
                 for (i, s) in list.into_iter().enumerate() {
-                    shapes.push(self.shape(&format!("shapes[{i}]"), s)?);
+                    shapes.push(c.shape(&format!("shapes[{i}]"), s)?);
                 }
             }
             None => {
                 for (i, l) in raw.lines.into_iter().flatten().enumerate() {
                     let line =
-                        self.line(&format!("lines[{i}]"), l.from, l.to, l.algorithm, l.color)?;
+                        c.line(&format!("lines[{i}]"), l.from, l.to, l.algorithm, l.color)?;
                     shapes.push(Shape::Line(line));
                 }
                 for (i, p) in raw.polygons.into_iter().flatten().enumerate() {
-                    let poly =
-                        self.polygon(&format!("polygons[{i}]"), p.points, p.rule, p.color)?;
+                    let poly = c.polygon(&format!("polygons[{i}]"), p.points, p.rule, p.color)?;
                     shapes.push(Shape::Polygon(poly));
                 }
             }
@@ -437,8 +447,8 @@ impl Checker<'_> {
     ) -> Result<Line, SceneError> {
         let end = |key: &str, Point(p): Point| -> Result<[i32; 2], SceneError> {
             Ok([
-                self.pixel_index(&format!("{path}.{key}[0]"), p[0])?,
-                self.pixel_index(&format!("{path}.{key}[1]"), p[1])?,
+                self.pixel_index(&format!("{path}.{key}[0]"), p[0], 0)?,
+                self.pixel_index(&format!("{path}.{key}[1]"), p[1], 1)?,
             ])
         };
         Ok(Line {
@@ -449,10 +459,18 @@ impl Checker<'_> {
         })
     }
 
+    /// The coordinates allowed on `axis` (0: x, 1: y): the target grown by
+    /// `COORD_MARGIN` on each side.
+    fn coord_range(&self, axis: usize) -> (i64, i64) {
+        let m = i64::from(COORD_MARGIN);
+        (-m, i64::from(self.extent[axis]) + m)
+    }
+
     /// A line endpoint: an integer pixel index whose centre (`i + 0.5`) lies
-    /// within `±COORD_LIMIT`, i.e. `-COORD_LIMIT..=COORD_LIMIT - 1`.
-    fn pixel_index(&self, path: &str, n: Num) -> Result<i32, SceneError> {
-        let (lo, hi) = (i64::from(-COORD_LIMIT), i64::from(COORD_LIMIT) - 1);
+    /// within the coordinate range.
+    fn pixel_index(&self, path: &str, n: Num, axis: usize) -> Result<i32, SceneError> {
+        let (lo, hi) = self.coord_range(axis);
+        let hi = hi - 1;
         let v = match n {
             Num::Int(i) => i,
             Num::Float(f) => {
@@ -467,25 +485,23 @@ impl Checker<'_> {
                     ));
                 }
                 if f < lo as f64 || f > hi as f64 {
-                    return Err(self.index_range(path, &show(f)));
+                    return Err(self.index_range(path, &show(f), lo, hi));
                 }
                 f as i64
             }
         };
         if v < lo || v > hi {
-            return Err(self.index_range(path, &v.to_string()));
+            return Err(self.index_range(path, &v.to_string(), lo, hi));
         }
         Ok(v as i32)
     }
 
-    fn index_range(&self, path: &str, shown: &str) -> SceneError {
+    fn index_range(&self, path: &str, shown: &str, lo: i64, hi: i64) -> SceneError {
         self.invalid(
             path,
             format!(
-                "pixel index {shown} is outside {}..={} (pixel centres must lie within \
-                 ±COORD_LIMIT = {COORD_LIMIT})",
-                -COORD_LIMIT,
-                COORD_LIMIT - 1
+                "pixel index {shown} is outside {lo}..={hi} (pixel centres must lie within \
+                 COORD_MARGIN = {COORD_MARGIN} px of the target)"
             ),
         )
     }
@@ -523,8 +539,8 @@ impl Checker<'_> {
         let mut fixed = Vec::with_capacity(n);
         for (i, Point([x, y])) in points.into_iter().enumerate() {
             fixed.push([
-                self.coordinate(&format!("{path}.points[{i}][0]"), x)?,
-                self.coordinate(&format!("{path}.points[{i}][1]"), y)?,
+                self.coordinate(&format!("{path}.points[{i}][0]"), x, 0)?,
+                self.coordinate(&format!("{path}.points[{i}][1]"), y, 1)?,
             ]);
         }
         Ok(Polygon {
@@ -535,15 +551,15 @@ impl Checker<'_> {
     }
 
     /// A polygon coordinate in pixels, snapped to fixed point.
-    fn coordinate(&self, path: &str, n: Num) -> Result<i32, SceneError> {
-        let limit = i64::from(COORD_LIMIT);
+    fn coordinate(&self, path: &str, n: Num, axis: usize) -> Result<i32, SceneError> {
+        let (lo, hi) = self.coord_range(axis);
         let v = match n {
-            Num::Int(i) if (-limit..=limit).contains(&i) => i as f64,
-            Num::Int(i) => return Err(self.coord_range(path, &i.to_string())),
+            Num::Int(i) if (lo..=hi).contains(&i) => i as f64,
+            Num::Int(i) => return Err(self.coord_out_of_range(path, &i.to_string(), lo, hi)),
             Num::Float(f) => {
                 self.finite(path, f)?;
-                if f.abs() > limit as f64 {
-                    return Err(self.coord_range(path, &show(f)));
+                if f < lo as f64 || f > hi as f64 {
+                    return Err(self.coord_out_of_range(path, &show(f), lo, hi));
                 }
                 f
             }
@@ -551,10 +567,13 @@ impl Checker<'_> {
         Ok(snap(v))
     }
 
-    fn coord_range(&self, path: &str, shown: &str) -> SceneError {
+    fn coord_out_of_range(&self, path: &str, shown: &str, lo: i64, hi: i64) -> SceneError {
         self.invalid(
             path,
-            format!("coordinate {shown} is outside -{COORD_LIMIT}..={COORD_LIMIT} (COORD_LIMIT)"),
+            format!(
+                "coordinate {shown} is outside {lo}..={hi} \
+                 (within COORD_MARGIN = {COORD_MARGIN} px of the target)"
+            ),
         )
     }
 }
@@ -893,13 +912,15 @@ color = [9, 8, 7]
     #[test]
     fn coordinate_limit_is_inclusive() {
         let s = ok(&with_head(
-            "[[polygons]]\npoints = [[-8192, -8192.0], [8192, 0], [0, 8192.0]]\n\
-             [[lines]]\nfrom = [-8192, 8191]\nto = [8191.0, -8192]\n",
+            "[[polygons]]\npoints = [[-8192, -8192.0], [8256, 0], [0, 8240.0]]\n\
+             [[lines]]\nfrom = [-8192, 8239]\nto = [8255.0, -8192]\n",
         ));
-        assert_eq!(line_shape(&s, 0).from, [-8192, 8191]);
+        // the 64x48 target grown by COORD_MARGIN on each side
+        assert_eq!(line_shape(&s, 0).from, [-8192, 8239]);
+        assert_eq!(line_shape(&s, 0).to, [8255, -8192]);
         assert_eq!(
             polygon_shape(&s, 1).points,
-            vec![[-2097152, -2097152], [2097152, 0], [0, 2097152]]
+            vec![[-2097152, -2097152], [2113536, 0], [0, 2109440]]
         );
     }
 
@@ -1001,10 +1022,12 @@ color = [9, 8, 7]
     #[test]
     fn coordinates_out_of_range() {
         let m = err(&with_head(
-            "[[polygons]]\npoints = [[0, 0], [1, 1], [8192.004, 0]]\n",
+            "[[polygons]]\npoints = [[0, 0], [1, 1], [8256.004, 0]]\n",
         ));
         assert!(
-            m.starts_with("scene.toml: polygons[0].points[2][0]: coordinate 8192.004 is outside"),
+            m.starts_with(
+                "scene.toml: polygons[0].points[2][0]: coordinate 8256.004 is outside -8192..=8256"
+            ),
             "{m}"
         );
         let m = err(&with_head(
@@ -1014,9 +1037,9 @@ color = [9, 8, 7]
             m.starts_with("scene.toml: polygons[0].points[1][1]: coordinate -9000 is outside"),
             "{m}"
         );
-        let m = err(&with_head("[[lines]]\nfrom = [0, 0]\nto = [8192, 1]\n"));
+        let m = err(&with_head("[[lines]]\nfrom = [0, 0]\nto = [8256, 1]\n"));
         assert!(
-            m.starts_with("scene.toml: lines[0].to[0]: pixel index 8192 is outside -8192..=8191"),
+            m.starts_with("scene.toml: lines[0].to[0]: pixel index 8256 is outside -8192..=8255"),
             "{m}"
         );
         let m = err(&with_head("[[lines]]\nfrom = [0, -8193.0]\nto = [1, 1]\n"));

@@ -103,10 +103,13 @@ pub struct Scene2D {
     pub shapes: Vec<Shape>,
 }
 
-/// Largest |coordinate| (pixels) a scene may use. It keeps every vertex inside
-/// the graphics path's power-of-two viewport, where the float viewport
-/// transform is exact and no geometric clipping ever moves a vertex.
-pub const COORD_LIMIT: i32 = 8192;
+/// How far (pixels) outside the target a coordinate may lie: x in
+/// `-COORD_MARGIN..=width + COORD_MARGIN`, y likewise. It bounds every edge
+/// to 2^15 pixels, which the compute path's integer stepping and the line
+/// set-up are sized for. (The graphics path has a further limit: all
+/// vertices and the target must fit in one maxViewportDimensions-sized
+/// viewport, or it reports an error rather than rasterize inexactly.)
+pub const COORD_MARGIN: i32 = 8192;
 
 /// Rounds to the fixed-point grid, half to even. Every path then receives
 /// these exact values, so no driver rounds a polygon vertex again.

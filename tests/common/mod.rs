@@ -166,10 +166,20 @@ pub fn assert_all_paths_agree(name: &str, scene: &Scene2D) {
     let compute = g.render(RasterKind::Compute, scene, None);
     let cpu = g.render(RasterKind::Cpu, scene, None);
     assert_same(name, ("compute", &compute), ("cpu", &cpu));
-    let b = Some(LineAlgorithm::Bresenham);
     let graphics = g.render(RasterKind::Graphics, scene, None);
-    let compute_b = g.render(RasterKind::Compute, scene, b);
-    let cpu_b = g.render(RasterKind::Cpu, scene, b);
+    let other_lines = scene
+        .shapes
+        .iter()
+        .any(|s| matches!(s, Shape::Line(l) if l.algorithm != LineAlgorithm::Bresenham));
+    let (compute_b, cpu_b) = if other_lines {
+        let b = Some(LineAlgorithm::Bresenham);
+        (
+            g.render(RasterKind::Compute, scene, b),
+            g.render(RasterKind::Cpu, scene, b),
+        )
+    } else {
+        (compute, cpu)
+    };
     assert_same(name, ("graphics", &graphics), ("cpu", &cpu_b));
     assert_same(name, ("compute", &compute_b), ("graphics", &graphics));
 }
