@@ -111,6 +111,7 @@ fn default_render_and_compare_every_example() {
     let out = dir.join("default.png");
     let (code, _, err) = trazo(&["render", "-o", out.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("validation"), "{err}");
     let img = image::open(&out).expect("a PNG").to_rgba8();
     assert!(
         img.width() > 0 && img.pixels().any(|p| p.0[..3] != img.get_pixel(0, 0).0[..3]),
@@ -128,6 +129,7 @@ fn default_render_and_compare_every_example() {
     for scene in scenes {
         let (code, stdout, err) = trazo(&["compare", scene.to_str().unwrap(), "--json"]);
         assert_eq!(code, 0, "{}: {stdout} {err}", scene.display());
+        assert!(!err.contains("validation"), "{}: {err}", scene.display());
         let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
         let pairs = v["pairs"].as_array().unwrap();
         assert_eq!(pairs.len(), 3);
