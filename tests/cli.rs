@@ -5,8 +5,11 @@ use std::path::PathBuf;
 use std::process::Command;
 
 fn trazo(args: &[&str]) -> (i32, String, String) {
+    // lavapipe, unless TRAZO_DEVICE names another device
+    let device = std::env::var("TRAZO_DEVICE").unwrap_or_else(|_| "llvmpipe".into());
     let out = Command::new(env!("CARGO_BIN_EXE_trazo"))
         .args(args)
+        .env("TRAZO_DEVICE", device)
         .output()
         .expect("run trazo");
     (

@@ -2,15 +2,17 @@
 //! report at vkDestroyDevice counts as a message), and Vulkan-side failures
 //! come back as `Err`, not panics.
 
+mod common;
+
+use common::renderer;
 use trazo::gpu::GpuError;
 use trazo::raster::RasterKind;
-use trazo::render::Renderer;
 use trazo::scene::file::{default_scene, Limits};
 use trazo::scene::Scene2D;
 
 #[test]
 fn a_device_used_by_every_path_is_destroyed_without_leaks() {
-    let mut r = Renderer::new().expect("a Vulkan device");
+    let mut r = renderer();
     assert!(r.gpu().info.validation, "tests need the validation layer");
     let counter = r.gpu().message_counter();
     let scene = default_scene(&Limits {
@@ -38,7 +40,7 @@ fn a_device_used_by_every_path_is_destroyed_without_leaks() {
 
 #[test]
 fn impossible_targets_are_errors() {
-    let mut r = Renderer::new().expect("a Vulkan device");
+    let mut r = renderer();
     let counter = r.gpu().message_counter();
     let max = r.gpu().info.max_image_dimension_2d;
     for (w, h) in [(0, 4), (4, 0), (max + 1, 4)] {
@@ -64,7 +66,7 @@ fn impossible_targets_are_errors() {
 
 #[test]
 fn an_empty_scene_is_its_background() {
-    let mut r = Renderer::new().expect("a Vulkan device");
+    let mut r = renderer();
     let scene = Scene2D {
         width: 9,
         height: 3,

@@ -98,6 +98,12 @@ impl Gpu {
     /// Creates the instance and device. `TRAZO_DEVICE` (a substring of the
     /// device name) picks the device; otherwise a discrete GPU is preferred.
     pub fn new() -> GpuResult<Gpu> {
+        Gpu::with_device(std::env::var("TRAZO_DEVICE").ok().as_deref())
+    }
+
+    /// As [`Gpu::new`], with the device name filter given directly
+    /// (`None`: prefer a discrete GPU, then any).
+    pub fn with_device(wanted: Option<&str>) -> GpuResult<Gpu> {
         // SAFETY: loading the system Vulkan loader; no other precondition.
         let entry = unsafe { ash::Entry::load()? };
         let validation = layer_available(&entry, VALIDATION_LAYER)?;
@@ -114,7 +120,7 @@ impl Gpu {
         } else {
             None
         };
-        match DeviceParts::new(&instance, validation) {
+        match DeviceParts::new(&instance, validation, wanted) {
             Ok(parts) => Ok(Gpu {
                 _entry: entry,
                 instance,
@@ -194,9 +200,12 @@ struct DeviceParts {
 }
 
 impl DeviceParts {
-    fn new(instance: &ash::Instance, validation: bool) -> GpuResult<DeviceParts> {
-        let wanted = std::env::var("TRAZO_DEVICE").ok();
-        let (physical, queue_family) = pick_device(instance, wanted.as_deref())?;
+    fn new(
+        instance: &ash::Instance,
+        validation: bool,
+        wanted: Option<&str>,
+    ) -> GpuResult<DeviceParts> {
+        let (physical, queue_family) = pick_device(instance, wanted)?;
         let info = device_info(instance, physical, validation);
         let device = create_device(instance, physical, queue_family, &info)?;
         // SAFETY: queue family and index 0 were requested at device creation.

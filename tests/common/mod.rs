@@ -23,8 +23,7 @@ pub struct Gpu {
 
 pub fn gpu() -> Gpu {
     let m = RENDERER.get_or_init(|| {
-        let r = Renderer::new()
-            .expect("a Vulkan device (lavapipe: apt-get install mesa-vulkan-drivers)");
+        let r = renderer();
         assert!(
             r.gpu().info.validation,
             "tests need the validation layer (apt-get install vulkan-validationlayers)"
@@ -67,6 +66,19 @@ impl Drop for Gpu {
             );
         }
     }
+}
+
+/// The device the exactness tests are defined on: lavapipe, unless
+/// `TRAZO_DEVICE` names another.
+pub fn device_filter() -> String {
+    std::env::var("TRAZO_DEVICE").unwrap_or_else(|_| "llvmpipe".into())
+}
+
+/// A renderer of its own on the test device.
+pub fn renderer() -> Renderer {
+    let gpu = trazo::gpu::Gpu::with_device(Some(&device_filter()))
+        .expect("a Vulkan device (lavapipe: apt-get install mesa-vulkan-drivers)");
+    Renderer::with_gpu(gpu).expect("renderer")
 }
 
 /// Where failure images go: target/test-failures/.
