@@ -193,7 +193,9 @@ fn exhaustive_short_lines_match_lavapipe() {
     }
 }
 
-/// Seeded random lines, 10 240 per algorithm family, one per 32x32 tile.
+/// Seeded random lines, one per 32x32 tile: 10 240 over the four algorithms
+/// (compute vs cpu; the Bresenham ones also vs graphics), then 10 240 more
+/// Bresenham lines against the pipeline.
 #[test]
 fn random_lines_property() {
     let mut rng = Pcg64::seed_from_u64(0x7261_7a6f);
