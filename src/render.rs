@@ -14,9 +14,9 @@ use crate::raster::graphics::GraphicsRaster;
 use crate::raster::{cpu, Frame, PassTime, RasterKind};
 use crate::scene::{LineAlgorithm, Scene2D};
 
-/// Timestamps available to one render: enough for the compute path's four
-/// passes per id-buffer slice over 15 slices.
-const TIMESTAMPS: u32 = 64;
+/// Timestamps a render starts with; the compute path asks for more when it
+/// draws a large target in many id-buffer slices.
+const TIMESTAMPS: u32 = 16;
 
 pub struct Renderer {
     parts: Option<Parts>,

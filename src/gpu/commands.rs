@@ -149,6 +149,24 @@ impl Timer {
         })
     }
 
+    /// Makes room for `n` timestamps, replacing the pool if it is smaller
+    /// (call between submissions, never while the pool is in use).
+    pub fn ensure_capacity(&mut self, gpu: &Gpu, n: u32) -> GpuResult<()> {
+        if n <= self.capacity {
+            return Ok(());
+        }
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(n);
+        // SAFETY: valid device and create info.
+        let pool = unsafe { gpu.device.create_query_pool(&info, None) }.vk("vkCreateQueryPool")?;
+        // SAFETY: every submission using the old pool has been waited for.
+        unsafe { gpu.device.destroy_query_pool(self.pool, None) };
+        self.pool = pool;
+        self.capacity = n;
+        Ok(())
+    }
+
     /// Resets the pool; record before the first `mark`.
     pub fn reset(&mut self, gpu: &Gpu, cmd: vk::CommandBuffer) {
         self.labels.clear();

@@ -317,6 +317,8 @@ impl ComputeRaster {
         )?;
         let (w, h) = (scene.width, scene.height);
         let rows = slice_rows(gpu, w, h);
+        // start, four passes per slice, readback
+        timer.ensure_capacity(gpu, 2 + 4 * h.div_ceil(rows))?;
         let d = &gpu.device;
         let stage = vk::ShaderStageFlags::COMPUTE;
         let transfer = Access {
