@@ -193,55 +193,40 @@ fn exhaustive_short_lines_match_lavapipe() {
     }
 }
 
+/// One random line per 32x32 tile of a 512x512 target (256 lines).
+fn random_tile_lines(rng: &mut Pcg64, algorithm: LineAlgorithm) -> Vec<(Shape, [i32; 2])> {
+    let tile = 32;
+    let per_row = 512 / tile;
+    (0..per_row * per_row)
+        .map(|t| {
+            let origin = [(t % per_row) * tile, (t / per_row) * tile];
+            let mut p = || {
+                [
+                    origin[0] + rng.random_range(0..tile),
+                    origin[1] + rng.random_range(0..tile),
+                ]
+            };
+            let (a, b) = (p(), p());
+            (line(a, b, algorithm, t as usize), origin)
+        })
+        .collect()
+}
+
 /// Seeded random lines, one per 32x32 tile: 10 240 over the four algorithms
 /// (compute vs cpu; the Bresenham ones also vs graphics), then 10 240 more
 /// Bresenham lines against the pipeline.
 #[test]
 fn random_lines_property() {
     let mut rng = Pcg64::seed_from_u64(0x7261_7a6f);
-    let tile = 32;
-    let width = 512u32;
-    let per_row = width as i32 / tile;
     for batch in 0..40 {
-        let mut lines = Vec::new();
         let algorithm = LineAlgorithm::ALL[batch % 4];
-        for t in 0..per_row * per_row {
-            let origin = [(t % per_row) * tile, (t / per_row) * tile];
-            let mut p = || {
-                [
-                    origin[0] + rng.random_range(0..tile),
-                    origin[1] + rng.random_range(0..tile),
-                ]
-            };
-            let (a, b) = (p(), p());
-            lines.push((line(a, b, algorithm, t as usize), origin));
-        }
-        check_lines(&format!("random-lines-{batch}"), width, tile, &lines, false);
-        if algorithm == LineAlgorithm::Bresenham {
-            check_lines(&format!("random-lines-{batch}"), width, tile, &lines, true);
-        }
+        let lines = random_tile_lines(&mut rng, algorithm);
+        let graphics = algorithm == LineAlgorithm::Bresenham;
+        check_lines(&format!("random-lines-{batch}"), 512, 32, &lines, graphics);
     }
-    // Bresenham against graphics gets its own 10 240 lines too.
     for batch in 0..40 {
-        let mut lines = Vec::new();
-        for t in 0..per_row * per_row {
-            let origin = [(t % per_row) * tile, (t / per_row) * tile];
-            let mut p = || {
-                [
-                    origin[0] + rng.random_range(0..tile),
-                    origin[1] + rng.random_range(0..tile),
-                ]
-            };
-            let (a, b) = (p(), p());
-            lines.push((line(a, b, LineAlgorithm::Bresenham, t as usize), origin));
-        }
-        check_lines(
-            &format!("random-bresenham-{batch}"),
-            width,
-            tile,
-            &lines,
-            true,
-        );
+        let lines = random_tile_lines(&mut rng, LineAlgorithm::Bresenham);
+        check_lines(&format!("random-bresenham-{batch}"), 512, 32, &lines, true);
     }
 }
 
