@@ -234,16 +234,6 @@ bool lavapipe_line_planes(ivec2 from, ivec2 to, out LinePlanes lp) {
                 y_offset_end = x_offset_end * dydx;
             }
         }
-        precise float sxa = (a.x + x_offset) - pixel_offset;
-        precise float sxb = (b.x + x_offset_end) - pixel_offset;
-        precise float sya = (a.y + y_offset) - pixel_offset;
-        precise float syb = (b.y + y_offset_end) - pixel_offset;
-        int xa = subpixel_snap(sxa);
-        int xb = subpixel_snap(sxb);
-        int ya = subpixel_snap(sya);
-        int yb = subpixel_snap(syb);
-        x = int[4](xa, xb, xb, xa);
-        y = int[4](ya - half_width, yb - half_width, yb + half_width, ya + half_width);
     } else {
         precise float dxdy = div_rn(idelta.x, idelta.y);
         if (x2diff == -0.5 && dx < 0.0) {
@@ -298,14 +288,22 @@ bool lavapipe_line_planes(ivec2 from, ivec2 to, out LinePlanes lp) {
                 x_offset_end = y_offset_end * dxdy;
             }
         }
-        precise float sxa = (a.x + x_offset) - pixel_offset;
-        precise float sxb = (b.x + x_offset_end) - pixel_offset;
-        precise float sya = (a.y + y_offset) - pixel_offset;
-        precise float syb = (b.y + y_offset_end) - pixel_offset;
-        int xa = subpixel_snap(sxa);
-        int xb = subpixel_snap(sxb);
-        int ya = subpixel_snap(sya);
-        int yb = subpixel_snap(syb);
+    }
+
+    // The shifted end points in fixed point; the band is one pixel thick
+    // along the minor axis.
+    precise float sxa = (a.x + x_offset) - pixel_offset;
+    precise float sxb = (b.x + x_offset_end) - pixel_offset;
+    precise float sya = (a.y + y_offset) - pixel_offset;
+    precise float syb = (b.y + y_offset_end) - pixel_offset;
+    int xa = subpixel_snap(sxa);
+    int xb = subpixel_snap(sxb);
+    int ya = subpixel_snap(sya);
+    int yb = subpixel_snap(syb);
+    if (lp.x_major) {
+        x = int[4](xa, xb, xb, xa);
+        y = int[4](ya - half_width, yb - half_width, yb + half_width, ya + half_width);
+    } else {
         x = int[4](xa - half_width, xb - half_width, xb + half_width, xa + half_width);
         y = int[4](ya, yb, yb, ya);
     }

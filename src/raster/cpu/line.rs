@@ -233,7 +233,6 @@ pub fn lavapipe_line_planes(v1: [f32; 2], v2: [f32; 2]) -> Option<LinePlanes> {
     let (mut x_offset, mut y_offset) = (0.0f32, 0.0f32);
     let (mut x_offset_end, mut y_offset_end) = (0.0f32, 0.0f32);
     let (mut a, mut b) = (v1, v2);
-    let (x, y);
 
     let x_major = dx.abs() >= dy.abs();
     if x_major {
@@ -286,17 +285,6 @@ pub fn lavapipe_line_planes(v1: [f32; 2], v2: [f32; 2]) -> Option<LinePlanes> {
                 y_offset_end = x_offset_end * dydx;
             }
         }
-        let xa = subpixel_snap(a[0] + x_offset - pixel_offset);
-        let xb = subpixel_snap(b[0] + x_offset_end - pixel_offset);
-        let ya = subpixel_snap(a[1] + y_offset - pixel_offset);
-        let yb = subpixel_snap(b[1] + y_offset_end - pixel_offset);
-        x = [xa, xb, xb, xa];
-        y = [
-            ya - half_width,
-            yb - half_width,
-            yb + half_width,
-            ya + half_width,
-        ];
     } else {
         let dxdy = dx / dy;
         if x2diff == -0.5 && dx < 0.0 {
@@ -344,18 +332,20 @@ pub fn lavapipe_line_planes(v1: [f32; 2], v2: [f32; 2]) -> Option<LinePlanes> {
                 x_offset_end = y_offset_end * dxdy;
             }
         }
-        let xa = subpixel_snap(a[0] + x_offset - pixel_offset);
-        let xb = subpixel_snap(b[0] + x_offset_end - pixel_offset);
-        let ya = subpixel_snap(a[1] + y_offset - pixel_offset);
-        let yb = subpixel_snap(b[1] + y_offset_end - pixel_offset);
-        x = [
-            xa - half_width,
-            xb - half_width,
-            xb + half_width,
-            xa + half_width,
-        ];
-        y = [ya, yb, yb, ya];
     }
+
+    // The shifted end points in fixed point; the band is one pixel thick
+    // along the minor axis.
+    let xa = subpixel_snap(a[0] + x_offset - pixel_offset);
+    let xb = subpixel_snap(b[0] + x_offset_end - pixel_offset);
+    let ya = subpixel_snap(a[1] + y_offset - pixel_offset);
+    let yb = subpixel_snap(b[1] + y_offset_end - pixel_offset);
+    let (hw, x, y) = (half_width, [xa, xb, xb, xa], [ya, yb, yb, ya]);
+    let (x, y) = if x_major {
+        (x, [y[0] - hw, y[1] - hw, y[2] + hw, y[3] + hw])
+    } else {
+        ([x[0] - hw, x[1] - hw, x[2] + hw, x[3] + hw], y)
+    };
 
     let mut p = LinePlanes {
         x_major,
