@@ -14,6 +14,15 @@ use trazo::scene::{FillRule, Line, LineAlgorithm, Polygon, Scene2D, Shape};
 
 const SIZE: u32 = 512;
 
+fn target(shapes: Vec<Shape>) -> Scene2D {
+    Scene2D {
+        width: SIZE,
+        height: SIZE,
+        background: [0, 0, 0],
+        shapes,
+    }
+}
+
 fn random_lines(n: usize, seed: u64) -> Scene2D {
     let mut rng = Pcg64::seed_from_u64(seed);
     let s = SIZE as i32;
@@ -28,12 +37,7 @@ fn random_lines(n: usize, seed: u64) -> Scene2D {
             })
         })
         .collect();
-    Scene2D {
-        width: SIZE,
-        height: SIZE,
-        background: [0, 0, 0],
-        shapes,
-    }
+    target(shapes)
 }
 
 fn random_polygons(n: usize, points: usize, seed: u64) -> Scene2D {
@@ -58,12 +62,7 @@ fn random_polygons(n: usize, points: usize, seed: u64) -> Scene2D {
             })
         })
         .collect();
-    Scene2D {
-        width: SIZE,
-        height: SIZE,
-        background: [0, 0, 0],
-        shapes,
-    }
+    target(shapes)
 }
 
 fn timed(

@@ -75,27 +75,18 @@ fn main() {
                 if !is_tie(dmaj, dmin, k) {
                     continue;
                 }
-                let chosen: Vec<_> = pipe
-                    .iter()
-                    .filter(|&&(x, y)| {
+                let at_step = |set: &BTreeSet<(i32, i32)>| -> Vec<(i32, i32)> {
+                    let step = |&(x, y): &(i32, i32)| {
                         if x_major {
-                            (x - c[0]).abs() == k
+                            (x - c[0]).abs()
                         } else {
-                            (y - c[1]).abs() == k
+                            (y - c[1]).abs()
                         }
-                    })
-                    .collect();
-                let classic_at: Vec<_> = classic
-                    .iter()
-                    .filter(|&&(x, y)| {
-                        if x_major {
-                            (x - c[0]).abs() == k
-                        } else {
-                            (y - c[1]).abs() == k
-                        }
-                    })
-                    .collect();
-                let minor = |p: &(i32, i32)| if x_major { p.1 } else { p.0 };
+                    };
+                    set.iter().filter(|p| step(p) == k).copied().collect()
+                };
+                let (chosen, classic_at) = (at_step(&pipe), at_step(&classic));
+                let minor = |p: (i32, i32)| if x_major { p.1 } else { p.0 };
                 if chosen == classic_at {
                     entry[2] += 1;
                 } else if minor(chosen[0]) > minor(classic_at[0]) {

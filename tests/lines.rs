@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{assert_all_paths_agree, check_tiled, gpu};
+use common::{assert_all_paths_agree, check_tiled, gpu, scene};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use trazo::raster::RasterKind;
@@ -19,15 +19,6 @@ fn line(from: [i32; 2], to: [i32; 2], algorithm: LineAlgorithm, index: usize) ->
         algorithm,
         color,
     })
-}
-
-fn scene(width: u32, height: u32, shapes: Vec<Shape>) -> Scene2D {
-    Scene2D {
-        width,
-        height,
-        background: [0, 0, 0],
-        shapes,
-    }
 }
 
 fn for_each_algorithm(name: &str, make: impl Fn(LineAlgorithm) -> Scene2D) {

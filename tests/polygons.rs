@@ -3,11 +3,11 @@
 
 mod common;
 
-use common::{assert_all_paths_agree, check_tiled, gpu};
+use common::{assert_all_paths_agree, check_tiled, gpu, scene};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use trazo::raster::RasterKind;
-use trazo::scene::{snap, FillRule, Polygon, Scene2D, Shape};
+use trazo::scene::{snap, FillRule, Polygon, Shape};
 
 const F: i32 = 256;
 const BOTH_GPU_PATHS: [RasterKind; 2] = [RasterKind::Compute, RasterKind::Graphics];
@@ -31,15 +31,6 @@ fn fixed_poly(points: Vec<[i32; 2]>, rule: FillRule, index: usize) -> Shape {
         rule,
         color: color(index),
     })
-}
-
-fn scene(width: u32, height: u32, shapes: Vec<Shape>) -> Scene2D {
-    Scene2D {
-        width,
-        height,
-        background: [0, 0, 0],
-        shapes,
-    }
 }
 
 fn both_rules(name: &str, points: &[[f64; 2]], width: u32, height: u32) {

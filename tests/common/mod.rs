@@ -68,6 +68,16 @@ impl Drop for Gpu {
     }
 }
 
+/// A scene on a black background.
+pub fn scene(width: u32, height: u32, shapes: Vec<Shape>) -> Scene2D {
+    Scene2D {
+        width,
+        height,
+        background: [0, 0, 0],
+        shapes,
+    }
+}
+
 /// The device the exactness tests are defined on: lavapipe, unless
 /// `TRAZO_DEVICE` names another.
 pub fn device_filter() -> String {
@@ -138,12 +148,11 @@ pub fn check_tiled(
     shapes: &[(Shape, [i32; 2])],
     kinds: &[RasterKind],
 ) {
-    let scene = Scene2D {
+    let scene = scene(
         width,
-        height: width,
-        background: [0, 0, 0],
-        shapes: shapes.iter().map(|(s, _)| s.clone()).collect(),
-    };
+        width,
+        shapes.iter().map(|(s, _)| s.clone()).collect(),
+    );
     let mut g = gpu();
     let cpu = g.render(RasterKind::Cpu, &scene, None);
     let others: Vec<_> = kinds
