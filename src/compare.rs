@@ -45,3 +45,93 @@ pub fn write_failure_images(
     save(b, format!("{stem}-{b_name}-actual.png"))?;
     save(&diff_image(a, b), format!("{stem}-diff.png"))
 }
+
+/// Largest per-channel difference the two GPU paths' shading may show away
+/// from depth ties (the bound; lavapipe measured below it).
+pub const SHADING_BOUND: u8 = 2;
+/// Largest share of pixels that may differ by more than [`SHADING_BOUND`]
+/// (and each of those must be a depth tie).
+pub const MAX_TIE_SHARE: f64 = 0.001;
+
+/// How two renders of one 3D scene differ. Coverage is read from alpha:
+/// compare renders with a transparent background (alpha 0), and covered
+/// pixels always have alpha 255.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct MeshFigures {
+    pub pixels: usize,
+    /// Pixels covered in one image and not in the other.
+    pub coverage_mismatch: usize,
+    /// Covered pixels whose colour differs at all.
+    pub differing: usize,
+    /// Largest per-channel difference.
+    pub max_channel_diff: u8,
+    /// Pixels differing by more than SHADING_BOUND.
+    pub beyond_bound: usize,
+    /// ... of which the CPU oracle does not see a depth tie.
+    pub beyond_bound_not_tie: usize,
+}
+
+impl MeshFigures {
+    pub fn differing_share(&self) -> f64 {
+        self.differing as f64 / self.pixels.max(1) as f64
+    }
+
+    /// The acceptance rule: identical coverage; pixels beyond the shading
+    /// bound are at most MAX_TIE_SHARE of the image and all at depth ties.
+    pub fn acceptable(&self) -> bool {
+        self.coverage_mismatch == 0
+            && self.beyond_bound_not_tie == 0
+            && (self.beyond_bound as f64) <= MAX_TIE_SHARE * self.pixels as f64
+    }
+
+    pub fn summary(&self) -> String {
+        format!(
+            "coverage mismatch {}, differing {} ({:.4}%), max diff {}/255, beyond {}/255: {} ({} not at a depth tie)",
+            self.coverage_mismatch,
+            self.differing,
+            100.0 * self.differing_share(),
+            self.max_channel_diff,
+            SHADING_BOUND,
+            self.beyond_bound,
+            self.beyond_bound_not_tie
+        )
+    }
+}
+
+/// Compares `a` and `b`; `tie(i)` says whether row-major pixel i is a depth
+/// tie according to the CPU oracle.
+pub fn mesh_figures(a: &RgbaImage, b: &RgbaImage, tie: impl Fn(usize) -> bool) -> MeshFigures {
+    assert_eq!(
+        a.dimensions(),
+        b.dimensions(),
+        "compared images differ in size"
+    );
+    let mut f = MeshFigures {
+        pixels: (a.width() * a.height()) as usize,
+        ..MeshFigures::default()
+    };
+    for (i, (p, q)) in a.pixels().zip(b.pixels()).enumerate() {
+        if (p[3] == 0) != (q[3] == 0) {
+            f.coverage_mismatch += 1;
+            continue;
+        }
+        if p == q {
+            continue;
+        }
+        f.differing += 1;
+        let d = (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap_or(0);
+        f.max_channel_diff = f.max_channel_diff.max(d);
+        if d > SHADING_BOUND {
+            f.beyond_bound += 1;
+            if !tie(i) {
+                f.beyond_bound_not_tie += 1;
+            }
+        }
+    }
+    f
+}
+
+/// Pixels where alpha says "covered" (non-zero), row-major.
+pub fn coverage(image: &RgbaImage) -> Vec<bool> {
+    image.pixels().map(|p| p[3] != 0).collect()
+}

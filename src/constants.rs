@@ -32,10 +32,27 @@ pub const ALGO_DDA: u32 = 3;
 /// Fill rule codes.
 pub const RULE_EVEN_ODD: u32 = 0;
 pub const RULE_NON_ZERO: u32 = 1;
+/// Light kind codes, as stored in the lighting buffer.
+pub const LIGHT_DIRECTIONAL: u32 = 0;
+pub const LIGHT_POINT: u32 = 1;
+pub const LIGHT_SPOT: u32 = 2;
+/// Shading model codes (the `SHADING_MODEL` define of the 3D shaders).
+pub const SHADING_FLAT: u32 = 0;
+pub const SHADING_GOURAUD: u32 = 1;
+pub const SHADING_PHONG: u32 = 2;
+/// Specular form codes (the `SPECULAR_FORM` define): Blinn's (N.H)^ns or
+/// Phong's (R.V)^ns.
+pub const SPECULAR_BLINN: u32 = 0;
+pub const SPECULAR_PHONG: u32 = 1;
+/// Binding numbers of the lighting and material buffers in every 3D shader
+/// that lights (the shared `lighting.glsl` declares them); each shader's
+/// own bindings follow.
+pub const LIGHTS_BINDING: u32 = 0;
+pub const MATERIALS_BINDING: u32 = 1;
 
 /// The `#define` block for GLSL: one line per constant above.
 pub fn glsl_header() -> String {
-    let items: [(&str, i64); 12] = [
+    let items: [(&str, i64); 22] = [
         ("SUBPIXEL_BITS", SUBPIXEL_BITS as i64),
         ("FIXED_ONE", FIXED_ONE as i64),
         ("WORKGROUP_SIZE", WORKGROUP_SIZE as i64),
@@ -48,6 +65,16 @@ pub fn glsl_header() -> String {
         ("ALGO_DDA", ALGO_DDA as i64),
         ("RULE_EVEN_ODD", RULE_EVEN_ODD as i64),
         ("RULE_NON_ZERO", RULE_NON_ZERO as i64),
+        ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL as i64),
+        ("LIGHT_POINT", LIGHT_POINT as i64),
+        ("LIGHT_SPOT", LIGHT_SPOT as i64),
+        ("SHADING_FLAT", SHADING_FLAT as i64),
+        ("SHADING_GOURAUD", SHADING_GOURAUD as i64),
+        ("SHADING_PHONG", SHADING_PHONG as i64),
+        ("SPECULAR_BLINN", SPECULAR_BLINN as i64),
+        ("SPECULAR_PHONG", SPECULAR_PHONG as i64),
+        ("LIGHTS_BINDING", LIGHTS_BINDING as i64),
+        ("MATERIALS_BINDING", MATERIALS_BINDING as i64),
     ];
     let mut s = String::from("// Generated from src/constants.rs; do not edit.\n");
     for (name, value) in items {

@@ -24,8 +24,10 @@
 
 pub mod compare;
 pub mod constants;
+pub mod geom;
 pub mod gpu;
 pub mod raster;
 pub mod render;
 pub mod scene;
+pub mod shade;
 mod shader_compile;

@@ -7,11 +7,14 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use trazo::compare::{differing_pixels, write_failure_images};
+use trazo::compare::{differing_pixels, mesh_figures, write_failure_images, MeshFigures};
 use trazo::gpu::GpuError;
+use trazo::raster::cpu::mesh::visibility;
 use trazo::raster::{Frame, RasterKind};
-use trazo::render::Renderer;
-use trazo::scene::file::{self, Limits, SceneError};
+use trazo::render::{MeshFrame, Renderer, Variant};
+use trazo::scene::file::{self, AnyScene, Limits, SceneError};
+use trazo::scene::file3d;
+use trazo::scene::space::Scene3D;
 use trazo::scene::{LineAlgorithm, Scene2D, Shape};
 
 #[derive(Parser)]
@@ -34,9 +37,14 @@ enum Command {
         output: PathBuf,
         #[arg(long, value_enum, default_value = "compute")]
         raster: RasterKind,
-        /// Print the GPU time of each pass.
+        /// Print the GPU time of each pass (and, for 3D scenes, the shader
+        /// variant and what the geometry stage did).
         #[arg(long)]
         stats: bool,
+        /// 3D scenes: light with the all-effects shader variant instead of
+        /// the one specialised to the scene.
+        #[arg(long)]
+        all_effects: bool,
     },
     /// Render with all three paths and count differing pixels per pair.
     Compare {
@@ -77,7 +85,8 @@ fn main() -> ExitCode {
             output,
             raster,
             stats,
-        } => render(scene.as_deref(), &output, raster, stats),
+            all_effects,
+        } => render(scene.as_deref(), &output, raster, stats, all_effects),
         Command::Compare {
             scene,
             json,
@@ -104,10 +113,10 @@ fn limits(renderer: Option<&Renderer>) -> Limits {
     }
 }
 
-fn load(path: Option<&Path>, limits: &Limits) -> Result<Scene2D, Failure> {
+fn load(path: Option<&Path>, limits: &Limits) -> Result<AnyScene, Failure> {
     Ok(match path {
-        Some(p) => file::load(p, limits)?,
-        None => file::default_scene(limits)?,
+        Some(p) => file::load_any(p, limits)?,
+        None => AnyScene::Space(Box::new(file3d::default_scene(limits)?)),
     })
 }
 
@@ -125,6 +134,7 @@ fn render(
     output: &Path,
     raster: RasterKind,
     stats: bool,
+    all_effects: bool,
 ) -> Result<ExitCode, Failure> {
     let mut renderer = if raster == RasterKind::Cpu {
         None
@@ -132,11 +142,31 @@ fn render(
         Some(Renderer::new()?)
     };
     let scene = load(path, &limits(renderer.as_ref()))?;
-    let frame = match renderer.as_mut() {
-        Some(r) => r
-            .render(raster, &scene, None)
-            .map_err(|e| in_scene(path, e))?,
-        None => trazo::render::cpu_frame(&scene, None),
+    let variant = if all_effects {
+        Variant::AllEffects
+    } else {
+        Variant::Specialised
+    };
+    let (frame, size) = match &scene {
+        AnyScene::Flat(s) => (
+            match renderer.as_mut() {
+                Some(r) => r.render(raster, s, None).map_err(|e| in_scene(path, e))?,
+                None => trazo::render::cpu_frame(s, None),
+            },
+            (s.width, s.height),
+        ),
+        AnyScene::Space(s) => {
+            let m = match renderer.as_mut() {
+                Some(r) => r
+                    .render_mesh(raster, s, variant)
+                    .map_err(|e| in_scene(path, e))?,
+                None => trazo::render::cpu_mesh(s, variant),
+            };
+            if stats {
+                print_mesh_stats(&m);
+            }
+            (m.frame, (s.width, s.height))
+        }
     };
     frame
         .image
@@ -148,11 +178,25 @@ fn render(
     println!(
         "wrote {} ({}x{}, {} raster)",
         output.display(),
-        scene.width,
-        scene.height,
+        size.0,
+        size.1,
         raster.name()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+fn print_mesh_stats(m: &MeshFrame) {
+    println!("shader variant: {}", m.effects.describe());
+    match m.wireframe_lines {
+        Some(n) => println!("wireframe: {n} clipped edges drawn as lines"),
+        None => {
+            let s = m.stats;
+            println!(
+                "geometry: {} triangles in, {} degenerate, {} culled, {} outside, {} clipped, {} vanished on the pixel grid, {} drawn",
+                s.input, s.degenerate, s.culled, s.outside, s.clipped, s.vanished, s.output
+            );
+        }
+    }
 }
 
 fn print_stats(kind: RasterKind, frame: &Frame) {
@@ -163,14 +207,26 @@ fn print_stats(kind: RasterKind, frame: &Frame) {
     };
     println!("{} passes ({clock}):", kind.name());
     for p in &frame.passes {
-        println!("  {:<10} {:>10.3} ms", p.pass, p.ms);
+        println!("  {:<16} {:>10.3} ms", p.pass, p.ms);
     }
-    println!("  {:<10} {:>10.3} ms", "raster", frame.total_ms);
+    println!("  {:<16} {:>10.3} ms", "raster", frame.total_ms);
 }
 
 fn compare(path: &Path, json: bool, diff_dir: Option<&Path>) -> Result<ExitCode, Failure> {
     let mut renderer = Renderer::new()?;
-    let scene = load(Some(path), &limits(Some(&renderer)))?;
+    match load(Some(path), &limits(Some(&renderer)))? {
+        AnyScene::Flat(scene) => compare_2d(&mut renderer, &scene, path, json, diff_dir),
+        AnyScene::Space(scene) => compare_3d(&mut renderer, &scene, path, json, diff_dir),
+    }
+}
+
+fn compare_2d(
+    renderer: &mut Renderer,
+    scene: &Scene2D,
+    path: &Path,
+    json: bool,
+    diff_dir: Option<&Path>,
+) -> Result<ExitCode, Failure> {
     let other_lines: Vec<&'static str> = {
         let mut names: Vec<_> = scene
             .shapes
@@ -188,7 +244,7 @@ fn compare(path: &Path, json: bool, diff_dir: Option<&Path>) -> Result<ExitCode,
     };
     let mut render = |kind, lines_as| {
         renderer
-            .render(kind, &scene, lines_as)
+            .render(kind, scene, lines_as)
             .map_err(|e| in_scene(Some(path), e))
     };
     // One warm-up frame per GPU path, so the times below are not dominated
@@ -270,6 +326,122 @@ fn compare(path: &Path, json: bool, diff_dir: Option<&Path>) -> Result<ExitCode,
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
+    })
+}
+
+/// 3D compare: coverage must be identical on every path; colours of the two
+/// GPU paths may differ only within the documented bounds.
+fn compare_3d(
+    renderer: &mut Renderer,
+    scene: &Scene3D,
+    path: &Path,
+    json: bool,
+    diff_dir: Option<&Path>,
+) -> Result<ExitCode, Failure> {
+    // A transparent background makes coverage readable from alpha.
+    let mut scene = scene.clone();
+    scene.background[3] = 0;
+    let mut render = |kind, variant| {
+        renderer
+            .render_mesh(kind, &scene, variant)
+            .map_err(|e| in_scene(Some(path), e))
+    };
+    render(RasterKind::Compute, Variant::Specialised)?;
+    render(RasterKind::Graphics, Variant::Specialised)?;
+    let compute = render(RasterKind::Compute, Variant::Specialised)?;
+    let graphics = render(RasterKind::Graphics, Variant::Specialised)?;
+    let cpu = render(RasterKind::Cpu, Variant::Specialised)?;
+    let compute_all = render(RasterKind::Compute, Variant::AllEffects)?;
+    let graphics_all = render(RasterKind::Graphics, Variant::AllEffects)?;
+    // Depth ties, from the CPU oracle (none in a wireframe scene).
+    let ties = if scene.wireframe.is_some() {
+        vec![false; (scene.width * scene.height) as usize]
+    } else {
+        let geometry = trazo::geom::stage::run(&scene);
+        let v = visibility(&geometry.triangles, scene.width, scene.height);
+        (0..v.winner.len())
+            .map(|i| v.covered(i) && v.tie(i))
+            .collect()
+    };
+    let tie = |i: usize| ties[i];
+    let pairs: [(&str, &MeshFrame, &str, &MeshFrame); 5] = [
+        ("compute", &compute, "graphics", &graphics),
+        ("compute", &compute, "cpu", &cpu),
+        ("graphics", &graphics, "cpu", &cpu),
+        ("compute", &compute, "compute-all", &compute_all),
+        ("graphics", &graphics, "graphics-all", &graphics_all),
+    ];
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
+    let mut rows: Vec<(&str, &str, MeshFigures)> = Vec::new();
+    let mut ok = true;
+    for (a_name, a, b_name, b) in pairs {
+        let f = mesh_figures(&a.frame.image, &b.frame.image, tie);
+        // The cpu pairs check coverage only: the oracle lights in f64.
+        let pass = if b_name == "cpu" {
+            f.coverage_mismatch == 0
+        } else if b_name.ends_with("-all") {
+            f.coverage_mismatch == 0 && f.max_channel_diff <= 1
+        } else {
+            f.acceptable()
+        };
+        ok &= pass;
+        if f.differing + f.coverage_mismatch > 0 {
+            if let Some(dir) = diff_dir {
+                write_failure_images(
+                    dir,
+                    &format!("{stem}-{a_name}-{b_name}"),
+                    (a_name, &a.frame.image),
+                    (b_name, &b.frame.image),
+                )
+                .map_err(|e| Failure::Io(format!("{}: {e}", dir.display())))?;
+            }
+        }
+        rows.push((a_name, b_name, f));
+    }
+    if json {
+        let value = serde_json::json!({
+            "variant": compute.effects.describe(),
+            "geometry": compute.stats,
+            "pairs": rows.iter().map(|(a, b, f)| serde_json::json!({"a": a, "b": b, "figures": f})).collect::<Vec<_>>(),
+            "timings_ms": {
+                "compute": compute.frame.total_ms, "graphics": graphics.frame.total_ms, "cpu": cpu.frame.total_ms,
+                "compute_all_effects": compute_all.frame.total_ms, "graphics_all_effects": graphics_all.frame.total_ms,
+            },
+            "pass": ok,
+        });
+        println!("{value}");
+    } else {
+        println!(
+            "{} ({}x{}, 3D, {} objects, {} triangles drawn)",
+            path.display(),
+            scene.width,
+            scene.height,
+            scene.objects.len(),
+            compute.stats.output
+        );
+        println!("  shader variant: {}", compute.effects.describe());
+        for (a, b, f) in &rows {
+            println!("  {a:>8} vs {b:<12} {}", f.summary());
+        }
+        println!(
+            "  rule: identical coverage on all paths; compute vs graphics beyond {}/255 on at most {}% of pixels, all at depth ties; specialised vs all-effects within 1/255; cpu (f64 lighting) checked for coverage only",
+            trazo::compare::SHADING_BOUND,
+            100.0 * trazo::compare::MAX_TIE_SHARE
+        );
+        println!(
+            "  GPU time after a warm-up frame: compute {:.3} ms (all effects {:.3} ms), graphics {:.3} ms (all effects {:.3} ms); cpu {:.3} ms wall clock",
+            compute.frame.total_ms,
+            compute_all.frame.total_ms,
+            graphics.frame.total_ms,
+            graphics_all.frame.total_ms,
+            cpu.frame.total_ms
+        );
+        println!("  {}", if ok { "PASS" } else { "FAIL" });
+    }
+    Ok(if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
     })
 }
 

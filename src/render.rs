@@ -6,13 +6,19 @@
 
 use std::time::Instant;
 
+use crate::geom::stage::{self, GeometryStats};
 use crate::gpu::commands::{Submitter, Timer};
+use crate::gpu::shader::ShaderCompiler;
 use crate::gpu::target::Target;
 use crate::gpu::{Gpu, GpuResult};
 use crate::raster::compute::ComputeRaster;
+use crate::raster::compute_mesh::ComputeMesh;
 use crate::raster::graphics::GraphicsRaster;
+use crate::raster::graphics_mesh::GraphicsMesh;
 use crate::raster::{cpu, Frame, PassTime, RasterKind};
+use crate::scene::space::Scene3D;
 use crate::scene::{LineAlgorithm, Scene2D};
+use crate::shade::Effects;
 
 /// Timestamps a render starts with; the compute path asks for more when it
 /// draws a large target in many id-buffer slices.
@@ -28,7 +34,31 @@ struct Parts {
     timer: Timer,
     compute: ComputeRaster,
     graphics: GraphicsRaster,
+    compute_mesh: ComputeMesh,
+    graphics_mesh: GraphicsMesh,
+    compiler: ShaderCompiler,
     target: Option<Target>,
+}
+
+/// Which shader variant lights a 3D scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Variant {
+    /// Only the effects the scene calls for (the default).
+    Specialised,
+    /// Every effect compiled in: the reference the specialised variant is
+    /// proven against, and the baseline of its bench.
+    AllEffects,
+}
+
+/// A rendered 3D scene, with what the geometry stage did and which shader
+/// variant lit it.
+#[derive(Clone, Debug)]
+pub struct MeshFrame {
+    pub frame: Frame,
+    pub effects: Effects,
+    pub stats: GeometryStats,
+    /// Wireframe scenes are drawn as 2D lines.
+    pub wireframe_lines: Option<usize>,
 }
 
 impl Renderer {
@@ -62,12 +92,26 @@ impl Renderer {
                 return Err(e);
             }
         };
+        let mesh = ShaderCompiler::new().and_then(|c| Ok((c, ComputeMesh::new(&gpu)?)));
+        let (compiler, compute_mesh) = match mesh {
+            Ok(m) => m,
+            Err(e) => {
+                graphics.destroy(&gpu);
+                compute.destroy(&gpu);
+                timer.destroy(&gpu);
+                submitter.destroy(&gpu);
+                return Err(e);
+            }
+        };
         Ok(Renderer {
             parts: Some(Parts {
                 submitter,
                 timer,
                 compute,
                 graphics,
+                compute_mesh,
+                graphics_mesh: GraphicsMesh::default(),
+                compiler,
                 target: None,
             }),
             gpu,
@@ -91,16 +135,7 @@ impl Renderer {
         }
         let gpu = &self.gpu;
         let parts = self.parts.as_mut().expect("parts live until drop");
-        let reuse =
-            matches!(&parts.target, Some(t) if t.width == scene.width && t.height == scene.height);
-        if !reuse {
-            if let Some(old) = parts.target.take() {
-                gpu.wait_idle()?;
-                old.destroy(gpu);
-            }
-            parts.target = Some(Target::new(gpu, scene.width, scene.height)?);
-        }
-        let target = parts.target.as_ref().expect("just made");
+        let target = ensure_target(gpu, &mut parts.target, scene.width, scene.height)?;
         match kind {
             RasterKind::Compute => parts.compute.render(
                 gpu,
@@ -118,6 +153,154 @@ impl Renderer {
             RasterKind::Cpu => unreachable!("handled above"),
         }
     }
+}
+
+impl Renderer {
+    /// Renders a 3D scene with `kind`: the geometry stage on the host, then
+    /// the strategy's visibility and shading (or, for a wireframe scene, its
+    /// 2D line rasterizer).
+    pub fn render_mesh(
+        &mut self,
+        kind: RasterKind,
+        scene: &Scene3D,
+        variant: Variant,
+    ) -> GpuResult<MeshFrame> {
+        let specialised = Effects::of(scene);
+        let effects = match variant {
+            Variant::Specialised => specialised,
+            Variant::AllEffects => specialised.all(),
+        };
+        if kind == RasterKind::Cpu {
+            return Ok(cpu_mesh(scene, variant));
+        }
+        if let Some(algorithm) = scene.wireframe {
+            let start = Instant::now();
+            let lines = stage::wireframe(scene, algorithm);
+            let geometry_ms = start.elapsed().as_secs_f64() * 1e3;
+            let mut frame = self.render(kind, &lines, None)?;
+            frame.passes.insert(
+                0,
+                PassTime {
+                    pass: "geometry (cpu)".into(),
+                    ms: geometry_ms,
+                },
+            );
+            return Ok(MeshFrame {
+                frame,
+                effects,
+                stats: GeometryStats::default(),
+                wireframe_lines: Some(lines.shapes.len()),
+            });
+        }
+        let start = Instant::now();
+        let geometry = stage::run(scene);
+        let geometry_ms = start.elapsed().as_secs_f64() * 1e3;
+        let mut frame = {
+            let gpu = &self.gpu;
+            let parts = self.parts.as_mut().expect("parts live until drop");
+            let target = ensure_target(gpu, &mut parts.target, scene.width, scene.height)?;
+            match kind {
+                RasterKind::Compute => parts.compute_mesh.render(
+                    gpu,
+                    &mut parts.compiler,
+                    &mut parts.submitter,
+                    &mut parts.timer,
+                    target,
+                    scene,
+                    &geometry.triangles,
+                    effects,
+                )?,
+                _ => parts.graphics_mesh.render(
+                    gpu,
+                    &mut parts.compiler,
+                    &mut parts.submitter,
+                    &mut parts.timer,
+                    target,
+                    scene,
+                    &geometry.triangles,
+                    effects,
+                )?,
+            }
+        };
+        // The host's geometry stage is listed but, being wall clock, not
+        // added to the GPU total.
+        frame.passes.insert(
+            0,
+            PassTime {
+                pass: "geometry (cpu)".into(),
+                ms: geometry_ms,
+            },
+        );
+        Ok(MeshFrame {
+            frame,
+            effects,
+            stats: geometry.stats,
+            wireframe_lines: None,
+        })
+    }
+}
+
+/// A 3D scene on the CPU oracle (f64 lighting, every effect); needs no
+/// device. `variant` is only reported.
+pub fn cpu_mesh(scene: &Scene3D, variant: Variant) -> MeshFrame {
+    let specialised = Effects::of(scene);
+    let effects = match variant {
+        Variant::Specialised => specialised,
+        Variant::AllEffects => specialised.all(),
+    };
+    let start = Instant::now();
+    if let Some(algorithm) = scene.wireframe {
+        let lines = stage::wireframe(scene, algorithm);
+        let geometry_ms = start.elapsed().as_secs_f64() * 1e3;
+        let mut frame = cpu_frame(&lines, None);
+        frame.passes.insert(
+            0,
+            PassTime {
+                pass: "geometry (cpu)".into(),
+                ms: geometry_ms,
+            },
+        );
+        return MeshFrame {
+            frame,
+            effects,
+            stats: GeometryStats::default(),
+            wireframe_lines: Some(lines.shapes.len()),
+        };
+    }
+    let geometry = stage::run(scene);
+    let geometry_ms = start.elapsed().as_secs_f64() * 1e3;
+    let mut frame = cpu::mesh::render_frame(scene, &geometry.triangles);
+    frame.passes.insert(
+        0,
+        PassTime {
+            pass: "geometry (cpu)".into(),
+            ms: geometry_ms,
+        },
+    );
+    MeshFrame {
+        frame,
+        effects,
+        stats: geometry.stats,
+        wireframe_lines: None,
+    }
+}
+
+/// The target, remade only when the size changes.
+fn ensure_target<'a>(
+    gpu: &Gpu,
+    slot: &'a mut Option<Target>,
+    width: u32,
+    height: u32,
+) -> GpuResult<&'a Target> {
+    let reuse = matches!(slot, Some(t) if t.width == width && t.height == height);
+    if !reuse {
+        if let Some(old) = slot.take() {
+            gpu.wait_idle()?;
+            old.destroy(gpu);
+        }
+        *slot = Some(Target::new(gpu, width, height)?);
+    }
+    Ok(slot.as_ref().expect("just made"))
 }
 
 /// The CPU oracle, timed by wall clock; needs no device.
@@ -161,6 +344,8 @@ impl Drop for Renderer {
             if let Some(t) = p.target {
                 t.destroy(&self.gpu);
             }
+            p.graphics_mesh.destroy(&self.gpu);
+            p.compute_mesh.destroy(&self.gpu);
             p.graphics.destroy(&self.gpu);
             p.compute.destroy(&self.gpu);
             p.timer.destroy(&self.gpu);

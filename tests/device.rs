@@ -7,7 +7,7 @@ mod common;
 use common::renderer;
 use trazo::gpu::GpuError;
 use trazo::raster::RasterKind;
-use trazo::scene::file::{default_scene, Limits};
+use trazo::scene::file::{shapes_scene, Limits};
 use trazo::scene::Scene2D;
 
 #[test]
@@ -15,7 +15,7 @@ fn a_device_used_by_every_path_is_destroyed_without_leaks() {
     let mut r = renderer();
     assert!(r.gpu().info.validation, "tests need the validation layer");
     let counter = r.gpu().message_counter();
-    let scene = default_scene(&Limits {
+    let scene = shapes_scene(&Limits {
         max_dimension: 4096,
     })
     .unwrap();

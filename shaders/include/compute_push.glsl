@@ -8,7 +8,7 @@ layout(push_constant) uniform Push {
     uint count;       // invocations with work (lines or band items)
     uint slice_row0;  // first target row held in the id buffer
     uint slice_rows;  // rows held in the id buffer
-    uint pad0;
+    uint background;  // RGBA8 (3D shading pass only)
     uint pad1;
     uint pad2;
 } pc;

@@ -157,7 +157,7 @@ pub enum StencilMode {
     Cover,
 }
 
-/// Fixed-function state of a 2D graphics pipeline.
+/// Fixed-function state of a graphics pipeline.
 pub struct GraphicsDesc<'a> {
     pub vert: &'a [u32],
     pub frag: &'a [u32],
@@ -166,6 +166,8 @@ pub struct GraphicsDesc<'a> {
     pub attributes: &'a [(vk::Format, u32)],
     pub stride: u32,
     pub stencil: StencilMode,
+    /// Storage buffers of set 0, seen by both stages.
+    pub bindings: &'a [vk::DescriptorType],
     pub depth_test: bool,
     pub cull_back: bool,
     pub push_size: u32,
@@ -173,7 +175,7 @@ pub struct GraphicsDesc<'a> {
 
 pub fn graphics(gpu: &Gpu, desc: &GraphicsDesc) -> GpuResult<Pipeline> {
     let stages_flags = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-    let (set_layout, pipeline_layout) = layout(gpu, &[], stages_flags, desc.push_size)?;
+    let (set_layout, pipeline_layout) = layout(gpu, desc.bindings, stages_flags, desc.push_size)?;
     let vert = create_module(gpu, desc.vert);
     let frag = create_module(gpu, desc.frag);
     let result = match (&vert, &frag) {

@@ -36,24 +36,25 @@ const _: () = assert!(std::mem::size_of::<GpuLine>() == 32);
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct GpuPolygon {
-    first_point: u32,
-    point_count: u32,
-    rule: u32,
-    id: u32,
+pub(super) struct GpuPolygon {
+    pub first_point: u32,
+    pub point_count: u32,
+    pub rule: u32,
+    pub id: u32,
 }
 const _: () = assert!(std::mem::size_of::<GpuPolygon>() == 16);
 
 /// Mirrors `shaders/include/compute_push.glsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct Push {
-    width: u32,
-    height: u32,
-    count: u32,
-    slice_row0: u32,
-    slice_rows: u32,
-    pad: [u32; 3],
+pub(super) struct Push {
+    pub width: u32,
+    pub height: u32,
+    pub count: u32,
+    pub slice_row0: u32,
+    pub slice_rows: u32,
+    pub background: u32,
+    pub pad: [u32; 2],
 }
 const _: () = assert!(std::mem::size_of::<Push>() == 32);
 
@@ -71,7 +72,7 @@ fn pack([r, g, b]: [u8; 3]) -> u32 {
 }
 
 /// Rows whose centre lies in [y_min, y_max) of a polygon, cut to the target.
-fn covered_rows(y_min: i32, y_max: i32, height: u32) -> std::ops::Range<u32> {
+pub(super) fn covered_rows(y_min: i32, y_max: i32, height: u32) -> std::ops::Range<u32> {
     let one = i64::from(FIXED_ONE);
     let half = one / 2;
     // smallest py with py*one + half >= y_min; rows end before the first
@@ -90,7 +91,7 @@ fn covered_rows(y_min: i32, y_max: i32, height: u32) -> std::ops::Range<u32> {
 /// worst polygon. Per row an item runs at most: the active-edge loop (n),
 /// insertion-sort shifts (n(n-1)/2), the span loop (n) and the fill loop
 /// (FILL_CHUNK); set-up runs the edge loop once more.
-fn rows_per_item(max_points: u64) -> u32 {
+pub(super) fn rows_per_item(max_points: u64) -> u32 {
     let n = max_points;
     let per_row = 2 * n + n * n.saturating_sub(1) / 2 + u64::from(FILL_CHUNK) + 1;
     let rows = LOOP_BUDGET.saturating_sub(n) / per_row;
@@ -98,7 +99,7 @@ fn rows_per_item(max_points: u64) -> u32 {
 }
 
 /// Columns a polygon can cover (its bounding box), cut to the target.
-fn covered_columns(points: &[[i32; 2]], width: u32) -> std::ops::Range<u32> {
+pub(super) fn covered_columns(points: &[[i32; 2]], width: u32) -> std::ops::Range<u32> {
     let one = FIXED_ONE;
     let x_min = points
         .iter()
@@ -254,7 +255,7 @@ impl ComputeRaster {
             ] {
                 buffers.push(Buffer::with_data(gpu, name, bytes, usage)?);
             }
-            let rows = slice_rows(gpu, scene.width, scene.height);
+            let rows = slice_rows(gpu, scene.width, scene.height, 4);
             buffers.push(Buffer::new(
                 gpu,
                 "compute id buffer",
@@ -316,7 +317,7 @@ impl ComputeRaster {
             ],
         )?;
         let (w, h) = (scene.width, scene.height);
-        let rows = slice_rows(gpu, w, h);
+        let rows = slice_rows(gpu, w, h, 4);
         // start, four passes per slice, readback
         timer.ensure_capacity(gpu, 2 + 4 * h.div_ceil(rows))?;
         let d = &gpu.device;
@@ -352,7 +353,8 @@ impl ComputeRaster {
                     count,
                     slice_row0: row0,
                     slice_rows: rows.min(h - row0),
-                    pad: [0; 3],
+                    background: 0,
+                    pad: [0; 2],
                 };
                 // SAFETY: recording state; `ids` is a transfer destination and
                 // the previous slice's resolve is ordered before by the barrier.
@@ -394,14 +396,14 @@ impl ComputeRaster {
 
 /// Rows of the target one id-buffer slice holds: as many as one storage
 /// buffer binding (maxStorageBufferRange) allows.
-fn slice_rows(gpu: &Gpu, width: u32, height: u32) -> u32 {
-    let per_row = u64::from(width) * 4;
+pub(super) fn slice_rows(gpu: &Gpu, width: u32, height: u32, bytes_per_pixel: u64) -> u32 {
+    let per_row = u64::from(width) * bytes_per_pixel;
     let rows = u64::from(gpu.info.max_storage_buffer_range) / per_row.max(1);
     rows.clamp(1, u64::from(height.max(1))) as u32
 }
 
 /// Sums the times of passes that repeat once per slice.
-fn merge_by_pass(passes: Vec<PassTime>) -> Vec<PassTime> {
+pub(super) fn merge_by_pass(passes: Vec<PassTime>) -> Vec<PassTime> {
     let mut merged: Vec<PassTime> = Vec::new();
     for p in passes {
         match merged.iter_mut().find(|m| m.pass == p.pass) {
@@ -414,7 +416,7 @@ fn merge_by_pass(passes: Vec<PassTime>) -> Vec<PassTime> {
 
 /// Dispatches `groups` workgroups along x, in chunks within the device limit
 /// (the shaders see the true index through the dispatch base).
-fn dispatch_1d(gpu: &Gpu, cmd: vk::CommandBuffer, groups: u32, max_groups: u32) {
+pub(super) fn dispatch_1d(gpu: &Gpu, cmd: vk::CommandBuffer, groups: u32, max_groups: u32) {
     let mut base = 0;
     while base < groups {
         let n = (groups - base).min(max_groups);

@@ -31,7 +31,7 @@ const _: () = assert!(std::mem::size_of::<Vertex>() == 12);
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct Push {
+pub(super) struct Push {
     center_fixed: [f32; 2],
     inv_half_fixed: f32,
     pad: f32,
@@ -82,6 +82,7 @@ impl GraphicsRaster {
                     ],
                     stride: 12,
                     stencil,
+                    bindings: &[],
                     depth_test: false,
                     cull_back: false,
                     push_size: std::mem::size_of::<Push>() as u32,
@@ -138,7 +139,12 @@ impl GraphicsRaster {
         scene: &Scene2D,
     ) -> GpuResult<Frame> {
         let (vertices, draws) = build(scene);
-        let push = viewport_push(gpu, scene, &vertices)?;
+        let push = viewport_push(
+            gpu,
+            scene.width,
+            scene.height,
+            vertices.iter().map(|v| v.pos),
+        )?;
         let vbuf = Buffer::with_data(
             gpu,
             "graphics vertices",
@@ -172,64 +178,12 @@ impl GraphicsRaster {
         push: &(Push, vk::Viewport),
     ) {
         let d = &gpu.device;
-        let ds_aspect = vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL;
-        barrier(
-            d,
-            cmd,
-            &[],
-            &[
-                image_barrier(
-                    target.color.raw,
-                    vk::ImageAspectFlags::COLOR,
-                    Access::NONE,
-                    Access::COLOR_ATTACHMENT,
-                ),
-                image_barrier(
-                    target.depth.raw,
-                    ds_aspect,
-                    Access::NONE,
-                    Access::DEPTH_STENCIL_ATTACHMENT,
-                ),
-            ],
-        );
         let [r, g, b] = scene.background;
-        let clear = vk::ClearColorValue {
-            float32: [r as f32 / 255.0, g as f32 / 255.0, b as f32 / 255.0, 1.0],
-        };
-        let color = [vk::RenderingAttachmentInfo::default()
-            .image_view(target.color.view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue { color: clear })];
-        let depth = vk::RenderingAttachmentInfo::default()
-            .image_view(target.depth.view)
-            .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .clear_value(vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
-                    stencil: 0,
-                },
-            });
-        let area = vk::Rect2D {
-            offset: vk::Offset2D { x: 0, y: 0 },
-            extent: target.color.extent,
-        };
-        let info = vk::RenderingInfo::default()
-            .render_area(area)
-            .layer_count(1)
-            .color_attachments(&color)
-            .depth_attachment(&depth)
-            .stencil_attachment(&depth);
+        begin_rendering(gpu, cmd, target, [r, g, b, 255], push.1);
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         // SAFETY: recording state; attachments are in the layouts named above;
         // every draw stays inside the vertex buffer built with `draws`.
         unsafe {
-            d.cmd_begin_rendering(cmd, &info);
-            d.cmd_set_viewport(cmd, 0, &[push.1]);
-            d.cmd_set_scissor(cmd, 0, &[area]);
             d.cmd_bind_vertex_buffers(cmd, 0, &[vbuf.raw], &[0]);
             let mut bound: Option<vk::Pipeline> = None;
             let mut use_pipeline = |p: &Pipeline| {
@@ -267,6 +221,76 @@ impl GraphicsRaster {
             }
             d.cmd_end_rendering(cmd);
         }
+    }
+}
+
+/// Makes the target's attachments ready, clears colour to `background` and
+/// depth to 1, and begins dynamic rendering with `viewport` and a scissor
+/// of the whole target. The caller ends rendering.
+pub(super) fn begin_rendering(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    target: &Target,
+    background: [u8; 4],
+    viewport: vk::Viewport,
+) {
+    let d = &gpu.device;
+    let ds_aspect = vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL;
+    barrier(
+        d,
+        cmd,
+        &[],
+        &[
+            image_barrier(
+                target.color.raw,
+                vk::ImageAspectFlags::COLOR,
+                Access::NONE,
+                Access::COLOR_ATTACHMENT,
+            ),
+            image_barrier(
+                target.depth.raw,
+                ds_aspect,
+                Access::NONE,
+                Access::DEPTH_STENCIL_ATTACHMENT,
+            ),
+        ],
+    );
+    let clear = vk::ClearColorValue {
+        float32: background.map(|c| f32::from(c) / 255.0),
+    };
+    let color = [vk::RenderingAttachmentInfo::default()
+        .image_view(target.color.view)
+        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue { color: clear })];
+    let depth = vk::RenderingAttachmentInfo::default()
+        .image_view(target.depth.view)
+        .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .clear_value(vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: 1.0,
+                stencil: 0,
+            },
+        });
+    let area = vk::Rect2D {
+        offset: vk::Offset2D { x: 0, y: 0 },
+        extent: target.color.extent,
+    };
+    let info = vk::RenderingInfo::default()
+        .render_area(area)
+        .layer_count(1)
+        .color_attachments(&color)
+        .depth_attachment(&depth)
+        .stencil_attachment(&depth);
+    // SAFETY: recording state; the attachments are in the layouts named
+    // in `info`, made so by the barrier above.
+    unsafe {
+        d.cmd_begin_rendering(cmd, &info);
+        d.cmd_set_viewport(cmd, 0, &[viewport]);
+        d.cmd_set_scissor(cmd, 0, &[area]);
     }
 }
 
@@ -346,10 +370,11 @@ fn build(scene: &Scene2D) -> (Vec<Vertex>, Vec<Draw>) {
 /// Picks a power-of-two viewport, centred on an integer pixel, that contains
 /// every vertex, so NDC -> framebuffer is exact and nothing is clipped
 /// geometrically (the scissor does the clipping).
-fn viewport_push(
+pub(super) fn viewport_push(
     gpu: &Gpu,
-    scene: &Scene2D,
-    vertices: &[Vertex],
+    width: u32,
+    height: u32,
+    positions: impl Iterator<Item = [i32; 2]>,
 ) -> GpuResult<(Push, vk::Viewport)> {
     let max_dim = gpu.info.max_viewport_dimensions[0].min(gpu.info.max_viewport_dimensions[1]);
     let size = 1i64 << (31 - max_dim.max(1).leading_zeros()); // largest power of two <= max_dim
@@ -357,14 +382,11 @@ fn viewport_push(
     let one = i64::from(FIXED_ONE);
     // the target's pixel centres, then every vertex
     let mut lo = [0i64, 0];
-    let mut hi = [
-        i64::from(scene.width) * one - 1,
-        i64::from(scene.height) * one - 1,
-    ];
-    for v in vertices {
+    let mut hi = [i64::from(width) * one - 1, i64::from(height) * one - 1];
+    for pos in positions {
         for a in 0..2 {
-            lo[a] = lo[a].min(i64::from(v.pos[a]));
-            hi[a] = hi[a].max(i64::from(v.pos[a]));
+            lo[a] = lo[a].min(i64::from(pos[a]));
+            hi[a] = hi[a].max(i64::from(pos[a]));
         }
     }
     let mut center = [0i64; 2];

@@ -5,8 +5,11 @@
 //! three take the same `Scene2D` and must produce the same pixels.
 
 pub mod compute;
+pub mod compute_mesh;
 pub mod cpu;
 pub mod graphics;
+pub mod graphics_mesh;
+pub mod mesh;
 
 use image::RgbaImage;
 

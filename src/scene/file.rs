@@ -22,14 +22,16 @@ use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
 use toml::Spanned;
 
+use super::space::Scene3D;
 use super::{snap, FillRule, Line, LineAlgorithm, Polygon, Rgb, Scene2D, Shape, COORD_MARGIN};
 use crate::constants::MAX_POLYGON_POINTS;
 
-/// The scene a bare `trazo render` draws.
-pub const DEFAULT_SCENE: &str = include_str!("../../assets/default.toml");
+/// The 2D showcase scene (every line algorithm and both fill rules), built
+/// in so tests and examples need no files.
+pub const SHAPES_SCENE: &str = include_str!("../../assets/shapes.toml");
 
-/// The file name errors in [`DEFAULT_SCENE`] are reported under.
-const DEFAULT_SCENE_FILE: &str = "default.toml";
+/// The file name errors in [`SHAPES_SCENE`] are reported under.
+const SHAPES_SCENE_FILE: &str = "shapes.toml";
 
 /// Largest target, in bytes of RGBA8, a scene may ask for.
 const MAX_TARGET_BYTES: u64 = 1 << 30;
@@ -113,9 +115,33 @@ pub fn parse(text: &str, file: &str, limits: &Limits) -> Result<Scene2D, SceneEr
     .scene(raw, limits)
 }
 
-/// The built-in default scene ([`DEFAULT_SCENE`]), checked against `limits`.
-pub fn default_scene(limits: &Limits) -> Result<Scene2D, SceneError> {
-    parse(DEFAULT_SCENE, DEFAULT_SCENE_FILE, limits)
+/// The built-in 2D showcase ([`SHAPES_SCENE`]), checked against `limits`.
+pub fn shapes_scene(limits: &Limits) -> Result<Scene2D, SceneError> {
+    parse(SHAPES_SCENE, SHAPES_SCENE_FILE, limits)
+}
+
+/// A scene file of either kind.
+#[derive(Clone, Debug)]
+pub enum AnyScene {
+    Flat(Scene2D),
+    Space(Box<Scene3D>),
+}
+
+/// Reads a scene file, 2D or 3D (a 3D scene has a `[camera]` table).
+pub fn load_any(path: &Path, limits: &Limits) -> Result<AnyScene, SceneError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|error| SceneError::Io {
+        file: file.clone(),
+        error,
+    })?;
+    if super::file3d::is_3d(&text) {
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Ok(AnyScene::Space(Box::new(super::file3d::parse(
+            &text, &file, &dir, limits,
+        )?)))
+    } else {
+        Ok(AnyScene::Flat(parse(&text, &file, limits)?))
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -579,7 +605,7 @@ impl Checker<'_> {
 }
 
 /// A float as the user might have written it: plain unless huge or tiny.
-fn show(f: f64) -> String {
+pub(super) fn show(f: f64) -> String {
     if f != 0.0 && !(1e-6..1e9).contains(&f.abs()) {
         format!("{f:e}")
     } else {
@@ -590,7 +616,7 @@ fn show(f: f64) -> String {
 // ---------------------------------------------------------------------------
 // Errors from the toml crate.
 
-fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> SceneError {
+pub(super) fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> SceneError {
     match e.span() {
         Some(span) => {
             let (line, column) = line_col(text, span.start);
@@ -1244,7 +1270,7 @@ color = [9, 8, 7]
     fn assets_parse() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
         for name in [
-            "default.toml",
+            "shapes.toml",
             "lines.toml",
             "polygons.toml",
             "fill-rule.toml",
@@ -1253,7 +1279,7 @@ color = [9, 8, 7]
             assert!(s.width <= 256 && s.height <= 256, "{name}");
             assert!(!s.shapes.is_empty(), "{name}");
         }
-        let d = default_scene(&LIMITS).unwrap_or_else(|e| panic!("{e}"));
+        let d = shapes_scene(&LIMITS).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!((d.width, d.height), (256, 192));
         for a in LineAlgorithm::ALL {
             assert!(
@@ -1277,7 +1303,7 @@ color = [9, 8, 7]
     fn no_panics_on_garbage() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
-        let base = DEFAULT_SCENE.as_bytes();
+        let base = SHAPES_SCENE.as_bytes();
         let alphabet = b"[]{}=,.\"'#\n 0123456789-+eEnaiftrux_";
         for _ in 0..2000 {
             let mut bytes = base.to_vec();

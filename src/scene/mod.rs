@@ -5,6 +5,9 @@
 //! finite, in-range, fixed-point data and agree bit for bit.
 
 pub mod file;
+pub mod file3d;
+pub mod mesh;
+pub mod space;
 
 /// An 8-bit sRGB-less colour; alpha is always opaque.
 pub type Rgb = [u8; 3];

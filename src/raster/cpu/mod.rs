@@ -6,6 +6,7 @@
 //! or spans (polygons, clipped); [`render`] composites them in scene order.
 
 pub mod line;
+pub mod mesh;
 pub mod polygon;
 
 pub use line::line_pixels;

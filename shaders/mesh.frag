@@ -1,0 +1,38 @@
+// Graphics-path fragment shader for 3D meshes: undoes the 1/w weighting of
+// the varyings and lights per pixel (Phong) or takes the vertex colours
+// (Gouraud: interpolated, flat: the provoking, i.e. first, vertex's).
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#include "trazo_constants.glsl"
+#include "lighting.glsl"
+
+#ifndef SHADING_MODEL
+#define SHADING_MODEL SHADING_PHONG
+#endif
+
+#if SHADING_MODEL == SHADING_PHONG
+layout(location = 0) noperspective in float v_inv_w;
+layout(location = 1) noperspective in vec3 v_world;
+layout(location = 2) noperspective in vec3 v_normal;
+layout(location = 3) flat in vec3 v_face;
+layout(location = 4) flat in uint v_material;
+#elif SHADING_MODEL == SHADING_GOURAUD
+layout(location = 0) noperspective in float v_inv_w;
+layout(location = 5) noperspective in vec3 v_color;
+#else
+layout(location = 6) flat in vec3 v_flat;
+#endif
+
+layout(location = 0) out vec4 out_color;
+
+void main() {
+#if SHADING_MODEL == SHADING_FLAT
+    vec3 color = v_flat;
+#elif SHADING_MODEL == SHADING_GOURAUD
+    vec3 color = v_color / v_inv_w;
+#else
+    float w = 1.0 / v_inv_w;
+    vec3 color = light_point(v_world * w, v_normal * w, v_face, v_material);
+#endif
+    out_color = vec4(clamp(color, 0.0, 1.0), 1.0);
+}

@@ -1,0 +1,299 @@
+//! The geometry stage: world -> camera -> clip -> screen, on the CPU.
+//!
+//! It runs on the host, once per frame, so that both GPU raster paths (and
+//! the CPU oracle) receive the very same snapped framebuffer vertices and
+//! therefore the same coverage; only depth interpolation and shading then
+//! differ between them. Per triangle it: transforms to world space (fixing
+//! the winding of mirrored objects), drops zero-area triangles, culls by
+//! N.V (or later by projected area), clips in homogeneous clip space with
+//! Sutherland-Hodgman, divides by w (> 0 by construction), maps the window
+//! to the viewport, snaps x, y to the 1/256 grid and computes the depth
+//! plane the compute path evaluates.
+
+use glam::{DMat3, DVec2, DVec3, DVec4, Vec3};
+
+use super::clip::{clip_polygon, clip_segment_depth, cohen_sutherland, ClipVertex, Rect};
+use super::cull::{faces_viewer, front_facing_on_screen};
+use super::transform::normal_matrix;
+use crate::constants::FIXED_ONE;
+use crate::scene::space::{Culling, Scene3D, ShadingModel};
+use crate::scene::{snap, Line, LineAlgorithm, Scene2D, Shape, COORD_MARGIN};
+
+/// One vertex after the geometry stage.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScreenVertex {
+    /// Framebuffer position in fixed point (1/FIXED_ONE pixel), y down.
+    pub fixed: [i32; 2],
+    /// Depth in [0, 1].
+    pub depth: f32,
+    /// 1 / w_clip.
+    pub inv_w: f32,
+    /// World-space position and shading normal (flat: centroid, face normal).
+    pub world: Vec3,
+    pub normal: Vec3,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScreenTriangle {
+    pub v: [ScreenVertex; 3],
+    /// Unit geometric normal in world space.
+    pub face: Vec3,
+    pub material: u32,
+    /// Depth z = plane[2] + plane[0] dx + plane[1] dy, with dx, dy in pixels
+    /// from the first vertex.
+    pub plane: [f32; 3],
+}
+
+/// What the stage did, for `--stats`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct GeometryStats {
+    /// Mesh triangles in.
+    pub input: usize,
+    /// Zero-area in world space (duplicate or collinear vertices).
+    pub degenerate: usize,
+    /// Back faces removed (by the scene's culling test).
+    pub culled: usize,
+    /// Wholly outside the view volume.
+    pub outside: usize,
+    /// Crossed at least one clip plane.
+    pub clipped: usize,
+    /// Zero-area after snapping to the pixel grid.
+    pub vanished: usize,
+    /// Triangles out.
+    pub output: usize,
+}
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Geometry {
+    pub triangles: Vec<ScreenTriangle>,
+    pub stats: GeometryStats,
+}
+
+/// World position and normal, carried through clipping.
+type Attr = (DVec3, DVec3);
+
+/// Runs the stage for a filled (non-wireframe) render.
+pub fn run(scene: &Scene3D) -> Geometry {
+    let mut out = Geometry::default();
+    let clip_from_world = scene.camera.clip_from_world();
+    for object in &scene.objects {
+        let m = object.transform;
+        let mirrored = m.determinant() < 0.0;
+        let normals = normal_matrix(&m).unwrap_or(DMat3::ZERO);
+        let mesh = &object.mesh;
+        for tri in &mesh.triangles {
+            out.stats.input += 1;
+            let mut order = [0usize, 1, 2];
+            if mirrored {
+                order.swap(1, 2);
+            }
+            let p = order.map(|k| m.transform_point3(mesh.positions[tri.positions[k] as usize]));
+            let cross = (p[1] - p[0]).cross(p[2] - p[0]);
+            let len = cross.length();
+            if !(len > 0.0 && len.is_finite()) {
+                out.stats.degenerate += 1;
+                continue;
+            }
+            let face = cross / len;
+            if scene.culling == Culling::Camera && !faces_viewer(p, &scene.camera.viewer) {
+                out.stats.culled += 1;
+                continue;
+            }
+            let attrs: [Attr; 3] = match scene.shading {
+                ShadingModel::Flat => {
+                    let c = (p[0] + p[1] + p[2]) / 3.0;
+                    [(c, face); 3]
+                }
+                _ => {
+                    let n = order.map(|k| {
+                        let raw = mesh
+                            .normals
+                            .get(tri.normals[k] as usize)
+                            .map(|&n| normals * n)
+                            .unwrap_or(DVec3::ZERO);
+                        let l = raw.length();
+                        if l > 0.0 && l.is_finite() {
+                            raw / l
+                        } else {
+                            face // zero-length or missing normal
+                        }
+                    });
+                    [(p[0], n[0]), (p[1], n[1]), (p[2], n[2])]
+                }
+            };
+            let poly: Vec<ClipVertex<Attr>> = (0..3)
+                .map(|k| ClipVertex {
+                    clip: clip_from_world * p[k].extend(1.0),
+                    attr: attrs[k],
+                })
+                .collect();
+            let clipped = clip_polygon(&poly);
+            if clipped.len() < 3 {
+                out.stats.outside += 1;
+                continue;
+            }
+            if clipped.len() != 3 || clipped.iter().zip(&poly).any(|(a, b)| a.clip != b.clip) {
+                out.stats.clipped += 1;
+            }
+            let material = object.material_of(tri.material);
+            let screen: Vec<(DVec2, ScreenVertex)> =
+                clipped.iter().map(|v| to_screen(scene, v)).collect();
+            for k in 1..screen.len() - 1 {
+                let fan = [&screen[0], &screen[k], &screen[k + 1]];
+                if scene.culling == Culling::Screen
+                    && !front_facing_on_screen([fan[0].0, fan[1].0, fan[2].0])
+                {
+                    out.stats.culled += 1;
+                    continue;
+                }
+                match triangle([fan[0].1, fan[1].1, fan[2].1], face, material) {
+                    Some(t) => out.triangles.push(t),
+                    None => out.stats.vanished += 1,
+                }
+            }
+        }
+    }
+    out.stats.output = out.triangles.len();
+    out
+}
+
+/// Window -> viewport: x right, y down, both in pixels.
+fn viewport_map(scene: &Scene3D, ndc: DVec2) -> DVec2 {
+    let vp = scene.viewport;
+    DVec2::new(
+        vp.x + (ndc.x + 1.0) * 0.5 * vp.width,
+        vp.y + (1.0 - ndc.y) * 0.5 * vp.height,
+    )
+}
+
+fn to_screen(scene: &Scene3D, v: &ClipVertex<Attr>) -> (DVec2, ScreenVertex) {
+    let c = v.clip;
+    // The clipper keeps w >= W_MIN > 0, so this never divides by w <= 0.
+    let inv_w = 1.0 / c.w;
+    let fb = viewport_map(scene, DVec2::new(c.x * inv_w, c.y * inv_w));
+    let vertex = ScreenVertex {
+        fixed: [snap(fb.x), snap(fb.y)],
+        depth: (c.z * inv_w).clamp(0.0, 1.0) as f32,
+        inv_w: inv_w as f32,
+        world: v.attr.0.as_vec3(),
+        normal: v.attr.1.as_vec3(),
+    };
+    (fb, vertex)
+}
+
+/// A drawable triangle, or None when it has no area on the pixel grid.
+fn triangle(v: [ScreenVertex; 3], face: DVec3, material: u32) -> Option<ScreenTriangle> {
+    let one = f64::from(FIXED_ONE);
+    let d = |k: usize, a: usize| f64::from(v[k].fixed[a] - v[0].fixed[a]) / one;
+    let (dx1, dy1, dx2, dy2) = (d(1, 0), d(1, 1), d(2, 0), d(2, 1));
+    let det = dx1 * dy2 - dx2 * dy1;
+    if det == 0.0 {
+        return None;
+    }
+    let z0 = f64::from(v[0].depth);
+    let dz1 = f64::from(v[1].depth) - z0;
+    let dz2 = f64::from(v[2].depth) - z0;
+    let a = (dz1 * dy2 - dz2 * dy1) / det;
+    let b = (dx1 * dz2 - dx2 * dz1) / det;
+    Some(ScreenTriangle {
+        v,
+        face: face.as_vec3(),
+        material,
+        plane: [a as f32, b as f32, z0 as f32],
+    })
+}
+
+/// The wireframe of a scene as 2D lines: each edge of every triangle that
+/// survives culling, clipped in homogeneous space against the near and far
+/// planes (so nothing behind the eye is divided by w), then in the
+/// framebuffer by Cohen-Sutherland against the viewport, and rounded to
+/// pixel indices. Shared edges are drawn once.
+pub fn wireframe(scene: &Scene3D, algorithm: LineAlgorithm) -> Scene2D {
+    let clip_from_world = scene.camera.clip_from_world();
+    let vp = scene.viewport;
+    let rect = Rect {
+        x0: vp.x.max(0.0),
+        y0: vp.y.max(0.0),
+        x1: (vp.x + vp.width).min(f64::from(scene.width)),
+        y1: (vp.y + vp.height).min(f64::from(scene.height)),
+    };
+    let mut shapes = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    for (index, object) in scene.objects.iter().enumerate() {
+        let m = object.transform;
+        let mirrored = m.determinant() < 0.0;
+        let mesh = &object.mesh;
+        for tri in &mesh.triangles {
+            let mut p = tri
+                .positions
+                .map(|k| m.transform_point3(mesh.positions[k as usize]));
+            if mirrored {
+                p.swap(1, 2);
+            }
+            let cross = (p[1] - p[0]).cross(p[2] - p[0]);
+            if !(cross.length() > 0.0)
+                || (scene.culling != Culling::None && !faces_viewer(p, &scene.camera.viewer))
+            {
+                continue;
+            }
+            let kd = scene.materials[object.material_of(tri.material) as usize].kd;
+            let color = [kd.x, kd.y, kd.z].map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+            let ids = tri.positions;
+            let world = tri
+                .positions
+                .map(|k| m.transform_point3(mesh.positions[k as usize]));
+            for k in 0..3 {
+                let (a, b) = (ids[k], ids[(k + 1) % 3]);
+                if !seen.insert((index, a.min(b), a.max(b))) {
+                    continue;
+                }
+                let ca = clip_from_world * world[k].extend(1.0);
+                let cb = clip_from_world * world[(k + 1) % 3].extend(1.0);
+                if let Some(line) = edge_line(scene, ca, cb, &rect, algorithm, color) {
+                    shapes.push(Shape::Line(line));
+                }
+            }
+        }
+    }
+    let [r, g, b, _] = scene.background;
+    Scene2D {
+        width: scene.width,
+        height: scene.height,
+        background: [r, g, b],
+        shapes,
+    }
+}
+
+/// One edge as a 2D line, or None when no part of it is visible.
+pub fn edge_line(
+    scene: &Scene3D,
+    a: DVec4,
+    b: DVec4,
+    rect: &Rect,
+    algorithm: LineAlgorithm,
+    color: [u8; 3],
+) -> Option<Line> {
+    let (t0, t1) = clip_segment_depth(a, b)?;
+    let screen = |t: f64| {
+        let c = a + (b - a) * t;
+        viewport_map(scene, DVec2::new(c.x / c.w, c.y / c.w))
+    };
+    let (p0, p1) = cohen_sutherland(screen(t0), screen(t1), rect)?;
+    let m = f64::from(COORD_MARGIN);
+    let pixel = |p: DVec2| {
+        [
+            p.x.floor().clamp(-m, f64::from(scene.width) + m) as i32,
+            p.y.floor().clamp(-m, f64::from(scene.height) + m) as i32,
+        ]
+    };
+    let (from, to) = (pixel(p0), pixel(p1));
+    if from == to {
+        return None;
+    }
+    Some(Line {
+        from,
+        to,
+        algorithm,
+        color,
+    })
+}

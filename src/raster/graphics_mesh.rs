@@ -1,0 +1,152 @@
+//! The graphics strategy for 3D scenes: the ordinary pipeline with a depth
+//! attachment (LESS, cleared to 1).
+//!
+//! Vertices arrive already projected and snapped by the geometry stage; the
+//! vertex shader maps them through the same exact power-of-two viewport as
+//! the 2D path, with w = 1, so the rasterizer's coverage equals the compute
+//! path's. Hardware culling stays off: culling is the geometry stage's job,
+//! so both paths drop the same triangles.
+
+use std::collections::HashMap;
+
+use ash::vk;
+
+use super::graphics::{begin_rendering, viewport_push, Push};
+use super::mesh::{vertices, GpuVertex};
+use super::{Frame, PassTime};
+use crate::geom::stage::ScreenTriangle;
+use crate::gpu::buffer::Buffer;
+use crate::gpu::commands::{Submitter, Timer};
+use crate::gpu::descriptors::{DescriptorPool, Resource};
+use crate::gpu::pipeline::{self, GraphicsDesc, Pipeline, StencilMode};
+use crate::gpu::shader::ShaderCompiler;
+use crate::gpu::sync::Access;
+use crate::gpu::target::Target;
+use crate::gpu::{Gpu, GpuResult};
+use crate::scene::space::Scene3D;
+use crate::shade::{pack, Effects};
+
+#[derive(Default)]
+pub struct GraphicsMesh {
+    variants: HashMap<Effects, Pipeline>,
+}
+
+impl GraphicsMesh {
+    pub fn destroy(self, gpu: &Gpu) {
+        for (_, p) in self.variants {
+            p.destroy(gpu);
+        }
+    }
+
+    fn variant(
+        &mut self,
+        gpu: &Gpu,
+        compiler: &mut ShaderCompiler,
+        effects: Effects,
+    ) -> GpuResult<&Pipeline> {
+        if !self.variants.contains_key(&effects) {
+            let defines = effects.defines();
+            let defines: Vec<(&str, Option<&str>)> =
+                defines.iter().map(|(k, v)| (*k, v.as_deref())).collect();
+            let vert = compiler.compile("mesh.vert", &defines)?.to_vec();
+            let frag = compiler.compile("mesh.frag", &defines)?.to_vec();
+            let f4 = vk::Format::R32G32B32A32_SFLOAT;
+            let sb = vk::DescriptorType::STORAGE_BUFFER;
+            let p = pipeline::graphics(
+                gpu,
+                &GraphicsDesc {
+                    vert: &vert,
+                    frag: &frag,
+                    topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+                    attributes: &[(f4, 0), (f4, 16), (f4, 32), (f4, 48)],
+                    stride: std::mem::size_of::<GpuVertex>() as u32,
+                    stencil: StencilMode::Off,
+                    bindings: &[sb, sb],
+                    depth_test: true,
+                    cull_back: false,
+                    push_size: std::mem::size_of::<Push>() as u32,
+                },
+            )?;
+            self.variants.insert(effects, p);
+        }
+        Ok(&self.variants[&effects])
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn render(
+        &mut self,
+        gpu: &Gpu,
+        compiler: &mut ShaderCompiler,
+        submitter: &mut Submitter,
+        timer: &mut Timer,
+        target: &Target,
+        scene: &Scene3D,
+        triangles: &[ScreenTriangle],
+        effects: Effects,
+    ) -> GpuResult<Frame> {
+        self.variant(gpu, compiler, effects)?;
+        let pipe = &self.variants[&effects];
+        let verts = vertices(triangles);
+        let (push, viewport) = viewport_push(
+            gpu,
+            scene.width,
+            scene.height,
+            triangles.iter().flat_map(|t| t.v.iter().map(|v| v.fixed)),
+        )?;
+        let lights = pack::lights(scene);
+        let materials = pack::materials(scene);
+        let sb = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let mut buffers = Vec::new();
+        let result = (|| {
+            buffers.push(Buffer::with_data(
+                gpu,
+                "mesh vertex buffer",
+                bytemuck::cast_slice(&verts),
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+            )?);
+            buffers.push(Buffer::with_data(gpu, "mesh lights", &lights, sb)?);
+            buffers.push(Buffer::with_data(
+                gpu,
+                "mesh materials",
+                bytemuck::cast_slice(&materials),
+                sb,
+            )?);
+            let pool = DescriptorPool::new(gpu, 1)?;
+            let r = (|| {
+                let set = pool.set(
+                    gpu,
+                    pipe.set_layout,
+                    &[Resource::Buffer(&buffers[1]), Resource::Buffer(&buffers[2])],
+                )?;
+                let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+                submitter.run(gpu, |cmd| {
+                    timer.reset(gpu, cmd);
+                    timer.mark(gpu, cmd, "start")?;
+                    begin_rendering(gpu, cmd, target, scene.background, viewport);
+                    pipe.bind(gpu, cmd, Some(set));
+                    pipe.push(gpu, cmd, stages, &push);
+                    // SAFETY: recording inside the rendering begun above; the
+                    // draw reads exactly the vertices in the bound buffer.
+                    unsafe {
+                        gpu.device
+                            .cmd_bind_vertex_buffers(cmd, 0, &[buffers[0].raw], &[0]);
+                        gpu.device.cmd_draw(cmd, verts.len() as u32, 1, 0, 0);
+                        gpu.device.cmd_end_rendering(cmd);
+                    }
+                    timer.mark(gpu, cmd, "draw")?;
+                    target.record_readback(gpu, cmd, Access::COLOR_ATTACHMENT);
+                    timer.mark(gpu, cmd, "readback")?;
+                    Ok(())
+                })
+            })();
+            pool.destroy(gpu);
+            r
+        })();
+        for b in buffers {
+            b.destroy(gpu);
+        }
+        result?;
+        let passes: Vec<PassTime> = timer.passes(gpu)?;
+        Ok(Frame::new(target.read_image(), passes))
+    }
+}

@@ -1,0 +1,1409 @@
+//! Triangle meshes: generated primitives (sphere, box, surfaces of revolution,
+//! swept tubes, torus, helix spring) and a Wavefront OBJ/MTL loader.
+//!
+//! Design note: a [`Mesh`] indexes positions and shading normals separately,
+//! so one shared set of positions can carry flat shading (box, gem) as well as
+//! smooth shading (sphere, tube); closedness and volume are judged on position
+//! indices alone. Every generator returns a closed mesh, counter-clockwise
+//! from outside, without zero-area triangles, so the renderer may treat each
+//! one as a solid with a well-defined inside.
+//!
+//! The OBJ loader lets `tobj` parse, but first runs its own line-by-line
+//! check and hands `tobj` a cleaned copy of the text. That is because `tobj`
+//! silently skips unknown statements, reports errors without line or element
+//! numbers, can panic on some malformed input (`Kd 0.5`, out-of-range negative
+//! texture or normal indices), reads in `f32`, and copies shared vertices into
+//! one mesh per material. The check gives precise messages and the original
+//! `f64` vertices, which are then used to join the pieces back together.
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::f64::consts::{PI, TAU};
+use std::path::Path;
+
+use glam::{DQuat, DVec2, DVec3};
+
+/// Smallest number of segments, sides or steps per turn a generator accepts.
+pub const MIN_DIVISIONS: u32 = 3;
+/// Largest number of segments, rings, sides or steps per turn a generator accepts.
+pub const MAX_DIVISIONS: u32 = 4096;
+/// Largest number of positions a generator produces (2^24).
+pub const MAX_VERTICES: usize = 1 << 24;
+/// Largest coordinate magnitude, size or radius accepted, generated or read.
+pub const MAX_COORDINATE: f64 = 1e12;
+
+/// Profile turns up to 60° (cosine 0.5) are shaded smoothly by [`revolution`].
+const CREASE_COS: f64 = 0.5;
+/// Miter scaling of swept rings is capped at 1 / 0.25 (a turn of about 151°).
+const MITER_MIN_COS: f64 = 0.25;
+
+/// Why a mesh could not be generated or loaded; `Display` is one line naming the culprit.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum MeshError {
+    /// A generator argument is out of range.
+    #[error("{shape}: {message}")]
+    InvalidArgument {
+        /// The generator, e.g. `"sphere"`.
+        shape: &'static str,
+        /// What is wrong, e.g. `radius must be finite and in (0, 1e12] (got -1)`.
+        message: String,
+    },
+    /// A file could not be read at all.
+    #[error("{file}: cannot read file: {message}")]
+    Io {
+        /// The path as given.
+        file: String,
+        /// The operating system's error.
+        message: String,
+    },
+    /// An OBJ file is malformed or refers to something missing (MTL libraries included).
+    #[error("{file}: {message}")]
+    Obj {
+        /// The OBJ file name.
+        file: String,
+        /// What is wrong and where, e.g. `vertex 7: coordinate is not finite (NaN)`.
+        message: String,
+    },
+    /// An MTL file is malformed.
+    #[error("{file}: {message}")]
+    Mtl {
+        /// The MTL file name.
+        file: String,
+        /// What is wrong and where, e.g. `line 3: Kd: expected 1 or 3 numbers, got 2`.
+        message: String,
+    },
+}
+
+/// Indexed triangle mesh. Triangles are counter-clockwise seen from outside
+/// (outward normals, right-handed coordinates).
+///
+/// Meshes read from OBJ files may contain zero-area triangles and triangles
+/// that use a position twice; they are kept as they are (the renderer drops
+/// them).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    /// Vertex positions.
+    pub positions: Vec<DVec3>,
+    /// Unit shading normals; a zero vector means "use the face normal".
+    pub normals: Vec<DVec3>,
+    /// Triangles, indexing `positions` and `normals` separately.
+    pub triangles: Vec<MeshTriangle>,
+}
+
+/// One triangle of a [`Mesh`]: three position indices, three normal indices, a material.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshTriangle {
+    /// Indices into [`Mesh::positions`], counter-clockwise seen from outside.
+    pub positions: [u32; 3],
+    /// Indices into [`Mesh::normals`], one per corner.
+    pub normals: [u32; 3],
+    /// Index into the loader's material list; 0 for generated meshes.
+    pub material: u32,
+}
+
+impl Mesh {
+    /// Every edge (by position index) is used exactly twice, once in each direction.
+    ///
+    /// A mesh without triangles, or with a triangle that repeats a position
+    /// index or indexes past `positions`, is not closed.
+    pub fn is_closed(&self) -> bool {
+        if self.triangles.is_empty() {
+            return false;
+        }
+        let count = self.positions.len();
+        let mut edges: HashMap<(u32, u32), ()> = HashMap::with_capacity(self.triangles.len() * 3);
+        for t in &self.triangles {
+            let [a, b, c] = t.positions;
+            if a == b || b == c || c == a || [a, b, c].iter().any(|&i| i as usize >= count) {
+                return false;
+            }
+            for edge in [(a, b), (b, c), (c, a)] {
+                if edges.insert(edge, ()).is_some() {
+                    return false;
+                }
+            }
+        }
+        edges.keys().all(|&(a, b)| edges.contains_key(&(b, a)))
+    }
+
+    /// Signed volume (divergence theorem); positive for outward-CCW closed meshes.
+    ///
+    /// Triangles with out-of-range indices are skipped. Computed about the
+    /// centre of the bounding box, which keeps rounding small for meshes far
+    /// from the origin.
+    pub fn signed_volume(&self) -> f64 {
+        let Some(&first) = self.positions.first() else {
+            return 0.0;
+        };
+        let (lo, hi) = self
+            .positions
+            .iter()
+            .fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+        let centre = (lo + hi) * 0.5;
+        let corner = |i: u32| self.positions.get(i as usize).map(|&p| p - centre);
+        let sum: f64 = self
+            .triangles
+            .iter()
+            .filter_map(|t| {
+                let [a, b, c] = t.positions;
+                Some(corner(a)?.dot(corner(b)?.cross(corner(c)?)))
+            })
+            .sum();
+        sum / 6.0
+    }
+}
+
+fn triangle(positions: [u32; 3], normals: [u32; 3]) -> MeshTriangle {
+    MeshTriangle {
+        positions,
+        normals,
+        material: 0,
+    }
+}
+
+fn invalid(shape: &'static str, message: String) -> MeshError {
+    MeshError::InvalidArgument { shape, message }
+}
+
+fn check_size(shape: &'static str, name: &str, value: f64) -> Result<(), MeshError> {
+    if value.is_finite() && value > 0.0 && value <= MAX_COORDINATE {
+        Ok(())
+    } else {
+        Err(invalid(
+            shape,
+            format!("{name} must be finite and in (0, {MAX_COORDINATE:e}] (got {value})"),
+        ))
+    }
+}
+
+fn check_count(shape: &'static str, name: &str, value: u32, min: u32) -> Result<(), MeshError> {
+    if (min..=MAX_DIVISIONS).contains(&value) {
+        Ok(())
+    } else {
+        Err(invalid(
+            shape,
+            format!("{name} must be in {min}..={MAX_DIVISIONS} (got {value})"),
+        ))
+    }
+}
+
+fn check_vertex_count(shape: &'static str, count: usize) -> Result<(), MeshError> {
+    if count <= MAX_VERTICES {
+        Ok(())
+    } else {
+        Err(invalid(
+            shape,
+            format!("would need {count} vertices (more than {MAX_VERTICES})"),
+        ))
+    }
+}
+
+/// `(cos, sin)` of step `j` of `n` around a full turn.
+fn turn(j: f64, n: usize) -> (f64, f64) {
+    let (s, c) = (TAU * j / n as f64).sin_cos();
+    (c, s)
+}
+
+/// UV sphere about the origin; poles are single vertices (no zero-area triangles).
+///
+/// `segments` (around the y axis) must be in 3..=4096, `rings` (pole to
+/// pole) in 2..=4096; normals are smooth (radial).
+pub fn sphere(radius: f64, segments: u32, rings: u32) -> Result<Mesh, MeshError> {
+    const S: &str = "sphere";
+    check_size(S, "radius", radius)?;
+    check_count(S, "segments", segments, MIN_DIVISIONS)?;
+    check_count(S, "rings", rings, 2)?;
+    let (seg, rings) = (segments as usize, rings as usize);
+    let mut dirs = Vec::with_capacity(seg * (rings - 1) + 2);
+    dirs.push(DVec3::Y);
+    for i in 1..rings {
+        let (st, ct) = (PI * i as f64 / rings as f64).sin_cos();
+        for j in 0..seg {
+            let (c, s) = turn(j as f64, seg);
+            dirs.push(DVec3::new(st * c, ct, st * s));
+        }
+    }
+    dirs.push(DVec3::NEG_Y);
+    let south = (dirs.len() - 1) as u32;
+    // Ring `i` (1..rings) counts from the north pole.
+    let ring = |i: usize, j: usize| (1 + (i - 1) * seg + j % seg) as u32;
+    let mut triangles = Vec::with_capacity(2 * seg * (rings - 1));
+    let mut push = |p: [u32; 3]| triangles.push(triangle(p, p));
+    for j in 0..seg {
+        push([0, ring(1, j + 1), ring(1, j)]);
+    }
+    for i in 1..rings - 1 {
+        for j in 0..seg {
+            let (a, b) = (ring(i, j), ring(i, j + 1));
+            let (c, d) = (ring(i + 1, j + 1), ring(i + 1, j));
+            push([a, b, c]);
+            push([a, c, d]);
+        }
+    }
+    for j in 0..seg {
+        push([ring(rings - 1, j), ring(rings - 1, j + 1), south]);
+    }
+    Ok(Mesh {
+        positions: dirs.iter().map(|&d| d * radius).collect(),
+        normals: dirs,
+        triangles,
+    })
+}
+
+/// Centred box: 8 shared positions, 6 flat face normals, 12 triangles.
+pub fn cuboid(size: DVec3) -> Result<Mesh, MeshError> {
+    const S: &str = "cuboid";
+    check_size(S, "size.x", size.x)?;
+    check_size(S, "size.y", size.y)?;
+    check_size(S, "size.z", size.z)?;
+    let half = size * 0.5;
+    // Corner `i` has bit 0/1/2 set where its x/y/z is positive.
+    let positions = (0..8)
+        .map(|i| {
+            let sign = |bit: u32| if i & (1 << bit) != 0 { 1.0 } else { -1.0 };
+            DVec3::new(sign(0), sign(1), sign(2)) * half
+        })
+        .collect();
+    let corner =
+        |s: DVec3| (s.x > 0.0) as u32 | ((s.y > 0.0) as u32) << 1 | ((s.z > 0.0) as u32) << 2;
+    let axes = [DVec3::X, DVec3::Y, DVec3::Z];
+    let mut normals = Vec::with_capacity(6);
+    let mut triangles = Vec::with_capacity(12);
+    for axis in 0..3 {
+        for sign in [1.0, -1.0] {
+            let n = axes[axis] * sign;
+            // u × v = n, so u, then v, runs counter-clockwise about n.
+            let (u, v) = (axes[(axis + 1) % 3], axes[(axis + 2) % 3] * sign);
+            let quad = [n - u - v, n + u - v, n + u + v, n - u + v].map(corner);
+            let ni = normals.len() as u32;
+            normals.push(n);
+            triangles.push(triangle([quad[0], quad[1], quad[2]], [ni; 3]));
+            triangles.push(triangle([quad[0], quad[2], quad[3]], [ni; 3]));
+        }
+    }
+    Ok(Mesh {
+        positions,
+        normals,
+        triangles,
+    })
+}
+
+/// Where a profile point's vertices or normals are: a ring of one per
+/// segment, a single one, or (normals only) one per fan triangle.
+#[derive(Clone, Copy)]
+enum Around {
+    Ring(u32),
+    Single(u32),
+    Fan(u32),
+}
+
+impl Around {
+    /// Index for the corner at azimuth step `corner` of the triangle at step `step`.
+    fn at(self, corner: usize, step: usize, seg: usize) -> u32 {
+        match self {
+            Around::Ring(base) => base + (corner % seg) as u32,
+            Around::Single(index) => index,
+            Around::Fan(base) => base + step as u32,
+        }
+    }
+}
+
+/// A 2D profile normal `(r, y)` at azimuth `(cos, sin)`.
+fn around_y(n: DVec2, (c, s): (f64, f64)) -> DVec3 {
+    DVec3::new(n.x * c, n.y, n.x * s)
+}
+
+fn push_ring(normals: &mut Vec<DVec3>, n: DVec2, seg: usize) -> Around {
+    let base = normals.len() as u32;
+    normals.extend((0..seg).map(|j| around_y(n, turn(j as f64, seg))));
+    Around::Ring(base)
+}
+
+/// Normals at an axis point for the adjacent segment with 2D normal `n` and
+/// unit direction `away` (from the axis point to the segment's other end).
+/// The surface continues mirrored on the other side of the axis, so a
+/// shallow segment meets its mirror image smoothly (normal along ±y), while a
+/// steep one makes a cone tip with one normal per fan triangle.
+fn pole_normals(normals: &mut Vec<DVec3>, n: DVec2, away: DVec2, seg: usize) -> Around {
+    // Cosine of the turn between the segment and its mirror image.
+    if 2.0 * away.x * away.x - 1.0 >= CREASE_COS {
+        normals.push(DVec3::new(0.0, n.y.signum(), 0.0));
+        Around::Single(normals.len() as u32 - 1)
+    } else {
+        let base = normals.len() as u32;
+        normals.extend((0..seg).map(|j| around_y(n, turn(j as f64 + 0.5, seg))));
+        Around::Fan(base)
+    }
+}
+
+/// Surface of revolution of a profile `(r, y)`, r >= 0, about the y axis.
+///
+/// Profile points with r == 0 lie on the axis and become single vertices
+/// (fans), so a profile that starts and ends on the axis gives a closed mesh;
+/// a profile whose last point equals its first is a closed loop (a ring,
+/// e.g. a torus). Consecutive equal points are skipped.
+///
+/// Convention: list the profile bottom-to-top along the outside, i.e.
+/// counter-clockwise around the solid's half cross-section in the r-y plane
+/// (r to the right, y up). Walking along it, the outside is on the right, and
+/// a segment with unit direction `(dr, dy)` has the outward normal
+/// `(dy, -dr)`. A profile listed the other way gives an inside-out mesh
+/// (negative volume).
+///
+/// Normals are smooth from the profile's tangents; where the profile turns
+/// by more than 60°, the two sides get separate normals (a crease, e.g. the
+/// rim of a cylinder). At an axis point the normal is ±y if the segment is
+/// within 30° of horizontal, otherwise the point is a cone tip.
+///
+/// Errors: fewer than 2 distinct points (3 for a loop), a point not finite,
+/// with r < 0 or beyond 1e12, two consecutive points on the axis, `segments`
+/// outside 3..=4096.
+pub fn revolution(profile: &[DVec2], segments: u32) -> Result<Mesh, MeshError> {
+    const S: &str = "revolution";
+    check_count(S, "segments", segments, MIN_DIVISIONS)?;
+    let mut pts: Vec<(usize, DVec2)> = Vec::with_capacity(profile.len());
+    for (i, &p) in profile.iter().enumerate() {
+        if !p.is_finite() {
+            return Err(invalid(S, format!("profile point {i} is not finite ({p})")));
+        }
+        if p.x < 0.0 {
+            return Err(invalid(S, format!("profile point {i} has r < 0 ({p})")));
+        }
+        if p.abs().max_element() > MAX_COORDINATE {
+            return Err(invalid(
+                S,
+                format!(
+                    "profile point {i} is farther than {MAX_COORDINATE:e} from the origin ({p})"
+                ),
+            ));
+        }
+        if pts.last().is_none_or(|&(_, q)| q != p) {
+            pts.push((i, p));
+        }
+    }
+    let cyclic = pts.len() > 2 && pts[0].1 == pts[pts.len() - 1].1;
+    if cyclic {
+        pts.pop();
+    }
+    if pts.len() < 2 || (cyclic && pts.len() < 3) {
+        return Err(invalid(
+            S,
+            format!(
+                "profile needs at least 2 distinct points (3 for a closed loop), got {}",
+                pts.len()
+            ),
+        ));
+    }
+    let seg = segments as usize;
+    let n = pts.len();
+    let nseg = if cyclic { n } else { n - 1 };
+    let vertex_count = pts
+        .iter()
+        .map(|&(_, p)| if p.x == 0.0 { 1 } else { seg })
+        .sum();
+    check_vertex_count(S, vertex_count)?;
+
+    let mut dirs = Vec::with_capacity(nseg);
+    for s in 0..nseg {
+        let ((ia, a), (ib, b)) = (pts[s], pts[(s + 1) % n]);
+        if a.x == 0.0 && b.x == 0.0 {
+            return Err(invalid(
+                S,
+                format!("profile points {ia} and {ib} both lie on the axis (r = 0)"),
+            ));
+        }
+        let dir = (b - a).try_normalize().ok_or_else(|| {
+            invalid(
+                S,
+                format!("profile points {ia} and {ib} are too close together"),
+            )
+        })?;
+        dirs.push(dir);
+    }
+    let seg_normal = |s: usize| DVec2::new(dirs[s].y, -dirs[s].x);
+
+    let mut positions = Vec::with_capacity(vertex_count);
+    let mut normals = Vec::new();
+    let mut at_point = Vec::with_capacity(n); // positions of each point
+    let mut below = Vec::with_capacity(n); // normals for the segment ending at the point
+    let mut above = Vec::with_capacity(n); // normals for the segment starting at the point
+    for (i, &(_, p)) in pts.iter().enumerate() {
+        let incoming = if i > 0 {
+            Some(i - 1)
+        } else if cyclic {
+            Some(nseg - 1)
+        } else {
+            None
+        };
+        let outgoing = (i < nseg).then_some(i);
+        let unused = Around::Single(0);
+        if p.x == 0.0 {
+            at_point.push(Around::Single(positions.len() as u32));
+            positions.push(DVec3::new(0.0, p.y, 0.0));
+            below.push(incoming.map_or(unused, |s| {
+                pole_normals(&mut normals, seg_normal(s), -dirs[s], seg)
+            }));
+            above.push(outgoing.map_or(unused, |s| {
+                pole_normals(&mut normals, seg_normal(s), dirs[s], seg)
+            }));
+            continue;
+        }
+        at_point.push(Around::Ring(positions.len() as u32));
+        positions.extend((0..seg).map(|j| {
+            let (c, s) = turn(j as f64, seg);
+            DVec3::new(p.x * c, p.y, p.x * s)
+        }));
+        let (b, a) = match (incoming, outgoing) {
+            (Some(si), Some(so)) if dirs[si].dot(dirs[so]) >= CREASE_COS => {
+                let smooth = (seg_normal(si) + seg_normal(so))
+                    .try_normalize()
+                    .unwrap_or(seg_normal(so));
+                let ring = push_ring(&mut normals, smooth, seg);
+                (ring, ring)
+            }
+            (Some(si), Some(so)) => (
+                push_ring(&mut normals, seg_normal(si), seg),
+                push_ring(&mut normals, seg_normal(so), seg),
+            ),
+            (Some(si), None) => (push_ring(&mut normals, seg_normal(si), seg), unused),
+            (None, Some(so)) => (unused, push_ring(&mut normals, seg_normal(so), seg)),
+            (None, None) => (unused, unused),
+        };
+        below.push(b);
+        above.push(a);
+    }
+
+    let mut triangles = Vec::with_capacity(2 * seg * nseg);
+    for lo in 0..nseg {
+        let hi = (lo + 1) % n;
+        let (pl, ph, nl, nh) = (at_point[lo], at_point[hi], above[lo], below[hi]);
+        for j in 0..seg {
+            let corner = |r: Around, k: usize| r.at(k, j, seg);
+            // Quad (U_j, U_j+1, L_j+1, L_j); a pole collapses one of its halves.
+            if matches!(ph, Around::Ring(_)) {
+                triangles.push(triangle(
+                    [corner(ph, j), corner(ph, j + 1), corner(pl, j + 1)],
+                    [corner(nh, j), corner(nh, j + 1), corner(nl, j + 1)],
+                ));
+            }
+            if matches!(pl, Around::Ring(_)) {
+                triangles.push(triangle(
+                    [corner(ph, j), corner(pl, j + 1), corner(pl, j)],
+                    [corner(nh, j), corner(nl, j + 1), corner(nl, j)],
+                ));
+            }
+        }
+    }
+    Ok(Mesh {
+        positions,
+        normals,
+        triangles,
+    })
+}
+
+/// Carries the frame normal `n` from (`p0`, tangent `t0`) to (`p1`, `t1`) by
+/// two reflections, which approximates rotation-minimising transport.
+fn transport(n: DVec3, t0: DVec3, p0: DVec3, p1: DVec3, t1: DVec3) -> DVec3 {
+    let v1 = p1 - p0;
+    let c1 = v1.length_squared();
+    let n_mirror = n - v1 * (2.0 / c1 * v1.dot(n));
+    let t_mirror = t0 - v1 * (2.0 / c1 * v1.dot(t0));
+    let v2 = t1 - t_mirror;
+    let c2 = v2.length_squared();
+    let n1 = if c2 > 1e-300 {
+        n_mirror - v2 * (2.0 / c2 * v2.dot(n_mirror))
+    } else {
+        n_mirror
+    };
+    (n1 - t1 * n1.dot(t1))
+        .try_normalize()
+        .unwrap_or_else(|| t1.any_orthonormal_vector())
+}
+
+/// A circular section (`radius`, `sides` points) swept along a path with
+/// rotation-minimising (parallel-transport) frames.
+///
+/// `closed_path` joins the last ring to the first (a torus; the frames'
+/// total twist is spread evenly so the seam matches); otherwise the two ends
+/// are capped with flat fans, so tubes are closed too. Consecutive equal
+/// points are skipped (and, for a closed path, trailing copies of the first).
+/// At each interior point the ring lies in the plane halfway between the two
+/// segments and is stretched across the bend (a miter joint, capped at 4×) so
+/// the tube keeps its radius; shading normals are the unstretched ring
+/// directions.
+///
+/// Errors: `radius` not in (0, 1e12], `sides` outside 3..=4096, a point not
+/// finite or beyond 1e12, fewer than 2 distinct points (3 if closed), a path
+/// that doubles back on itself exactly, more than [`MAX_VERTICES`] vertices.
+pub fn sweep(
+    path: &[DVec3],
+    closed_path: bool,
+    radius: f64,
+    sides: u32,
+) -> Result<Mesh, MeshError> {
+    sweep_shape("sweep", path, closed_path, radius, sides)
+}
+
+fn sweep_shape(
+    shape: &'static str,
+    path: &[DVec3],
+    closed: bool,
+    radius: f64,
+    sides: u32,
+) -> Result<Mesh, MeshError> {
+    check_size(shape, "radius", radius)?;
+    check_count(shape, "sides", sides, MIN_DIVISIONS)?;
+    let mut pts: Vec<(usize, DVec3)> = Vec::with_capacity(path.len());
+    for (i, &p) in path.iter().enumerate() {
+        if !p.is_finite() {
+            return Err(invalid(
+                shape,
+                format!("path point {i} is not finite ({p})"),
+            ));
+        }
+        if p.abs().max_element() > MAX_COORDINATE {
+            return Err(invalid(
+                shape,
+                format!("path point {i} is farther than {MAX_COORDINATE:e} from the origin ({p})"),
+            ));
+        }
+        if pts.last().is_none_or(|&(_, q)| q != p) {
+            pts.push((i, p));
+        }
+    }
+    while closed && pts.len() > 1 && pts[pts.len() - 1].1 == pts[0].1 {
+        pts.pop();
+    }
+    let need = if closed { 3 } else { 2 };
+    if pts.len() < need {
+        return Err(invalid(
+            shape,
+            format!(
+                "path needs at least {need} distinct points, got {}",
+                pts.len()
+            ),
+        ));
+    }
+    let n = pts.len();
+    let sides = sides as usize;
+    check_vertex_count(shape, n.saturating_mul(sides).saturating_add(2))?;
+    let nseg = if closed { n } else { n - 1 };
+    let mut dirs = Vec::with_capacity(nseg);
+    for s in 0..nseg {
+        let ((ia, a), (ib, b)) = (pts[s], pts[(s + 1) % n]);
+        let v = b - a;
+        let len2 = v.length_squared();
+        if len2 < f64::MIN_POSITIVE {
+            return Err(invalid(
+                shape,
+                format!("path points {ia} and {ib} are too close together"),
+            ));
+        }
+        dirs.push(v / len2.sqrt());
+    }
+
+    // Tangent and optional miter (unit bend direction, stretch) at each point.
+    let mut tangents = Vec::with_capacity(n);
+    let mut miters = Vec::with_capacity(n);
+    for (i, &(orig, _)) in pts.iter().enumerate() {
+        let joint = if closed {
+            Some(((i + n - 1) % n, i))
+        } else if i > 0 && i < n - 1 {
+            Some((i - 1, i))
+        } else {
+            None
+        };
+        let Some((si, so)) = joint else {
+            tangents.push(dirs[if i == 0 { 0 } else { nseg - 1 }]);
+            miters.push(None);
+            continue;
+        };
+        let (din, dout) = (dirs[si], dirs[so]);
+        if din.dot(dout) <= -1.0 + 1e-12 {
+            return Err(invalid(
+                shape,
+                format!("path doubles back on itself at point {orig}"),
+            ));
+        }
+        let t = (din + dout).normalize();
+        tangents.push(t);
+        miters.push(
+            (dout - din)
+                .try_normalize()
+                .map(|bend| (bend, 1.0 / t.dot(din).max(MITER_MIN_COS))),
+        );
+    }
+
+    let mut frames = Vec::with_capacity(n);
+    frames.push(tangents[0].any_orthonormal_vector());
+    for i in 1..n {
+        frames.push(transport(
+            frames[i - 1],
+            tangents[i - 1],
+            pts[i - 1].1,
+            pts[i].1,
+            tangents[i],
+        ));
+    }
+    if closed {
+        let back = transport(
+            frames[n - 1],
+            tangents[n - 1],
+            pts[n - 1].1,
+            pts[0].1,
+            tangents[0],
+        );
+        let twist = tangents[0]
+            .dot(frames[0].cross(back))
+            .atan2(frames[0].dot(back));
+        for (i, frame) in frames.iter_mut().enumerate().skip(1) {
+            *frame = DQuat::from_axis_angle(tangents[i], -twist * i as f64 / n as f64) * *frame;
+        }
+    }
+
+    let mut positions = Vec::with_capacity(n * sides + 2);
+    let mut normals = Vec::with_capacity(n * sides + 2);
+    for (i, &(_, p)) in pts.iter().enumerate() {
+        let (t, u) = (tangents[i], frames[i]);
+        let v = t.cross(u);
+        for k in 0..sides {
+            let (c, s) = turn(k as f64, sides);
+            let out = u * c + v * s;
+            let stretched = match miters[i] {
+                Some((bend, scale)) => out + bend * ((scale - 1.0) * out.dot(bend)),
+                None => out,
+            };
+            normals.push(out);
+            positions.push(p + stretched * radius);
+        }
+    }
+    let ring = |i: usize, k: usize| (i * sides + k % sides) as u32;
+    let mut triangles = Vec::with_capacity(2 * sides * (nseg + 1));
+    for s in 0..nseg {
+        let (i, j) = (s, (s + 1) % n);
+        for k in 0..sides {
+            let (a, b, c, d) = (ring(i, k), ring(i, k + 1), ring(j, k + 1), ring(j, k));
+            triangles.push(triangle([a, b, c], [a, b, c]));
+            triangles.push(triangle([a, c, d], [a, c, d]));
+        }
+    }
+    if !closed {
+        for (i, outward, flip) in [(0, -tangents[0], true), (n - 1, tangents[n - 1], false)] {
+            let centre = positions.len() as u32;
+            positions.push(pts[i].1);
+            normals.push(outward);
+            for k in 0..sides {
+                let (a, b) = if flip {
+                    (ring(i, k + 1), ring(i, k))
+                } else {
+                    (ring(i, k), ring(i, k + 1))
+                };
+                triangles.push(triangle([centre, a, b], [centre; 3]));
+            }
+        }
+    }
+    Ok(Mesh {
+        positions,
+        normals,
+        triangles,
+    })
+}
+
+/// Ring torus about the y axis: a tube of radius `minor` swept along a circle
+/// of radius `major` in the xz-plane (see [`sweep`]).
+///
+/// Needs 0 < `minor` < `major`; `segments` (around the circle) and `sides`
+/// (around the tube) in 3..=4096.
+pub fn torus(major: f64, minor: f64, segments: u32, sides: u32) -> Result<Mesh, MeshError> {
+    const S: &str = "torus";
+    check_size(S, "major radius", major)?;
+    check_size(S, "minor radius", minor)?;
+    if minor >= major {
+        return Err(invalid(
+            S,
+            format!("minor radius must be smaller than the major radius (got {minor} >= {major})"),
+        ));
+    }
+    check_count(S, "segments", segments, MIN_DIVISIONS)?;
+    let seg = segments as usize;
+    let path: Vec<DVec3> = (0..seg)
+        .map(|i| {
+            let (c, s) = turn(i as f64, seg);
+            DVec3::new(major * c, 0.0, major * s)
+        })
+        .collect();
+    sweep_shape(S, &path, true, minor, sides)
+}
+
+/// Points of a right-handed helix about +y, starting at (`helix_radius`, 0, 0)
+/// and rising `pitch` per turn, for `turns` turns (a path for [`sweep`]).
+///
+/// The steps are spread evenly, at least `steps_per_turn` (3..=4096) per
+/// turn; `helix_radius`, `pitch` and `turns` must be finite and > 0.
+pub fn helix_path(
+    helix_radius: f64,
+    pitch: f64,
+    turns: f64,
+    steps_per_turn: u32,
+) -> Result<Vec<DVec3>, MeshError> {
+    const S: &str = "helix";
+    check_size(S, "helix radius", helix_radius)?;
+    check_size(S, "pitch", pitch)?;
+    check_size(S, "turns", turns)?;
+    check_count(S, "steps per turn", steps_per_turn, MIN_DIVISIONS)?;
+    let steps = (turns * steps_per_turn as f64).ceil();
+    if steps >= MAX_VERTICES as f64 {
+        return Err(invalid(
+            S,
+            format!("would need {steps} path points (more than {MAX_VERTICES})"),
+        ));
+    }
+    let steps = (steps as usize).max(1);
+    Ok((0..=steps)
+        .map(|i| {
+            let f = turns * i as f64 / steps as f64;
+            let (s, c) = (TAU * f).sin_cos();
+            DVec3::new(helix_radius * c, pitch * f, -helix_radius * s)
+        })
+        .collect())
+}
+
+/// A helix tube (classic "spring"): [`helix_path`] swept with `tube_radius`
+/// and `sides` (see [`sweep`]), ends capped.
+///
+/// The tube must be thinner than the helix radius and must not touch the
+/// next coil (when there is more than one turn).
+pub fn helix(
+    helix_radius: f64,
+    pitch: f64,
+    turns: f64,
+    steps_per_turn: u32,
+    tube_radius: f64,
+    sides: u32,
+) -> Result<Mesh, MeshError> {
+    const S: &str = "helix";
+    let path = helix_path(helix_radius, pitch, turns, steps_per_turn)?;
+    check_size(S, "tube radius", tube_radius)?;
+    if tube_radius >= helix_radius {
+        return Err(invalid(
+            S,
+            format!("tube radius must be smaller than the helix radius (got {tube_radius} >= {helix_radius})"),
+        ));
+    }
+    // Vertical extent of the tilted tube's section against the coil spacing.
+    let tilt_cos = TAU * helix_radius / (TAU * helix_radius).hypot(pitch);
+    if turns > 1.0 && 2.0 * tube_radius / tilt_cos >= pitch {
+        return Err(invalid(
+            S,
+            format!("tube radius {tube_radius} is too thick for pitch {pitch} (coils would touch)"),
+        ));
+    }
+    sweep_shape(S, &path, false, tube_radius, sides)
+}
+
+/// The material of an MTL file (all optional; None when the MTL omits it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjMaterial {
+    /// The `newmtl` name; empty for the default material added by the loader.
+    pub name: String,
+    /// Ambient colour (`Ka`).
+    pub ka: Option<DVec3>,
+    /// Diffuse colour (`Kd`).
+    pub kd: Option<DVec3>,
+    /// Specular colour (`Ks`).
+    pub ks: Option<DVec3>,
+    /// Specular exponent (`Ns`).
+    pub ns: Option<f64>,
+}
+
+/// Loads an OBJ (and its MTL libraries, relative to the OBJ's folder) with
+/// `tobj`: triangulated, all groups and objects merged into one [`Mesh`].
+///
+/// - `positions[k - 1]` is the file's vertex `k` (unused vertices are kept);
+///   vertices that the reader sees as identical are shared, which re-joins
+///   pieces that `tobj` splits apart, so a closed OBJ stays closed.
+/// - Normals: the file's `vn` (normalised; zero-length ones stay zero) if
+///   every face corner names one, otherwise smooth area-weighted vertex
+///   normals are computed for the whole mesh (zero where they cancel out).
+/// - `triangle.material` indexes the returned materials; faces without
+///   `usemtl` use one extra material with an empty name and no values,
+///   appended last only when needed.
+/// - Polygons are split into fans from their first vertex (correct for convex
+///   polygons). Points, lines (`p`, `l`, faces with 1–2 vertices), texture
+///   coordinates, groups, smoothing groups and display statements are
+///   ignored; zero-area faces are kept.
+/// - Errors: an unreadable OBJ or MTL file (with the OS error), an
+///   unrecognised or free-form statement, a malformed number, a coordinate
+///   that is not finite or beyond 1e12, an index of 0 or out of range, a
+///   `usemtl` naming no material loaded before it, malformed `Ka`/`Kd`/`Ks`/
+///   `Ns`. Other MTL statements are ignored. A file without faces gives a
+///   mesh without triangles.
+pub fn load_obj(path: &Path) -> Result<(Mesh, Vec<ObjMaterial>), MeshError> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| MeshError::Io {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    parse_obj_with(&String::from_utf8_lossy(&bytes), &file, &|name| {
+        let mtl_path = dir.join(name);
+        let shown = mtl_path.display().to_string();
+        match std::fs::read(&mtl_path) {
+            Ok(bytes) => Ok((shown, String::from_utf8_lossy(&bytes).into_owned())),
+            Err(e) => Err(format!("cannot read MTL library {shown:?}: {e}")),
+        }
+    })
+}
+
+/// The same as [`load_obj`] from OBJ text in memory; `mtl` returns an MTL
+/// library's text by the name written after `mtllib` (None: not found), and
+/// `file` is the name used in errors.
+pub fn parse_obj(
+    obj: &str,
+    file: &str,
+    mtl: &dyn Fn(&str) -> Option<String>,
+) -> Result<(Mesh, Vec<ObjMaterial>), MeshError> {
+    parse_obj_with(obj, file, &|name| {
+        mtl(name)
+            .map(|text| (name.to_owned(), text))
+            .ok_or_else(|| format!("MTL library {name:?} not found"))
+    })
+}
+
+/// An MTL source: by `mtllib` name, `(name for messages, text)` or why not.
+type MtlSource<'a> = dyn Fn(&str) -> Result<(String, String), String> + 'a;
+
+/// At most 40 characters of user text, quoted and escaped (keeps messages on one line).
+fn quote(text: &str) -> String {
+    match text.char_indices().nth(40) {
+        Some((cut, _)) => format!("{:?}…", &text[..cut]),
+        None => format!("{text:?}"),
+    }
+}
+
+/// The first word of a line and the trimmed rest.
+fn split_keyword(line: &str) -> (&str, &str) {
+    let line = line.trim();
+    match line.find(char::is_whitespace) {
+        Some(i) => (&line[..i], line[i..].trim()),
+        None => (line, ""),
+    }
+}
+
+/// OBJ statements that describe nothing this loader uses.
+const OBJ_IGNORED: &[&str] = &[
+    "vt",
+    "vp",
+    "o",
+    "g",
+    "s",
+    "mg",
+    "l",
+    "p",
+    "bevel",
+    "c_interp",
+    "d_interp",
+    "lod",
+    "shadow_obj",
+    "trace_obj",
+    "maplib",
+    "usemap",
+];
+/// OBJ statements for free-form geometry and external commands.
+const OBJ_UNSUPPORTED: &[&str] = &[
+    "cstype", "deg", "bmat", "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp",
+    "end", "con", "ctech", "stech", "call", "csh",
+];
+
+/// What the line check learns from an OBJ file.
+struct ObjScan {
+    /// `v` records in `f64`, after dividing by w.
+    positions: Vec<DVec3>,
+    /// The reader's `f32` bits of each position -> first position with them.
+    position_keys: HashMap<[u32; 3], u32>,
+    /// `vn` records as written.
+    normals: Vec<DVec3>,
+    /// The reader's `f32` bits of each normal -> first normal with them.
+    normal_keys: HashMap<[u32; 3], u32>,
+    texcoords: usize,
+    every_corner_has_normal: bool,
+    /// `(line, name)` of each `mtllib` and `usemtl`.
+    mtllibs: Vec<(usize, String)>,
+    usemtls: Vec<(usize, String)>,
+    /// The text handed to `tobj`: same lines, unused statements blanked.
+    clean: String,
+}
+
+/// Parses `tokens` as numbers in both `f64` and the reader's `f32`.
+fn numbers<const N: usize>(tokens: &[&str], what: &str) -> Result<([f64; N], [f32; N]), String> {
+    let mut wide = [0.0; N];
+    let mut narrow = [0.0; N];
+    for ((token, w), n) in tokens.iter().zip(&mut wide).zip(&mut narrow) {
+        let bad = || format!("cannot parse {what} {}", quote(token));
+        *w = token.parse::<f64>().map_err(|_| bad())?;
+        *n = token.parse::<f32>().map_err(|_| bad())?;
+    }
+    Ok((wide, narrow))
+}
+
+/// Checks a finished coordinate triple; `narrow` is what the reader will hold.
+fn check_coordinates(wide: [f64; 3], narrow: [f32; 3], what: &str) -> Result<(), String> {
+    for (w, n) in wide.into_iter().zip(narrow) {
+        if !w.is_finite() {
+            return Err(format!("{what} is not finite ({w})"));
+        }
+        if w.abs() > MAX_COORDINATE {
+            return Err(format!(
+                "{what} {w:e} is too large (limit {MAX_COORDINATE:e})"
+            ));
+        }
+        if !n.is_finite() {
+            return Err(format!("{what} {w:e} is out of single-precision range"));
+        }
+    }
+    Ok(())
+}
+
+/// A `v` record: value, the reader's bits, and the tokens to pass on.
+fn parse_vertex(rest: &str) -> Result<(DVec3, [u32; 3], String), String> {
+    let tokens: Vec<&str> = rest.split_whitespace().collect();
+    if !matches!(tokens.len(), 3 | 4 | 6) {
+        return Err(format!(
+            "expected x y z, x y z w or x y z r g b, got {} numbers",
+            tokens.len()
+        ));
+    }
+    let (mut wide, mut narrow) = numbers::<3>(&tokens[..3], "coordinate")?;
+    let mut pass = tokens[..3].join(" ");
+    if tokens.len() == 4 {
+        let ([w], [w32]) = numbers::<1>(&tokens[3..], "w")?;
+        if !w.is_finite() || w == 0.0 || w32 == 0.0 {
+            return Err(format!("w must be finite and non-zero (got {w})"));
+        }
+        wide = wide.map(|c| c / w);
+        narrow = narrow.map(|c| c / w32);
+        pass = tokens.join(" ");
+    } else if tokens.len() == 6 {
+        numbers::<3>(&tokens[3..], "colour component")?;
+    }
+    check_coordinates(wide, narrow, "coordinate")?;
+    Ok((DVec3::from_array(wide), narrow.map(f32::to_bits), pass))
+}
+
+/// A `vn` record: value, the reader's bits, and the tokens to pass on.
+fn parse_normal(rest: &str) -> Result<(DVec3, [u32; 3], String), String> {
+    let tokens: Vec<&str> = rest.split_whitespace().collect();
+    if tokens.len() != 3 {
+        return Err(format!("expected 3 components, got {}", tokens.len()));
+    }
+    let (wide, narrow) = numbers::<3>(&tokens, "component")?;
+    check_coordinates(wide, narrow, "component")?;
+    Ok((
+        DVec3::from_array(wide),
+        narrow.map(f32::to_bits),
+        tokens.join(" "),
+    ))
+}
+
+/// Checks one face corner `v`, `v/vt`, `v//vn` or `v/vt/vn` against the
+/// counts so far; returns whether it names a normal.
+fn check_corner(token: &str, counts: [usize; 3]) -> Result<bool, String> {
+    const KINDS: [(&str, &str); 3] = [
+        ("vertex", "vertices"),
+        ("texture coordinate", "texture coordinates"),
+        ("normal", "normals"),
+    ];
+    let parts: Vec<&str> = token.split('/').collect();
+    if parts.len() > 3 || parts[0].is_empty() {
+        return Err(format!("malformed vertex reference {}", quote(token)));
+    }
+    for ((part, count), (kind, plural)) in parts.iter().zip(counts).zip(KINDS) {
+        if part.is_empty() {
+            continue;
+        }
+        let index: i64 = part
+            .parse()
+            .map_err(|_| format!("malformed vertex reference {}", quote(token)))?;
+        let count = count as i64;
+        if index == 0 {
+            return Err(format!(
+                "{kind} index 0 is invalid (OBJ indices start at 1)"
+            ));
+        }
+        if index > count || index < -count {
+            return Err(format!(
+                "{kind} index {index} is out of range ({count} {plural} defined before this face)"
+            ));
+        }
+    }
+    Ok(parts.get(2).is_some_and(|p| !p.is_empty()))
+}
+
+fn scan_obj(obj: &str, file: &str) -> Result<ObjScan, MeshError> {
+    let fail = |message: String| MeshError::Obj {
+        file: file.to_owned(),
+        message,
+    };
+    let mut scan = ObjScan {
+        positions: Vec::new(),
+        position_keys: HashMap::new(),
+        normals: Vec::new(),
+        normal_keys: HashMap::new(),
+        texcoords: 0,
+        every_corner_has_normal: true,
+        mtllibs: Vec::new(),
+        usemtls: Vec::new(),
+        clean: String::with_capacity(obj.len()),
+    };
+    let mut faces = 0usize;
+    for (index, raw) in obj.lines().enumerate() {
+        let line = index + 1;
+        let (keyword, rest) = split_keyword(raw);
+        match keyword {
+            "v" => {
+                let vertex = scan.positions.len() + 1;
+                let (value, key, pass) =
+                    parse_vertex(rest).map_err(|m| fail(format!("vertex {vertex}: {m}")))?;
+                if scan.positions.len() >= u32::MAX as usize {
+                    return Err(fail(format!("vertex {vertex}: too many vertices")));
+                }
+                scan.position_keys
+                    .entry(key)
+                    .or_insert(scan.positions.len() as u32);
+                scan.positions.push(value);
+                scan.clean.push_str("v ");
+                scan.clean.push_str(&pass);
+            }
+            "vn" => {
+                let normal = scan.normals.len() + 1;
+                let (value, key, pass) =
+                    parse_normal(rest).map_err(|m| fail(format!("normal {normal}: {m}")))?;
+                if scan.normals.len() >= u32::MAX as usize {
+                    return Err(fail(format!("normal {normal}: too many normals")));
+                }
+                scan.normal_keys
+                    .entry(key)
+                    .or_insert(scan.normals.len() as u32);
+                scan.normals.push(value);
+                scan.clean.push_str("vn ");
+                scan.clean.push_str(&pass);
+            }
+            "vt" => scan.texcoords += 1,
+            "f" => {
+                faces += 1;
+                let corners: Vec<&str> = rest.split_whitespace().collect();
+                if corners.is_empty() {
+                    return Err(fail(format!("face {faces}: no vertices")));
+                }
+                let counts = [scan.positions.len(), scan.texcoords, scan.normals.len()];
+                let mut all_normals = true;
+                for corner in &corners {
+                    all_normals &= check_corner(corner, counts)
+                        .map_err(|m| fail(format!("face {faces}: {m}")))?;
+                }
+                if corners.len() >= 3 {
+                    scan.every_corner_has_normal &= all_normals;
+                    scan.clean.push_str("f ");
+                    scan.clean.push_str(&corners.join(" "));
+                }
+            }
+            "mtllib" | "usemtl" => {
+                if rest.is_empty() {
+                    return Err(fail(format!("line {line}: {keyword} needs a name")));
+                }
+                let list = if keyword == "mtllib" {
+                    &mut scan.mtllibs
+                } else {
+                    &mut scan.usemtls
+                };
+                list.push((line, rest.to_owned()));
+                scan.clean.push_str(keyword);
+                scan.clean.push(' ');
+                scan.clean.push_str(rest);
+            }
+            _ if keyword.is_empty()
+                || keyword.starts_with('#')
+                || OBJ_IGNORED.contains(&keyword) => {}
+            _ if OBJ_UNSUPPORTED.contains(&keyword) => {
+                return Err(fail(format!(
+                    "line {line}: unsupported statement {} (free-form geometry, call and csh are not handled)",
+                    quote(keyword)
+                )));
+            }
+            _ => {
+                return Err(fail(format!(
+                    "line {line}: unrecognised statement {}",
+                    quote(keyword)
+                )));
+            }
+        }
+        scan.clean.push('\n');
+    }
+    Ok(scan)
+}
+
+/// Checks the MTL statements the loader uses and returns a copy holding only
+/// them (`Kd r` expanded to `Kd r r r`); everything else is ignored.
+fn clean_mtl(file: &str, text: &str) -> Result<String, MeshError> {
+    let mut clean = String::with_capacity(text.len());
+    for (index, raw) in text.lines().enumerate() {
+        let fail = |message: String| MeshError::Mtl {
+            file: file.to_owned(),
+            message: format!("line {}: {message}", index + 1),
+        };
+        let (keyword, rest) = split_keyword(raw);
+        let tokens: Vec<&str> = rest.split_whitespace().collect();
+        let canonical = match keyword.to_ascii_lowercase().as_str() {
+            "newmtl" => "newmtl",
+            "ka" => "Ka",
+            "kd" => "Kd",
+            "ks" => "Ks",
+            "ns" => "Ns",
+            _ => "",
+        };
+        match canonical {
+            "newmtl" if rest.is_empty() => return Err(fail("newmtl needs a name".into())),
+            "newmtl" => {
+                clean.push_str("newmtl ");
+                clean.push_str(rest);
+            }
+            "Ka" | "Kd" | "Ks" | "Ns" => {
+                let wanted: &[usize] = if canonical == "Ns" { &[1] } else { &[1, 3] };
+                if !wanted.contains(&tokens.len()) {
+                    let numbers = if canonical == "Ns" {
+                        "1 number"
+                    } else {
+                        "1 or 3 numbers"
+                    };
+                    return Err(fail(format!(
+                        "{canonical}: expected {numbers}, got {}",
+                        tokens.len()
+                    )));
+                }
+                for token in &tokens {
+                    let value: f64 = token.parse().map_err(|_| {
+                        fail(format!("{canonical}: cannot parse number {}", quote(token)))
+                    })?;
+                    if !(value.is_finite() && (0.0..=MAX_COORDINATE).contains(&value)) {
+                        return Err(fail(format!(
+                            "{canonical}: {value} is not in [0, {MAX_COORDINATE:e}]"
+                        )));
+                    }
+                }
+                let pass = if tokens.len() == 1 && canonical != "Ns" {
+                    [tokens[0]; 3].join(" ")
+                } else {
+                    tokens.join(" ")
+                };
+                clean.push_str(canonical);
+                clean.push(' ');
+                clean.push_str(&pass);
+            }
+            _ => {}
+        }
+        clean.push('\n');
+    }
+    Ok(clean)
+}
+
+/// The shortest decimal that reads back as `value` in `f32`, in `f64`
+/// (so an MTL's `0.8` becomes 0.8 rather than 0.800000011920929).
+fn decimal(value: f32) -> f64 {
+    value.to_string().parse().unwrap_or(value as f64)
+}
+
+/// The index for the reader's value `xyz`, via its `f32` bits; values the
+/// check never saw (not expected) are appended.
+fn lookup(keys: &HashMap<[u32; 3], u32>, values: &mut Vec<DVec3>, xyz: &[f32]) -> u32 {
+    let key = [xyz[0].to_bits(), xyz[1].to_bits(), xyz[2].to_bits()];
+    match keys.get(&key) {
+        Some(&index) => index,
+        None => {
+            values.push(DVec3::new(
+                decimal(xyz[0]),
+                decimal(xyz[1]),
+                decimal(xyz[2]),
+            ));
+            values.len() as u32 - 1
+        }
+    }
+}
+
+/// Smooth vertex normals: area-weighted face normals, summed per position and
+/// normalised (zero where they cancel out or nothing uses the position).
+fn vertex_normals(positions: &[DVec3], triangles: &[MeshTriangle]) -> Vec<DVec3> {
+    let mut sums = vec![DVec3::ZERO; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.positions.map(|i| i as usize);
+        if let (Some(&pa), Some(&pb), Some(&pc)) =
+            (positions.get(a), positions.get(b), positions.get(c))
+        {
+            let n = (pb - pa).cross(pc - pa);
+            for i in [a, b, c] {
+                sums[i] += n;
+            }
+        }
+    }
+    sums.into_iter()
+        .map(|s| s.try_normalize().unwrap_or(DVec3::ZERO))
+        .collect()
+}
+
+fn parse_obj_with(
+    obj: &str,
+    file: &str,
+    mtl: &MtlSource,
+) -> Result<(Mesh, Vec<ObjMaterial>), MeshError> {
+    let scan = scan_obj(obj, file)?;
+    let fail = |message: String| MeshError::Obj {
+        file: file.to_owned(),
+        message,
+    };
+    let failure: RefCell<Option<MeshError>> = RefCell::new(None);
+    // Material names of each library, in `mtllib` order.
+    let libraries: RefCell<Vec<Vec<String>>> = RefCell::new(Vec::new());
+    let loader = |path: &Path| -> tobj::MTLLoadResult {
+        let mut libs = libraries.borrow_mut();
+        let line = scan.mtllibs.get(libs.len()).map_or(0, |m| m.0);
+        let outcome = mtl(&path.to_string_lossy())
+            .map_err(|reason| fail(format!("line {line}: {reason}")))
+            .and_then(|(shown, text)| Ok((clean_mtl(&shown, &text)?, shown)))
+            .and_then(|(clean, shown)| {
+                tobj::load_mtl_buf(&mut clean.as_bytes()).map_err(|e| MeshError::Mtl {
+                    file: shown,
+                    message: format!("MTL reader: {e}"),
+                })
+            });
+        match outcome {
+            Ok(loaded) => {
+                libs.push(loaded.0.iter().map(|m| m.name.clone()).collect());
+                Ok(loaded)
+            }
+            Err(e) => {
+                libs.push(Vec::new());
+                failure.borrow_mut().get_or_insert(e);
+                Err(tobj::LoadError::GenericFailure)
+            }
+        }
+    };
+    #[allow(clippy::needless_update)] // tobj's optional features add fields
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: false,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    let result = tobj::load_obj_buf(&mut scan.clean.as_bytes(), &options, loader);
+    if let Some(e) = failure.into_inner() {
+        return Err(e);
+    }
+    let (models, materials) = result.map_err(|e| fail(format!("OBJ reader: {e}")))?;
+    let materials = materials.map_err(|e| fail(format!("MTL reader: {e}")))?;
+    let libraries = libraries.into_inner();
+    for (line, name) in &scan.usemtls {
+        let known = scan
+            .mtllibs
+            .iter()
+            .zip(&libraries)
+            .filter(|((lib_line, _), _)| lib_line < line)
+            .any(|(_, names)| names.contains(name));
+        if !known {
+            return Err(fail(format!(
+                "line {line}: usemtl {}: no such material in the MTL libraries loaded before this line",
+                quote(name)
+            )));
+        }
+    }
+
+    let mut out_materials: Vec<ObjMaterial> = materials
+        .iter()
+        .map(|m| {
+            let colour = |c: [f32; 3]| DVec3::from_array(c.map(decimal));
+            ObjMaterial {
+                name: m.name.clone(),
+                ka: m.ambient.map(colour),
+                kd: m.diffuse.map(colour),
+                ks: m.specular.map(colour),
+                ns: m.shininess.map(decimal),
+            }
+        })
+        .collect();
+    let use_file_normals = !scan.normals.is_empty() && scan.every_corner_has_normal;
+    let mut positions = scan.positions;
+    let mut normals: Vec<DVec3> = scan
+        .normals
+        .iter()
+        .map(|n| n.try_normalize().unwrap_or(DVec3::ZERO))
+        .collect();
+    let default_material = out_materials.len() as u32;
+    let mut need_default = false;
+    let mut triangles = Vec::new();
+    let lost = || fail("OBJ reader returned an index out of range".into());
+    for model in &models {
+        let m = &model.mesh;
+        let position_map: Vec<u32> = m
+            .positions
+            .chunks_exact(3)
+            .map(|xyz| lookup(&scan.position_keys, &mut positions, xyz))
+            .collect();
+        let normal_map: Vec<u32> = if use_file_normals {
+            m.normals
+                .chunks_exact(3)
+                .map(|xyz| lookup(&scan.normal_keys, &mut normals, xyz))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let material = match m.material_id {
+            Some(i) if i < out_materials.len() => i as u32,
+            _ => {
+                need_default = true;
+                default_material
+            }
+        };
+        for (t, corners) in m.indices.chunks_exact(3).enumerate() {
+            let position = |c: usize| {
+                position_map
+                    .get(corners[c] as usize)
+                    .copied()
+                    .ok_or_else(lost)
+            };
+            let normal = |c: usize| {
+                let local = *m.normal_indices.get(3 * t + c).ok_or_else(lost)?;
+                normal_map.get(local as usize).copied().ok_or_else(lost)
+            };
+            let p = [position(0)?, position(1)?, position(2)?];
+            let n = if use_file_normals {
+                [normal(0)?, normal(1)?, normal(2)?]
+            } else {
+                p
+            };
+            triangles.push(MeshTriangle {
+                positions: p,
+                normals: n,
+                material,
+            });
+        }
+    }
+    if !use_file_normals {
+        normals = vertex_normals(&positions, &triangles);
+    }
+    if need_default {
+        out_materials.push(ObjMaterial {
+            name: String::new(),
+            ka: None,
+            kd: None,
+            ks: None,
+            ns: None,
+        });
+    }
+    Ok((
+        Mesh {
+            positions,
+            normals,
+            triangles,
+        },
+        out_materials,
+    ))
+}

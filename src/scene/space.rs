@@ -1,0 +1,140 @@
+//! 3D scenes: objects, materials, lights and a camera, already validated.
+//!
+//! A `Scene3D` is what the geometry stage reads. The loader
+//! ([`super::file3d`]) builds meshes, composes each object's transform list
+//! into one matrix and builds the camera, so everything here is finite and
+//! consistent; nothing downstream re-checks it.
+
+use glam::{DMat4, DVec3};
+
+use super::mesh::Mesh;
+use super::LineAlgorithm;
+use crate::geom::camera::Camera;
+
+/// How surfaces are shaded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShadingModel {
+    /// One intensity per polygon, lit at its centroid with its face normal.
+    Flat,
+    /// Intensities lit at the vertices and interpolated.
+    Gouraud,
+    /// Normals interpolated, renormalised and lit per pixel.
+    Phong,
+}
+
+/// The specular term's form.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SpecularForm {
+    /// Blinn's halfway vector: (N.H)^ns.
+    Blinn,
+    /// Phong's reflection vector: (R.V)^ns.
+    Phong,
+}
+
+/// Which back-face test the geometry stage applies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Culling {
+    /// Draw both sides.
+    None,
+    /// N.V in world space before clipping (N from the triangle's winding,
+    /// V toward the viewer).
+    Camera,
+    /// The sign of the projected (framebuffer) area after clipping.
+    Screen,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub ka: DVec3,
+    pub kd: DVec3,
+    pub ks: DVec3,
+    pub ns: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightKind {
+    /// `direction` is the unit direction the light travels.
+    Directional {
+        direction: DVec3,
+    },
+    Point {
+        position: DVec3,
+    },
+    /// Warn's model: intensity (-L.F)^exponent inside `cutoff_degrees` of
+    /// the unit axis `direction` F.
+    Spot {
+        position: DVec3,
+        direction: DVec3,
+        exponent: f64,
+        cutoff_degrees: f64,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    pub kind: LightKind,
+    pub intensity: DVec3,
+    /// a0, a1, a2 of f(d) = min(1, 1 / (a0 + a1 d + a2 d^2)).
+    pub attenuation: [f64; 3],
+}
+
+impl Light {
+    /// Whether f(d) differs from 1 anywhere (directional lights never
+    /// attenuate).
+    pub fn attenuates(&self) -> bool {
+        !matches!(self.kind, LightKind::Directional { .. }) && self.attenuation != [1.0, 0.0, 0.0]
+    }
+}
+
+/// One mesh placed in the world.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    pub name: String,
+    pub mesh: Mesh,
+    /// Object to world: the composed transform list.
+    pub transform: DMat4,
+    /// Scene material of each mesh material index; indices past the end use
+    /// `material`.
+    pub materials: Vec<u32>,
+    pub material: u32,
+}
+
+impl Object {
+    pub fn material_of(&self, mesh_material: u32) -> u32 {
+        self.materials
+            .get(mesh_material as usize)
+            .copied()
+            .unwrap_or(self.material)
+    }
+}
+
+/// Where the window lands in the target, in pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Viewport {
+    pub x: f64,
+    pub y: f64,
+    pub width: f64,
+    pub height: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene3D {
+    pub width: u32,
+    pub height: u32,
+    /// RGBA8; alpha 0 makes the background transparent.
+    pub background: [u8; 4],
+    pub camera: Camera,
+    pub viewport: Viewport,
+    pub shading: ShadingModel,
+    pub specular: SpecularForm,
+    pub culling: Culling,
+    /// Draw edges with this line algorithm instead of filled faces.
+    pub wireframe: Option<LineAlgorithm>,
+    pub ambient: DVec3,
+    pub lights: Vec<Light>,
+    pub materials: Vec<Material>,
+    pub objects: Vec<Object>,
+}

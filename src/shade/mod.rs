@@ -1,0 +1,123 @@
+//! Lighting: which effects a scene needs, and the data the shaders read.
+//!
+//! The lighting model itself is GLSL (`shaders/include/lighting.glsl`),
+//! shared by both raster paths; here the host decides which parts of it a
+//! scene calls for ([`Effects`]) so only those are compiled, and packs the
+//! lights and materials ([`pack`]).
+
+pub mod model;
+pub mod pack;
+
+use crate::constants::{
+    SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG, SPECULAR_BLINN, SPECULAR_PHONG,
+};
+use crate::scene::space::{LightKind, Scene3D, ShadingModel, SpecularForm};
+
+/// The effects one shader variant holds. Two scenes with equal `Effects`
+/// share every compiled shader and pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Effects {
+    pub model: ShadingModel,
+    pub specular_form: SpecularForm,
+    pub directional: bool,
+    pub point: bool,
+    pub spot: bool,
+    /// Some material has Ks > 0.
+    pub specular: bool,
+    /// Some point or spot light has a0 != 1 or a1, a2 != 0.
+    pub attenuation: bool,
+    /// false: the all-effects variant, which ignores the flags above.
+    pub specialised: bool,
+}
+
+impl Effects {
+    /// Exactly what `scene` calls for.
+    pub fn of(scene: &Scene3D) -> Effects {
+        let has = |f: fn(&LightKind) -> bool| scene.lights.iter().any(|l| f(&l.kind));
+        Effects {
+            model: scene.shading,
+            specular_form: scene.specular,
+            directional: has(|k| matches!(k, LightKind::Directional { .. })),
+            point: has(|k| matches!(k, LightKind::Point { .. })),
+            spot: has(|k| matches!(k, LightKind::Spot { .. })),
+            specular: scene.materials.iter().any(|m| m.ks.max_element() > 0.0),
+            attenuation: scene.lights.iter().any(|l| l.attenuates()),
+            specialised: true,
+        }
+    }
+
+    /// Every effect compiled in, for the same shading model and specular form.
+    pub fn all(self) -> Effects {
+        Effects {
+            directional: true,
+            point: true,
+            spot: true,
+            specular: true,
+            attenuation: true,
+            specialised: false,
+            ..self
+        }
+    }
+
+    /// The shaderc `#define`s of this variant.
+    pub fn defines(&self) -> Vec<(&'static str, Option<String>)> {
+        let model = match self.model {
+            ShadingModel::Flat => SHADING_FLAT,
+            ShadingModel::Gouraud => SHADING_GOURAUD,
+            ShadingModel::Phong => SHADING_PHONG,
+        };
+        let form = match self.specular_form {
+            SpecularForm::Blinn => SPECULAR_BLINN,
+            SpecularForm::Phong => SPECULAR_PHONG,
+        };
+        let mut d = vec![
+            ("SHADING_MODEL", Some(model.to_string())),
+            ("SPECULAR_FORM", Some(form.to_string())),
+        ];
+        if self.specialised {
+            d.push(("TRAZO_VARIANT", None));
+            for (on, name) in [
+                (self.directional, "EFFECT_DIRECTIONAL"),
+                (self.point, "EFFECT_POINT"),
+                (self.spot, "EFFECT_SPOT"),
+                (self.specular, "EFFECT_SPECULAR"),
+                (self.attenuation, "EFFECT_ATTENUATION"),
+            ] {
+                d.push((name, Some(u8::from(on).to_string())));
+            }
+        }
+        d
+    }
+
+    /// A one-line description, e.g. `phong/blinn: directional point specular`.
+    pub fn describe(&self) -> String {
+        let model = match self.model {
+            ShadingModel::Flat => "flat",
+            ShadingModel::Gouraud => "gouraud",
+            ShadingModel::Phong => "phong",
+        };
+        let form = match self.specular_form {
+            SpecularForm::Blinn => "blinn",
+            SpecularForm::Phong => "phong",
+        };
+        if !self.specialised {
+            return format!("{model}/{form}: all effects");
+        }
+        let names: Vec<&str> = [
+            (self.directional, "directional"),
+            (self.point, "point"),
+            (self.spot, "spot"),
+            (self.specular, "specular"),
+            (self.attenuation, "attenuation"),
+        ]
+        .iter()
+        .filter(|(on, _)| *on)
+        .map(|(_, n)| *n)
+        .collect();
+        if names.is_empty() {
+            format!("{model}/{form}: ambient only")
+        } else {
+            format!("{model}/{form}: {}", names.join(" "))
+        }
+    }
+}
