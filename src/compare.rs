@@ -1,8 +1,17 @@
-//! Pixel comparison shared by `trazo compare` and the tests.
+//! Pixel comparison shared by `trazo compare` and the tests: exact pixel
+//! sets for 2D scenes, and for 3D scenes identical coverage plus colour
+//! bounds that are explained by depth ties (found by the CPU oracle).
 
 use std::path::Path;
 
 use image::{Rgba, RgbaImage};
+
+use crate::geom::stage;
+use crate::gpu::GpuResult;
+use crate::raster::cpu::mesh::visibility;
+use crate::raster::RasterKind;
+use crate::render::{MeshFrame, Renderer, Variant};
+use crate::scene::space::Scene3D;
 
 /// Coordinates of every pixel where `a` and `b` differ (sizes must match).
 pub fn differing_pixels(a: &RgbaImage, b: &RgbaImage) -> Vec<(u32, u32)> {
@@ -134,4 +143,99 @@ pub fn mesh_figures(a: &RgbaImage, b: &RgbaImage, tie: impl Fn(usize) -> bool) -
 /// Pixels where alpha says "covered" (non-zero), row-major.
 pub fn coverage(image: &RgbaImage) -> Vec<bool> {
     image.pixels().map(|p| p[3] != 0).collect()
+}
+
+/// One pair of a 3D comparison.
+#[derive(Clone, Debug)]
+pub struct MeshPair {
+    pub a: &'static str,
+    pub b: &'static str,
+    pub figures: MeshFigures,
+    pub pass: bool,
+}
+
+/// Every path and variant of one 3D scene, compared pairwise.
+pub struct MeshComparison {
+    /// compute, graphics, cpu, compute-all, graphics-all.
+    pub frames: Vec<(&'static str, MeshFrame)>,
+    pub pairs: Vec<MeshPair>,
+}
+
+impl MeshComparison {
+    pub fn frame(&self, name: &str) -> &MeshFrame {
+        &self
+            .frames
+            .iter()
+            .find(|(n, _)| *n == name)
+            .expect("known frame")
+            .1
+    }
+
+    pub fn ok(&self) -> bool {
+        self.pairs.iter().all(|p| p.pass)
+    }
+}
+
+/// Renders `scene` on every path (compute and graphics with both shader
+/// variants, after a warm-up frame each) with a transparent background and
+/// compares: coverage must be identical everywhere; colours of compute,
+/// graphics and cpu may differ beyond [`SHADING_BOUND`] only at depth ties
+/// and on at most [`MAX_TIE_SHARE`] of the pixels; each path's specialised
+/// and all-effects variants within 1/255.
+pub fn compare_mesh(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<MeshComparison> {
+    let mut scene = scene.clone();
+    scene.background[3] = 0;
+    // The driver compiles pipelines on first use; keep that out of the times.
+    for kind in [RasterKind::Compute, RasterKind::Graphics] {
+        for variant in [Variant::Specialised, Variant::AllEffects] {
+            renderer.render_mesh(kind, &scene, variant)?;
+        }
+    }
+    let mut frames = Vec::new();
+    for (name, kind, variant) in [
+        ("compute", RasterKind::Compute, Variant::Specialised),
+        ("graphics", RasterKind::Graphics, Variant::Specialised),
+        ("cpu", RasterKind::Cpu, Variant::Specialised),
+        ("compute-all", RasterKind::Compute, Variant::AllEffects),
+        ("graphics-all", RasterKind::Graphics, Variant::AllEffects),
+    ] {
+        frames.push((name, renderer.render_mesh(kind, &scene, variant)?));
+    }
+    // Depth ties, from the CPU oracle (a wireframe has none).
+    let ties: Vec<bool> = if scene.wireframe.is_some() {
+        vec![false; (scene.width * scene.height) as usize]
+    } else {
+        let geometry = stage::run(&scene);
+        let v = visibility(&geometry.triangles, scene.width, scene.height);
+        (0..v.winner.len())
+            .map(|i| v.covered(i) && v.tie(i))
+            .collect()
+    };
+    let mut c = MeshComparison {
+        frames,
+        pairs: Vec::new(),
+    };
+    for (a, b) in [
+        ("compute", "graphics"),
+        ("compute", "cpu"),
+        ("graphics", "cpu"),
+        ("compute", "compute-all"),
+        ("graphics", "graphics-all"),
+    ] {
+        let figures = mesh_figures(&c.frame(a).frame.image, &c.frame(b).frame.image, |i| {
+            ties[i]
+        });
+        let pass = if b.ends_with("-all") {
+            figures.coverage_mismatch == 0 && figures.max_channel_diff <= 1
+        } else {
+            figures.acceptable()
+        };
+        c.pairs.push(MeshPair {
+            a,
+            b,
+            figures,
+            pass,
+        });
+    }
+    Ok(c)
 }

@@ -7,9 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use trazo::compare::{differing_pixels, mesh_figures, write_failure_images, MeshFigures};
+use trazo::compare::{compare_mesh, differing_pixels, write_failure_images};
 use trazo::gpu::GpuError;
-use trazo::raster::cpu::mesh::visibility;
 use trazo::raster::{Frame, RasterKind};
 use trazo::render::{MeshFrame, Renderer, Variant};
 use trazo::scene::file::{self, AnyScene, Limits, SceneError};
@@ -338,71 +337,29 @@ fn compare_3d(
     json: bool,
     diff_dir: Option<&Path>,
 ) -> Result<ExitCode, Failure> {
-    // A transparent background makes coverage readable from alpha.
-    let mut scene = scene.clone();
-    scene.background[3] = 0;
-    let mut render = |kind, variant| {
-        renderer
-            .render_mesh(kind, &scene, variant)
-            .map_err(|e| in_scene(Some(path), e))
-    };
-    render(RasterKind::Compute, Variant::Specialised)?;
-    render(RasterKind::Graphics, Variant::Specialised)?;
-    let compute = render(RasterKind::Compute, Variant::Specialised)?;
-    let graphics = render(RasterKind::Graphics, Variant::Specialised)?;
-    let cpu = render(RasterKind::Cpu, Variant::Specialised)?;
-    let compute_all = render(RasterKind::Compute, Variant::AllEffects)?;
-    let graphics_all = render(RasterKind::Graphics, Variant::AllEffects)?;
-    // Depth ties, from the CPU oracle (none in a wireframe scene).
-    let ties = if scene.wireframe.is_some() {
-        vec![false; (scene.width * scene.height) as usize]
-    } else {
-        let geometry = trazo::geom::stage::run(&scene);
-        let v = visibility(&geometry.triangles, scene.width, scene.height);
-        (0..v.winner.len())
-            .map(|i| v.covered(i) && v.tie(i))
-            .collect()
-    };
-    let tie = |i: usize| ties[i];
-    let pairs: [(&str, &MeshFrame, &str, &MeshFrame); 5] = [
-        ("compute", &compute, "graphics", &graphics),
-        ("compute", &compute, "cpu", &cpu),
-        ("graphics", &graphics, "cpu", &cpu),
-        ("compute", &compute, "compute-all", &compute_all),
-        ("graphics", &graphics, "graphics-all", &graphics_all),
-    ];
+    let c = compare_mesh(renderer, scene).map_err(|e| in_scene(Some(path), e))?;
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
-    let mut rows: Vec<(&str, &str, MeshFigures)> = Vec::new();
-    let mut ok = true;
-    for (a_name, a, b_name, b) in pairs {
-        let f = mesh_figures(&a.frame.image, &b.frame.image, tie);
-        // The cpu pairs check coverage only: the oracle lights in f64.
-        let pass = if b_name == "cpu" {
-            f.coverage_mismatch == 0
-        } else if b_name.ends_with("-all") {
-            f.coverage_mismatch == 0 && f.max_channel_diff <= 1
-        } else {
-            f.acceptable()
-        };
-        ok &= pass;
-        if f.differing + f.coverage_mismatch > 0 {
+    for p in &c.pairs {
+        if p.figures.differing + p.figures.coverage_mismatch > 0 {
             if let Some(dir) = diff_dir {
                 write_failure_images(
                     dir,
-                    &format!("{stem}-{a_name}-{b_name}"),
-                    (a_name, &a.frame.image),
-                    (b_name, &b.frame.image),
+                    &format!("{stem}-{}-{}", p.a, p.b),
+                    (p.a, &c.frame(p.a).frame.image),
+                    (p.b, &c.frame(p.b).frame.image),
                 )
                 .map_err(|e| Failure::Io(format!("{}: {e}", dir.display())))?;
             }
         }
-        rows.push((a_name, b_name, f));
     }
+    let (compute, graphics, cpu) = (c.frame("compute"), c.frame("graphics"), c.frame("cpu"));
+    let (compute_all, graphics_all) = (c.frame("compute-all"), c.frame("graphics-all"));
+    let ok = c.ok();
     if json {
         let value = serde_json::json!({
             "variant": compute.effects.describe(),
             "geometry": compute.stats,
-            "pairs": rows.iter().map(|(a, b, f)| serde_json::json!({"a": a, "b": b, "figures": f})).collect::<Vec<_>>(),
+            "pairs": c.pairs.iter().map(|p| serde_json::json!({"a": p.a, "b": p.b, "figures": p.figures, "pass": p.pass})).collect::<Vec<_>>(),
             "timings_ms": {
                 "compute": compute.frame.total_ms, "graphics": graphics.frame.total_ms, "cpu": cpu.frame.total_ms,
                 "compute_all_effects": compute_all.frame.total_ms, "graphics_all_effects": graphics_all.frame.total_ms,
@@ -420,11 +377,11 @@ fn compare_3d(
             compute.stats.output
         );
         println!("  shader variant: {}", compute.effects.describe());
-        for (a, b, f) in &rows {
-            println!("  {a:>8} vs {b:<12} {}", f.summary());
+        for p in &c.pairs {
+            println!("  {:>8} vs {:<12} {}", p.a, p.b, p.figures.summary());
         }
         println!(
-            "  rule: identical coverage on all paths; compute vs graphics beyond {}/255 on at most {}% of pixels, all at depth ties; specialised vs all-effects within 1/255; cpu (f64 lighting) checked for coverage only",
+            "  rule: identical coverage on all paths; colours beyond {}/255 on at most {}% of pixels, all at depth ties; the same against the cpu oracle (f64 lighting); specialised vs all-effects within 1/255",
             trazo::compare::SHADING_BOUND,
             100.0 * trazo::compare::MAX_TIE_SHARE
         );

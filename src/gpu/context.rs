@@ -476,9 +476,13 @@ fn create_device(
     }
     // What we enable.
     let mut line = vk::PhysicalDeviceLineRasterizationFeaturesEXT::default().bresenham_lines(true);
+    // maintenance4 relaxes interface matching, so a shader variant whose
+    // fragment stage no longer reads an input (a scene without lights) is
+    // not a validation warning.
     let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
         .synchronization2(true)
-        .dynamic_rendering(true);
+        .dynamic_rendering(true)
+        .maintenance4(has13.maintenance4 == vk::TRUE);
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default()
         .timeline_semaphore(true)
         .shader_buffer_int64_atomics(has12.shader_buffer_int64_atomics == vk::TRUE);

@@ -51,6 +51,23 @@ impl Gpu {
             .image
     }
 
+    /// The shared renderer itself.
+    pub fn inner(&mut self) -> &mut Renderer {
+        &mut self.guard
+    }
+
+    /// A 3D render; panics on error.
+    pub fn render_mesh(
+        &mut self,
+        kind: RasterKind,
+        scene: &trazo::scene::space::Scene3D,
+        variant: trazo::render::Variant,
+    ) -> trazo::render::MeshFrame {
+        self.guard
+            .render_mesh(kind, scene, variant)
+            .unwrap_or_else(|e| panic!("{} 3D render failed: {e}", kind.name()))
+    }
+
     pub fn max_dimension(&self) -> u32 {
         self.guard.gpu().info.max_image_dimension_2d
     }

@@ -1,0 +1,518 @@
+//! The 3D pipeline on every path: the example scenes agree (coverage
+//! exactly, colours within the documented bounds, explained by depth ties),
+//! the specialised shader variant matches the all-effects one, and hard
+//! cases (cameras, culling, z-buffer ties, degenerate input) stay defined.
+
+mod common;
+
+use std::path::Path;
+
+use common::{assert_same, failure_dir, gpu};
+use image::RgbaImage;
+use trazo::compare::{compare_mesh, coverage, mesh_figures, write_failure_images};
+use trazo::geom::camera::CameraSpec;
+use trazo::geom::stage;
+use trazo::raster::cpu::mesh::visibility;
+use trazo::raster::RasterKind;
+use trazo::render::Variant;
+use trazo::scene::file::Limits;
+use trazo::scene::file3d;
+use trazo::scene::space::{Culling, Scene3D};
+
+const LIMITS: Limits = Limits {
+    max_dimension: 4096,
+};
+
+fn assets() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets")
+}
+
+/// Every 3D example in assets/.
+fn examples() -> Vec<(String, Scene3D)> {
+    let mut out = Vec::new();
+    let mut names: Vec<_> = std::fs::read_dir(assets())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    names.sort();
+    for path in names {
+        let text = std::fs::read_to_string(&path).unwrap();
+        if file3d::is_3d(&text) {
+            let scene = file3d::load(&path, &LIMITS).unwrap_or_else(|e| panic!("{e}"));
+            let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+            out.push((name, scene));
+        }
+    }
+    assert!(
+        out.len() >= 6,
+        "expected the 3D examples, found {}",
+        out.len()
+    );
+    out
+}
+
+/// A scene from TOML text (OBJ paths relative to assets/).
+fn scene(text: &str) -> Scene3D {
+    file3d::parse(text, "test.toml", &assets(), &LIMITS).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn scene_error(text: &str) -> String {
+    match file3d::parse(text, "test.toml", &assets(), &LIMITS) {
+        Ok(_) => panic!("expected an error for:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+const CAMERA: &str = r#"
+[camera]
+type = "look-at"
+projection = "perspective"
+eye = [0.0, 0.0, 5.0]
+center = [0.0, 0.0, 0.0]
+window = [-1.0, -1.0, 1.0, 1.0]
+near = 2.0
+far = 10.0
+"#;
+
+#[test]
+fn every_example_agrees_on_every_path() {
+    let mut g = gpu();
+    for (name, scene) in examples() {
+        let c = compare_mesh(g.inner(), &scene).unwrap_or_else(|e| panic!("{name}: {e}"));
+        for p in &c.pairs {
+            println!("{name}: {} vs {}: {}", p.a, p.b, p.figures.summary());
+            if !p.pass {
+                let dir = failure_dir();
+                let _ = write_failure_images(
+                    &dir,
+                    &format!("{name}-{}-{}", p.a, p.b),
+                    (p.a, &c.frame(p.a).frame.image),
+                    (p.b, &c.frame(p.b).frame.image),
+                );
+                panic!(
+                    "{name}: {} vs {} outside the bounds: {} (images in {})",
+                    p.a,
+                    p.b,
+                    p.figures.summary(),
+                    dir.display()
+                );
+            }
+        }
+        // Something is drawn in every example.
+        let drawn = coverage(&c.frame("compute").frame.image)
+            .iter()
+            .filter(|&&c| c)
+            .count();
+        assert!(drawn > 500, "{name}: only {drawn} pixels covered");
+    }
+}
+
+#[test]
+fn specialised_variants_leave_out_what_the_scene_lacks() {
+    let examples = examples();
+    let by_name = |n: &str| &examples.iter().find(|(name, _)| name == n).unwrap().1;
+    let e = trazo::shade::Effects::of(by_name("oblique"));
+    assert!(e.directional && !e.point && !e.spot && !e.specular && !e.attenuation);
+    let e = trazo::shade::Effects::of(by_name("spheres-gouraud"));
+    assert!(!e.directional && e.point && !e.spot && e.specular && e.attenuation);
+    let e = trazo::shade::Effects::of(by_name("revolution"));
+    assert!(!e.directional && !e.point && e.spot && e.specular && e.attenuation);
+    let e = trazo::shade::Effects::of(by_name("default"));
+    assert!(e.directional && e.point && e.spot && e.specular && e.attenuation);
+    assert_eq!(e.all().describe(), "phong/blinn: all effects");
+}
+
+fn render(kind: RasterKind, scene: &Scene3D) -> RgbaImage {
+    gpu()
+        .render_mesh(kind, scene, Variant::Specialised)
+        .frame
+        .image
+}
+
+#[test]
+fn equivalent_phigs_and_look_at_cameras_render_the_same_image() {
+    let text = format!(
+        "width = 96\nheight = 72\n{CAMERA}\n[[lights]]\ntype = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nintensity = [1.0, 1.0, 1.0]\n\
+         [[objects]]\nmesh = {{ type = \"torus\", major = 1.0, minor = 0.4, segments = 24, sides = 12 }}\ntransforms = [{{ rotate_x = 50 }}, {{ rotate_y = 20 }}]\n"
+    );
+    for projection in ["perspective", "parallel"] {
+        let look = scene(&text.replace("\"perspective\"", &format!("\"{projection}\"")));
+        let CameraSpec::LookAt(spec) = look_at_spec(&text, projection) else {
+            unreachable!()
+        };
+        let p = spec.to_phigs();
+        let phigs_text = text.replace(
+            &CAMERA.to_string(),
+            &format!(
+                "\n[camera]\ntype = \"phigs\"\nprojection = \"{projection}\"\nvrp = {:?}\nvpn = {:?}\nvup = {:?}\nprp = {:?}\nwindow = [-1.0, -1.0, 1.0, 1.0]\nd = {:?}\nf = {:?}\nb = {:?}\n",
+                p.vrp.to_array(),
+                p.vpn.to_array(),
+                p.vup.to_array(),
+                p.prp.to_array(),
+                p.view_plane,
+                p.front,
+                p.back
+            ),
+        );
+        let phigs = scene(&phigs_text);
+        for kind in [RasterKind::Compute, RasterKind::Graphics] {
+            let a = render(kind, &look);
+            let b = render(kind, &phigs);
+            assert_same(
+                &format!("cameras-{projection}-{}", kind.name()),
+                ("look-at", &a),
+                ("phigs", &b),
+            );
+        }
+    }
+}
+
+fn look_at_spec(_text: &str, projection: &str) -> CameraSpec {
+    use glam::DVec3;
+    use trazo::geom::camera::{LookAt, Projection, Window};
+    CameraSpec::LookAt(LookAt {
+        eye: DVec3::new(0.0, 0.0, 5.0),
+        center: DVec3::ZERO,
+        up: DVec3::Y,
+        window: Window {
+            umin: -1.0,
+            vmin: -1.0,
+            umax: 1.0,
+            vmax: 1.0,
+        },
+        near: 2.0,
+        far: 10.0,
+        projection: if projection == "parallel" {
+            Projection::Parallel
+        } else {
+            Projection::Perspective
+        },
+    })
+}
+
+#[test]
+fn culling_changes_only_the_work_on_closed_meshes() {
+    for (name, base) in examples() {
+        if base.wireframe.is_some() {
+            continue;
+        }
+        let mut images = Vec::new();
+        for culling in [Culling::None, Culling::Camera, Culling::Screen] {
+            let mut s = base.clone();
+            s.culling = culling;
+            let g = stage::run(&s);
+            if culling == Culling::None {
+                assert_eq!(g.stats.culled, 0);
+            } else {
+                assert!(g.stats.culled > 0, "{name}: {culling:?} culled nothing");
+            }
+            println!(
+                "{name}: culling {culling:?}: {} of {} triangles drawn",
+                g.stats.output, g.stats.input
+            );
+            images.push((
+                culling,
+                render(RasterKind::Compute, &s),
+                render(RasterKind::Graphics, &s),
+            ));
+        }
+        for (culling, c, gr) in &images[1..] {
+            assert_same(
+                &format!("{name}-culling-{culling:?}-compute"),
+                ("no culling", &images[0].1),
+                ("culling", c),
+            );
+            assert_same(
+                &format!("{name}-culling-{culling:?}-graphics"),
+                ("no culling", &images[0].2),
+                ("culling", gr),
+            );
+        }
+    }
+}
+
+/// Two triangles as an OBJ in a temporary file, each with its own material
+/// (ambient only, so the colour says which one won).
+fn two_triangle_scene(name: &str, obj: &str, extra: &str) -> Scene3D {
+    let dir = std::env::temp_dir().join(format!("trazo-3d-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join(format!("{name}.mtl")),
+        "newmtl red\nKa 1 0 0\nKd 0 0 0\nnewmtl blue\nKa 0 0 1\nKd 0 0 0\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join(format!("{name}.obj")),
+        format!("mtllib {name}.mtl\n{obj}"),
+    )
+    .unwrap();
+    let text = format!(
+        "width = 64\nheight = 64\nambient = [1.0, 1.0, 1.0]\nculling = \"none\"\n{extra}\n{CAMERA}\n\
+         [[objects]]\nmesh = {{ type = \"obj\", path = \"{}\" }}\n",
+        dir.join(format!("{name}.obj")).display()
+    );
+    file3d::parse(&text, "test.toml", &dir, &LIMITS).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn interpenetrating_triangles_split_along_their_intersection() {
+    // A red triangle leaning back and a blue one leaning forward cross at z=0.
+    let s = two_triangle_scene(
+        "cross",
+        "v -1.5 -1.2 -1\nv 1.5 -1.2 -1\nv 0 1.5 1\nv -1.5 1.2 -1\nv 0 -1.5 1\nv 1.5 1.2 -1\n\
+         usemtl red\nf 1 2 3\nusemtl blue\nf 4 5 6\n",
+        "",
+    );
+    let g = stage::run(&s);
+    let vis = visibility(&g.triangles, s.width, s.height);
+    let compute = render(RasterKind::Compute, &s);
+    let graphics = render(RasterKind::Graphics, &s);
+    let (mut red, mut blue, mut ties) = (0, 0, 0);
+    for i in 0..vis.winner.len() {
+        if !vis.covered(i) {
+            continue;
+        }
+        let (x, y) = (i as u32 % s.width, i as u32 / s.width);
+        let want = if vis.winner[i] == 0 {
+            [255, 0, 0, 255]
+        } else {
+            [0, 0, 255, 255]
+        };
+        if vis.tie(i) {
+            ties += 1;
+            continue;
+        }
+        if vis.winner[i] == 0 {
+            red += 1;
+        } else {
+            blue += 1;
+        }
+        for (path, img) in [("compute", &compute), ("graphics", &graphics)] {
+            assert_eq!(img.get_pixel(x, y).0, want, "{path} at ({x},{y})");
+        }
+    }
+    println!("interpenetration: red {red}, blue {blue}, depth ties {ties}");
+    assert!(red > 200 && blue > 200, "both triangles win somewhere");
+    assert!(ties < 40, "ties only along the intersection line");
+    let f = mesh_figures(&compute, &graphics, |i| vis.tie(i));
+    assert!(f.acceptable(), "{}", f.summary());
+}
+
+#[test]
+fn coplanar_ties_resolve_the_same_way_on_every_run() {
+    // Two overlapping triangles in the same plane: every shared pixel is an
+    // exact depth tie, which both paths give to the earlier triangle.
+    let s = two_triangle_scene(
+        "coplanar",
+        "v -1.5 -1.5 0\nv 1.5 -1.5 0\nv 0 1.5 0\nv -1.0 -1.2 0\nv 1.8 -1.0 0\nv 0.5 1.7 0\n\
+         usemtl red\nf 1 2 3\nusemtl blue\nf 4 5 6\n",
+        "",
+    );
+    let g = stage::run(&s);
+    let vis = visibility(&g.triangles, s.width, s.height);
+    let overlap = (0..vis.winner.len())
+        .filter(|&i| vis.covered(i) && vis.tie(i))
+        .count();
+    assert!(
+        overlap > 300,
+        "the triangles overlap ({overlap} tie pixels)"
+    );
+    for kind in [RasterKind::Compute, RasterKind::Graphics] {
+        let first = render(kind, &s);
+        for run in 0..3 {
+            let again = render(kind, &s);
+            assert_same(
+                &format!("coplanar-{}-run{run}", kind.name()),
+                ("first", &first),
+                ("again", &again),
+            );
+        }
+        // In the overlap the earlier (red) triangle wins on this path.
+        let red = (0..vis.winner.len())
+            .filter(|&i| vis.covered(i) && vis.tie(i))
+            .filter(|&i| first.get_pixel(i as u32 % 64, i as u32 / 64).0 == [255, 0, 0, 255])
+            .count();
+        println!(
+            "coplanar {}: red wins {red} of {overlap} tie pixels",
+            kind.name()
+        );
+        assert_eq!(
+            red,
+            overlap,
+            "{}: the earlier triangle wins exact ties",
+            kind.name()
+        );
+    }
+}
+
+/// Renders `s` on both GPU paths and checks them against the CPU oracle:
+/// identical coverage, colours within the bounds (so no NaN turned into a
+/// stray value anywhere).
+fn assert_defined(name: &str, s: &Scene3D) {
+    let mut g = gpu();
+    let c = compare_mesh(g.inner(), s).unwrap_or_else(|e| panic!("{name}: {e}"));
+    for p in &c.pairs {
+        assert!(
+            p.pass,
+            "{name}: {} vs {}: {}",
+            p.a,
+            p.b,
+            p.figures.summary()
+        );
+    }
+}
+
+const LIT: &str = r#"
+[[lights]]
+type = "point"
+position = [0.0, 0.0, 0.0]
+intensity = [1.0, 1.0, 1.0]
+attenuation = [0.0, 0.0, 1.0]
+
+[[lights]]
+type = "directional"
+direction = [0.0, 0.0, -1.0]
+intensity = [0.5, 0.5, 0.5]
+"#;
+
+#[test]
+fn degenerate_triangles_and_duplicate_vertices_are_dropped() {
+    let s = two_triangle_scene(
+        "degenerate",
+        "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nv 0.5 0.5 0\nv -1 1 0\n\
+         usemtl red\nf 1 2 3\nf 1 2 2\nf 1 4 1\nf 1 3 5\nf 4 4 4\nusemtl blue\nf 1 2 4\n",
+        "",
+    );
+    let g = stage::run(&s);
+    // f 1 2 2, f 1 4 1 and f 4 4 4 repeat a vertex.
+    assert_eq!(g.stats.degenerate, 3, "{:?}", g.stats);
+    assert_defined("degenerate", &s);
+}
+
+#[test]
+fn zero_length_normals_fall_back_to_the_face_normal() {
+    let dir = std::env::temp_dir().join(format!("trazo-3d-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let obj = dir.join("zero-normals.obj");
+    std::fs::write(
+        &obj,
+        "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nvn 0 0 0\nvn 0 0 0\nvn 0 0 1\nf 1//1 2//2 3//3\n",
+    )
+    .unwrap();
+    let text = format!(
+        "width = 48\nheight = 48\n{CAMERA}\n{LIT}\n[[objects]]\nmesh = {{ type = \"obj\", path = \"{}\" }}\n",
+        obj.display()
+    );
+    for shading in ["flat", "gouraud", "phong"] {
+        let s = scene(&format!("shading = \"{shading}\"\n{text}"));
+        assert_defined(&format!("zero-normals-{shading}"), &s);
+    }
+}
+
+#[test]
+fn a_light_on_the_surface_and_extreme_exponents_stay_defined() {
+    // The point light sits at the quad's centre (d = 0 there) with a0 = 0,
+    // so 1/(a0 + a1 d + a2 d^2) would divide by zero; ns = 0 makes
+    // (N.H)^0 = 1 even where N.H = 0, and a huge ns underflows to 0.
+    for (ns, ks) in [(0.0, 0.5), (1.0, 0.5), (1e30, 1.0)] {
+        for shading in ["gouraud", "phong"] {
+            let s = scene(&format!(
+                "width = 48\nheight = 48\nshading = \"{shading}\"\n{CAMERA}\n{LIT}\n\
+                 [materials.m]\nkd = [0.5, 0.5, 0.5]\nks = [{ks}, {ks}, {ks}]\nns = {ns:e}\n\
+                 [[objects]]\nmaterial = \"m\"\nmesh = {{ type = \"box\", size = [2.0, 2.0, 0.5] }}\n\
+                 transforms = [{{ translate = [0.0, 0.0, -0.25] }}]\n"
+            ));
+            assert_defined(&format!("light-on-surface-ns{ns}-{shading}"), &s);
+        }
+    }
+    // The oracle's model itself never returns a non-finite value there.
+    let s = scene(&format!(
+        "width = 8\nheight = 8\n{CAMERA}\n{LIT}\n[materials.m]\nks = [1.0, 1.0, 1.0]\nns = 0.0\n"
+    ));
+    use glam::DVec3;
+    for n in [DVec3::Z, DVec3::ZERO, DVec3::new(0.0, 0.0, -1.0)] {
+        let c = trazo::shade::model::light_point(&s, DVec3::ZERO, n, DVec3::Z, 0);
+        assert!(c.is_finite(), "{n}: {c}");
+    }
+}
+
+#[test]
+fn an_empty_scene_is_the_background() {
+    let s = scene(&format!(
+        "width = 32\nheight = 24\nbackground = [1, 2, 3]\n{CAMERA}\n"
+    ));
+    for kind in RasterKind::ALL {
+        let img = render(kind, &s);
+        assert!(
+            img.pixels().all(|p| p.0 == [1, 2, 3, 255]),
+            "{}",
+            kind.name()
+        );
+    }
+}
+
+#[test]
+fn bad_cameras_and_meshes_are_one_line_errors_naming_the_field() {
+    let cases = [
+        (CAMERA.replace("center = [0.0, 0.0, 0.0]", "center = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]"), "camera"),
+        (CAMERA.replace("near = 2.0", "near = 12.0"), "camera"),
+        (CAMERA.replace("near = 2.0", "near = nan"), "camera.near"),
+        (CAMERA.replace("window = [-1.0, -1.0, 1.0, 1.0]", "window = [1.0, -1.0, -1.0, 1.0]"), "camera"),
+        (
+            format!("{CAMERA}\n[[objects]]\nmesh = {{ type = \"sphere\", radius = -1.0 }}\n"),
+            "objects[0].mesh.radius",
+        ),
+        (
+            format!("{CAMERA}\n[[objects]]\nmesh = {{ type = \"box\", radius = 1.0 }}\n"),
+            "objects[0].mesh.radius",
+        ),
+        (
+            format!("{CAMERA}\n[[objects]]\nmesh = {{ type = \"box\" }}\ntransforms = [{{ scale = [0.0, 1.0, 1.0] }}]\n"),
+            "objects[0].transforms",
+        ),
+        (
+            format!("{CAMERA}\n[[objects]]\nmesh = {{ type = \"box\" }}\ntransforms = [{{ translate = [1.0, 0.0, 0.0], rotate_x = 3.0 }}]\n"),
+            "objects[0].transforms[0]",
+        ),
+        (
+            format!("{CAMERA}\n[[objects]]\nmaterial = \"nope\"\nmesh = {{ type = \"box\" }}\n"),
+            "objects[0].material",
+        ),
+        (
+            format!("{CAMERA}\n[[lights]]\ntype = \"spot\"\nposition = [0.0, 0.0, 0.0]\ndirection = [0.0, 0.0, -1.0]\ncutoff = 120.0\nintensity = [1.0, 1.0, 1.0]\n"),
+            "lights[0].cutoff",
+        ),
+        (
+            format!("{CAMERA}\n[[objects]]\nmesh = {{ type = \"obj\", path = \"missing.obj\" }}\n"),
+            "missing.obj",
+        ),
+    ];
+    for (body, field) in cases {
+        let m = scene_error(&format!("width = 32\nheight = 24\n{body}"));
+        assert!(!m.contains('\n'), "{m}");
+        assert!(m.starts_with("test.toml: "), "{m}");
+        assert!(m.contains(field), "expected {field:?} in: {m}");
+        println!("{m}");
+    }
+}
+
+#[test]
+fn garbage_in_an_obj_is_an_error_naming_the_file() {
+    let dir = std::env::temp_dir().join(format!("trazo-3d-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, text) in [
+        ("nan.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n"),
+        ("range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n"),
+        ("junk.obj", "v 0 0 0\nv one 0 0\nv 0 1 0\nf 1 2 3\n"),
+    ] {
+        std::fs::write(dir.join(name), text).unwrap();
+        let body = format!(
+            "width = 32\nheight = 24\n{CAMERA}\n[[objects]]\nmesh = {{ type = \"obj\", path = \"{}\" }}\n",
+            dir.join(name).display()
+        );
+        let m = scene_error(&body);
+        assert!(!m.contains('\n') && m.contains(name), "{name}: {m}");
+        println!("{m}");
+    }
+}
