@@ -112,14 +112,42 @@ fn default_render_and_compare_every_example() {
     let dir = std::env::temp_dir().join(format!("trazo-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("default.png");
-    let (code, _, err) = trazo(&["render", "-o", out.to_str().unwrap()]);
+    let (code, stdout, err) = trazo(&["render", "-o", out.to_str().unwrap(), "--stats"]);
     assert_eq!(code, 0, "{err}");
     assert!(!err.contains("validation"), "{err}");
     let img = image::open(&out).expect("a PNG").to_rgba8();
+    assert_eq!(
+        img.dimensions(),
+        (320, 240),
+        "the default scene is the 3D one"
+    );
     assert!(
-        img.width() > 0 && img.pixels().any(|p| p.0[..3] != img.get_pixel(0, 0).0[..3]),
+        img.pixels().any(|p| p.0[..3] != img.get_pixel(0, 0).0[..3]),
         "default scene is blank"
     );
+    // --stats names the shader variant and times every pass.
+    assert!(
+        stdout.contains("shader variant: phong/blinn: directional point spot specular attenuation"),
+        "{stdout}"
+    );
+    for pass in ["geometry (cpu)", "visibility", "shade", "raster"] {
+        assert!(stdout.contains(pass), "--stats lacks {pass}: {stdout}");
+    }
+    let (code, stdout, err) = trazo(&[
+        "render",
+        "-o",
+        out.to_str().unwrap(),
+        "--stats",
+        "--all-effects",
+        "--raster",
+        "graphics",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        stdout.contains("shader variant: phong/blinn: all effects"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("draw"), "{stdout}");
 
     let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets");
     let mut scenes: Vec<_> = std::fs::read_dir(&assets)
@@ -135,9 +163,23 @@ fn default_render_and_compare_every_example() {
         assert!(!err.contains("validation"), "{}: {err}", scene.display());
         let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
         let pairs = v["pairs"].as_array().unwrap();
-        assert_eq!(pairs.len(), 3);
-        for p in pairs {
-            assert_eq!(p["differing_pixels"], 0, "{}: {p}", scene.display());
+        if v.get("variant").is_some() {
+            // 3D: five pairs, each within its bounds, coverage identical.
+            assert_eq!(pairs.len(), 5);
+            assert_eq!(v["pass"], true, "{}: {stdout}", scene.display());
+            for p in pairs {
+                assert_eq!(
+                    p["figures"]["coverage_mismatch"],
+                    0,
+                    "{}: {p}",
+                    scene.display()
+                );
+            }
+        } else {
+            assert_eq!(pairs.len(), 3);
+            for p in pairs {
+                assert_eq!(p["differing_pixels"], 0, "{}: {p}", scene.display());
+            }
         }
         for k in ["compute", "graphics", "cpu"] {
             assert!(

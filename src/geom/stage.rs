@@ -90,7 +90,7 @@ pub fn run(scene: &Scene3D) -> Geometry {
             let p = order.map(|k| m.transform_point3(mesh.positions[tri.positions[k] as usize]));
             let cross = (p[1] - p[0]).cross(p[2] - p[0]);
             let len = cross.length();
-            if !(len > 0.0 && len.is_finite()) {
+            if len.is_nan() || len <= 0.0 || len.is_infinite() {
                 out.stats.degenerate += 1;
                 continue;
             }
@@ -231,7 +231,8 @@ pub fn wireframe(scene: &Scene3D, algorithm: LineAlgorithm) -> Scene2D {
                 p.swap(1, 2);
             }
             let cross = (p[1] - p[0]).cross(p[2] - p[0]);
-            if !(cross.length() > 0.0)
+            if cross.length().is_nan()
+                || cross.length() <= 0.0
                 || (scene.culling != Culling::None && !faces_viewer(p, &scene.camera.viewer))
             {
                 continue;

@@ -119,7 +119,7 @@ impl ComputeMesh {
         compiler: &mut ShaderCompiler,
         effects: Effects,
     ) -> GpuResult<&Variant> {
-        if !self.variants.contains_key(&effects) {
+        if let std::collections::hash_map::Entry::Vacant(slot) = self.variants.entry(effects) {
             let sb = vk::DescriptorType::STORAGE_BUFFER;
             let push = std::mem::size_of::<Push>() as u32;
             let defines = effects.defines();
@@ -140,7 +140,7 @@ impl ComputeMesh {
                     return Err(e);
                 }
             };
-            self.variants.insert(effects, Variant { light, shade });
+            slot.insert(Variant { light, shade });
         }
         Ok(&self.variants[&effects])
     }

@@ -44,7 +44,7 @@ impl GraphicsMesh {
         compiler: &mut ShaderCompiler,
         effects: Effects,
     ) -> GpuResult<&Pipeline> {
-        if !self.variants.contains_key(&effects) {
+        if let std::collections::hash_map::Entry::Vacant(slot) = self.variants.entry(effects) {
             let defines = effects.defines();
             let defines: Vec<(&str, Option<&str>)> =
                 defines.iter().map(|(k, v)| (*k, v.as_deref())).collect();
@@ -67,7 +67,7 @@ impl GraphicsMesh {
                     push_size: std::mem::size_of::<Push>() as u32,
                 },
             )?;
-            self.variants.insert(effects, p);
+            slot.insert(p);
         }
         Ok(&self.variants[&effects])
     }

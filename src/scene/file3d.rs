@@ -863,21 +863,14 @@ impl Checker<'_> {
                     self.count(&p("sides"), m.sides, 12, 3, 4096)?,
                 ))
             }
-            Helix => {
-                let path_pts = mesh::helix_path(
-                    self.positive(&p("helix_radius"), m.helix_radius, Some(1.0))?,
-                    self.positive(&p("pitch"), m.pitch, Some(0.5))?,
-                    self.positive(&p("turns"), m.turns, Some(3.0))?,
-                    self.count(&p("steps"), m.steps, 32, 3, 4096)?,
-                )
-                .map_err(err)?;
-                generated(mesh::sweep(
-                    &path_pts,
-                    false,
-                    self.positive(&p("radius"), m.radius, Some(0.1))?,
-                    self.count(&p("sides"), m.sides, 12, 3, 4096)?,
-                ))
-            }
+            Helix => generated(mesh::helix(
+                self.positive(&p("helix_radius"), m.helix_radius, Some(1.0))?,
+                self.positive(&p("pitch"), m.pitch, Some(0.5))?,
+                self.positive(&p("turns"), m.turns, Some(3.0))?,
+                self.count(&p("steps"), m.steps, 32, 3, 4096)?,
+                self.positive(&p("radius"), m.radius, Some(0.1))?,
+                self.count(&p("sides"), m.sides, 12, 3, 4096)?,
+            )),
             Revolution => {
                 let raw = self.need(path, m.profile.clone(), "profile")?;
                 let mut pts = Vec::new();

@@ -17,7 +17,7 @@
 //! `f64` vertices, which are then used to join the pieces back together.
 
 use std::cell::RefCell;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::f64::consts::{PI, TAU};
 use std::path::Path;
 
@@ -34,6 +34,9 @@ pub const MAX_COORDINATE: f64 = 1e12;
 
 /// Profile turns up to 60° (cosine 0.5) are shaded smoothly by [`revolution`].
 const CREASE_COS: f64 = 0.5;
+/// Radii and distances up to this fraction of the largest coordinate of a
+/// profile or path count as zero (rounding, as in `sin(π)`).
+const SNAP: f64 = 1e-9;
 /// Miter scaling of swept rings is capped at 1 / 0.25 (a turn of about 151°).
 const MITER_MIN_COS: f64 = 0.25;
 
@@ -111,19 +114,19 @@ impl Mesh {
             return false;
         }
         let count = self.positions.len();
-        let mut edges: HashMap<(u32, u32), ()> = HashMap::with_capacity(self.triangles.len() * 3);
+        let mut edges: HashSet<(u32, u32)> = HashSet::with_capacity(self.triangles.len() * 3);
         for t in &self.triangles {
             let [a, b, c] = t.positions;
             if a == b || b == c || c == a || [a, b, c].iter().any(|&i| i as usize >= count) {
                 return false;
             }
             for edge in [(a, b), (b, c), (c, a)] {
-                if edges.insert(edge, ()).is_some() {
+                if !edges.insert(edge) {
                     return false;
                 }
             }
         }
-        edges.keys().all(|&(a, b)| edges.contains_key(&(b, a)))
+        edges.iter().all(|&(a, b)| edges.contains(&(b, a)))
     }
 
     /// Signed volume (divergence theorem); positive for outward-CCW closed meshes.
@@ -341,7 +344,8 @@ fn pole_normals(normals: &mut Vec<DVec3>, n: DVec2, away: DVec2, seg: usize) -> 
 /// Profile points with r == 0 lie on the axis and become single vertices
 /// (fans), so a profile that starts and ends on the axis gives a closed mesh;
 /// a profile whose last point equals its first is a closed loop (a ring,
-/// e.g. a torus). Consecutive equal points are skipped.
+/// e.g. a torus). Consecutive equal points are skipped. "Zero" and "equal"
+/// allow for rounding: up to 1e-9 × the largest coordinate (as from `sin(π)`).
 ///
 /// Convention: list the profile bottom-to-top along the outside, i.e.
 /// counter-clockwise around the solid's half cross-section in the r-y plane
@@ -361,7 +365,6 @@ fn pole_normals(normals: &mut Vec<DVec3>, n: DVec2, away: DVec2, seg: usize) -> 
 pub fn revolution(profile: &[DVec2], segments: u32) -> Result<Mesh, MeshError> {
     const S: &str = "revolution";
     check_count(S, "segments", segments, MIN_DIVISIONS)?;
-    let mut pts: Vec<(usize, DVec2)> = Vec::with_capacity(profile.len());
     for (i, &p) in profile.iter().enumerate() {
         if !p.is_finite() {
             return Err(invalid(S, format!("profile point {i} is not finite ({p})")));
@@ -377,11 +380,26 @@ pub fn revolution(profile: &[DVec2], segments: u32) -> Result<Mesh, MeshError> {
                 ),
             ));
         }
-        if pts.last().is_none_or(|&(_, q)| q != p) {
+    }
+    // Radii and distances within rounding (e.g. of sin π) count as zero.
+    let tolerance = SNAP
+        * profile
+            .iter()
+            .map(|p| p.abs().max_element())
+            .fold(0.0, f64::max);
+    let same = |a: DVec2, b: DVec2| (a - b).abs().max_element() <= tolerance;
+    let mut pts: Vec<(usize, DVec2)> = Vec::with_capacity(profile.len());
+    for (i, &p) in profile.iter().enumerate() {
+        let p = if p.x <= tolerance {
+            DVec2::new(0.0, p.y)
+        } else {
+            p
+        };
+        if pts.last().is_none_or(|&(_, q)| !same(p, q)) {
             pts.push((i, p));
         }
     }
-    let cyclic = pts.len() > 2 && pts[0].1 == pts[pts.len() - 1].1;
+    let cyclic = pts.len() > 2 && same(pts[0].1, pts[pts.len() - 1].1);
     if cyclic {
         pts.pop();
     }
@@ -526,7 +544,8 @@ fn transport(n: DVec3, t0: DVec3, p0: DVec3, p1: DVec3, t1: DVec3) -> DVec3 {
 /// `closed_path` joins the last ring to the first (a torus; the frames'
 /// total twist is spread evenly so the seam matches); otherwise the two ends
 /// are capped with flat fans, so tubes are closed too. Consecutive equal
-/// points are skipped (and, for a closed path, trailing copies of the first).
+/// points are skipped (and, for a closed path, trailing copies of the first),
+/// "equal" meaning within 1e-9 × the largest coordinate.
 /// At each interior point the ring lies in the plane halfway between the two
 /// segments and is stretched across the bend (a miter joint, capped at 4×) so
 /// the tube keeps its radius; shading normals are the unstretched ring
@@ -553,7 +572,6 @@ fn sweep_shape(
 ) -> Result<Mesh, MeshError> {
     check_size(shape, "radius", radius)?;
     check_count(shape, "sides", sides, MIN_DIVISIONS)?;
-    let mut pts: Vec<(usize, DVec3)> = Vec::with_capacity(path.len());
     for (i, &p) in path.iter().enumerate() {
         if !p.is_finite() {
             return Err(invalid(
@@ -567,11 +585,20 @@ fn sweep_shape(
                 format!("path point {i} is farther than {MAX_COORDINATE:e} from the origin ({p})"),
             ));
         }
-        if pts.last().is_none_or(|&(_, q)| q != p) {
+    }
+    let tolerance = SNAP
+        * path
+            .iter()
+            .map(|p| p.abs().max_element())
+            .fold(0.0, f64::max);
+    let same = |a: DVec3, b: DVec3| (a - b).abs().max_element() <= tolerance;
+    let mut pts: Vec<(usize, DVec3)> = Vec::with_capacity(path.len());
+    for (i, &p) in path.iter().enumerate() {
+        if pts.last().is_none_or(|&(_, q)| !same(p, q)) {
             pts.push((i, p));
         }
     }
-    while closed && pts.len() > 1 && pts[pts.len() - 1].1 == pts[0].1 {
+    while closed && pts.len() > 1 && same(pts[pts.len() - 1].1, pts[0].1) {
         pts.pop();
     }
     let need = if closed { 3 } else { 2 };
@@ -1286,7 +1313,9 @@ fn parse_obj_with(
             }
         }
     };
-    #[allow(clippy::needless_update)] // tobj's optional features add fields
+    // Positions and normals keep their own indices (`single_index: false`);
+    // the update covers the fields tobj's optional features add.
+    #[allow(clippy::needless_update)]
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: false,
@@ -1358,7 +1387,7 @@ fn parse_obj_with(
         let material = match m.material_id {
             Some(i) if i < out_materials.len() => i as u32,
             _ => {
-                need_default = true;
+                need_default |= !m.indices.is_empty();
                 default_material
             }
         };
@@ -1406,4 +1435,768 @@ fn parse_obj_with(
         },
         out_materials,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn corners(m: &Mesh, t: &MeshTriangle) -> [DVec3; 3] {
+        t.positions.map(|i| m.positions[i as usize])
+    }
+
+    /// Unnormalised face normal (twice the area).
+    fn face_normal(m: &Mesh, t: &MeshTriangle) -> DVec3 {
+        let [a, b, c] = corners(m, t);
+        (b - a).cross(c - a)
+    }
+
+    fn centroid(m: &Mesh, t: &MeshTriangle) -> DVec3 {
+        let [a, b, c] = corners(m, t);
+        (a + b + c) / 3.0
+    }
+
+    /// What every generated mesh must satisfy.
+    fn check_solid(m: &Mesh, what: &str) {
+        assert!(!m.triangles.is_empty(), "{what}: no triangles");
+        for t in &m.triangles {
+            assert!(
+                t.positions
+                    .iter()
+                    .all(|&i| (i as usize) < m.positions.len()),
+                "{what}"
+            );
+            assert!(
+                t.normals.iter().all(|&i| (i as usize) < m.normals.len()),
+                "{what}"
+            );
+            assert_eq!(t.material, 0, "{what}");
+        }
+        assert!(
+            m.positions.iter().all(|p| p.is_finite()),
+            "{what}: non-finite position"
+        );
+        assert!(m.is_closed(), "{what}: not closed");
+        assert!(
+            m.signed_volume() > 0.0,
+            "{what}: volume {}",
+            m.signed_volume()
+        );
+        let scale = m.positions.iter().map(|p| p.length()).fold(0.0, f64::max);
+        for t in &m.triangles {
+            let fnorm = face_normal(m, t);
+            // No zero-area (or near-zero) triangles.
+            assert!(
+                fnorm.length() > 1e-9 * scale * scale,
+                "{what}: degenerate {t:?}"
+            );
+            let unit = fnorm.normalize();
+            for &ni in &t.normals {
+                let n = m.normals[ni as usize];
+                assert!(
+                    (n.length() - 1.0).abs() < 1e-9,
+                    "{what}: normal {n} not unit"
+                );
+                assert!(
+                    n.dot(unit) > 0.0,
+                    "{what}: normal {n} faces away from {unit}"
+                );
+            }
+        }
+    }
+
+    /// Outward orientation for a convex mesh around `centre`.
+    fn check_convex_outward(m: &Mesh, centre: DVec3, what: &str) {
+        for t in &m.triangles {
+            let d = face_normal(m, t).dot(centroid(m, t) - centre);
+            assert!(d > 0.0, "{what}: triangle {t:?} faces inward");
+        }
+    }
+
+    fn rel_err(value: f64, exact: f64) -> f64 {
+        (value - exact).abs() / exact
+    }
+
+    #[test]
+    fn sphere_is_closed_outward_and_converges() {
+        let r = 1.7;
+        let exact = 4.0 / 3.0 * PI * r * r * r;
+        let mut last = f64::INFINITY;
+        for (seg, rings) in [(3, 2), (8, 4), (32, 16), (128, 64), (256, 128)] {
+            let m = sphere(r, seg, rings).unwrap();
+            check_solid(&m, "sphere");
+            check_convex_outward(&m, DVec3::ZERO, "sphere");
+            assert_eq!(m.positions.len(), seg as usize * (rings as usize - 1) + 2);
+            assert_eq!(m.triangles.len(), 2 * seg as usize * (rings as usize - 1));
+            let err = rel_err(m.signed_volume(), exact);
+            assert!(
+                err < last,
+                "sphere {seg}x{rings}: error {err} did not shrink"
+            );
+            last = err;
+        }
+        // 256 x 128: the inscribed polyhedron is within 0.05 % of 4/3 π r³.
+        assert!(last < 5e-4, "sphere volume error {last}");
+    }
+
+    #[test]
+    fn cuboid_is_exact() {
+        let size = DVec3::new(2.0, 3.0, 0.5);
+        let m = cuboid(size).unwrap();
+        check_solid(&m, "cuboid");
+        check_convex_outward(&m, DVec3::ZERO, "cuboid");
+        assert_eq!(
+            (m.positions.len(), m.normals.len(), m.triangles.len()),
+            (8, 6, 12)
+        );
+        assert!((m.signed_volume() - 3.0).abs() < 1e-12);
+        // Each flat normal is the face's own normal.
+        for t in &m.triangles {
+            let n = m.normals[t.normals[0] as usize];
+            assert!((face_normal(&m, t).normalize() - n).length() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn torus_is_closed_outward_and_converges() {
+        let (big, small) = (2.0, 0.5);
+        let exact = 2.0 * PI * PI * big * small * small;
+        let mut last = f64::INFINITY;
+        for (seg, sides) in [(3, 3), (12, 6), (48, 24), (96, 48), (384, 192)] {
+            let m = torus(big, small, seg, sides).unwrap();
+            check_solid(&m, "torus");
+            // Outward from the core (the regular polygon the tube follows).
+            let n = seg as usize;
+            let core: Vec<DVec3> = (0..n)
+                .map(|i| {
+                    let (s, c) = (TAU * i as f64 / n as f64).sin_cos();
+                    DVec3::new(big * c, 0.0, big * s)
+                })
+                .collect();
+            for t in &m.triangles {
+                let c = centroid(&m, t);
+                let nearest = (0..n)
+                    .map(|i| {
+                        let (a, b) = (core[i], core[(i + 1) % n]);
+                        let f = ((c - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+                        a + (b - a) * f
+                    })
+                    .min_by(|p, q| (c - *p).length().total_cmp(&(c - *q).length()))
+                    .unwrap();
+                assert!(
+                    face_normal(&m, t).dot(c - nearest) > 0.0,
+                    "torus: inward {t:?}"
+                );
+            }
+            let err = rel_err(m.signed_volume(), exact);
+            assert!(
+                err < last,
+                "torus {seg}x{sides}: error {err} did not shrink"
+            );
+            last = err;
+        }
+        // 384 x 192: within 0.05 % of 2 π² R r².
+        assert!(last < 5e-4, "torus volume error {last}");
+    }
+
+    #[test]
+    fn straight_tube_volume_is_an_exact_prism() {
+        let (r, len, sides) = (0.3, 4.0, 12);
+        let m = sweep(&[DVec3::ZERO, DVec3::new(0.0, 0.0, len)], false, r, sides).unwrap();
+        check_solid(&m, "tube");
+        check_convex_outward(&m, DVec3::new(0.0, 0.0, len / 2.0), "tube");
+        let n = sides as f64;
+        let exact = n / 2.0 * (TAU / n).sin() * r * r * len;
+        assert!(rel_err(m.signed_volume(), exact) < 1e-12);
+    }
+
+    #[test]
+    fn helix_spring_is_closed_and_has_tube_volume() {
+        let (hr, pitch, turns, tube) = (1.0, 0.6, 3.5, 0.12);
+        let path = helix_path(hr, pitch, turns, 64).unwrap();
+        assert!((path[0] - DVec3::new(hr, 0.0, 0.0)).length() < 1e-12);
+        let top = path[path.len() - 1];
+        assert!((top.y - pitch * turns).abs() < 1e-12);
+        // Right-handed about +y: a quarter turn goes from +x to -z.
+        let quarter = helix_path(hr, pitch, 0.25, 4).unwrap();
+        assert!((quarter[1] - DVec3::new(0.0, pitch / 4.0, -hr)).length() < 1e-12);
+        let m = helix(hr, pitch, turns, 64, tube, 24).unwrap();
+        check_solid(&m, "helix");
+        // Volume ≈ polygonal tube section × path length (Pappus), within 1 %.
+        let length: f64 = path.windows(2).map(|w| (w[1] - w[0]).length()).sum();
+        let exact = 12.0 * (TAU / 24.0).sin() * tube * tube * length;
+        assert!(
+            rel_err(m.signed_volume(), exact) < 0.01,
+            "{}",
+            m.signed_volume()
+        );
+        assert!(helix(hr, 0.2, 3.0, 32, 0.12, 8).is_err(), "coils touch");
+        assert!(
+            helix(hr, pitch, 3.0, 32, 1.5, 8).is_err(),
+            "tube fatter than helix"
+        );
+    }
+
+    #[test]
+    fn bent_and_closed_sweeps() {
+        let l_path = [
+            DVec3::ZERO,
+            DVec3::X * 2.0,
+            DVec3::new(2.0, 2.0, 0.0),
+            DVec3::new(2.0, 2.0, 2.0),
+        ];
+        check_solid(&sweep(&l_path, false, 0.25, 16).unwrap(), "L tube");
+        // A non-planar closed loop: the frames' twist must be spread so that the
+        // seam quads are no longer than the others.
+        let loop_path: Vec<DVec3> = (0..96)
+            .map(|i| {
+                let a = TAU * i as f64 / 96.0;
+                DVec3::new(2.0 * a.cos(), 0.8 * (2.0 * a).sin(), 2.0 * a.sin())
+            })
+            .collect();
+        let sides = 12;
+        let m = sweep(&loop_path, true, 0.2, sides).unwrap();
+        check_solid(&m, "saddle loop");
+        let n = loop_path.len();
+        let longest = |i: usize| {
+            let j = (i + 1) % n;
+            (0..sides as usize)
+                .map(|k| {
+                    (m.positions[j * sides as usize + k] - m.positions[i * sides as usize + k])
+                        .length()
+                })
+                .fold(0.0, f64::max)
+        };
+        let typical = longest(n / 2);
+        assert!(
+            longest(n - 1) < 1.05 * typical,
+            "seam {} vs {typical}",
+            longest(n - 1)
+        );
+    }
+
+    #[test]
+    fn random_sweeps_stay_solid() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        for _ in 0..40 {
+            let mut p = DVec3::ZERO;
+            let mut dir = DVec3::X;
+            let mut path = vec![p];
+            for _ in 0..rng.random_range(1..12) {
+                // Turn by less than 90° per step.
+                let jitter = DVec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                dir = (dir + jitter * 0.9).normalize();
+                p += dir * rng.random_range(0.5..2.0);
+                path.push(p);
+            }
+            let m = sweep(&path, false, 0.1, rng.random_range(3..20)).unwrap();
+            assert!(m.is_closed());
+            assert!(m.signed_volume() > 0.0);
+            assert!(m.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-9));
+        }
+    }
+
+    #[test]
+    fn revolution_closed_profiles() {
+        let vase = [
+            DVec2::new(0.0, 0.0),
+            DVec2::new(0.6, 0.0),
+            DVec2::new(0.8, 0.3),
+            DVec2::new(0.5, 1.0),
+            DVec2::new(0.35, 1.4),
+            DVec2::new(0.45, 1.8),
+            DVec2::new(0.0, 1.8),
+        ];
+        check_solid(&revolution(&vase, 32).unwrap(), "vase");
+        let spindle = [
+            DVec2::new(0.0, -1.0),
+            DVec2::new(0.5, 0.0),
+            DVec2::new(0.0, 1.0),
+        ];
+        let m = revolution(&spindle, 24).unwrap();
+        check_solid(&m, "spindle");
+        check_convex_outward(&m, DVec3::ZERO, "spindle");
+        assert_eq!(m.positions.len(), 24 + 2);
+
+        // Cylinder: exactly a prism over a regular n-gon, with creased rims.
+        let (r, h, n) = (1.5, 2.0, 20u32);
+        let cyl = [
+            DVec2::ZERO,
+            DVec2::new(r, 0.0),
+            DVec2::new(r, h),
+            DVec2::new(0.0, h),
+        ];
+        let m = revolution(&cyl, n).unwrap();
+        check_solid(&m, "cylinder");
+        let nf = n as f64;
+        let exact = nf / 2.0 * (TAU / nf).sin() * r * r * h;
+        assert!(rel_err(m.signed_volume(), exact) < 1e-12);
+        for t in &m.triangles {
+            let f = face_normal(&m, t).normalize();
+            for &ni in &t.normals {
+                // Facets of the side are cos(π/n) off the radial normal.
+                assert!(m.normals[ni as usize].dot(f) > 0.98, "crease not kept");
+            }
+        }
+
+        // A semicircle converges to the sphere.
+        let exact = 4.0 / 3.0 * PI;
+        let mut last = f64::INFINITY;
+        for k in [4, 16, 64, 256] {
+            let profile: Vec<DVec2> = (0..=k)
+                .map(|i| {
+                    let a = PI * i as f64 / k as f64;
+                    DVec2::new(a.sin().abs(), -a.cos())
+                })
+                .collect();
+            let m = revolution(&profile, 2 * k as u32).unwrap();
+            check_solid(&m, "semicircle");
+            let err = rel_err(m.signed_volume(), exact);
+            assert!(err < last);
+            last = err;
+        }
+        assert!(last < 1e-3);
+
+        // A closed loop (last point = first) gives a ring torus.
+        let loop_profile: Vec<DVec2> = (0..=64)
+            .map(|i| {
+                let (s, c) = (TAU * i as f64 / 64.0).sin_cos();
+                DVec2::new(2.0 + 0.5 * c, 0.5 * s)
+            })
+            .collect();
+        let m = revolution(&loop_profile, 128).unwrap();
+        check_solid(&m, "revolved ring");
+        // 64-gon section, 128 segments: about 0.2 % below 2 π² R r².
+        let err = rel_err(m.signed_volume(), 2.0 * PI * PI * 2.0 * 0.25);
+        assert!(err < 3e-3, "revolved ring volume error {err}");
+
+        // Listed top-to-bottom it is inside out.
+        let reversed: Vec<DVec2> = spindle.iter().rev().copied().collect();
+        assert!(revolution(&reversed, 8).unwrap().signed_volume() < 0.0);
+    }
+
+    #[test]
+    fn generator_errors_are_one_line() {
+        let errors = [
+            sphere(-1.0, 8, 4).unwrap_err(),
+            sphere(f64::NAN, 8, 4).unwrap_err(),
+            sphere(1.0, 2, 4).unwrap_err(),
+            sphere(1.0, 8, 1).unwrap_err(),
+            sphere(1.0, 5000, 4).unwrap_err(),
+            cuboid(DVec3::new(1.0, 0.0, 1.0)).unwrap_err(),
+            cuboid(DVec3::new(1.0, f64::INFINITY, 1.0)).unwrap_err(),
+            torus(1.0, 1.0, 8, 8).unwrap_err(),
+            torus(2.0, 1.0, 8, 2).unwrap_err(),
+            revolution(&[DVec2::new(1.0, 0.0)], 8).unwrap_err(),
+            revolution(&[DVec2::new(-1.0, 0.0), DVec2::new(1.0, 1.0)], 8).unwrap_err(),
+            revolution(&[DVec2::new(f64::NAN, 0.0), DVec2::new(1.0, 1.0)], 8).unwrap_err(),
+            revolution(
+                &[DVec2::ZERO, DVec2::new(0.0, 1.0), DVec2::new(1.0, 1.0)],
+                8,
+            )
+            .unwrap_err(),
+            revolution(&[DVec2::ZERO, DVec2::new(1.0, 1.0)], 2).unwrap_err(),
+            sweep(&[DVec3::ZERO, DVec3::X, DVec3::ZERO], false, 0.1, 8).unwrap_err(),
+            sweep(&[DVec3::ZERO, DVec3::ZERO], false, 0.1, 8).unwrap_err(),
+            sweep(&[DVec3::ZERO, DVec3::X], true, 0.1, 8).unwrap_err(),
+            sweep(&[DVec3::ZERO, DVec3::X], false, 0.0, 8).unwrap_err(),
+            sweep(&[DVec3::ZERO, DVec3::splat(f64::NAN)], false, 0.1, 8).unwrap_err(),
+            sweep(&[DVec3::ZERO, DVec3::X * 1e13], false, 0.1, 8).unwrap_err(),
+            helix_path(1.0, 0.5, 1e9, 64).unwrap_err(),
+            helix_path(1.0, -0.5, 2.0, 64).unwrap_err(),
+        ];
+        for e in errors {
+            let text = e.to_string();
+            assert!(!text.contains('\n') && text.contains(": "), "{text}");
+        }
+        assert_eq!(
+            sphere(1.0, 2, 4).unwrap_err().to_string(),
+            "sphere: segments must be in 3..=4096 (got 2)"
+        );
+        assert!(sweep(&[DVec3::ZERO, DVec3::X, DVec3::ZERO], false, 0.1, 8)
+            .unwrap_err()
+            .to_string()
+            .contains("doubles back"));
+        // Consecutive duplicates are skipped, not errors.
+        let m = sweep(
+            &[DVec3::ZERO, DVec3::ZERO, DVec3::X, DVec3::X],
+            false,
+            0.1,
+            8,
+        )
+        .unwrap();
+        check_solid(&m, "deduplicated tube");
+    }
+
+    #[test]
+    fn closedness_and_volume_edge_cases() {
+        assert!(!Mesh::default().is_closed());
+        assert_eq!(Mesh::default().signed_volume(), 0.0);
+        let mut m = cuboid(DVec3::ONE).unwrap();
+        m.triangles.pop();
+        assert!(!m.is_closed());
+        let mut m = cuboid(DVec3::ONE).unwrap();
+        m.triangles[0].positions.swap(0, 1);
+        assert!(!m.is_closed());
+        m.triangles[0].positions = [0, 0, 1];
+        assert!(!m.is_closed());
+        m.triangles[0].positions = [0, 1, 99];
+        assert!(!m.is_closed());
+        let _ = m.signed_volume(); // out-of-range index skipped, no panic
+    }
+
+    fn no_mtl(_: &str) -> Option<String> {
+        None
+    }
+
+    const TETRA_MTL: &str = "\
+# two materials
+newmtl red
+Ka 0.1 0.0 0.0
+Kd 0.8 0.1 0.1
+Ks 0.5 0.5 0.5
+Ns 64
+newmtl grey
+Kd 0.5
+";
+
+    fn tetra_mtl(name: &str) -> Option<String> {
+        (name == "tetra.mtl").then(|| TETRA_MTL.to_owned())
+    }
+
+    #[test]
+    fn obj_tetrahedron_with_materials_and_normals() {
+        let obj = "\
+mtllib tetra.mtl
+v 0 0 0
+v 1 0 0
+v 0 1 0
+v 0 0 1
+vn -1 -1 -1
+vn 1 1 1
+vn 0 0 -2
+vn 0 0 0
+usemtl red
+f 1//3 3//3 2//3
+f 1//1 2//1 4//1
+usemtl grey
+f 1/1/1 4//1 3//1
+f -3//2 -2//2 -1//4
+";
+        let err = parse_obj(obj, "tetra.obj", &tetra_mtl).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("texture coordinate index 1 is out of range"),
+            "{err}"
+        );
+        let obj = obj.replace("1/1/1", "1//1");
+        let (m, mats) = parse_obj(&obj, "tetra.obj", &tetra_mtl).unwrap();
+        assert_eq!(
+            (m.positions.len(), m.normals.len(), m.triangles.len()),
+            (4, 4, 4)
+        );
+        assert!(m.is_closed());
+        assert!((m.signed_volume() - 1.0 / 6.0).abs() < 1e-12);
+        assert_eq!(m.positions[3], DVec3::Z);
+        assert_eq!(m.triangles[0].positions, [0, 2, 1]);
+        assert_eq!(m.triangles[0].normals, [2, 2, 2]);
+        assert_eq!(m.triangles[3].positions, [1, 2, 3]);
+        assert_eq!(m.triangles[3].normals, [1, 1, 3]);
+        assert_eq!(m.normals[2], DVec3::NEG_Z, "normals are normalised");
+        assert_eq!(m.normals[3], DVec3::ZERO, "zero-length normal kept as zero");
+        assert_eq!(
+            m.triangles.iter().map(|t| t.material).collect::<Vec<_>>(),
+            [0, 0, 1, 1]
+        );
+        assert_eq!(mats.len(), 2);
+        assert_eq!(mats[0].name, "red");
+        assert_eq!(mats[0].ka, Some(DVec3::new(0.1, 0.0, 0.0)));
+        assert_eq!(mats[0].kd, Some(DVec3::new(0.8, 0.1, 0.1)));
+        assert_eq!(mats[0].ks, Some(DVec3::splat(0.5)));
+        assert_eq!(mats[0].ns, Some(64.0));
+        // `Kd 0.5` (which would make tobj panic) means grey.
+        assert_eq!(mats[1].kd, Some(DVec3::splat(0.5)));
+        assert_eq!((mats[1].ka, mats[1].ks, mats[1].ns), (None, None, None));
+    }
+
+    #[test]
+    fn obj_missing_normals_are_computed() {
+        let obj =
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 5 5 5\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+        let (m, mats) = parse_obj(obj, "t.obj", &no_mtl).unwrap();
+        assert!(m.is_closed() && m.signed_volume() > 0.0);
+        assert_eq!(m.normals.len(), m.positions.len());
+        for t in &m.triangles {
+            assert_eq!(t.normals, t.positions);
+            assert_eq!(t.material, 0);
+            for &i in &t.positions {
+                let n = m.normals[i as usize];
+                assert!((n.length() - 1.0).abs() < 1e-12);
+                assert!(n.dot(m.positions[i as usize] - DVec3::splat(0.25)) > 0.0);
+            }
+        }
+        assert_eq!(m.normals[4], DVec3::ZERO, "unused vertex");
+        // Faces without usemtl get the extra default material.
+        assert_eq!(mats.len(), 1);
+        assert_eq!(mats[0].name, "");
+        // Faces whose normals cancel out get a zero normal.
+        let flat = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 2\n";
+        let (m, _) = parse_obj(flat, "flat.obj", &no_mtl).unwrap();
+        assert!(m.normals.iter().all(|&n| n == DVec3::ZERO));
+        // One corner without a normal: all normals are computed.
+        let mixed = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3\n";
+        let (m, _) = parse_obj(mixed, "mixed.obj", &no_mtl).unwrap();
+        assert_eq!(m.normals, vec![DVec3::Z; 3]);
+        assert_eq!(m.triangles[0].normals, [0, 1, 2]);
+    }
+
+    #[test]
+    fn obj_polygons_groups_and_ignored_statements() {
+        let obj = "\
+# a unit square pyramid split into groups, with noise that is ignored
+o pyramid
+s 1
+v 0 0 0
+v 1 0 0
+v 1 0 1
+v 0 0 1
+v 0.5 1 0.5 1.0
+vt 0 0
+vt 1 0 0
+g base
+f 1/1 2/2 3/1 4/2
+g sides
+f 1 5 2
+f 2 5 3
+l 1 2 3
+p 5
+f 1 2
+g other
+f 3 5 4
+f 4 5 1
+";
+        let (m, mats) = parse_obj(obj, "pyr.obj", &no_mtl).unwrap();
+        assert_eq!(m.triangles.len(), 6);
+        assert!(m.is_closed(), "groups are joined back together");
+        assert!((m.signed_volume() - 1.0 / 3.0).abs() < 1e-12);
+        assert_eq!(mats.len(), 1);
+        // w divides, CRLF is fine, empty file is an empty mesh.
+        let (m, _) = parse_obj("v 2 4 6 2\r\nf 1 1 1\r\n", "w.obj", &no_mtl).unwrap();
+        assert_eq!(m.positions[0], DVec3::new(1.0, 2.0, 3.0));
+        let (m, mats) = parse_obj("# nothing\n\nv 1 2 3\n", "empty.obj", &no_mtl).unwrap();
+        assert!(m.triangles.is_empty() && mats.is_empty());
+        assert_eq!(m.positions.len(), 1);
+    }
+
+    fn obj_error(obj: &str) -> String {
+        parse_obj(obj, "box.obj", &tetra_mtl)
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn obj_errors_name_file_and_element() {
+        let cases = [
+            ("v 0 0 0\nv 1 0 0\nv nan 1 0\n", "box.obj: vertex 3: coordinate is not finite (NaN)"),
+            ("v 0 0 inf\n", "box.obj: vertex 1: coordinate is not finite (inf)"),
+            ("v 0 0 2e12\n", "box.obj: vertex 1: coordinate 2e12 is too large (limit 1e12)"),
+            ("v 0 0\n", "box.obj: vertex 1: expected x y z, x y z w or x y z r g b, got 2 numbers"),
+            ("v 0 0 x\n", "box.obj: vertex 1: cannot parse coordinate \"x\""),
+            ("v 0 0 1 0\n", "box.obj: vertex 1: w must be finite and non-zero (got 0)"),
+            ("vn 0 nan 1\n", "box.obj: normal 1: component is not finite (NaN)"),
+            ("v 0 0 0\nv 1 0 0\nf 1 2 3\n", "box.obj: face 1: vertex index 3 is out of range (2 vertices defined before this face)"),
+            ("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 -4\n", "box.obj: face 1: vertex index -4 is out of range (3 vertices defined before this face)"),
+            ("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 0 1 2\n", "box.obj: face 1: vertex index 0 is invalid (OBJ indices start at 1)"),
+            ("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1//9 2 3\n", "box.obj: face 1: normal index 9 is out of range (0 normals defined before this face)"),
+            ("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1/-99 2 3\n", "box.obj: face 1: texture coordinate index -99 is out of range (0 texture coordinates defined before this face)"),
+            ("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1/2/3/4 2 3\n", "box.obj: face 1: malformed vertex reference \"1/2/3/4\""),
+            ("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 three\n", "box.obj: face 1: malformed vertex reference \"three\""),
+            ("f\n", "box.obj: face 1: no vertices"),
+            ("v 0 0 0\nhello world\n", "box.obj: line 2: unrecognised statement \"hello\""),
+            ("surf 0 1 0 1 1 2 3\n", "box.obj: line 1: unsupported statement \"surf\" (free-form geometry, call and csh are not handled)"),
+            ("mtllib missing.mtl\n", "box.obj: line 1: MTL library \"missing.mtl\" not found"),
+            ("mtllib tetra.mtl\nusemtl blue\n", "box.obj: line 2: usemtl \"blue\": no such material in the MTL libraries loaded before this line"),
+            ("usemtl red\nmtllib tetra.mtl\n", "box.obj: line 1: usemtl \"red\": no such material in the MTL libraries loaded before this line"),
+            ("usemtl\n", "box.obj: line 1: usemtl needs a name"),
+        ];
+        for (obj, expected) in cases {
+            assert_eq!(obj_error(obj), expected);
+        }
+        let text = obj_error("v 0 0 1e39 1e30\n");
+        assert!(
+            text.starts_with("box.obj: vertex 1: coordinate")
+                && text.ends_with("out of single-precision range"),
+            "{text}"
+        );
+        let long = format!("{}\n", "x".repeat(500));
+        let text = obj_error(&long);
+        assert!(text.len() < 120 && text.contains("line 1"), "{text}");
+    }
+
+    #[test]
+    fn mtl_errors_name_the_mtl_file() {
+        let cases = [
+            (
+                "newmtl a\nKd 0.5 0.5\n",
+                "bad.mtl: line 2: Kd: expected 1 or 3 numbers, got 2",
+            ),
+            (
+                "newmtl a\nKs 0.5 nan 0.5\n",
+                "bad.mtl: line 2: Ks: NaN is not in [0, 1e12]",
+            ),
+            (
+                "newmtl a\nKa spectral file.rfl\n",
+                "bad.mtl: line 2: Ka: expected 1 or 3 numbers, got 2",
+            ),
+            (
+                "newmtl a\nNs\n",
+                "bad.mtl: line 2: Ns: expected 1 number, got 0",
+            ),
+            (
+                "newmtl a\nNs high\n",
+                "bad.mtl: line 2: Ns: cannot parse number \"high\"",
+            ),
+            ("newmtl\n", "bad.mtl: line 1: newmtl needs a name"),
+        ];
+        for (mtl, expected) in cases {
+            let text = mtl.to_owned();
+            let source = move |name: &str| (name == "bad.mtl").then(|| text.clone());
+            let err = parse_obj("mtllib bad.mtl\n", "box.obj", &source).unwrap_err();
+            assert_eq!(err.to_string(), expected);
+        }
+        // Other statements (textures, PBR extensions, garbage) are ignored.
+        let lenient =
+            |_: &str| Some("newmtl a\nmap_Kd\nPr 0.5\nillum x\nwhatever\nkd 1 0 0\n".to_owned());
+        let (_, mats) = parse_obj("mtllib x.mtl\n", "box.obj", &lenient).unwrap();
+        assert_eq!(mats[0].kd, Some(DVec3::X));
+    }
+
+    #[test]
+    fn load_obj_reports_unreadable_files() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+        let err = load_obj(&dir.join("no-such.obj")).unwrap_err();
+        let text = err.to_string();
+        assert!(matches!(err, MeshError::Io { .. }));
+        assert!(
+            text.contains("no-such.obj: cannot read file:") && !text.contains('\n'),
+            "{text}"
+        );
+        // An OBJ whose MTL library is missing names the MTL file.
+        let tmp = std::env::temp_dir().join(format!("trazo-mesh-test-{}", std::process::id()));
+        std::fs::create_dir_all(&tmp).unwrap();
+        let obj = tmp.join("lonely.obj");
+        std::fs::write(&obj, "mtllib gone.mtl\nv 0 0 0\n").unwrap();
+        let text = load_obj(&obj).unwrap_err().to_string();
+        std::fs::remove_dir_all(&tmp).unwrap();
+        assert!(
+            text.contains("lonely.obj: line 1: cannot read MTL library")
+                && text.contains("gone.mtl"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn assets_load_closed_and_outward() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+        let (gem, mats) = load_obj(&dir.join("gem.obj")).unwrap();
+        assert_eq!((gem.positions.len(), gem.normals.len()), (17, 25));
+        assert_eq!(gem.triangles.len(), 6 + 16 + 8);
+        assert!(gem.is_closed() && gem.signed_volume() > 0.0);
+        assert_eq!(
+            mats.iter().map(|m| m.name.as_str()).collect::<Vec<_>>(),
+            ["crown", "pavilion"]
+        );
+        assert_eq!(mats[0].ns, Some(200.0));
+        check_convex_outward(&gem, DVec3::ZERO, "gem");
+        for t in &gem.triangles {
+            let f = face_normal(&gem, t).normalize();
+            for &ni in &t.normals {
+                assert!(
+                    gem.normals[ni as usize].dot(f) > 0.999999,
+                    "gem normals are flat"
+                );
+            }
+        }
+
+        let (house, mats) = load_obj(&dir.join("house.obj")).unwrap();
+        assert_eq!(house.positions.len(), 10);
+        assert_eq!(house.triangles.len(), 2 + 3 + 3 + 2 + 2 + 2 + 2);
+        assert!(house.is_closed() && house.signed_volume() > 0.0);
+        // Body 2 × 1.2 × 3 plus a prism roof ½ · 2 · 0.8 · 3.
+        assert!((house.signed_volume() - (7.2 + 2.4)).abs() < 1e-9);
+        check_convex_outward(&house, DVec3::new(0.0, 1.0, 0.0), "house");
+        assert_eq!(mats.len(), 3, "plaster, tiles, stone; every face has one");
+        assert!(house
+            .normals
+            .iter()
+            .all(|n| (n.length() - 1.0).abs() < 1e-12));
+        assert!(house.triangles.iter().all(|t| t.normals == t.positions));
+    }
+
+    #[test]
+    fn random_obj_text_never_panics() {
+        let words = [
+            "v",
+            "vn",
+            "vt",
+            "f",
+            "l",
+            "p",
+            "g",
+            "o",
+            "s",
+            "usemtl",
+            "mtllib",
+            "#",
+            "1",
+            "-1",
+            "2",
+            "0",
+            "3/1",
+            "1//1",
+            "-2/-1/-1",
+            "1/1/1",
+            "0.5",
+            "nan",
+            "1e40",
+            "x",
+            "tetra.mtl",
+            "red",
+            "//",
+            "/",
+            "99",
+            "-99",
+            "\t",
+            "4",
+        ];
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(42);
+        for _ in 0..3000 {
+            let mut text = String::new();
+            for _ in 0..rng.random_range(0..12) {
+                for _ in 0..rng.random_range(0..6) {
+                    text.push_str(words[rng.random_range(0..words.len())]);
+                    text.push(' ');
+                }
+                text.push('\n');
+            }
+            match parse_obj(&text, "fuzz.obj", &tetra_mtl) {
+                Ok((m, mats)) => {
+                    for t in &m.triangles {
+                        assert!(t
+                            .positions
+                            .iter()
+                            .all(|&i| (i as usize) < m.positions.len()));
+                        assert!(t.normals.iter().all(|&i| (i as usize) < m.normals.len()));
+                        assert!((t.material as usize) < mats.len());
+                    }
+                }
+                Err(e) => assert!(!e.to_string().contains('\n')),
+            }
+        }
+    }
 }

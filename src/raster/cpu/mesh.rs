@@ -71,7 +71,7 @@ pub fn visibility(triangles: &[ScreenTriangle], width: u32, height: u32) -> Visi
                 let (x, y) = (x as u32, y as u32);
                 let z = depth_at(t, x, y);
                 // As on the GPU: depth 1 (the far plane) never passes LESS.
-                if !(z < 1.0) {
+                if z.is_nan() || z >= 1.0 {
                     continue;
                 }
                 let i = (y * width + x) as usize;
