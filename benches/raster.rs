@@ -20,6 +20,7 @@ fn target(shapes: Vec<Shape>) -> Scene2D {
         height: SIZE,
         background: [0, 0, 0],
         shapes,
+        clip: None,
     }
 }
 

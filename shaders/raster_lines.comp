@@ -33,7 +33,7 @@ uint g_id;
 void line_pixel(int x, int y) {
     // Clip, never wrap: negative coordinates fail the unsigned compare.
     int i = slice_index(x, y);
-    if (i >= 0) {
+    if (i >= 0 && in_clip(x, y)) {
         atomicMax(ids[i], g_id);
     }
 }

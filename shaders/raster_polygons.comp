@@ -22,6 +22,12 @@ void fill(uint row, int x0, int x1, uint id) {
     }
     int a = max(x0, max(g_col0, 0));
     int b = min(x1, min(g_col0 + FILL_CHUNK, int(pc.width)));
+    // the 2D scene's clip rectangle
+    if (int(row) < int(pc.clip_min >> 16) || int(row) >= int(pc.clip_max >> 16)) {
+        return;
+    }
+    a = max(a, int(pc.clip_min & 0xffffu));
+    b = min(b, int(pc.clip_max & 0xffffu));
     for (int x = a; x < b; x++) {
         atomicMax(ids[srow * int(pc.width) + x], id);
     }

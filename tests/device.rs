@@ -49,6 +49,7 @@ fn impossible_targets_are_errors() {
             height: h,
             background: [0, 0, 0],
             shapes: vec![],
+            clip: None,
         };
         for kind in [RasterKind::Compute, RasterKind::Graphics] {
             match r.render(kind, &scene, None) {
@@ -72,6 +73,7 @@ fn an_empty_scene_is_its_background() {
         height: 3,
         background: [12, 34, 56],
         shapes: vec![],
+        clip: None,
     };
     for kind in RasterKind::ALL {
         let img = r.render(kind, &scene, None).unwrap().image;

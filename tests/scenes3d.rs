@@ -516,3 +516,89 @@ fn garbage_in_an_obj_is_an_error_naming_the_file() {
         println!("{m}");
     }
 }
+
+#[test]
+fn clipped_wireframe_lines_draw_a_subset_of_the_unclipped_pixels() {
+    let base = file3d::load(&assets().join("wireframe.toml"), &LIMITS).unwrap();
+    let (w, h) = (base.width, base.height);
+    let mut checked = 0;
+    for algorithm in trazo::scene::LineAlgorithm::ALL {
+        // The whole target, and a viewport window cut out of it: the same
+        // projection (window -> viewport), drawn only inside the cut.
+        let mut full = base.clone();
+        full.wireframe = Some(algorithm);
+        full.viewport = trazo::scene::space::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: f64::from(w),
+            height: f64::from(h),
+        };
+        let rect = [70u32, 40, 190, 130];
+        let lines_full = stage::wireframe(&full, algorithm);
+        let mut lines_cut = lines_full.clone();
+        lines_cut.clip = Some(rect);
+        // Edges that miss the rectangle are not even emitted.
+        let mut scissor = full.clone();
+        scissor.viewport = trazo::scene::space::Viewport {
+            x: 70.0,
+            y: 40.0,
+            width: 120.0,
+            height: 90.0,
+        };
+        let kinds: &[RasterKind] = if algorithm == trazo::scene::LineAlgorithm::Bresenham {
+            &RasterKind::ALL
+        } else {
+            &[RasterKind::Compute, RasterKind::Cpu]
+        };
+        for &kind in kinds {
+            let a = gpu().render(kind, &lines_full, None);
+            let b = gpu().render(kind, &lines_cut, None);
+            let bg = image::Rgba([0, 0, 0, 255]);
+            for (x, y, p) in b.enumerate_pixels() {
+                let inside = (rect[0]..rect[2]).contains(&x) && (rect[1]..rect[3]).contains(&y);
+                if inside {
+                    assert_eq!(
+                        p,
+                        a.get_pixel(x, y),
+                        "{} {}: ({x},{y})",
+                        algorithm.name(),
+                        kind.name()
+                    );
+                    checked += usize::from(*p != bg);
+                } else {
+                    assert_eq!(
+                        *p,
+                        bg,
+                        "{} {}: drawn outside the clip at ({x},{y})",
+                        algorithm.name(),
+                        kind.name()
+                    );
+                }
+            }
+        }
+        // The stage drops edges that miss the viewport and keeps the rest.
+        let kept = stage::wireframe(&scissor, algorithm);
+        assert!(kept.shapes.len() < lines_full.shapes.len());
+        assert_eq!(kept.clip, Some(rect));
+    }
+    assert!(checked > 1000, "only {checked} line pixels inside the cut");
+}
+
+#[test]
+fn wireframe_edges_behind_the_eye_are_clipped_before_the_divide() {
+    let mut s = file3d::load(&assets().join("clipping.toml"), &LIMITS).unwrap();
+    s.wireframe = Some(trazo::scene::LineAlgorithm::Bresenham);
+    let lines = stage::wireframe(&s, trazo::scene::LineAlgorithm::Bresenham);
+    assert!(lines.shapes.len() > 100);
+    let images: Vec<RgbaImage> = RasterKind::ALL.iter().map(|&k| render(k, &s)).collect();
+    assert_same(
+        "wireframe-clipping-c-g",
+        ("compute", &images[0]),
+        ("graphics", &images[1]),
+    );
+    assert_same(
+        "wireframe-clipping-c-cpu",
+        ("compute", &images[0]),
+        ("cpu", &images[2]),
+    );
+}

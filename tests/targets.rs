@@ -55,6 +55,7 @@ fn tiny_and_odd_sizes() {
             height: h,
             background: [5, 6, 7],
             shapes: shapes(w as i32, h as i32),
+            clip: None,
         };
         assert_all_paths_agree(&format!("size-{w}x{h}"), &scene);
     }
@@ -71,6 +72,7 @@ fn target_larger_than_one_storage_buffer() {
         height: h,
         background: [0, 0, 0],
         shapes: shapes(w as i32, h as i32),
+        clip: None,
     };
     assert_all_paths_agree("large-target", &scene);
 }
@@ -121,6 +123,7 @@ fn work_that_would_pass_lavapipes_loop_limit() {
                 height: 64,
                 background: [0, 0, 0],
                 shapes,
+                clip: None,
             },
         );
     }
@@ -151,6 +154,7 @@ fn target_at_the_device_limit() {
         height: max,
         background: [0, 0, 0],
         shapes,
+        clip: None,
     };
     assert_all_paths_agree("device-limit", &scene);
 }

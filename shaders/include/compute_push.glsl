@@ -9,9 +9,16 @@ layout(push_constant) uniform Push {
     uint slice_row0;  // first target row held in the id buffer
     uint slice_rows;  // rows held in the id buffer
     uint background;  // RGBA8 (3D shading pass only)
-    uint pad1;
-    uint pad2;
+    uint clip_min;    // 2D raster passes: clip rectangle, x | y << 16,
+    uint clip_max;    // [min, max) (the whole target when none is set)
 } pc;
+
+// Whether pixel (x, y) lies in the 2D scene's clip rectangle.
+bool in_clip(int x, int y) {
+    ivec2 lo = ivec2(pc.clip_min & 0xffffu, pc.clip_min >> 16);
+    ivec2 hi = ivec2(pc.clip_max & 0xffffu, pc.clip_max >> 16);
+    return x >= lo.x && x < hi.x && y >= lo.y && y < hi.y;
+}
 
 // Index of target pixel (x, y) in the id buffer, or -1 when it is outside
 // the target or the slice (clipped, never wrapped).

@@ -204,19 +204,24 @@ fn triangle(v: [ScreenVertex; 3], face: DVec3, material: u32) -> Option<ScreenTr
 }
 
 /// The wireframe of a scene as 2D lines: each edge of every triangle that
-/// survives culling, clipped in homogeneous space against the near and far
-/// planes (so nothing behind the eye is divided by w), then in the
-/// framebuffer by Cohen-Sutherland against the viewport, and rounded to
-/// pixel indices. Shared edges are drawn once.
+/// survives culling (by N.V), clipped in homogeneous space against the near
+/// and far planes (so nothing behind the eye is divided by w), then in the
+/// framebuffer with Cohen-Sutherland, and rounded to pixel indices. Shared
+/// edges are drawn once.
+///
+/// Cohen-Sutherland rejects every edge that misses the viewport and cuts the
+/// rest to a guard band (the target plus `GUARD` pixels each side), which
+/// keeps coordinates within what the 2D line set-up takes. It does not cut
+/// edges at the viewport itself: a cut end point would have to be rounded
+/// to the pixel grid, which moves the line and changes its pixels at
+/// rounding ties. Instead the 2D scene's clip rectangle (a scissor) keeps
+/// the pixels inside the viewport, so a clipped edge draws exactly the
+/// unclipped edge's pixels there, as the classic advice for clipping
+/// Bresenham lines asks. (Only an edge reaching past the guard band is
+/// moved by rounding, and only by up to half a pixel that far out.)
 pub fn wireframe(scene: &Scene3D, algorithm: LineAlgorithm) -> Scene2D {
     let clip_from_world = scene.camera.clip_from_world();
-    let vp = scene.viewport;
-    let rect = Rect {
-        x0: vp.x.max(0.0),
-        y0: vp.y.max(0.0),
-        x1: (vp.x + vp.width).min(f64::from(scene.width)),
-        y1: (vp.y + vp.height).min(f64::from(scene.height)),
-    };
+    let viewport = viewport_rect(scene);
     let mut shapes = Vec::new();
     let mut seen = std::collections::HashSet::new();
     for (index, object) in scene.objects.iter().enumerate() {
@@ -224,25 +229,23 @@ pub fn wireframe(scene: &Scene3D, algorithm: LineAlgorithm) -> Scene2D {
         let mirrored = m.determinant() < 0.0;
         let mesh = &object.mesh;
         for tri in &mesh.triangles {
-            let mut p = tri
+            let world = tri
                 .positions
                 .map(|k| m.transform_point3(mesh.positions[k as usize]));
+            let mut p = world;
             if mirrored {
                 p.swap(1, 2);
             }
-            let cross = (p[1] - p[0]).cross(p[2] - p[0]);
-            if cross.length().is_nan()
-                || cross.length() <= 0.0
-                || (scene.culling != Culling::None && !faces_viewer(p, &scene.camera.viewer))
-            {
+            let len = (p[1] - p[0]).cross(p[2] - p[0]).length();
+            if len.is_nan() || len <= 0.0 {
+                continue;
+            }
+            if scene.culling != Culling::None && !faces_viewer(p, &scene.camera.viewer) {
                 continue;
             }
             let kd = scene.materials[object.material_of(tri.material) as usize].kd;
             let color = [kd.x, kd.y, kd.z].map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
             let ids = tri.positions;
-            let world = tri
-                .positions
-                .map(|k| m.transform_point3(mesh.positions[k as usize]));
             for k in 0..3 {
                 let (a, b) = (ids[k], ids[(k + 1) % 3]);
                 if !seen.insert((index, a.min(b), a.max(b))) {
@@ -250,7 +253,7 @@ pub fn wireframe(scene: &Scene3D, algorithm: LineAlgorithm) -> Scene2D {
                 }
                 let ca = clip_from_world * world[k].extend(1.0);
                 let cb = clip_from_world * world[(k + 1) % 3].extend(1.0);
-                if let Some(line) = edge_line(scene, ca, cb, &rect, algorithm, color) {
+                if let Some(line) = edge_line(scene, ca, cb, &viewport, algorithm, color) {
                     shapes.push(Shape::Line(line));
                 }
             }
@@ -262,15 +265,43 @@ pub fn wireframe(scene: &Scene3D, algorithm: LineAlgorithm) -> Scene2D {
         height: scene.height,
         background: [r, g, b],
         shapes,
+        clip: Some(pixel_rect(&viewport, scene.width, scene.height)),
     }
 }
 
-/// One edge as a 2D line, or None when no part of it is visible.
+/// How far past the target (pixels) a wireframe edge may reach before
+/// Cohen-Sutherland cuts it: within the 2D scenes' COORD_MARGIN.
+pub const GUARD: i32 = COORD_MARGIN - 2;
+
+/// The viewport cut to the target, in framebuffer coordinates.
+fn viewport_rect(scene: &Scene3D) -> Rect {
+    let vp = scene.viewport;
+    Rect {
+        x0: vp.x.max(0.0),
+        y0: vp.y.max(0.0),
+        x1: (vp.x + vp.width).min(f64::from(scene.width)),
+        y1: (vp.y + vp.height).min(f64::from(scene.height)),
+    }
+}
+
+/// The pixels whose centres lie in `r` (half-open), as [x0, y0, x1, y1].
+pub fn pixel_rect(r: &Rect, width: u32, height: u32) -> [u32; 4] {
+    let first = |v: f64, size: u32| ((v - 0.5).ceil().max(0.0) as u32).min(size);
+    [
+        first(r.x0, width),
+        first(r.y0, height),
+        first(r.x1, width),
+        first(r.y1, height),
+    ]
+}
+
+/// One edge (clip-space end points) as a 2D line, or None when no part of
+/// it is visible in `viewport`.
 pub fn edge_line(
     scene: &Scene3D,
     a: DVec4,
     b: DVec4,
-    rect: &Rect,
+    viewport: &Rect,
     algorithm: LineAlgorithm,
     color: [u8; 3],
 ) -> Option<Line> {
@@ -279,14 +310,18 @@ pub fn edge_line(
         let c = a + (b - a) * t;
         viewport_map(scene, DVec2::new(c.x / c.w, c.y / c.w))
     };
-    let (p0, p1) = cohen_sutherland(screen(t0), screen(t1), rect)?;
-    let m = f64::from(COORD_MARGIN);
-    let pixel = |p: DVec2| {
-        [
-            p.x.floor().clamp(-m, f64::from(scene.width) + m) as i32,
-            p.y.floor().clamp(-m, f64::from(scene.height) + m) as i32,
-        ]
+    let (p0, p1) = (screen(t0), screen(t1));
+    // Misses the viewport: nothing to draw.
+    cohen_sutherland(p0, p1, viewport)?;
+    let g = f64::from(GUARD);
+    let guard = Rect {
+        x0: -g,
+        y0: -g,
+        x1: f64::from(scene.width) + g,
+        y1: f64::from(scene.height) + g,
     };
+    let (p0, p1) = cohen_sutherland(p0, p1, &guard)?;
+    let pixel = |p: DVec2| [p.x.floor() as i32, p.y.floor() as i32];
     let (from, to) = (pixel(p0), pixel(p1));
     if from == to {
         return None;

@@ -54,7 +54,8 @@ pub(super) struct Push {
     pub slice_row0: u32,
     pub slice_rows: u32,
     pub background: u32,
-    pub pad: [u32; 2],
+    pub clip_min: u32,
+    pub clip_max: u32,
 }
 const _: () = assert!(std::mem::size_of::<Push>() == 32);
 
@@ -331,6 +332,7 @@ impl ComputeRaster {
             ..Access::COMPUTE_RW
         };
         let max_groups = gpu.info.max_compute_work_group_count;
+        let clip = scene.clip_rect();
         submitter.run(gpu, |cmd| {
             timer.reset(gpu, cmd);
             timer.mark(gpu, cmd, "start")?;
@@ -354,7 +356,8 @@ impl ComputeRaster {
                     slice_row0: row0,
                     slice_rows: rows.min(h - row0),
                     background: 0,
-                    pad: [0; 2],
+                    clip_min: clip[0] | clip[1] << 16,
+                    clip_max: clip[2] | clip[3] << 16,
                 };
                 // SAFETY: recording state; `ids` is a transfer destination and
                 // the previous slice's resolve is ordered before by the barrier.

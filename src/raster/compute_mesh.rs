@@ -303,7 +303,8 @@ fn record_and_run(
             slice_row0: row0,
             slice_rows: rows.min(h - row0),
             background,
-            pad: [0; 2],
+            clip_min: 0,
+            clip_max: w | h << 16,
         };
         if per_vertex {
             let n = b.vertices.len() as u32;

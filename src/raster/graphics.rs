@@ -179,7 +179,7 @@ impl GraphicsRaster {
     ) {
         let d = &gpu.device;
         let [r, g, b] = scene.background;
-        begin_rendering(gpu, cmd, target, [r, g, b, 255], push.1);
+        begin_rendering(gpu, cmd, target, [r, g, b, 255], push.1, scene.clip_rect());
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         // SAFETY: recording state; attachments are in the layouts named above;
         // every draw stays inside the vertex buffer built with `draws`.
@@ -225,14 +225,15 @@ impl GraphicsRaster {
 }
 
 /// Makes the target's attachments ready, clears colour to `background` and
-/// depth to 1, and begins dynamic rendering with `viewport` and a scissor
-/// of the whole target. The caller ends rendering.
+/// depth to 1, and begins dynamic rendering with `viewport` and the
+/// scissor `clip` ([x0, y0, x1, y1) in pixels). The caller ends rendering.
 pub(super) fn begin_rendering(
     gpu: &Gpu,
     cmd: vk::CommandBuffer,
     target: &Target,
     background: [u8; 4],
     viewport: vk::Viewport,
+    clip: [u32; 4],
 ) {
     let d = &gpu.device;
     let ds_aspect = vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL;
@@ -290,7 +291,17 @@ pub(super) fn begin_rendering(
     unsafe {
         d.cmd_begin_rendering(cmd, &info);
         d.cmd_set_viewport(cmd, 0, &[viewport]);
-        d.cmd_set_scissor(cmd, 0, &[area]);
+        let scissor = vk::Rect2D {
+            offset: vk::Offset2D {
+                x: clip[0] as i32,
+                y: clip[1] as i32,
+            },
+            extent: vk::Extent2D {
+                width: clip[2] - clip[0],
+                height: clip[3] - clip[1],
+            },
+        };
+        d.cmd_set_scissor(cmd, 0, &[scissor]);
     }
 }
 

@@ -122,7 +122,8 @@ impl GraphicsMesh {
                 submitter.run(gpu, |cmd| {
                     timer.reset(gpu, cmd);
                     timer.mark(gpu, cmd, "start")?;
-                    begin_rendering(gpu, cmd, target, scene.background, viewport);
+                    let whole = [0, 0, scene.width, scene.height];
+                    begin_rendering(gpu, cmd, target, scene.background, viewport, whole);
                     pipe.bind(gpu, cmd, Some(set));
                     pipe.push(gpu, cmd, stages, &push);
                     // SAFETY: recording inside the rendering begun above; the

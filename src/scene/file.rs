@@ -398,6 +398,7 @@ impl Checker<'_> {
             height,
             background: rgb(raw.background, DEFAULT_BACKGROUND),
             shapes,
+            clip: None,
         })
     }
 

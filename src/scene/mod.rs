@@ -104,6 +104,19 @@ pub struct Scene2D {
     pub height: u32,
     pub background: Rgb,
     pub shapes: Vec<Shape>,
+    /// Draw only inside this rectangle of the target, [x0, x1) x [y0, y1)
+    /// in pixels (a scissor; the background still fills the target). None:
+    /// the whole target. The 3D wireframe uses it for its viewport.
+    pub clip: Option<[u32; 4]>,
+}
+
+impl Scene2D {
+    /// The drawable rectangle, [x0, y0, x1, y1), cut to the target.
+    pub fn clip_rect(&self) -> [u32; 4] {
+        let [x0, y0, x1, y1] = self.clip.unwrap_or([0, 0, self.width, self.height]);
+        let (x1, y1) = (x1.min(self.width), y1.min(self.height));
+        [x0.min(x1), y0.min(y1), x1, y1]
+    }
 }
 
 /// How far (pixels) outside the target a coordinate may lie: x in

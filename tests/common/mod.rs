@@ -92,6 +92,7 @@ pub fn scene(width: u32, height: u32, shapes: Vec<Shape>) -> Scene2D {
         height,
         background: [0, 0, 0],
         shapes,
+        clip: None,
     }
 }
 

@@ -16,18 +16,23 @@ use crate::scene::{Scene2D, Shape};
 use image::{Rgba, RgbaImage};
 
 /// Calls `out(x, y, index)` for every pixel of the target shape `index`
-/// covers, shapes in scene order, clipped to the target.
+/// covers, shapes in scene order, clipped to the scene's clip rectangle.
 pub fn for_each_pixel(scene: &Scene2D, mut out: impl FnMut(u32, u32, usize)) {
     let (w, h) = (scene.width, scene.height);
+    let [cx0, cy0, cx1, cy1] = scene.clip_rect().map(i64::from);
+    let inside = |x: i64, y: i64| (cx0..cx1).contains(&x) && (cy0..cy1).contains(&y);
     for (index, shape) in scene.shapes.iter().enumerate() {
         match shape {
             Shape::Line(line) => line_pixels(line, &mut |x, y| {
-                if (0..w as i64).contains(&i64::from(x)) && (0..h as i64).contains(&i64::from(y)) {
+                if inside(i64::from(x), i64::from(y)) {
                     out(x as u32, y as u32, index);
                 }
             }),
             Shape::Polygon(poly) => polygon_spans(poly, w, h, &mut |y, x0, x1| {
-                for x in x0..x1 {
+                if !(cy0..cy1).contains(&i64::from(y)) {
+                    return;
+                }
+                for x in i64::from(x0).max(cx0)..i64::from(x1).min(cx1) {
                     out(x as u32, y as u32, index);
                 }
             }),
@@ -90,6 +95,7 @@ mod tests {
                     color: [0, 200, 0],
                 }),
             ],
+            clip: None,
         };
         let img = render(&scene);
         assert_eq!(img.get_pixel(0, 2).0, [0, 200, 0, 255]);
