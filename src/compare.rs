@@ -85,11 +85,20 @@ impl MeshFigures {
         self.differing as f64 / self.pixels.max(1) as f64
     }
 
-    /// The acceptance rule: identical coverage; pixels beyond the shading
-    /// bound are at most MAX_TIE_SHARE of the image and all at depth ties.
+    /// The rule between the two GPU paths: identical coverage; pixels
+    /// beyond the shading bound are at most MAX_TIE_SHARE of the image and
+    /// all at depth ties.
     pub fn acceptable(&self) -> bool {
+        self.acceptable_against_oracle() && self.beyond_bound_not_tie == 0
+    }
+
+    /// The rule between a GPU path (f32) and the CPU oracle (f64): identical
+    /// coverage and at most MAX_TIE_SHARE of the pixels beyond the shading
+    /// bound, which may also lie where the lighting itself is
+    /// discontinuous (a spot cone's cutoff, the N.L = 0 terminator where the
+    /// specular term switches off) and f32 and f64 fall on either side.
+    pub fn acceptable_against_oracle(&self) -> bool {
         self.coverage_mismatch == 0
-            && self.beyond_bound_not_tie == 0
             && (self.beyond_bound as f64) <= MAX_TIE_SHARE * self.pixels as f64
     }
 
@@ -178,10 +187,11 @@ impl MeshComparison {
 
 /// Renders `scene` on every path (compute and graphics with both shader
 /// variants, after a warm-up frame each) with a transparent background and
-/// compares: coverage must be identical everywhere; colours of compute,
-/// graphics and cpu may differ beyond [`SHADING_BOUND`] only at depth ties
-/// and on at most [`MAX_TIE_SHARE`] of the pixels; each path's specialised
-/// and all-effects variants within 1/255.
+/// compares: coverage must be identical everywhere; colours of compute and
+/// graphics may differ beyond [`SHADING_BOUND`] only at depth ties and on at
+/// most [`MAX_TIE_SHARE`] of the pixels (against the cpu oracle, see
+/// [`MeshFigures::acceptable_against_oracle`]); each path's specialised and
+/// all-effects variants within 1/255.
 pub fn compare_mesh(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<MeshComparison> {
     let mut scene = scene.clone();
     scene.background[3] = 0;
@@ -227,6 +237,8 @@ pub fn compare_mesh(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<MeshC
         });
         let pass = if b.ends_with("-all") {
             figures.coverage_mismatch == 0 && figures.max_channel_diff <= 1
+        } else if b == "cpu" {
+            figures.acceptable_against_oracle()
         } else {
             figures.acceptable()
         };

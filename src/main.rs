@@ -381,7 +381,7 @@ fn compare_3d(
             println!("  {:>8} vs {:<12} {}", p.a, p.b, p.figures.summary());
         }
         println!(
-            "  rule: identical coverage on all paths; colours beyond {}/255 on at most {}% of pixels, all at depth ties; the same against the cpu oracle (f64 lighting); specialised vs all-effects within 1/255",
+            "  rule: identical coverage on all paths; compute vs graphics beyond {}/255 on at most {}% of pixels, all at depth ties; against the cpu oracle (f64) the same share, also at lighting discontinuities; specialised vs all-effects within 1/255",
             trazo::compare::SHADING_BOUND,
             100.0 * trazo::compare::MAX_TIE_SHARE
         );

@@ -248,3 +248,65 @@ fn a_scene_wider_than_the_viewport_is_bad_input_for_graphics_only() {
     ]);
     assert_eq!(code, 0, "{err}");
 }
+
+const CAMERA_3D: &str = "[camera]\ntype = \"look-at\"\nprojection = \"perspective\"\neye = [0.0, 0.0, 5.0]\ncenter = [0.0, 0.0, 0.0]\nwindow = [-1.0, -1.0, 1.0, 1.0]\nnear = 2.0\nfar = 10.0\n";
+
+#[test]
+fn bad_3d_scenes_are_one_line_errors() {
+    let head = "width = 32\nheight = 32\n";
+    assert_bad_input(
+        "vup.toml",
+        &format!(
+            "{head}{}",
+            CAMERA_3D.replace("near = 2.0", "up = [0.0, 0.0, 2.0]\nnear = 2.0")
+        ),
+        "camera",
+    );
+    assert_bad_input(
+        "nearfar.toml",
+        &format!("{head}{}", CAMERA_3D.replace("far = 10.0", "far = 1.0")),
+        "far",
+    );
+    assert_bad_input(
+        "nan3d.toml",
+        &format!("{head}{CAMERA_3D}[[lights]]\ntype = \"point\"\nposition = [0.0, nan, 0.0]\nintensity = [1.0, 1.0, 1.0]\n"),
+        "lights[0].position[1]",
+    );
+    assert_bad_input(
+        "mesh3d.toml",
+        &format!("{head}{CAMERA_3D}[[objects]]\nmesh = {{ type = \"torus\", major = 1.0, minor = 2.0 }}\n"),
+        "objects[0].mesh",
+    );
+    assert_bad_input(
+        "unknown3d.toml",
+        &format!("{head}{CAMERA_3D}[[objects]]\nmesh = {{ type = \"cone\" }}\n"),
+        "objects[0].mesh.type",
+    );
+    let obj = temp("broken.obj", "v 0 0 0\nv 1 0 inf\nv 0 1 0\nf 1 2 3\n");
+    assert_bad_input(
+        "obj3d.toml",
+        &format!(
+            "{head}{CAMERA_3D}[[objects]]\nmesh = {{ type = \"obj\", path = \"{}\" }}\n",
+            obj.display()
+        ),
+        "broken.obj",
+    );
+}
+
+#[test]
+fn an_empty_3d_scene_renders_its_background() {
+    let path = temp(
+        "empty3d.toml",
+        &format!("width = 8\nheight = 6\nbackground = [9, 8, 7]\n{CAMERA_3D}"),
+    );
+    let out = path.with_extension("png");
+    let (code, _, err) = trazo(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let img = image::open(&out).unwrap().to_rgba8();
+    assert!(img.pixels().all(|p| p.0 == [9, 8, 7, 255]));
+}

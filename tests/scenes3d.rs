@@ -602,3 +602,44 @@ fn wireframe_edges_behind_the_eye_are_clipped_before_the_divide() {
         ("cpu", &images[2]),
     );
 }
+
+#[test]
+fn a_target_larger_than_one_visibility_buffer_slice() {
+    // 6000 x 3000 pixels of 8 bytes exceed lavapipe's 128 MiB
+    // maxStorageBufferRange, so the compute path works in row slices.
+    let text = file3d::DEFAULT_SCENE
+        .replace("width = 320", "width = 6000")
+        .replace("height = 240", "height = 3000")
+        .replace(
+            "window = [-0.8, -0.6, 0.8, 0.6]",
+            "window = [-1.6, -0.8, 1.6, 0.8]",
+        );
+    let limits = Limits {
+        max_dimension: 16384,
+    };
+    let mut s = file3d::parse(&text, "big.toml", &assets(), &limits).unwrap();
+    s.background[3] = 0;
+    let mut g = gpu();
+    let range = u64::from(g.inner().gpu().info.max_storage_buffer_range);
+    assert!(
+        6000 * 3000 * 8 > range,
+        "the test needs more than one slice"
+    );
+    let compute = g
+        .render_mesh(RasterKind::Compute, &s, Variant::Specialised)
+        .frame
+        .image;
+    let graphics = g
+        .render_mesh(RasterKind::Graphics, &s, Variant::Specialised)
+        .frame
+        .image;
+    drop(g);
+    let geometry = stage::run(&s);
+    let vis = visibility(&geometry.triangles, s.width, s.height);
+    let f = mesh_figures(&compute, &graphics, |i| vis.covered(i) && vis.tie(i));
+    println!("6000x3000: {}", f.summary());
+    assert!(f.acceptable(), "{}", f.summary());
+    let covered = coverage(&compute);
+    let want = (0..vis.winner.len()).filter(|&i| vis.covered(i)).count();
+    assert_eq!(covered.iter().filter(|&&c| c).count(), want);
+}

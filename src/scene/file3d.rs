@@ -824,6 +824,26 @@ impl Checker<'_> {
             }
         }
         let p = |key: &str| format!("{path}.{key}");
+        // Refuse absurd resolutions before generating anything.
+        let n = |v: Option<i64>, d: i64| v.unwrap_or(d).clamp(0, 1 << 20) as f64;
+        let estimate = match kind {
+            Sphere => 2.0 * n(m.segments, 32) * n(m.rings, 16),
+            Torus => 2.0 * n(m.segments, 48) * n(m.sides, 16),
+            Helix => {
+                let turns = m.turns.unwrap_or(3.0).abs().min(1e9);
+                2.0 * n(m.steps, 32) * turns * n(m.sides, 12)
+            }
+            Revolution => 2.0 * n(m.segments, 32) * m.profile.as_ref().map_or(0, Vec::len) as f64,
+            _ => 0.0,
+        };
+        if estimate > MAX_TRIANGLES as f64 {
+            return Err(self.invalid(
+                path,
+                format!(
+                    "this resolution makes about {estimate:.0} triangles (at most {MAX_TRIANGLES})"
+                ),
+            ));
+        }
         let err = |e: mesh::MeshError| self.invalid(path, e.to_string());
         let generated = |r: Result<Mesh, mesh::MeshError>| r.map(|m| (m, Vec::new())).map_err(err);
         match kind {
@@ -909,4 +929,49 @@ pub const DEFAULT_SCENE: &str = include_str!("../../assets/default.toml");
 /// The built-in default 3D scene, checked against `limits`.
 pub fn default_scene(limits: &Limits) -> Result<Scene3D, SceneError> {
     parse(DEFAULT_SCENE, "default.toml", Path::new("assets"), limits)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LIMITS: Limits = Limits {
+        max_dimension: 4096,
+    };
+
+    #[test]
+    fn the_default_scene_loads() {
+        let s = default_scene(&LIMITS).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!((s.width, s.height), (320, 240));
+        assert_eq!(s.objects.len(), 4);
+        assert_eq!(s.lights.len(), 3);
+    }
+
+    /// Random mutations of the default scene never panic, and every error
+    /// is one line naming the file.
+    #[test]
+    fn no_panics_on_garbage() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let base = DEFAULT_SCENE.as_bytes();
+        let alphabet = b"[]{}=,.\"'#\n 0123456789-+eEnaiftrux_";
+        for _ in 0..1500 {
+            let mut bytes = base.to_vec();
+            for _ in 0..rng.random_range(1..8) {
+                let i = rng.random_range(0..bytes.len());
+                match rng.random_range(0..3) {
+                    0 => bytes[i] = alphabet[rng.random_range(0..alphabet.len())],
+                    1 => {
+                        bytes.remove(i);
+                    }
+                    _ => bytes.insert(i, alphabet[rng.random_range(0..alphabet.len())]),
+                }
+            }
+            let text = String::from_utf8_lossy(&bytes);
+            if let Err(e) = parse(&text, "fuzz.toml", Path::new("."), &LIMITS) {
+                let m = e.to_string();
+                assert!(!m.contains('\n') && m.starts_with("fuzz.toml: "), "{m}");
+            }
+        }
+    }
 }
