@@ -2,7 +2,11 @@
 //!
 //! Data flows one way: scene file -> [`scene::Scene2D`] -> raster strategy
 //! ([`raster`]) -> offscreen target ([`gpu::target`]) -> `image::RgbaImage`.
-//! The CPU strategy is the oracle the two GPU strategies are tested against.
+//! 3D scenes ([`scene::space::Scene3D`]) pass through the geometry stage
+//! ([`geom::stage`], on the CPU) first, and are lit by a shader variant
+//! holding only the effects they use ([`shade::Effects`]); see
+//! [`render::Renderer::render_mesh`]. The CPU strategy is the oracle the two
+//! GPU strategies are tested against.
 //!
 //! ```no_run
 //! use trazo::raster::RasterKind;

@@ -185,10 +185,10 @@ fn render(
 }
 
 fn print_mesh_stats(m: &MeshFrame) {
-    println!("shader variant: {}", m.effects.describe());
     match m.wireframe_lines {
-        Some(n) => println!("wireframe: {n} clipped edges drawn as lines"),
+        Some(n) => println!("wireframe: {n} clipped edges drawn as 2D lines (no lighting)"),
         None => {
+            println!("shader variant: {}", m.effects.describe());
             let s = m.stats;
             println!(
                 "geometry: {} triangles in, {} degenerate, {} culled, {} outside, {} clipped, {} vanished on the pixel grid, {} drawn",
@@ -376,7 +376,10 @@ fn compare_3d(
             scene.objects.len(),
             compute.stats.output
         );
-        println!("  shader variant: {}", compute.effects.describe());
+        match compute.wireframe_lines {
+            Some(n) => println!("  wireframe: {n} edges drawn as 2D lines (no lighting)"),
+            None => println!("  shader variant: {}", compute.effects.describe()),
+        }
         for p in &c.pairs {
             println!("  {:>8} vs {:<12} {}", p.a, p.b, p.figures.summary());
         }
