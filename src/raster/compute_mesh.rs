@@ -28,7 +28,7 @@ use crate::gpu::pipeline::{self, Pipeline};
 use crate::gpu::shader::{spirv, ShaderCompiler};
 use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
 use crate::gpu::target::Target;
-use crate::gpu::{Gpu, GpuResult};
+use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::shade::{pack, Effects};
 
@@ -39,7 +39,9 @@ struct Variant {
 }
 
 pub struct ComputeMesh {
-    raster: Pipeline,
+    /// None on a device without 64-bit buffer atomics: 3D scenes then fail
+    /// on this path with an error, while everything else still works.
+    raster: Option<Pipeline>,
     variants: HashMap<Effects, Variant>,
 }
 
@@ -93,12 +95,16 @@ impl ComputeMesh {
     pub fn new(gpu: &Gpu) -> GpuResult<ComputeMesh> {
         let sb = vk::DescriptorType::STORAGE_BUFFER;
         let push = std::mem::size_of::<Push>() as u32;
-        let raster = pipeline::compute(
-            gpu,
-            &spirv("raster_mesh.comp")?,
-            &[sb, sb, sb, sb, sb],
-            push,
-        )?;
+        let raster = if gpu.info.shader_buffer_int64_atomics {
+            Some(pipeline::compute(
+                gpu,
+                &spirv("raster_mesh.comp")?,
+                &[sb, sb, sb, sb, sb],
+                push,
+            )?)
+        } else {
+            None
+        };
         Ok(ComputeMesh {
             raster,
             variants: HashMap::new(),
@@ -106,43 +112,13 @@ impl ComputeMesh {
     }
 
     pub fn destroy(self, gpu: &Gpu) {
-        self.raster.destroy(gpu);
+        if let Some(r) = self.raster {
+            r.destroy(gpu);
+        }
         for (_, v) in self.variants {
             v.light.destroy(gpu);
             v.shade.destroy(gpu);
         }
-    }
-
-    fn variant(
-        &mut self,
-        gpu: &Gpu,
-        compiler: &mut ShaderCompiler,
-        effects: Effects,
-    ) -> GpuResult<&Variant> {
-        if let std::collections::hash_map::Entry::Vacant(slot) = self.variants.entry(effects) {
-            let sb = vk::DescriptorType::STORAGE_BUFFER;
-            let push = std::mem::size_of::<Push>() as u32;
-            let defines = effects.defines();
-            let defines: Vec<(&str, Option<&str>)> =
-                defines.iter().map(|(k, v)| (*k, v.as_deref())).collect();
-            let light_spv = compiler.compile("light_vertices.comp", &defines)?.to_vec();
-            let shade_spv = compiler.compile("shade_mesh.comp", &defines)?.to_vec();
-            let light = pipeline::compute(gpu, &light_spv, &[sb, sb, sb, sb], push)?;
-            let shade = match pipeline::compute(
-                gpu,
-                &shade_spv,
-                &[sb, sb, sb, sb, sb, vk::DescriptorType::STORAGE_IMAGE],
-                push,
-            ) {
-                Ok(p) => p,
-                Err(e) => {
-                    light.destroy(gpu);
-                    return Err(e);
-                }
-            };
-            slot.insert(Variant { light, shade });
-        }
-        Ok(&self.variants[&effects])
     }
 
     /// Renders the geometry stage's `triangles` of `scene` with the
@@ -159,7 +135,14 @@ impl ComputeMesh {
         triangles: &[ScreenTriangle],
         effects: Effects,
     ) -> GpuResult<Frame> {
-        self.variant(gpu, compiler, effects)?;
+        let Some(raster) = &self.raster else {
+            return Err(GpuError::Limit(
+                "the compute path's 3D visibility buffer needs shaderBufferInt64Atomics, which this device lacks (the graphics path works)".into(),
+            ));
+        };
+        if let std::collections::hash_map::Entry::Vacant(slot) = self.variants.entry(effects) {
+            slot.insert(make_variant(gpu, compiler, effects)?);
+        }
         let variant = &self.variants[&effects];
         let b = batch(triangles, scene.width, scene.height);
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
@@ -195,16 +178,7 @@ impl ComputeMesh {
             )?);
             let pool = DescriptorPool::new(gpu, 3)?;
             let r = record_and_run(
-                gpu,
-                &self.raster,
-                variant,
-                submitter,
-                timer,
-                target,
-                scene,
-                &b,
-                &buffers,
-                &pool,
+                gpu, raster, variant, submitter, timer, target, scene, &b, &buffers, &pool,
             );
             pool.destroy(gpu);
             r
@@ -215,6 +189,31 @@ impl ComputeMesh {
         let passes = result?;
         Ok(Frame::new(target.read_image(), passes))
     }
+}
+
+/// Compiles and builds the lighting pipelines of one variant.
+fn make_variant(gpu: &Gpu, compiler: &mut ShaderCompiler, effects: Effects) -> GpuResult<Variant> {
+    let sb = vk::DescriptorType::STORAGE_BUFFER;
+    let push = std::mem::size_of::<Push>() as u32;
+    let defines = effects.defines();
+    let defines: Vec<(&str, Option<&str>)> =
+        defines.iter().map(|(k, v)| (*k, v.as_deref())).collect();
+    let light_spv = compiler.compile("light_vertices.comp", &defines)?.to_vec();
+    let shade_spv = compiler.compile("shade_mesh.comp", &defines)?.to_vec();
+    let light = pipeline::compute(gpu, &light_spv, &[sb, sb, sb, sb], push)?;
+    let shade = match pipeline::compute(
+        gpu,
+        &shade_spv,
+        &[sb, sb, sb, sb, sb, vk::DescriptorType::STORAGE_IMAGE],
+        push,
+    ) {
+        Ok(p) => p,
+        Err(e) => {
+            light.destroy(gpu);
+            return Err(e);
+        }
+    };
+    Ok(Variant { light, shade })
 }
 
 #[allow(clippy::too_many_arguments)]
