@@ -455,10 +455,11 @@ fn an_empty_scene_is_the_background() {
 #[test]
 fn bad_cameras_and_meshes_are_one_line_errors_naming_the_field() {
     let cases = [
-        (CAMERA.replace("center = [0.0, 0.0, 0.0]", "center = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]"), "camera"),
-        (CAMERA.replace("near = 2.0", "near = 12.0"), "camera"),
+        (CAMERA.replace("center = [0.0, 0.0, 0.0]", "center = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]"), "camera.up: VUP is parallel to VPN"),
+        (CAMERA.replace("near = 2.0", "near = 12.0"), "camera.far: near (12) must be less than far (10)"),
+        (CAMERA.replace("center = [0.0, 0.0, 0.0]", "center = [0.0, 0.0, 5.0]"), "camera.center"),
         (CAMERA.replace("near = 2.0", "near = nan"), "camera.near"),
-        (CAMERA.replace("window = [-1.0, -1.0, 1.0, 1.0]", "window = [1.0, -1.0, -1.0, 1.0]"), "camera"),
+        (CAMERA.replace("window = [-1.0, -1.0, 1.0, 1.0]", "window = [1.0, -1.0, -1.0, 1.0]"), "camera.window"),
         (
             format!("{CAMERA}\n[[objects]]\nmesh = {{ type = \"sphere\", radius = -1.0 }}\n"),
             "objects[0].mesh.radius",

@@ -21,6 +21,7 @@ use super::space::{
 use super::{LineAlgorithm, COORD_MARGIN};
 use crate::geom::camera::{CameraSpec, LookAt, Phigs, Projection, Window};
 use crate::geom::transform::{compose, Transform};
+use crate::geom::GeomError;
 
 /// Largest target (RGBA8 bytes) a 3D scene may ask for; the visibility
 /// buffer needs twice this, in slices.
@@ -467,10 +468,9 @@ impl Checker<'_> {
             }
         };
         spec.build().map_err(|e| {
-            self.invalid(
-                "camera",
-                e.to_string().trim_start_matches("camera: ").to_string(),
-            )
+            let message = e.to_string();
+            let message = message.trim_start_matches("camera: ").to_string();
+            self.invalid(camera_field(&e, c.kind), message)
         })
     }
 
@@ -919,6 +919,28 @@ impl Checker<'_> {
                 mesh::load_obj(&full).map_err(err)
             }
         }
+    }
+}
+
+/// The key a camera error is about, for the message's path.
+fn camera_field(e: &GeomError, kind: CameraKind) -> &'static str {
+    let look_at = kind == CameraKind::LookAt;
+    match e {
+        GeomError::VupParallelToVpn if look_at => "camera.up",
+        GeomError::VupParallelToVpn => "camera.vup",
+        GeomError::EyeAtCenter => "camera.center",
+        GeomError::NearNotPositive(_) => "camera.near",
+        GeomError::NotIncreasing { lower, .. } => match *lower {
+            "umin" | "vmin" => "camera.window",
+            "near" => "camera.far",
+            _ => "camera.b",
+        },
+        GeomError::ViewPlaneNotInFrontOfPrp { .. } | GeomError::DopParallelToViewPlane => {
+            "camera.prp"
+        }
+        GeomError::FrontPlaneBehindCop { .. } => "camera.f",
+        GeomError::ZeroVector { quantity, .. } if quantity.contains("window") => "camera.window",
+        _ => "camera",
     }
 }
 
