@@ -162,7 +162,7 @@ fn render(
                 None => trazo::render::cpu_mesh(s, variant),
             };
             if stats {
-                print_mesh_stats(&m);
+                print_mesh_stats(&m, raster);
             }
             (m.frame, (s.width, s.height))
         }
@@ -184,11 +184,15 @@ fn render(
     Ok(ExitCode::SUCCESS)
 }
 
-fn print_mesh_stats(m: &MeshFrame) {
+fn print_mesh_stats(m: &MeshFrame, raster: RasterKind) {
     match m.wireframe_lines {
         Some(n) => println!("wireframe: {n} clipped edges drawn as 2D lines (no lighting)"),
         None => {
-            println!("shader variant: {}", m.effects.describe());
+            if raster == RasterKind::Cpu {
+                println!("lighting: the cpu oracle's f64 model (every effect; no shader variant)");
+            } else {
+                println!("shader variant: {}", m.effects.describe());
+            }
             let s = m.stats;
             println!(
                 "geometry: {} triangles in, {} degenerate, {} culled, {} outside, {} clipped, {} vanished on the pixel grid, {} drawn",

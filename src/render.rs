@@ -122,6 +122,14 @@ impl Renderer {
         &self.gpu
     }
 
+    /// How many shader variants (shader, defines) have been compiled so far:
+    /// each effect set is compiled once and then served from the cache.
+    pub fn compiled_variants(&self) -> usize {
+        self.parts
+            .as_ref()
+            .map_or(0, |p| p.compiler.cached_variants())
+    }
+
     /// Renders `scene` with `kind`. `lines_as` draws every line with one
     /// algorithm instead of its own (the graphics path always uses Bresenham).
     pub fn render(

@@ -644,3 +644,45 @@ fn a_target_larger_than_one_visibility_buffer_slice() {
     let want = (0..vis.winner.len()).filter(|&i| vis.covered(i)).count();
     assert_eq!(covered.iter().filter(|&&c| c).count(), want);
 }
+
+#[test]
+fn shader_variants_are_compiled_once_per_effect_set() {
+    let examples = examples();
+    let by_name = |n: &str| {
+        examples
+            .iter()
+            .find(|(name, _)| name == n)
+            .unwrap()
+            .1
+            .clone()
+    };
+    let (a, b) = (by_name("oblique"), by_name("spheres-gouraud"));
+    let mut g = gpu();
+    for kind in [RasterKind::Compute, RasterKind::Graphics] {
+        g.render_mesh(kind, &a, Variant::Specialised);
+    }
+    let after_a = g.inner().compiled_variants();
+    for _ in 0..3 {
+        for kind in [RasterKind::Compute, RasterKind::Graphics] {
+            g.render_mesh(kind, &a, Variant::Specialised);
+        }
+    }
+    assert_eq!(
+        g.inner().compiled_variants(),
+        after_a,
+        "the same effects compile nothing new"
+    );
+    for kind in [RasterKind::Compute, RasterKind::Graphics] {
+        g.render_mesh(kind, &b, Variant::Specialised);
+    }
+    // Other effects: light_vertices + shade_mesh + mesh.vert + mesh.frag, unless
+    // an earlier test already compiled them.
+    let after_b = g.inner().compiled_variants();
+    assert!(after_b <= after_a + 4, "{after_a} -> {after_b}");
+    let mut c = b.clone();
+    c.lights.clear();
+    c.shading = trazo::scene::space::ShadingModel::Phong;
+    g.render_mesh(RasterKind::Graphics, &c, Variant::Specialised);
+    g.render_mesh(RasterKind::Graphics, &c, Variant::Specialised);
+    assert!(g.inner().compiled_variants() <= after_b + 2);
+}
