@@ -173,36 +173,16 @@ impl Renderer {
         scene: &Scene3D,
         variant: Variant,
     ) -> GpuResult<MeshFrame> {
-        let specialised = Effects::of(scene);
-        let effects = match variant {
-            Variant::Specialised => specialised,
-            Variant::AllEffects => specialised.all(),
-        };
         if kind == RasterKind::Cpu {
             return Ok(cpu_mesh(scene, variant));
         }
+        let effects = variant.effects(scene);
         if let Some(algorithm) = scene.wireframe {
-            let start = Instant::now();
-            let lines = stage::wireframe(scene, algorithm);
-            let geometry_ms = start.elapsed().as_secs_f64() * 1e3;
-            let mut frame = self.render(kind, &lines, None)?;
-            frame.passes.insert(
-                0,
-                PassTime {
-                    pass: "geometry (cpu)".into(),
-                    ms: geometry_ms,
-                },
-            );
-            return Ok(MeshFrame {
-                frame,
-                effects,
-                stats: GeometryStats::default(),
-                wireframe_lines: Some(lines.shapes.len()),
-            });
+            let (lines, geometry_ms) = timed(|| stage::wireframe(scene, algorithm));
+            let frame = self.render(kind, &lines, None)?;
+            return Ok(MeshFrame::wireframe(frame, geometry_ms, effects, &lines));
         }
-        let start = Instant::now();
-        let geometry = stage::run(scene);
-        let geometry_ms = start.elapsed().as_secs_f64() * 1e3;
+        let (geometry, geometry_ms) = timed(|| stage::run(scene));
         let mut frame = {
             let gpu = &self.gpu;
             let parts = self.parts.as_mut().expect("parts live until drop");
@@ -230,15 +210,7 @@ impl Renderer {
                 )?,
             }
         };
-        // The host's geometry stage is listed but, being wall clock, not
-        // added to the GPU total.
-        frame.passes.insert(
-            0,
-            PassTime {
-                pass: "geometry (cpu)".into(),
-                ms: geometry_ms,
-            },
-        );
+        with_geometry_pass(&mut frame, geometry_ms);
         Ok(MeshFrame {
             frame,
             effects,
@@ -251,46 +223,63 @@ impl Renderer {
 /// A 3D scene on the CPU oracle (f64 lighting, every effect); needs no
 /// device. `variant` is only reported.
 pub fn cpu_mesh(scene: &Scene3D, variant: Variant) -> MeshFrame {
-    let specialised = Effects::of(scene);
-    let effects = match variant {
-        Variant::Specialised => specialised,
-        Variant::AllEffects => specialised.all(),
-    };
-    let start = Instant::now();
+    let effects = variant.effects(scene);
     if let Some(algorithm) = scene.wireframe {
-        let lines = stage::wireframe(scene, algorithm);
-        let geometry_ms = start.elapsed().as_secs_f64() * 1e3;
-        let mut frame = cpu_frame(&lines, None);
-        frame.passes.insert(
-            0,
-            PassTime {
-                pass: "geometry (cpu)".into(),
-                ms: geometry_ms,
-            },
-        );
-        return MeshFrame {
-            frame,
-            effects,
-            stats: GeometryStats::default(),
-            wireframe_lines: Some(lines.shapes.len()),
-        };
+        let (lines, geometry_ms) = timed(|| stage::wireframe(scene, algorithm));
+        let frame = cpu_frame(&lines, None);
+        return MeshFrame::wireframe(frame, geometry_ms, effects, &lines);
     }
-    let geometry = stage::run(scene);
-    let geometry_ms = start.elapsed().as_secs_f64() * 1e3;
-    let mut frame = cpu::mesh::render_frame(scene, &geometry.triangles);
-    frame.passes.insert(
-        0,
-        PassTime {
-            pass: "geometry (cpu)".into(),
-            ms: geometry_ms,
-        },
-    );
+    let (geometry, geometry_ms) = timed(|| stage::run(scene));
+    let (image, ms) = timed(|| cpu::mesh::render(scene, &geometry.triangles));
+    let mut frame = Frame::wall_clock(image, ms);
+    with_geometry_pass(&mut frame, geometry_ms);
     MeshFrame {
         frame,
         effects,
         stats: geometry.stats,
         wireframe_lines: None,
     }
+}
+
+impl Variant {
+    /// The effects this variant compiles in for `scene`.
+    pub fn effects(self, scene: &Scene3D) -> Effects {
+        match self {
+            Variant::Specialised => Effects::of(scene),
+            Variant::AllEffects => Effects::of(scene).all(),
+        }
+    }
+}
+
+impl MeshFrame {
+    fn wireframe(mut frame: Frame, geometry_ms: f64, effects: Effects, lines: &Scene2D) -> Self {
+        with_geometry_pass(&mut frame, geometry_ms);
+        MeshFrame {
+            frame,
+            effects,
+            stats: GeometryStats::default(),
+            wireframe_lines: Some(lines.shapes.len()),
+        }
+    }
+}
+
+/// `f()` and its wall-clock time in milliseconds.
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let start = Instant::now();
+    let value = f();
+    (value, start.elapsed().as_secs_f64() * 1e3)
+}
+
+/// Lists the host's geometry stage first; being wall clock, it is not added
+/// to the frame's GPU total.
+fn with_geometry_pass(frame: &mut Frame, ms: f64) {
+    frame.passes.insert(
+        0,
+        PassTime {
+            pass: "geometry (cpu)".into(),
+            ms,
+        },
+    );
 }
 
 /// The target, remade only when the size changes.
@@ -313,18 +302,8 @@ fn ensure_target<'a>(
 
 /// The CPU oracle, timed by wall clock; needs no device.
 pub fn cpu_frame(scene: &Scene2D, lines_as: Option<LineAlgorithm>) -> Frame {
-    let start = Instant::now();
-    let scene = with_lines_as(scene, lines_as);
-    let image = cpu::render(scene.as_ref());
-    let ms = start.elapsed().as_secs_f64() * 1e3;
-    Frame {
-        image,
-        passes: vec![PassTime {
-            pass: "cpu".into(),
-            ms,
-        }],
-        total_ms: ms,
-    }
+    let (image, ms) = timed(|| cpu::render(with_lines_as(scene, lines_as).as_ref()));
+    Frame::wall_clock(image, ms)
 }
 
 fn with_lines_as(

@@ -10,12 +10,13 @@
 //! to the viewport, snaps x, y to the 1/256 grid and computes the depth
 //! plane the compute path evaluates.
 
-use glam::{DMat3, DVec2, DVec3, DVec4, Vec3};
+use glam::{DMat3, DMat4, DVec2, DVec3, DVec4, Vec3};
 
 use super::clip::{clip_polygon, clip_segment_depth, cohen_sutherland, ClipVertex, Rect};
 use super::cull::{faces_viewer, front_facing_on_screen};
 use super::transform::normal_matrix;
 use crate::constants::FIXED_ONE;
+use crate::scene::mesh::{Mesh, MeshTriangle};
 use crate::scene::space::{Culling, Scene3D, ShadingModel};
 use crate::scene::{snap, Line, LineAlgorithm, Scene2D, Shape, COORD_MARGIN};
 
@@ -83,18 +84,10 @@ pub fn run(scene: &Scene3D) -> Geometry {
         let mesh = &object.mesh;
         for tri in &mesh.triangles {
             out.stats.input += 1;
-            let mut order = [0usize, 1, 2];
-            if mirrored {
-                order.swap(1, 2);
-            }
-            let p = order.map(|k| m.transform_point3(mesh.positions[tri.positions[k] as usize]));
-            let cross = (p[1] - p[0]).cross(p[2] - p[0]);
-            let len = cross.length();
-            if len.is_nan() || len <= 0.0 || len.is_infinite() {
+            let Some((p, order, face)) = world_triangle(&m, mirrored, mesh, tri) else {
                 out.stats.degenerate += 1;
                 continue;
-            }
-            let face = cross / len;
+            };
             if scene.culling == Culling::Camera && !faces_viewer(p, &scene.camera.viewer) {
                 out.stats.culled += 1;
                 continue;
@@ -155,6 +148,26 @@ pub fn run(scene: &Scene3D) -> Geometry {
     }
     out.stats.output = out.triangles.len();
     out
+}
+
+/// A mesh triangle in world space, wound so that its normal faces out (a
+/// mirrored object's order is turned round): the positions, which mesh
+/// corner each came from, and the unit geometric normal. None when it has
+/// no area (duplicate or collinear vertices).
+fn world_triangle(
+    m: &DMat4,
+    mirrored: bool,
+    mesh: &Mesh,
+    tri: &MeshTriangle,
+) -> Option<([DVec3; 3], [usize; 3], DVec3)> {
+    let order = if mirrored { [0, 2, 1] } else { [0, 1, 2] };
+    let p = order.map(|k| m.transform_point3(mesh.positions[tri.positions[k] as usize]));
+    let cross = (p[1] - p[0]).cross(p[2] - p[0]);
+    let len = cross.length();
+    if len.is_nan() || len <= 0.0 || len.is_infinite() {
+        return None;
+    }
+    Some((p, order, cross / len))
 }
 
 /// Window -> viewport: x right, y down, both in pixels.
@@ -229,30 +242,22 @@ pub fn wireframe(scene: &Scene3D, algorithm: LineAlgorithm) -> Scene2D {
         let mirrored = m.determinant() < 0.0;
         let mesh = &object.mesh;
         for tri in &mesh.triangles {
-            let world = tri
-                .positions
-                .map(|k| m.transform_point3(mesh.positions[k as usize]));
-            let mut p = world;
-            if mirrored {
-                p.swap(1, 2);
-            }
-            let len = (p[1] - p[0]).cross(p[2] - p[0]).length();
-            if len.is_nan() || len <= 0.0 {
+            let Some((p, order, _)) = world_triangle(&m, mirrored, mesh, tri) else {
                 continue;
-            }
+            };
             if scene.culling != Culling::None && !faces_viewer(p, &scene.camera.viewer) {
                 continue;
             }
             let kd = scene.materials[object.material_of(tri.material) as usize].kd;
             let color = [kd.x, kd.y, kd.z].map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
-            let ids = tri.positions;
+            let ids = order.map(|k| tri.positions[k]);
             for k in 0..3 {
                 let (a, b) = (ids[k], ids[(k + 1) % 3]);
                 if !seen.insert((index, a.min(b), a.max(b))) {
                     continue;
                 }
-                let ca = clip_from_world * world[k].extend(1.0);
-                let cb = clip_from_world * world[(k + 1) % 3].extend(1.0);
+                let ca = clip_from_world * p[k].extend(1.0);
+                let cb = clip_from_world * p[(k + 1) % 3].extend(1.0);
                 if let Some(line) = edge_line(scene, ca, cb, &viewport, algorithm, color) {
                     shapes.push(Shape::Line(line));
                 }

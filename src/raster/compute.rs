@@ -99,8 +99,30 @@ pub(super) fn rows_per_item(max_points: u64) -> u32 {
     rows.clamp(1, u64::from(BAND_ROWS)) as u32
 }
 
+/// The work items of polygon `index`: (polygon, first row, end row, first
+/// column) for every band of `band` rows and FILL_CHUNK columns of its
+/// bounding box inside the target.
+pub(super) fn push_items(
+    items: &mut Vec<[u32; 4]>,
+    index: u32,
+    points: &[[i32; 2]],
+    band: u32,
+    width: u32,
+    height: u32,
+) {
+    let y_min = points.iter().map(|p| p[1]).min().unwrap_or(0);
+    let y_max = points.iter().map(|p| p[1]).max().unwrap_or(0);
+    let rows = covered_rows(y_min, y_max, height);
+    let cols = covered_columns(points, width);
+    for y in rows.clone().step_by(band as usize) {
+        for x in cols.clone().step_by(FILL_CHUNK as usize) {
+            items.push([index, y, (y + band).min(rows.end), x]);
+        }
+    }
+}
+
 /// Columns a polygon can cover (its bounding box), cut to the target.
-pub(super) fn covered_columns(points: &[[i32; 2]], width: u32) -> std::ops::Range<u32> {
+fn covered_columns(points: &[[i32; 2]], width: u32) -> std::ops::Range<u32> {
     let one = FIXED_ONE;
     let x_min = points
         .iter()
@@ -164,15 +186,14 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>) -> Batches {
                     id,
                 });
                 b.points.extend_from_slice(&poly.points);
-                let y_min = poly.points.iter().map(|p| p[1]).min().unwrap_or(0);
-                let y_max = poly.points.iter().map(|p| p[1]).max().unwrap_or(0);
-                let rows = covered_rows(y_min, y_max, scene.height);
-                let cols = covered_columns(&poly.points, scene.width);
-                for y in rows.clone().step_by(band as usize) {
-                    for x in cols.clone().step_by(FILL_CHUNK as usize) {
-                        b.items.push([polygon, y, (y + band).min(rows.end), x]);
-                    }
-                }
+                push_items(
+                    &mut b.items,
+                    polygon,
+                    &poly.points,
+                    band,
+                    scene.width,
+                    scene.height,
+                );
             }
         }
     }

@@ -14,12 +14,11 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::compute::{
-    covered_columns, covered_rows, dispatch_1d, merge_by_pass, rows_per_item, slice_rows,
-    GpuPolygon, Push,
+    dispatch_1d, merge_by_pass, push_items, rows_per_item, slice_rows, GpuPolygon, Push,
 };
 use super::mesh::{vertices, GpuVertex};
 use super::{Frame, PassTime};
-use crate::constants::{FILL_CHUNK, RULE_NON_ZERO, WORKGROUP_SIZE};
+use crate::constants::{RULE_NON_ZERO, WORKGROUP_SIZE};
 use crate::geom::stage::ScreenTriangle;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::commands::{Submitter, Timer};
@@ -74,15 +73,7 @@ fn batch(triangles: &[ScreenTriangle], width: u32, height: u32) -> Batch {
         });
         b.points.extend_from_slice(&pts);
         b.planes.push([t.plane[0], t.plane[1], 0.0, t.plane[2]]);
-        let y_min = pts.iter().map(|p| p[1]).min().unwrap_or(0);
-        let y_max = pts.iter().map(|p| p[1]).max().unwrap_or(0);
-        let rows = covered_rows(y_min, y_max, height);
-        let cols = covered_columns(&pts, width);
-        for y in rows.clone().step_by(band as usize) {
-            for x in cols.clone().step_by(FILL_CHUNK as usize) {
-                b.items.push([index, y, (y + band).min(rows.end), x]);
-            }
-        }
+        push_items(&mut b.items, index, &pts, band, width, height);
     }
     b
 }
@@ -195,11 +186,8 @@ impl ComputeMesh {
 fn make_variant(gpu: &Gpu, compiler: &mut ShaderCompiler, effects: Effects) -> GpuResult<Variant> {
     let sb = vk::DescriptorType::STORAGE_BUFFER;
     let push = std::mem::size_of::<Push>() as u32;
-    let defines = effects.defines();
-    let defines: Vec<(&str, Option<&str>)> =
-        defines.iter().map(|(k, v)| (*k, v.as_deref())).collect();
-    let light_spv = compiler.compile("light_vertices.comp", &defines)?.to_vec();
-    let shade_spv = compiler.compile("shade_mesh.comp", &defines)?.to_vec();
+    let light_spv = effects.spirv(compiler, "light_vertices.comp")?;
+    let shade_spv = effects.spirv(compiler, "shade_mesh.comp")?;
     let light = pipeline::compute(gpu, &light_spv, &[sb, sb, sb, sb], push)?;
     let shade = match pipeline::compute(
         gpu,

@@ -45,11 +45,8 @@ impl GraphicsMesh {
         effects: Effects,
     ) -> GpuResult<&Pipeline> {
         if let std::collections::hash_map::Entry::Vacant(slot) = self.variants.entry(effects) {
-            let defines = effects.defines();
-            let defines: Vec<(&str, Option<&str>)> =
-                defines.iter().map(|(k, v)| (*k, v.as_deref())).collect();
-            let vert = compiler.compile("mesh.vert", &defines)?.to_vec();
-            let frag = compiler.compile("mesh.frag", &defines)?.to_vec();
+            let vert = effects.spirv(compiler, "mesh.vert")?;
+            let frag = effects.spirv(compiler, "mesh.frag")?;
             let f4 = vk::Format::R32G32B32A32_SFLOAT;
             let sb = vk::DescriptorType::STORAGE_BUFFER;
             let p = pipeline::graphics(

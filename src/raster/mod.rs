@@ -53,6 +53,18 @@ pub struct Frame {
 }
 
 impl Frame {
+    /// A CPU frame: one pass, `ms` of wall clock.
+    pub fn wall_clock(image: RgbaImage, ms: f64) -> Frame {
+        Frame {
+            image,
+            passes: vec![PassTime {
+                pass: "cpu".into(),
+                ms,
+            }],
+            total_ms: ms,
+        }
+    }
+
     /// A frame whose total is the sum of the passes that draw, leaving out
     /// the copy back to the host.
     pub fn new(image: RgbaImage, passes: Vec<PassTime>) -> Frame {

@@ -97,12 +97,17 @@ fn toml_detail(
 
 /// Reads and parses the scene file at `path`.
 pub fn load(path: &Path, limits: &Limits) -> Result<Scene2D, SceneError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|error| SceneError::Io {
-        file: file.clone(),
-        error,
-    })?;
+    let (file, text) = read_text(path)?;
     parse(&text, &file, limits)
+}
+
+/// A scene file's name (as errors show it) and text.
+pub(super) fn read_text(path: &Path) -> Result<(String, String), SceneError> {
+    let file = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok((file, text)),
+        Err(error) => Err(SceneError::Io { file, error }),
+    }
 }
 
 /// Parses scene text; `file` is the name errors are reported under.
@@ -129,11 +134,7 @@ pub enum AnyScene {
 
 /// Reads a scene file, 2D or 3D (a 3D scene has a `[camera]` table).
 pub fn load_any(path: &Path, limits: &Limits) -> Result<AnyScene, SceneError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|error| SceneError::Io {
-        file: file.clone(),
-        error,
-    })?;
+    let (file, text) = read_text(path)?;
     if super::file3d::is_3d(&text) {
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Ok(AnyScene::Space(Box::new(super::file3d::parse(
@@ -326,6 +327,44 @@ fn rgb(c: Option<Color>, default: Rgb) -> Rgb {
 // ---------------------------------------------------------------------------
 // Checks serde cannot make.
 
+/// The target size of a scene (2D or 3D): each side within the device's
+/// limit and the RGBA8 image within MAX_TARGET_BYTES.
+pub(super) fn target_size(
+    file: &str,
+    width: i64,
+    height: i64,
+    limits: &Limits,
+) -> Result<[u32; 2], SceneError> {
+    let invalid = |path: &str, message: String| SceneError::Invalid {
+        file: file.to_owned(),
+        path: path.to_owned(),
+        message,
+    };
+    let dimension = |name: &str, v: i64| match u32::try_from(v) {
+        Ok(d) if d >= 1 && d <= limits.max_dimension => Ok(d),
+        _ => Err(invalid(
+            name,
+            format!(
+                "{v} is not a valid target {name} (1..={})",
+                limits.max_dimension
+            ),
+        )),
+    };
+    let (width, height) = (dimension("width", width)?, dimension("height", height)?);
+    let bytes = u64::from(width) * u64::from(height) * 4;
+    if bytes > MAX_TARGET_BYTES {
+        return Err(invalid(
+            "height",
+            format!(
+                "a {width}x{height} target is too large ({} MiB of RGBA8; at most {} MiB)",
+                bytes.div_ceil(1 << 20),
+                MAX_TARGET_BYTES >> 20
+            ),
+        ));
+    }
+    Ok([width, height])
+}
+
 const DEFAULT_COLOR: Rgb = [255, 255, 255];
 const DEFAULT_BACKGROUND: Rgb = [0, 0, 0];
 const DEFAULT_ALGORITHM: LineAlgorithm = LineAlgorithm::Bresenham;
@@ -348,19 +387,7 @@ impl Checker<'_> {
     }
 
     fn scene(&self, raw: RawScene, limits: &Limits) -> Result<Scene2D, SceneError> {
-        let width = self.dimension("width", raw.width, limits)?;
-        let height = self.dimension("height", raw.height, limits)?;
-        let bytes = u64::from(width) * u64::from(height) * 4;
-        if bytes > MAX_TARGET_BYTES {
-            return Err(self.invalid(
-                "height",
-                format!(
-                    "a {width}x{height} target is too large ({} MiB of RGBA8; at most {} MiB)",
-                    bytes.div_ceil(1 << 20),
-                    MAX_TARGET_BYTES >> 20
-                ),
-            ));
-        }
+        let [width, height] = target_size(self.file, raw.width, raw.height, limits)?;
 
         let c = Checker {
             file: self.file,
@@ -400,19 +427,6 @@ impl Checker<'_> {
             shapes,
             clip: None,
         })
-    }
-
-    fn dimension(&self, name: &str, v: i64, limits: &Limits) -> Result<u32, SceneError> {
-        match u32::try_from(v) {
-            Ok(d) if d >= 1 && d <= limits.max_dimension => Ok(d),
-            _ => Err(self.invalid(
-                name,
-                format!(
-                    "{v} is not a valid target {name} (1..={})",
-                    limits.max_dimension
-                ),
-            )),
-        }
     }
 
     fn shape(&self, path: &str, s: RawShape) -> Result<Shape, SceneError> {

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use glam::{DMat4, DVec2, DVec3};
 use serde::Deserialize;
 
-use super::file::{show, toml_error, Limits, SceneError};
+use super::file::{read_text, show, target_size, toml_error, Limits, SceneError};
 use super::mesh::{self, Mesh};
 use super::space::{
     Culling, Light, LightKind, Material, Object, Scene3D, ShadingModel, SpecularForm, Viewport,
@@ -23,9 +23,6 @@ use crate::geom::camera::{CameraSpec, LookAt, Phigs, Projection, Window};
 use crate::geom::transform::{compose, Transform};
 use crate::geom::GeomError;
 
-/// Largest target (RGBA8 bytes) a 3D scene may ask for; the visibility
-/// buffer needs twice this, in slices.
-const MAX_TARGET_BYTES: u64 = 1 << 30;
 /// Most triangles all objects together may have.
 const MAX_TRIANGLES: usize = 4_000_000;
 /// Largest specular exponent (it must stay finite in f32).
@@ -186,11 +183,7 @@ pub fn is_3d(text: &str) -> bool {
 
 /// Reads and parses the 3D scene file at `path`.
 pub fn load(path: &Path, limits: &Limits) -> Result<Scene3D, SceneError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|error| SceneError::Io {
-        file: file.clone(),
-        error,
-    })?;
+    let (file, text) = read_text(path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     parse(&text, &file, &dir, limits)
 }
@@ -304,29 +297,7 @@ impl Checker<'_> {
     }
 
     fn scene(&self, raw: RawScene, limits: &Limits) -> Result<Scene3D, SceneError> {
-        let dim = |name: &str, v: i64| match u32::try_from(v) {
-            Ok(d) if d >= 1 && d <= limits.max_dimension => Ok(d),
-            _ => Err(self.invalid(
-                name,
-                format!(
-                    "{v} is not a valid target {name} (1..={})",
-                    limits.max_dimension
-                ),
-            )),
-        };
-        let width = dim("width", raw.width)?;
-        let height = dim("height", raw.height)?;
-        let bytes = u64::from(width) * u64::from(height) * 4;
-        if bytes > MAX_TARGET_BYTES {
-            return Err(self.invalid(
-                "height",
-                format!(
-                    "a {width}x{height} target is too large ({} MiB of RGBA8; at most {} MiB)",
-                    bytes.div_ceil(1 << 20),
-                    MAX_TARGET_BYTES >> 20
-                ),
-            ));
-        }
+        let [width, height] = target_size(self.file, raw.width, raw.height, limits)?;
         let background = self.background(raw.background)?;
         let camera = self.camera(&raw.camera)?;
         let viewport = self.viewport(raw.viewport, width, height)?;

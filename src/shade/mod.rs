@@ -89,6 +89,19 @@ impl Effects {
         d
     }
 
+    /// SPIR-V of shader `name` compiled for this variant (cached by the
+    /// compiler, so each effect set is compiled once).
+    pub fn spirv(
+        &self,
+        compiler: &mut crate::gpu::shader::ShaderCompiler,
+        name: &str,
+    ) -> crate::gpu::GpuResult<Vec<u32>> {
+        let defines = self.defines();
+        let defines: Vec<(&str, Option<&str>)> =
+            defines.iter().map(|(k, v)| (*k, v.as_deref())).collect();
+        Ok(compiler.compile(name, &defines)?.to_vec())
+    }
+
     /// A one-line description, e.g. `phong/blinn: directional point specular`.
     pub fn describe(&self) -> String {
         let model = match self.model {

@@ -13,7 +13,6 @@ use image::{Rgba, RgbaImage};
 use super::polygon_spans;
 use crate::constants::FIXED_ONE;
 use crate::geom::stage::ScreenTriangle;
-use crate::raster::{Frame, PassTime};
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::scene::{FillRule, Polygon};
 use crate::shade::model::light_point;
@@ -146,19 +145,4 @@ pub fn render(scene: &Scene3D, triangles: &[ScreenTriangle]) -> RgbaImage {
         }
     }
     image
-}
-
-/// [`render`], timed by wall clock.
-pub fn render_frame(scene: &Scene3D, triangles: &[ScreenTriangle]) -> Frame {
-    let start = std::time::Instant::now();
-    let image = render(scene, triangles);
-    let ms = start.elapsed().as_secs_f64() * 1e3;
-    Frame {
-        image,
-        passes: vec![PassTime {
-            pass: "cpu".into(),
-            ms,
-        }],
-        total_ms: ms,
-    }
 }
