@@ -15,6 +15,7 @@ use crate::raster::compute::ComputeRaster;
 use crate::raster::compute_mesh::ComputeMesh;
 use crate::raster::graphics::GraphicsRaster;
 use crate::raster::graphics_mesh::GraphicsMesh;
+use crate::raster::mesh::MeshJob;
 use crate::raster::{cpu, Frame, PassTime, RasterKind};
 use crate::scene::space::Scene3D;
 use crate::scene::{LineAlgorithm, Scene2D};
@@ -187,27 +188,19 @@ impl Renderer {
             let gpu = &self.gpu;
             let parts = self.parts.as_mut().expect("parts live until drop");
             let target = ensure_target(gpu, &mut parts.target, scene.width, scene.height)?;
+            let job = MeshJob {
+                gpu,
+                compiler: &mut parts.compiler,
+                submitter: &mut parts.submitter,
+                timer: &mut parts.timer,
+                target,
+                scene,
+                triangles: &geometry.triangles,
+                effects,
+            };
             match kind {
-                RasterKind::Compute => parts.compute_mesh.render(
-                    gpu,
-                    &mut parts.compiler,
-                    &mut parts.submitter,
-                    &mut parts.timer,
-                    target,
-                    scene,
-                    &geometry.triangles,
-                    effects,
-                )?,
-                _ => parts.graphics_mesh.render(
-                    gpu,
-                    &mut parts.compiler,
-                    &mut parts.submitter,
-                    &mut parts.timer,
-                    target,
-                    scene,
-                    &geometry.triangles,
-                    effects,
-                )?,
+                RasterKind::Compute => parts.compute_mesh.render(job)?,
+                _ => parts.graphics_mesh.render(job)?,
             }
         };
         with_geometry_pass(&mut frame, geometry_ms);

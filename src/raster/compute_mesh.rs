@@ -16,7 +16,7 @@ use gpu_allocator::MemoryLocation;
 use super::compute::{
     dispatch_1d, merge_by_pass, push_items, rows_per_item, slice_rows, GpuPolygon, Push,
 };
-use super::mesh::{vertices, GpuVertex};
+use super::mesh::{vertices, GpuVertex, MeshJob};
 use super::{Frame, PassTime};
 use crate::constants::{RULE_NON_ZERO, WORKGROUP_SIZE};
 use crate::geom::stage::ScreenTriangle;
@@ -112,20 +112,18 @@ impl ComputeMesh {
         }
     }
 
-    /// Renders the geometry stage's `triangles` of `scene` with the
-    /// `effects` variant into `target`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn render(
-        &mut self,
-        gpu: &Gpu,
-        compiler: &mut ShaderCompiler,
-        submitter: &mut Submitter,
-        timer: &mut Timer,
-        target: &Target,
-        scene: &Scene3D,
-        triangles: &[ScreenTriangle],
-        effects: Effects,
-    ) -> GpuResult<Frame> {
+    /// Renders the job's geometry-stage triangles with its variant.
+    pub fn render(&mut self, job: MeshJob) -> GpuResult<Frame> {
+        let MeshJob {
+            gpu,
+            compiler,
+            submitter,
+            timer,
+            target,
+            scene,
+            triangles,
+            effects,
+        } = job;
         let Some(raster) = &self.raster else {
             return Err(GpuError::Limit(
                 "the compute path's 3D visibility buffer needs shaderBufferInt64Atomics, which this device lacks (the graphics path works)".into(),

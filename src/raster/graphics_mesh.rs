@@ -12,18 +12,14 @@ use std::collections::HashMap;
 use ash::vk;
 
 use super::graphics::{begin_rendering, viewport_push, Push};
-use super::mesh::{vertices, GpuVertex};
+use super::mesh::{vertices, GpuVertex, MeshJob};
 use super::{Frame, PassTime};
-use crate::geom::stage::ScreenTriangle;
 use crate::gpu::buffer::Buffer;
-use crate::gpu::commands::{Submitter, Timer};
 use crate::gpu::descriptors::{DescriptorPool, Resource};
 use crate::gpu::pipeline::{self, GraphicsDesc, Pipeline, StencilMode};
 use crate::gpu::shader::ShaderCompiler;
 use crate::gpu::sync::Access;
-use crate::gpu::target::Target;
 use crate::gpu::{Gpu, GpuResult};
-use crate::scene::space::Scene3D;
 use crate::shade::{pack, Effects};
 
 #[derive(Default)]
@@ -69,18 +65,18 @@ impl GraphicsMesh {
         Ok(&self.variants[&effects])
     }
 
-    #[allow(clippy::too_many_arguments)]
-    pub fn render(
-        &mut self,
-        gpu: &Gpu,
-        compiler: &mut ShaderCompiler,
-        submitter: &mut Submitter,
-        timer: &mut Timer,
-        target: &Target,
-        scene: &Scene3D,
-        triangles: &[ScreenTriangle],
-        effects: Effects,
-    ) -> GpuResult<Frame> {
+    /// Renders the job's geometry-stage triangles with its variant.
+    pub fn render(&mut self, job: MeshJob) -> GpuResult<Frame> {
+        let MeshJob {
+            gpu,
+            compiler,
+            submitter,
+            timer,
+            target,
+            scene,
+            triangles,
+            effects,
+        } = job;
         self.variant(gpu, compiler, effects)?;
         let pipe = &self.variants[&effects];
         let verts = vertices(triangles);

@@ -628,6 +628,31 @@ pub(super) fn show(f: f64) -> String {
     }
 }
 
+/// `count` random mutations of `base` (characters replaced, removed or
+/// inserted from TOML's alphabet), seeded: the loaders' no-panic tests.
+#[cfg(test)]
+pub(super) fn garbled(base: &str, seed: u64, count: usize) -> Vec<String> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let alphabet = b"[]{}=,.\"'#\n 0123456789-+eEnaiftrux_";
+    (0..count)
+        .map(|_| {
+            let mut bytes = base.as_bytes().to_vec();
+            for _ in 0..rng.random_range(1..8) {
+                let i = rng.random_range(0..bytes.len());
+                match rng.random_range(0..3) {
+                    0 => bytes[i] = alphabet[rng.random_range(0..alphabet.len())],
+                    1 => {
+                        bytes.remove(i);
+                    }
+                    _ => bytes.insert(i, alphabet[rng.random_range(0..alphabet.len())]),
+                }
+            }
+            String::from_utf8_lossy(&bytes).into_owned()
+        })
+        .collect()
+}
+
 // ---------------------------------------------------------------------------
 // Errors from the toml crate.
 
@@ -1316,23 +1341,7 @@ color = [9, 8, 7]
     /// Random mutations of a valid scene must never panic.
     #[test]
     fn no_panics_on_garbage() {
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
-        let base = SHAPES_SCENE.as_bytes();
-        let alphabet = b"[]{}=,.\"'#\n 0123456789-+eEnaiftrux_";
-        for _ in 0..2000 {
-            let mut bytes = base.to_vec();
-            for _ in 0..rng.random_range(1..8) {
-                let i = rng.random_range(0..bytes.len());
-                match rng.random_range(0..3) {
-                    0 => bytes[i] = alphabet[rng.random_range(0..alphabet.len())],
-                    1 => {
-                        bytes.remove(i);
-                    }
-                    _ => bytes.insert(i, alphabet[rng.random_range(0..alphabet.len())]),
-                }
-            }
-            let text = String::from_utf8_lossy(&bytes);
+        for text in garbled(SHAPES_SCENE, 7, 2000) {
             if let Err(e) = parse(&text, "fuzz.toml", &LIMITS) {
                 let m = e.to_string();
                 assert!(!m.contains('\n') && m.starts_with("fuzz.toml: "), "{m}");

@@ -944,23 +944,7 @@ mod tests {
     /// is one line naming the file.
     #[test]
     fn no_panics_on_garbage() {
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
-        let base = DEFAULT_SCENE.as_bytes();
-        let alphabet = b"[]{}=,.\"'#\n 0123456789-+eEnaiftrux_";
-        for _ in 0..1500 {
-            let mut bytes = base.to_vec();
-            for _ in 0..rng.random_range(1..8) {
-                let i = rng.random_range(0..bytes.len());
-                match rng.random_range(0..3) {
-                    0 => bytes[i] = alphabet[rng.random_range(0..alphabet.len())],
-                    1 => {
-                        bytes.remove(i);
-                    }
-                    _ => bytes.insert(i, alphabet[rng.random_range(0..alphabet.len())]),
-                }
-            }
-            let text = String::from_utf8_lossy(&bytes);
+        for text in super::super::file::garbled(DEFAULT_SCENE, 11, 1500) {
             if let Err(e) = parse(&text, "fuzz.toml", Path::new("."), &LIMITS) {
                 let m = e.to_string();
                 assert!(!m.contains('\n') && m.starts_with("fuzz.toml: "), "{m}");
