@@ -146,6 +146,9 @@ fn render(
     } else {
         Variant::Specialised
     };
+    if all_effects && matches!(scene, AnyScene::Flat(_)) {
+        eprintln!("trazo: note: --all-effects only applies to 3D scenes; this one is 2D");
+    }
     let (frame, size) = match &scene {
         AnyScene::Flat(s) => (
             match renderer.as_mut() {
