@@ -10,15 +10,21 @@
 //!
 //! ```no_run
 //! use trazo::raster::RasterKind;
-//! use trazo::render::Renderer;
-//! use trazo::scene::file::{load, Limits};
+//! use trazo::render::{Renderer, Variant};
+//! use trazo::scene::file::{load_any, AnyScene, Limits};
 //!
 //! # fn main() -> anyhow::Result<()> {
 //! let mut renderer = Renderer::new()?;
 //! let limits = Limits { max_dimension: renderer.gpu().info.max_image_dimension_2d };
-//! let scene = load("assets/polygons.toml".as_ref(), &limits)?;
-//! let frame = renderer.render(RasterKind::Compute, &scene, None)?;
-//! frame.image.save("polygons.png")?;
+//! let frame = match load_any("assets/default.toml".as_ref(), &limits)? {
+//!     AnyScene::Flat(scene) => renderer.render(RasterKind::Compute, &scene, None)?,
+//!     AnyScene::Space(scene) => {
+//!         let m = renderer.render_mesh(RasterKind::Compute, &scene, Variant::Specialised)?;
+//!         println!("variant: {}, {} triangles drawn", m.effects.describe(), m.stats.output);
+//!         m.frame
+//!     }
+//! };
+//! frame.image.save("out.png")?;
 //! for pass in &frame.passes {
 //!     println!("{} {:.3} ms", pass.pass, pass.ms);
 //! }
