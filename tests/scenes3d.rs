@@ -121,6 +121,16 @@ fn specialised_variants_leave_out_what_the_scene_lacks() {
     let e = trazo::shade::Effects::of(by_name("default"));
     assert!(e.directional && e.point && e.spot && e.specular && e.attenuation);
     assert_eq!(e.all().describe(), "phong/blinn: all effects");
+    // A shiny material nobody uses asks for no specular term.
+    let s = scene(&format!(
+        "width = 8\nheight = 8\n{CAMERA}\n[materials.shiny]\nks = [1.0, 1.0, 1.0]\n\
+         [materials.matte]\nkd = [0.5, 0.5, 0.5]\n\
+         [[objects]]\nmaterial = \"matte\"\nmesh = {{ type = \"box\" }}\n"
+    ));
+    assert!(!trazo::shade::Effects::of(&s).specular);
+    let mut shiny = s.clone();
+    shiny.objects[0].material = 1; // [materials] are numbered in name order
+    assert!(trazo::shade::Effects::of(&shiny).specular);
 }
 
 fn render(kind: RasterKind, scene: &Scene3D) -> RgbaImage {

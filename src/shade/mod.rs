@@ -22,12 +22,23 @@ pub struct Effects {
     pub directional: bool,
     pub point: bool,
     pub spot: bool,
-    /// Some material has Ks > 0.
+    /// Some material in use has Ks > 0.
     pub specular: bool,
     /// Some point or spot light has a0 != 1 or a1, a2 != 0.
     pub attenuation: bool,
     /// false: the all-effects variant, which ignores the flags above.
     pub specialised: bool,
+}
+
+/// The materials some object can draw with (unused `[materials]` entries
+/// do not ask for effects).
+fn used_materials(scene: &Scene3D) -> impl Iterator<Item = u32> + '_ {
+    scene.objects.iter().flat_map(|o| {
+        o.materials
+            .iter()
+            .copied()
+            .chain(std::iter::once(o.material))
+    })
 }
 
 impl Effects {
@@ -40,7 +51,8 @@ impl Effects {
             directional: has(|k| matches!(k, LightKind::Directional { .. })),
             point: has(|k| matches!(k, LightKind::Point { .. })),
             spot: has(|k| matches!(k, LightKind::Spot { .. })),
-            specular: scene.materials.iter().any(|m| m.ks.max_element() > 0.0),
+            specular: used_materials(scene)
+                .any(|m| scene.materials[m as usize].ks.max_element() > 0.0),
             attenuation: scene.lights.iter().any(|l| l.attenuates()),
             specialised: true,
         }
