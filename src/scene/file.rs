@@ -72,6 +72,17 @@ pub enum SceneError {
     },
 }
 
+impl SceneError {
+    /// A value error: `file`, the key path and what is wrong.
+    pub fn invalid(file: &str, path: impl Into<String>, message: impl Into<String>) -> SceneError {
+        SceneError::Invalid {
+            file: file.to_owned(),
+            path: path.into(),
+            message: message.into(),
+        }
+    }
+}
+
 fn toml_detail(
     line: Option<usize>,
     column: Option<usize>,
@@ -335,11 +346,7 @@ pub(super) fn target_size(
     height: i64,
     limits: &Limits,
 ) -> Result<[u32; 2], SceneError> {
-    let invalid = |path: &str, message: String| SceneError::Invalid {
-        file: file.to_owned(),
-        path: path.to_owned(),
-        message,
-    };
+    let invalid = |path: &str, message: String| SceneError::invalid(file, path, message);
     let dimension = |name: &str, v: i64| match u32::try_from(v) {
         Ok(d) if d >= 1 && d <= limits.max_dimension => Ok(d),
         _ => Err(invalid(
@@ -379,11 +386,7 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn invalid(&self, path: impl Into<String>, message: impl Into<String>) -> SceneError {
-        SceneError::Invalid {
-            file: self.file.to_owned(),
-            path: path.into(),
-            message: message.into(),
-        }
+        SceneError::invalid(self.file, path, message)
     }
 
     fn scene(&self, raw: RawScene, limits: &Limits) -> Result<Scene2D, SceneError> {

@@ -202,11 +202,7 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn invalid(&self, path: impl Into<String>, message: impl Into<String>) -> SceneError {
-        SceneError::Invalid {
-            file: self.file.to_owned(),
-            path: path.into(),
-            message: message.into(),
-        }
+        SceneError::invalid(self.file, path, message)
     }
 
     fn finite(&self, path: &str, v: f64) -> Result<f64, SceneError> {
