@@ -60,6 +60,10 @@ pub struct MeshFrame {
     pub stats: GeometryStats,
     /// Wireframe scenes are drawn as 2D lines.
     pub wireframe_lines: Option<usize>,
+    /// Per pixel (row-major), the index of the geometry-stage triangle that
+    /// is visible there (`u32::MAX` where none is), when the strategy can
+    /// say: `compare` checks that every strategy picks the same triangle.
+    pub visible: Option<Vec<u32>>,
 }
 
 impl Renderer {
@@ -209,6 +213,7 @@ impl Renderer {
             effects,
             stats: geometry.stats,
             wireframe_lines: None,
+            visible: None,
         })
     }
 }
@@ -231,6 +236,7 @@ pub fn cpu_mesh(scene: &Scene3D, variant: Variant) -> MeshFrame {
         effects,
         stats: geometry.stats,
         wireframe_lines: None,
+        visible: None,
     }
 }
 
@@ -252,6 +258,7 @@ impl MeshFrame {
             effects,
             stats: GeometryStats::default(),
             wireframe_lines: Some(lines.shapes.len()),
+            visible: None,
         }
     }
 }
