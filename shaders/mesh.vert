@@ -37,12 +37,14 @@ layout(location = 5) noperspective out vec3 v_color;  // times 1/w
 #else
 layout(location = 6) flat out vec3 v_flat;            // the provoking vertex's
 #endif
+layout(location = 7) flat out uint v_triangle;        // geometry-stage index
 
 void main() {
     precise vec2 ndc = (in_pos.xy - pc.center_fixed) * pc.inv_half_fixed;
     gl_Position = vec4(ndc, in_pos.z, 1.0);
     float inv_w = in_pos.w;
     uint material = floatBitsToUint(in_world.w);
+    v_triangle = uint(gl_VertexIndex) / 3u;
 #if SHADING_MODEL == SHADING_PHONG
     v_inv_w = inv_w;
     v_world = in_world.xyz * inv_w;

@@ -1,5 +1,8 @@
 // Compute-path shading: one invocation per pixel reads the visibility
-// buffer and shades the winning triangle there. Barycentrics come from
+// buffer and shades the winning triangle there, and writes its id. One
+// dispatch per triangle batch shades the pixels that batch won (ids
+// pc.id_base .. + pc.id_count, vertices local to the batch); the first
+// batch also writes the background. Barycentrics come from
 // exact int64 edge functions at the pixel centre and are made perspective-
 // correct with the vertices' 1/w, as the graphics path's noperspective
 // varyings divided by interpolated 1/w are.
@@ -27,6 +30,7 @@ layout(std430, set = 0, binding = 4) readonly buffer Colors {
     vec4 colors[];
 };
 layout(set = 0, binding = 5, rgba8) uniform writeonly image2D target;
+layout(set = 0, binding = 6, r32ui) uniform writeonly uimage2D ids;
 #include "compute_push.glsl"
 
 int64_t edge(ivec2 a, ivec2 b, ivec2 p) {
@@ -41,11 +45,18 @@ void main() {
     }
     uint64_t word = vis[i];
     if (word == ~uint64_t(0)) {
-        imageStore(target, px, unpackUnorm4x8(pc.background));
+        if (pc.id_base == 0u) {
+            imageStore(target, px, unpackUnorm4x8(pc.background));
+            imageStore(ids, px, uvec4(0xffffffffu));
+        }
         return;
     }
-    uint t = uint(word & 0xffffffffUL);
-    uint first = 3u * t;
+    uint id = uint(word & 0xffffffffUL);
+    if (id < pc.id_base || id - pc.id_base >= pc.id_count) {
+        return;
+    }
+    imageStore(ids, px, uvec4(id));
+    uint first = 3u * (id - pc.id_base);
 #if SHADING_MODEL == SHADING_FLAT
     vec3 color = colors[first].rgb;
 #else

@@ -188,7 +188,7 @@ impl Renderer {
             return Ok(MeshFrame::wireframe(frame, geometry_ms, effects, &lines));
         }
         let (geometry, geometry_ms) = timed(|| stage::run(scene));
-        let mut frame = {
+        let (mut frame, visible) = {
             let gpu = &self.gpu;
             let parts = self.parts.as_mut().expect("parts live until drop");
             let target = ensure_target(gpu, &mut parts.target, scene.width, scene.height)?;
@@ -202,10 +202,11 @@ impl Renderer {
                 triangles: &geometry.triangles,
                 effects,
             };
-            match kind {
+            let frame = match kind {
                 RasterKind::Compute => parts.compute_mesh.render(job)?,
                 _ => parts.graphics_mesh.render(job)?,
-            }
+            };
+            (frame, target.read_ids())
         };
         with_geometry_pass(&mut frame, geometry_ms);
         Ok(MeshFrame {
@@ -213,7 +214,7 @@ impl Renderer {
             effects,
             stats: geometry.stats,
             wireframe_lines: None,
-            visible: None,
+            visible: Some(visible),
         })
     }
 }
@@ -228,7 +229,7 @@ pub fn cpu_mesh(scene: &Scene3D, variant: Variant) -> MeshFrame {
         return MeshFrame::wireframe(frame, geometry_ms, effects, &lines);
     }
     let (geometry, geometry_ms) = timed(|| stage::run(scene));
-    let (image, ms) = timed(|| cpu::mesh::render(scene, &geometry.triangles));
+    let ((image, visible), ms) = timed(|| cpu::mesh::render(scene, &geometry.triangles));
     let mut frame = Frame::wall_clock(image, ms);
     with_geometry_pass(&mut frame, geometry_ms);
     MeshFrame {
@@ -236,7 +237,7 @@ pub fn cpu_mesh(scene: &Scene3D, variant: Variant) -> MeshFrame {
         effects,
         stats: geometry.stats,
         wireframe_lines: None,
-        visible: None,
+        visible: Some(visible),
     }
 }
 

@@ -1,5 +1,5 @@
 // Push constants of every compute-path pass (the Rust twin is `Push` in
-// src/raster/compute.rs, 32 bytes). The id buffer holds one slice of the
+// src/raster/compute.rs, 48 bytes). The id buffer holds one slice of the
 // target, rows slice_row0 .. slice_row0 + slice_rows, because one storage
 // buffer binding may not exceed maxStorageBufferRange (128 MiB on lavapipe).
 layout(push_constant) uniform Push {
@@ -11,6 +11,10 @@ layout(push_constant) uniform Push {
     uint background;  // RGBA8 (3D shading pass only)
     uint clip_min;    // 2D raster passes: clip rectangle, x | y << 16,
     uint clip_max;    // [min, max) (the whole target when none is set)
+    uint id_base;     // 3D passes: first triangle id of this batch,
+    uint id_count;    // and how many it holds
+    uint flags;       // 3D passes: DEPTH_FLAG_*
+    uint pad;
 } pc;
 
 // Whether pixel (x, y) lies in the 2D scene's clip rectangle.

@@ -101,9 +101,9 @@ pub struct Phigs {
     pub window: Window,
     /// d: n coordinate of the view (projection) plane.
     pub view_plane: f64,
-    /// f: n coordinate of the front clipping plane (z_ndc = 0).
+    /// f: n coordinate of the front clipping plane (z_ndc = 1: reversed Z).
     pub front: f64,
-    /// b: n coordinate of the back clipping plane (z_ndc = 1); must be below `front`.
+    /// b: n coordinate of the back clipping plane (z_ndc = 0); must be below `front`.
     pub back: f64,
     /// Parallel or perspective.
     pub projection: Projection,
@@ -147,20 +147,50 @@ pub enum Viewer {
 }
 
 /// A built camera: view and projection matrices plus the viewer for shading.
+///
+/// Clip space uses reversed Z: the front (near) plane maps to depth 1 and
+/// the back (far) plane to 0, so a 32-bit float depth keeps its relative
+/// precision where perspective depth crowds together, near the far plane.
+///
+/// Everything that reaches f32 is expressed relative to [`Camera::origin`]
+/// (the VRP), subtracted in f64 before any rotation or projection, as
+/// large-world engines do: a scene translated by 1e7 then feeds the GPU the
+/// same small numbers as the original.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
     /// World -> VRC (u, v, n) rigid transform.
     pub view: DMat4,
-    /// VRC -> Vulkan clip space.
+    /// VRC -> Vulkan clip space (reversed Z).
     pub projection: DMat4,
     /// The viewer in world space.
     pub viewer: Viewer,
+    /// The world point GPU data is relative to: the VRP (the eye of a
+    /// look-at camera).
+    pub origin: DVec3,
+    /// The VRC rotation alone: view = rotation * T(-origin).
+    pub rotation: DMat4,
+    /// The viewer relative to the origin (the eye's offset is computed from
+    /// the PRP directly, never as a difference of large numbers).
+    pub relative_viewer: Viewer,
 }
 
 impl Camera {
     /// World -> clip: `projection * view`.
     pub fn clip_from_world(&self) -> DMat4 {
         self.projection * self.view
+    }
+
+    /// Origin-relative world (world minus [`Camera::origin`]) -> clip.
+    pub fn clip_from_relative(&self) -> DMat4 {
+        self.projection * self.rotation
+    }
+
+    /// Object -> origin-relative world for an object with world transform
+    /// `m`: the translation is subtracted in the matrix itself (exactly,
+    /// when the object and camera are moved by the same offset), so vertex
+    /// coordinates never pass through large world values.
+    pub fn relative_from(&self, m: &DMat4) -> DMat4 {
+        DMat4::from_translation(-self.origin) * *m
     }
 }
 
@@ -271,12 +301,17 @@ impl Phigs {
         let view = rot * DMat4::from_translation(-self.vrp);
         let to_world = |p: DVec3| self.vrp + u * p.x + v * p.y + n * p.z;
 
-        let (projection, viewer) = match self.projection {
-            Projection::Perspective => (self.perspective()?, Viewer::Point(to_world(self.prp))),
+        let offset = |p: DVec3| u * p.x + v * p.y + n * p.z;
+        let (projection, viewer, relative_viewer) = match self.projection {
+            Projection::Perspective => (
+                self.perspective()?,
+                Viewer::Point(to_world(self.prp)),
+                Viewer::Point(offset(self.prp)),
+            ),
             Projection::Parallel => {
                 let (proj, dop) = self.parallel()?;
-                let toward = -(u * dop.x + v * dop.y + n * dop.z);
-                (proj, Viewer::Direction(unit(toward, CTX, "DOP")?))
+                let toward = Viewer::Direction(unit(-offset(dop), CTX, "DOP")?);
+                (proj, toward, toward)
             }
         };
         check_finite(view.is_finite(), CTX, "view matrix")?;
@@ -285,6 +320,9 @@ impl Phigs {
             view,
             projection,
             viewer,
+            origin: self.vrp,
+            rotation: rot,
+            relative_viewer,
         })
     }
 
@@ -312,12 +350,14 @@ impl Phigs {
         let shx = (cu - prp.x) / dd;
         let shy = (cv - prp.y) / dd;
         let shear = DMat4::from_cols(DVec4::X, DVec4::Y, DVec4::new(shx, shy, 1.0, 0.0), DVec4::W);
-        let depth = far / (far - near);
+        // Reversed Z: z_ndc = near (far - w) / (w (far - near)), 1 on the
+        // front plane and 0 on the back plane, with w = -z.
+        let k = near / (far - near);
         let persp = DMat4::from_cols(
             DVec4::new(dd / hu, 0.0, 0.0, 0.0),
             DVec4::new(0.0, dd / hv, 0.0, 0.0),
-            DVec4::new(0.0, 0.0, -depth, -1.0),
-            DVec4::new(0.0, 0.0, -depth * near, 0.0),
+            DVec4::new(0.0, 0.0, k, -1.0),
+            DVec4::new(0.0, 0.0, k * far, 0.0),
         );
         Ok(persp * shear * DMat4::from_translation(-prp))
     }
@@ -350,15 +390,16 @@ impl Phigs {
         let kx = dop.x / dop.z;
         let ky = dop.y / dop.z;
         let depth = self.front - self.back;
-        // x_p = x + (d - z) kx ; x_ndc = (x_p - cu) / hu ; z_ndc = (f - z) / (f - b).
+        // x_p = x + (d - z) kx ; x_ndc = (x_p - cu) / hu ; reversed Z:
+        // z_ndc = (z - b) / (f - b), 1 on the front plane.
         let m = DMat4::from_cols(
             DVec4::new(1.0 / hu, 0.0, 0.0, 0.0),
             DVec4::new(0.0, 1.0 / hv, 0.0, 0.0),
-            DVec4::new(-kx / hu, -ky / hv, -1.0 / depth, 0.0),
+            DVec4::new(-kx / hu, -ky / hv, 1.0 / depth, 0.0),
             DVec4::new(
                 (d * kx - cu) / hu,
                 (d * ky - cv) / hv,
-                self.front / depth,
+                -self.back / depth,
                 1.0,
             ),
         );
@@ -374,6 +415,13 @@ mod tests {
         let c = cam.clip_from_world() * p.extend(1.0);
         assert!(c.w > 0.0, "w = {}", c.w);
         c.truncate() / c.w
+    }
+
+    /// A standard (near 0, far 1) clip matrix turned into reversed Z:
+    /// z' = w - z.
+    fn reversed_z(m: DMat4) -> DMat4 {
+        let t = m.transpose();
+        DMat4::from_cols(t.x_axis, t.y_axis, t.w_axis - t.z_axis, t.w_axis).transpose()
     }
 
     fn max_diff(a: &DMat4, b: &DMat4) -> f64 {
@@ -434,8 +482,12 @@ mod tests {
             vmax: t * sym.near,
         };
         let c = CameraSpec::LookAt(sym).build().unwrap();
-        let reference = DMat4::perspective_rh(2.0 * t.atan(), 1.5, sym.near, sym.far)
-            * DMat4::look_at_rh(sym.eye, sym.center, sym.up);
+        let reference = reversed_z(DMat4::perspective_rh(
+            2.0 * t.atan(),
+            1.5,
+            sym.near,
+            sym.far,
+        )) * DMat4::look_at_rh(sym.eye, sym.center, sym.up);
         assert!(max_diff(&c.clip_from_world(), &reference) < 1e-12);
     }
 
@@ -457,7 +509,7 @@ mod tests {
         let a = CameraSpec::LookAt(l).build().unwrap();
         let b = CameraSpec::Phigs(by_hand).build().unwrap();
         assert!(max_diff(&a.clip_from_world(), &b.clip_from_world()) < 1e-12);
-        let reference = DMat4::orthographic_rh(-0.4, 0.6, -0.3, 0.5, 0.5, 40.0)
+        let reference = reversed_z(DMat4::orthographic_rh(-0.4, 0.6, -0.3, 0.5, 0.5, 40.0))
             * DMat4::look_at_rh(l.eye, l.center, l.up);
         assert!(max_diff(&a.clip_from_world(), &reference) < 1e-12);
         let toward = (l.eye - l.center).normalize();
@@ -480,7 +532,7 @@ mod tests {
         // d = 0.5, window u in [-2, 2], v in [-1.5, 1.5] (centre (0, 0)), f = 1, b = -3.
         // PRP = CW - DOP = (0, 0, 0.5) - (0.6, 0.8, -1) = (-0.6, -0.8, 1.5).
         // x_p = x + (0.5 - z) * 0.6 / -1 = x - 0.3 + 0.6 z ; y_p = y - 0.4 + 0.8 z
-        // x_ndc = x_p / 2 ; y_ndc = y_p / 1.5 ; z_ndc = (1 - z) / 4.
+        // x_ndc = x_p / 2 ; y_ndc = y_p / 1.5 ; z_ndc = (z + 3) / 4 (reversed).
         let cam = CameraSpec::Phigs(Phigs {
             vrp: DVec3::ZERO,
             vpn: DVec3::Z,
@@ -502,19 +554,19 @@ mod tests {
         let cases = [
             // (0,0,-1): x_p = -0.9, y_p = -1.2 -> (-0.45, -0.8, 0.5)
             (DVec3::new(0.0, 0.0, -1.0), DVec3::new(-0.45, -0.8, 0.5)),
-            // (0.2,-0.3,0.5): x_p = 0.2, y_p = -0.3 -> (0.1, -0.2, 0.125)
-            (DVec3::new(0.2, -0.3, 0.5), DVec3::new(0.1, -0.2, 0.125)),
-            // (1,1,1) on the front plane: x_p = 1.3, y_p = 1.4 -> (0.65, 14/15, 0)
-            (DVec3::new(1.0, 1.0, 1.0), DVec3::new(0.65, 1.4 / 1.5, 0.0)),
-            // (0.3,0.4,0.5) on the view plane projects to itself: (0.15, 0.4/1.5, 0.125)
+            // (0.2,-0.3,0.5): x_p = 0.2, y_p = -0.3 -> (0.1, -0.2, 0.875)
+            (DVec3::new(0.2, -0.3, 0.5), DVec3::new(0.1, -0.2, 0.875)),
+            // (1,1,1) on the front plane: x_p = 1.3, y_p = 1.4 -> (0.65, 14/15, 1)
+            (DVec3::new(1.0, 1.0, 1.0), DVec3::new(0.65, 1.4 / 1.5, 1.0)),
+            // (0.3,0.4,0.5) on the view plane projects to itself: (0.15, 0.4/1.5, 0.875)
             (
                 DVec3::new(0.3, 0.4, 0.5),
-                DVec3::new(0.15, 0.4 / 1.5, 0.125),
+                DVec3::new(0.15, 0.4 / 1.5, 0.875),
             ),
-            // (-1,0,-3) on the back plane: x_p = -3.1, y_p = -2.8 -> (-1.55, -2.8/1.5, 1)
+            // (-1,0,-3) on the back plane: x_p = -3.1, y_p = -2.8 -> (-1.55, -2.8/1.5, 0)
             (
                 DVec3::new(-1.0, 0.0, -3.0),
-                DVec3::new(-1.55, -2.8 / 1.5, 1.0),
+                DVec3::new(-1.55, -2.8 / 1.5, 0.0),
             ),
         ];
         for (p, want) in cases {
@@ -576,12 +628,12 @@ mod tests {
         let (cu, cv) = w.centre();
         let centre = ndc(&cam, to_world(DVec3::new(cu, cv, d)));
         assert!(centre.x.abs() < 1e-12 && centre.y.abs() < 1e-12);
-        // Front plane n = 2 -> z_ndc 0; back plane n = -10 -> z_ndc 1.
+        // Reversed Z: front plane n = 2 -> z_ndc 1; back plane n = -10 -> 0.
         for (x, y) in [(0.0, 0.0), (0.3, -0.2), (-5.0, 7.0)] {
             let f = ndc(&cam, to_world(DVec3::new(x, y, 2.0)));
             let b = ndc(&cam, to_world(DVec3::new(x, y, -10.0)));
-            assert!(f.z.abs() < 1e-12, "front z {}", f.z);
-            assert!((b.z - 1.0).abs() < 1e-12, "back z {}", b.z);
+            assert!((f.z - 1.0).abs() < 1e-12, "front z {}", f.z);
+            assert!(b.z.abs() < 1e-12, "back z {}", b.z);
         }
         match cam.viewer {
             Viewer::Point(p) => assert!(close(p, to_world(prp), 1e-12)),
@@ -600,11 +652,11 @@ mod tests {
         check_frustum(DVec3::new(0.0, 0.0, 5.0), w);
         // COP = (0,0,5), d = 1: D = 4. A point half-way across the window at
         // u = 0.5 on the plane n = -3 (8 from the COP) projects to u = 0.25 on
-        // the view plane, x_ndc = 0.25 ; z_ndc = F/(F-N) (8 - N) / 8 with N = 3,
-        // F = 15: 15/12 * 5/8 = 0.78125.
+        // the view plane, x_ndc = 0.25 ; reversed z_ndc = N (F - 8) / (8 (F - N))
+        // with N = 3, F = 15: 3 * 7 / 96 = 0.21875.
         let (cam, to_world) = tilted(DVec3::new(0.0, 0.0, 5.0), w);
         let p = ndc(&cam, to_world(DVec3::new(0.5, 0.0, -3.0)));
-        assert!(close(p, DVec3::new(0.25, 0.0, 0.78125), 1e-12), "{p}");
+        assert!(close(p, DVec3::new(0.25, 0.0, 0.21875), 1e-12), "{p}");
     }
 
     #[test]

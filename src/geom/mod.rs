@@ -9,6 +9,7 @@
 pub mod camera;
 pub mod clip;
 pub mod cull;
+pub mod depth;
 pub mod stage;
 pub mod transform;
 

@@ -7,15 +7,20 @@
 //! the winding of mirrored objects), drops zero-area triangles, culls by
 //! N.V (or later by projected area), clips in homogeneous clip space with
 //! Sutherland-Hodgman, divides by w (> 0 by construction), maps the window
-//! to the viewport, snaps x, y to the 1/256 grid and computes the depth
-//! plane the compute path evaluates.
+//! to the viewport, snaps x, y to the 1/256 grid and sets up the depth
+//! plane the compute path evaluates (lavapipe's, see `depth.rs`).
+//!
+//! World positions come out relative to the camera's origin (the VRP),
+//! subtracted in f64 inside each object's matrix, so what later reaches
+//! f32 is small however far from the world origin the scene lies.
 
-use glam::{DMat3, DMat4, DVec2, DVec3, DVec4, Vec3};
+use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
+
+use super::depth::DepthPlane;
 
 use super::clip::{clip_polygon, clip_segment_depth, cohen_sutherland, ClipVertex, Rect};
 use super::cull::{faces_viewer, front_facing_on_screen};
 use super::transform::normal_matrix;
-use crate::constants::FIXED_ONE;
 use crate::scene::mesh::{Mesh, MeshTriangle};
 use crate::scene::space::{Culling, Scene3D, ShadingModel};
 use crate::scene::{snap, Line, LineAlgorithm, Scene2D, Shape, COORD_MARGIN};
@@ -25,24 +30,25 @@ use crate::scene::{snap, Line, LineAlgorithm, Scene2D, Shape, COORD_MARGIN};
 pub struct ScreenVertex {
     /// Framebuffer position in fixed point (1/FIXED_ONE pixel), y down.
     pub fixed: [i32; 2],
-    /// Depth in [0, 1].
+    /// Reversed-Z depth in [0, 1] (1 on the front plane).
     pub depth: f32,
     /// 1 / w_clip.
     pub inv_w: f32,
-    /// World-space position and shading normal (flat: centroid, face normal).
-    pub world: Vec3,
-    pub normal: Vec3,
+    /// Position relative to the camera's origin (world minus
+    /// `Camera::origin`) and unit shading normal, in world axes (flat:
+    /// centroid, face normal).
+    pub world: DVec3,
+    pub normal: DVec3,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScreenTriangle {
     pub v: [ScreenVertex; 3],
     /// Unit geometric normal in world space.
-    pub face: Vec3,
+    pub face: DVec3,
     pub material: u32,
-    /// Depth z = plane[2] + plane[0] dx + plane[1] dy, with dx, dy in pixels
-    /// from the first vertex.
-    pub plane: [f32; 3],
+    /// The depth plane the rasterizers evaluate.
+    pub plane: DepthPlane,
 }
 
 /// What the stage did, for `--stats`.
@@ -76,9 +82,10 @@ type Attr = (DVec3, DVec3);
 /// Runs the stage for a filled (non-wireframe) render.
 pub fn run(scene: &Scene3D) -> Geometry {
     let mut out = Geometry::default();
-    let clip_from_world = scene.camera.clip_from_world();
+    let clip_from_world = scene.camera.clip_from_relative();
+    let viewer = scene.camera.relative_viewer;
     for object in &scene.objects {
-        let m = object.transform;
+        let m = scene.camera.relative_from(&object.transform);
         let mirrored = m.determinant() < 0.0;
         let normals = normal_matrix(&m).unwrap_or(DMat3::ZERO);
         let mesh = &object.mesh;
@@ -88,7 +95,7 @@ pub fn run(scene: &Scene3D) -> Geometry {
                 out.stats.degenerate += 1;
                 continue;
             };
-            if scene.culling == Culling::Camera && !faces_viewer(p, &scene.camera.viewer) {
+            if scene.culling == Culling::Camera && !faces_viewer(p, &viewer) {
                 out.stats.culled += 1;
                 continue;
             }
@@ -188,31 +195,20 @@ fn to_screen(scene: &Scene3D, v: &ClipVertex<Attr>) -> (DVec2, ScreenVertex) {
         fixed: [snap(fb.x), snap(fb.y)],
         depth: (c.z * inv_w).clamp(0.0, 1.0) as f32,
         inv_w: inv_w as f32,
-        world: v.attr.0.as_vec3(),
-        normal: v.attr.1.as_vec3(),
+        world: v.attr.0,
+        normal: v.attr.1,
     };
     (fb, vertex)
 }
 
 /// A drawable triangle, or None when it has no area on the pixel grid.
 fn triangle(v: [ScreenVertex; 3], face: DVec3, material: u32) -> Option<ScreenTriangle> {
-    let one = f64::from(FIXED_ONE);
-    let d = |k: usize, a: usize| f64::from(v[k].fixed[a] - v[0].fixed[a]) / one;
-    let (dx1, dy1, dx2, dy2) = (d(1, 0), d(1, 1), d(2, 0), d(2, 1));
-    let det = dx1 * dy2 - dx2 * dy1;
-    if det == 0.0 {
-        return None;
-    }
-    let z0 = f64::from(v[0].depth);
-    let dz1 = f64::from(v[1].depth) - z0;
-    let dz2 = f64::from(v[2].depth) - z0;
-    let a = (dz1 * dy2 - dz2 * dy1) / det;
-    let b = (dx1 * dz2 - dx2 * dz1) / det;
+    let plane = DepthPlane::lavapipe(v.map(|v| v.fixed), v.map(|v| v.depth))?;
     Some(ScreenTriangle {
         v,
-        face: face.as_vec3(),
+        face,
         material,
-        plane: [a as f32, b as f32, z0 as f32],
+        plane,
     })
 }
 
@@ -233,19 +229,20 @@ fn triangle(v: [ScreenVertex; 3], face: DVec3, material: u32) -> Option<ScreenTr
 /// Bresenham lines asks. (Only an edge reaching past the guard band is
 /// moved by rounding, and only by up to half a pixel that far out.)
 pub fn wireframe(scene: &Scene3D, algorithm: LineAlgorithm) -> Scene2D {
-    let clip_from_world = scene.camera.clip_from_world();
+    let clip_from_world = scene.camera.clip_from_relative();
+    let viewer = scene.camera.relative_viewer;
     let viewport = viewport_rect(scene);
     let mut shapes = Vec::new();
     let mut seen = std::collections::HashSet::new();
     for (index, object) in scene.objects.iter().enumerate() {
-        let m = object.transform;
+        let m = scene.camera.relative_from(&object.transform);
         let mirrored = m.determinant() < 0.0;
         let mesh = &object.mesh;
         for tri in &mesh.triangles {
             let Some((p, order, _)) = world_triangle(&m, mirrored, mesh, tri) else {
                 continue;
             };
-            if scene.culling != Culling::None && !faces_viewer(p, &scene.camera.viewer) {
+            if scene.culling != Culling::None && !faces_viewer(p, &viewer) {
                 continue;
             }
             let kd = scene.materials[object.material_of(tri.material) as usize].kd;

@@ -49,6 +49,7 @@ pub struct DeviceInfo {
     pub timestamp_valid_bits: u32,
     pub buffer_copy_row_pitch_alignment: u64,
     pub shader_buffer_int64_atomics: bool,
+    pub shader_float64: bool,
     pub validation: bool,
 }
 
@@ -394,6 +395,7 @@ fn device_info(
     }
     let p = props2.properties;
     let l = p.limits;
+    let shader_float64 = features2.features.shader_float64 == vk::TRUE;
     // SAFETY: enumerated from this instance.
     let families = unsafe { instance.get_physical_device_queue_family_properties(physical) };
     let timestamp_valid_bits = families
@@ -427,6 +429,7 @@ fn device_info(
         timestamp_valid_bits,
         buffer_copy_row_pitch_alignment: l.optimal_buffer_copy_row_pitch_alignment.max(4),
         shader_buffer_int64_atomics: f12.shader_buffer_int64_atomics == vk::TRUE,
+        shader_float64,
         validation,
     }
 }
@@ -486,7 +489,10 @@ fn create_device(
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default()
         .timeline_semaphore(true)
         .shader_buffer_int64_atomics(has12.shader_buffer_int64_atomics == vk::TRUE);
-    let features = vk::PhysicalDeviceFeatures::default().shader_int64(true);
+    // f64 lets the compute path reproduce fused f32 depth arithmetic exactly.
+    let features = vk::PhysicalDeviceFeatures::default()
+        .shader_int64(true)
+        .shader_float64(base.shader_float64 == vk::TRUE);
     let priorities = [1.0f32];
     let queues = [vk::DeviceQueueCreateInfo::default()
         .queue_family_index(queue_family)

@@ -52,7 +52,7 @@ impl DescriptorPool {
             },
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::STORAGE_IMAGE,
-                descriptor_count: max_sets,
+                descriptor_count: max_sets * 2,
             },
         ];
         let info = vk::DescriptorPoolCreateInfo::default()

@@ -10,7 +10,7 @@ use super::context::Gpu;
 use super::descriptors::set_layout;
 use super::error::{GpuResult, VkContext};
 use super::shader::create_module;
-use super::target::{COLOR_FORMAT, DEPTH_FORMAT};
+use super::target::{COLOR_FORMAT, DEPTH_FORMAT, ID_FORMAT};
 
 pub struct Pipeline {
     pub raw: vk::Pipeline,
@@ -168,7 +168,11 @@ pub struct GraphicsDesc<'a> {
     pub stencil: StencilMode,
     /// Storage buffers of set 0, seen by both stages.
     pub bindings: &'a [vk::DescriptorType],
+    /// Reversed-Z depth test (GREATER; the target clears depth to 0).
     pub depth_test: bool,
+    /// A second colour attachment (the target's ids, R32 uint) written at
+    /// location 1.
+    pub write_ids: bool,
     pub cull_back: bool,
     pub push_size: u32,
 }
@@ -292,7 +296,7 @@ fn build_graphics(
     let depth_stencil = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(desc.depth_test)
         .depth_write_enable(desc.depth_test)
-        .depth_compare_op(vk::CompareOp::LESS)
+        .depth_compare_op(vk::CompareOp::GREATER)
         .stencil_test_enable(desc.stencil != StencilMode::Off)
         .front(front)
         .back(back);
@@ -300,14 +304,18 @@ fn build_graphics(
         StencilMode::Invert | StencilMode::Winding => vk::ColorComponentFlags::empty(),
         _ => vk::ColorComponentFlags::RGBA,
     };
+    // Identical states (no independentBlend needed); the id attachment has
+    // only R.
     let blend_attachments =
-        [vk::PipelineColorBlendAttachmentState::default().color_write_mask(color_mask)];
-    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+        [vk::PipelineColorBlendAttachmentState::default().color_write_mask(color_mask); 2];
+    let attachments = if desc.write_ids { 2 } else { 1 };
+    let blend = vk::PipelineColorBlendStateCreateInfo::default()
+        .attachments(&blend_attachments[..attachments]);
     let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-    let color_formats = [COLOR_FORMAT];
+    let color_formats = [COLOR_FORMAT, ID_FORMAT];
     let mut rendering = vk::PipelineRenderingCreateInfo::default()
-        .color_attachment_formats(&color_formats)
+        .color_attachment_formats(&color_formats[..attachments])
         .depth_attachment_format(DEPTH_FORMAT)
         .stencil_attachment_format(DEPTH_FORMAT);
     let info = vk::GraphicsPipelineCreateInfo::default()

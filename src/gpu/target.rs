@@ -1,4 +1,6 @@
-//! The offscreen target: RGBA8 colour plus depth/stencil, and its readback.
+//! The offscreen target: RGBA8 colour, the visible triangle's id (R32
+//! uint, written by both 3D paths so visibility can be compared), and
+//! depth/stencil; plus their readback.
 //!
 //! The readback buffer's rows are padded to the device's preferred copy
 //! pitch; [`Target::read_image`] honours that pitch instead of assuming rows
@@ -17,13 +19,17 @@ use super::sync::{barrier, image_barrier, memory_barrier, Access};
 pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 /// D32 depth; the stencil bits serve the graphics path's polygon fill.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT_S8_UINT;
+/// Per-pixel visible triangle ids.
+pub const ID_FORMAT: vk::Format = vk::Format::R32_UINT;
 
 pub struct Target {
     pub color: Image,
+    pub ids: Image,
     pub depth: Image,
     pub width: u32,
     pub height: u32,
     readback: Buffer,
+    id_readback: Buffer,
     row_pitch: u64,
 }
 
@@ -51,40 +57,57 @@ impl Target {
                 | vk::ImageUsageFlags::TRANSFER_DST,
             vk::ImageAspectFlags::COLOR,
         )?;
-        let depth = match Image::new(
-            gpu,
-            "target depth/stencil",
-            extent,
-            DEPTH_FORMAT,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL,
-        ) {
-            Ok(d) => d,
-            Err(e) => {
-                color.destroy(gpu);
-                return Err(e);
+        let mut made: Vec<Image> = vec![color];
+        let mut buffers: Vec<Buffer> = Vec::new();
+        let result = (|| {
+            made.push(Image::new(
+                gpu,
+                "target ids",
+                extent,
+                ID_FORMAT,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT
+                    | vk::ImageUsageFlags::STORAGE
+                    | vk::ImageUsageFlags::TRANSFER_SRC,
+                vk::ImageAspectFlags::COLOR,
+            )?);
+            made.push(Image::new(
+                gpu,
+                "target depth/stencil",
+                extent,
+                DEPTH_FORMAT,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL,
+            )?);
+            for name in ["target readback", "target id readback"] {
+                buffers.push(Buffer::new(
+                    gpu,
+                    name,
+                    row_pitch * u64::from(height),
+                    vk::BufferUsageFlags::TRANSFER_DST,
+                    MemoryLocation::GpuToCpu,
+                )?);
             }
-        };
-        let readback = match Buffer::new(
-            gpu,
-            "target readback",
-            row_pitch * u64::from(height),
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        ) {
-            Ok(b) => b,
-            Err(e) => {
-                color.destroy(gpu);
-                depth.destroy(gpu);
-                return Err(e);
+            Ok(())
+        })();
+        if let Err(e) = result {
+            for b in buffers {
+                b.destroy(gpu);
             }
-        };
+            for i in made {
+                i.destroy(gpu);
+            }
+            return Err(e);
+        }
+        let mut images = made.into_iter();
+        let mut buffers = buffers.into_iter();
         Ok(Target {
-            color,
-            depth,
+            color: images.next().expect("colour"),
+            ids: images.next().expect("ids"),
+            depth: images.next().expect("depth"),
             width,
             height,
-            readback,
+            readback: buffers.next().expect("readback"),
+            id_readback: buffers.next().expect("id readback"),
             row_pitch,
         })
     }
@@ -92,8 +115,27 @@ impl Target {
     /// Records the copy of the colour image (last used as `from`) into the
     /// readback buffer, made visible to the host.
     pub fn record_readback(&self, gpu: &Gpu, cmd: vk::CommandBuffer, from: Access) {
+        self.record_copy(gpu, cmd, &self.color, &self.readback, from);
+    }
+
+    /// Records the copy of the id image (last used as `from`), like
+    /// [`Target::record_readback`]; for 3D renders.
+    pub fn record_id_readback(&self, gpu: &Gpu, cmd: vk::CommandBuffer, from: Access) {
+        self.record_copy(gpu, cmd, &self.ids, &self.id_readback, from);
+    }
+
+    /// Copies a 4-byte-per-pixel image into `buffer` with the target's
+    /// row pitch, made visible to the host.
+    fn record_copy(
+        &self,
+        gpu: &Gpu,
+        cmd: vk::CommandBuffer,
+        image: &Image,
+        buffer: &Buffer,
+        from: Access,
+    ) {
         let to_src = image_barrier(
-            self.color.raw,
+            image.raw,
             vk::ImageAspectFlags::COLOR,
             from,
             Access::TRANSFER_READ,
@@ -117,9 +159,9 @@ impl Target {
         unsafe {
             gpu.device.cmd_copy_image_to_buffer(
                 cmd,
-                self.color.raw,
+                image.raw,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                self.readback.raw,
+                buffer.raw,
                 &[region],
             )
         };
@@ -137,19 +179,35 @@ impl Target {
 
     /// The image last read back, row pitch removed.
     pub fn read_image(&self) -> RgbaImage {
-        let bytes = self.readback.mapped();
+        let out = self.unpitched(&self.readback);
+        RgbaImage::from_raw(self.width, self.height, out).expect("buffer size matches the target")
+    }
+
+    /// The ids last read back, row-major.
+    pub fn read_ids(&self) -> Vec<u32> {
+        let bytes = self.unpitched(&self.id_readback);
+        bytes
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect()
+    }
+
+    fn unpitched(&self, buffer: &Buffer) -> Vec<u8> {
+        let bytes = buffer.mapped();
         let row = self.width as usize * 4;
         let mut out = Vec::with_capacity(row * self.height as usize);
         for y in 0..self.height as usize {
             let start = y * self.row_pitch as usize;
             out.extend_from_slice(&bytes[start..start + row]);
         }
-        RgbaImage::from_raw(self.width, self.height, out).expect("buffer size matches the target")
+        out
     }
 
     pub fn destroy(self, gpu: &Gpu) {
+        self.id_readback.destroy(gpu);
         self.readback.destroy(gpu);
         self.depth.destroy(gpu);
+        self.ids.destroy(gpu);
         self.color.destroy(gpu);
     }
 }

@@ -56,8 +56,14 @@ pub(super) struct Push {
     pub background: u32,
     pub clip_min: u32,
     pub clip_max: u32,
+    /// 3D passes: the batch's first triangle id and its size.
+    pub id_base: u32,
+    pub id_count: u32,
+    /// 3D passes: `DEPTH_FLAG_*`.
+    pub flags: u32,
+    pub pad: u32,
 }
-const _: () = assert!(std::mem::size_of::<Push>() == 32);
+const _: () = assert!(std::mem::size_of::<Push>() == 48);
 
 /// What the compute shaders read, flattened from a scene.
 struct Batches {
@@ -379,6 +385,7 @@ impl ComputeRaster {
                     background: 0,
                     clip_min: clip[0] | clip[1] << 16,
                     clip_max: clip[2] | clip[3] << 16,
+                    ..Push::zeroed()
                 };
                 // SAFETY: recording state; `ids` is a transfer destination and
                 // the previous slice's resolve is ordered before by the barrier.

@@ -2,11 +2,16 @@
 //!
 //! Pass 1 (`raster_mesh.comp`) rasterizes every triangle with the 2D
 //! scanline fill and keeps, per pixel, the 64-bit minimum of
-//! (depth bits << 32 | triangle index) with `atomicMin` in a storage buffer
-//! (lavapipe has 64-bit buffer atomics but no 64-bit image atomics). Flat
-//! and Gouraud scenes light their vertices once (`light_vertices.comp`);
-//! pass 2 (`shade_mesh.comp`) shades each pixel's winning triangle, so every
-//! pixel is lit exactly once however deep the scene is.
+//! (inverted depth bits << 32 | triangle index) with `atomicMin` in a
+//! storage buffer (lavapipe has 64-bit buffer atomics but no 64-bit image
+//! atomics). Its depths are lavapipe's own f32 arithmetic (`geom::depth`),
+//! so it picks the pipeline's visible triangle at every pixel. Flat and
+//! Gouraud scenes light their vertices once (`light_vertices.comp`); pass 2
+//! (`shade_mesh.comp`) shades each pixel's winning triangle and writes its
+//! id, so every pixel is lit exactly once however deep the scene is.
+//!
+//! Triangles go in batches whose buffers each fit one storage-buffer
+//! binding (maxStorageBufferRange), so any number of triangles draws.
 
 use std::collections::HashMap;
 
@@ -18,7 +23,8 @@ use super::compute::{
 };
 use super::mesh::{vertices, GpuVertex, MeshJob};
 use super::{Frame, PassTime};
-use crate::constants::{RULE_NON_ZERO, WORKGROUP_SIZE};
+use crate::constants::{DEPTH_FLAG_FUSED, RULE_NON_ZERO, WORKGROUP_SIZE};
+use crate::geom::depth::host_fuses;
 use crate::geom::stage::ScreenTriangle;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::commands::{Submitter, Timer};
@@ -38,14 +44,18 @@ struct Variant {
 }
 
 pub struct ComputeMesh {
-    /// None on a device without 64-bit buffer atomics: 3D scenes then fail
+    /// None on a device without 64-bit buffer atomics or f64: 3D scenes then fail
     /// on this path with an error, while everything else still works.
     raster: Option<Pipeline>,
     variants: HashMap<Effects, Variant>,
 }
 
-/// What the raster pass reads.
+/// One batch of consecutive triangles, small enough that every buffer it
+/// binds stays within maxStorageBufferRange: a scene of any size is drawn
+/// batch by batch (ids stay global through `Push::id_base`), as the
+/// visibility buffer is drawn slice by slice.
 struct Batch {
+    first: u32,
     polygons: Vec<GpuPolygon>,
     points: Vec<[i32; 2]>,
     items: Vec<[u32; 4]>,
@@ -53,29 +63,131 @@ struct Batch {
     vertices: Vec<GpuVertex>,
 }
 
-fn batch(triangles: &[ScreenTriangle], width: u32, height: u32) -> Batch {
+impl Batch {
+    fn count(&self) -> u32 {
+        self.polygons.len() as u32
+    }
+}
+
+/// Bytes one triangle adds to its batch's largest per-triangle buffer (the
+/// vertices, three `GpuVertex`).
+const VERTEX_BYTES: u64 = 3 * std::mem::size_of::<GpuVertex>() as u64;
+const ITEM_BYTES: u64 = 16;
+
+fn batches(triangles: &[ScreenTriangle], width: u32, height: u32, range: u64) -> Vec<Batch> {
     let band = rows_per_item(3);
-    let mut b = Batch {
-        polygons: Vec::with_capacity(triangles.len()),
-        points: Vec::with_capacity(triangles.len() * 3),
-        items: Vec::new(),
-        planes: Vec::with_capacity(triangles.len()),
-        vertices: vertices(triangles),
-    };
+    let max_triangles = (range / VERTEX_BYTES).max(1);
+    let max_items = (range / ITEM_BYTES).max(1) as usize;
+    let mut out: Vec<Batch> = Vec::new();
+    let mut scratch = Vec::new();
     for (index, t) in triangles.iter().enumerate() {
-        let index = index as u32;
         let pts = t.v.map(|v| v.fixed);
+        scratch.clear();
+        push_items(&mut scratch, 0, &pts, band, width, height);
+        let fits = out.last().is_some_and(|b| {
+            u64::from(b.count()) < max_triangles && b.items.len() + scratch.len() <= max_items
+        });
+        if !fits {
+            out.push(Batch {
+                first: index as u32,
+                polygons: Vec::new(),
+                points: Vec::new(),
+                items: Vec::new(),
+                planes: Vec::new(),
+                vertices: Vec::new(),
+            });
+        }
+        let b = out.last_mut().expect("just pushed");
+        let local = b.count();
         b.polygons.push(GpuPolygon {
-            first_point: 3 * index,
+            first_point: 3 * local,
             point_count: 3,
             rule: RULE_NON_ZERO,
-            id: index,
+            id: local,
         });
         b.points.extend_from_slice(&pts);
-        b.planes.push([t.plane[0], t.plane[1], 0.0, t.plane[2]]);
-        push_items(&mut b.items, index, &pts, band, width, height);
+        b.planes.push([t.plane.dzdx, t.plane.dzdy, t.plane.a0, 0.0]);
+        b.items
+            .extend(scratch.iter().map(|&[_, y0, y1, x]| [local, y0, y1, x]));
+        b.vertices.extend(vertices(std::slice::from_ref(t)));
     }
-    b
+    if out.is_empty() {
+        // No triangles: one empty batch still shades the background.
+        out.push(Batch {
+            first: 0,
+            polygons: Vec::new(),
+            points: Vec::new(),
+            items: Vec::new(),
+            planes: Vec::new(),
+            vertices: Vec::new(),
+        });
+    }
+    out
+}
+
+/// A batch's buffers on the device, in binding order of the passes.
+struct BatchBuffers {
+    polygons: Buffer,
+    points: Buffer,
+    items: Buffer,
+    planes: Buffer,
+    vertices: Buffer,
+    colors: Buffer,
+}
+
+impl BatchBuffers {
+    fn new(gpu: &Gpu, b: &Batch) -> GpuResult<BatchBuffers> {
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let mut made: Vec<Buffer> = Vec::new();
+        let result = (|| {
+            for (name, bytes) in [
+                ("mesh polygons", bytemuck::cast_slice(&b.polygons)),
+                ("mesh points", bytemuck::cast_slice(&b.points)),
+                ("mesh items", bytemuck::cast_slice(&b.items)),
+                ("mesh depth planes", bytemuck::cast_slice(&b.planes)),
+                ("mesh vertices", bytemuck::cast_slice(&b.vertices)),
+            ] {
+                made.push(Buffer::with_data(gpu, name, bytes, usage)?);
+            }
+            made.push(Buffer::new(
+                gpu,
+                "mesh vertex colours",
+                (b.vertices.len() as u64).max(1) * 16,
+                usage,
+                MemoryLocation::GpuOnly,
+            )?);
+            Ok(())
+        })();
+        if let Err(e) = result {
+            for buffer in made {
+                buffer.destroy(gpu);
+            }
+            return Err(e);
+        }
+        let mut it = made.into_iter();
+        let mut next = || it.next().expect("six buffers");
+        Ok(BatchBuffers {
+            polygons: next(),
+            points: next(),
+            items: next(),
+            planes: next(),
+            vertices: next(),
+            colors: next(),
+        })
+    }
+
+    fn destroy(self, gpu: &Gpu) {
+        for b in [
+            self.polygons,
+            self.points,
+            self.items,
+            self.planes,
+            self.vertices,
+            self.colors,
+        ] {
+            b.destroy(gpu);
+        }
+    }
 }
 
 fn pack_rgba(c: [u8; 4]) -> u32 {
@@ -86,7 +198,7 @@ impl ComputeMesh {
     pub fn new(gpu: &Gpu) -> GpuResult<ComputeMesh> {
         let sb = vk::DescriptorType::STORAGE_BUFFER;
         let push = std::mem::size_of::<Push>() as u32;
-        let raster = if gpu.info.shader_buffer_int64_atomics {
+        let raster = if gpu.info.shader_buffer_int64_atomics && gpu.info.shader_float64 {
             Some(pipeline::compute(
                 gpu,
                 &spirv("raster_mesh.comp")?,
@@ -126,54 +238,62 @@ impl ComputeMesh {
         } = job;
         let Some(raster) = &self.raster else {
             return Err(GpuError::Limit(
-                "the compute path's 3D visibility buffer needs shaderBufferInt64Atomics, which this device lacks (the graphics path works)".into(),
+                "the compute path's 3D visibility buffer needs shaderBufferInt64Atomics and shaderFloat64, which this device lacks (the graphics path works)".into(),
             ));
         };
         if let std::collections::hash_map::Entry::Vacant(slot) = self.variants.entry(effects) {
             slot.insert(make_variant(gpu, compiler, effects)?);
         }
         let variant = &self.variants[&effects];
-        let b = batch(triangles, scene.width, scene.height);
+        let range = u64::from(gpu.info.max_storage_buffer_range);
+        let batches = batches(triangles, scene.width, scene.height, range);
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let mut buffers: Vec<Buffer> = Vec::new();
         let lights = pack::lights(scene);
         let materials = pack::materials(scene);
+        let mut shared: Vec<Buffer> = Vec::new();
+        let mut per_batch: Vec<BatchBuffers> = Vec::new();
         let result = (|| {
             for (name, bytes) in [
                 ("mesh lights", lights.as_slice()),
                 ("mesh materials", bytemuck::cast_slice(&materials)),
-                ("mesh polygons", bytemuck::cast_slice(&b.polygons)),
-                ("mesh points", bytemuck::cast_slice(&b.points)),
-                ("mesh items", bytemuck::cast_slice(&b.items)),
-                ("mesh depth planes", bytemuck::cast_slice(&b.planes)),
-                ("mesh vertices", bytemuck::cast_slice(&b.vertices)),
             ] {
-                buffers.push(Buffer::with_data(gpu, name, bytes, usage)?);
+                shared.push(Buffer::with_data(gpu, name, bytes, usage)?);
             }
-            buffers.push(Buffer::new(
-                gpu,
-                "mesh vertex colours",
-                (b.vertices.len() as u64).max(1) * 16,
-                usage,
-                MemoryLocation::GpuOnly,
-            )?);
             let rows = slice_rows(gpu, scene.width, scene.height, 8);
-            buffers.push(Buffer::new(
+            shared.push(Buffer::new(
                 gpu,
                 "mesh visibility buffer",
                 u64::from(rows) * u64::from(scene.width) * 8,
                 usage | vk::BufferUsageFlags::TRANSFER_DST,
                 MemoryLocation::GpuOnly,
             )?);
-            let pool = DescriptorPool::new(gpu, 3)?;
+            for b in &batches {
+                per_batch.push(BatchBuffers::new(gpu, b)?);
+            }
+            let pool = DescriptorPool::new(gpu, 3 * batches.len().max(1) as u32)?;
             let r = record_and_run(
-                gpu, raster, variant, submitter, timer, target, scene, &b, &buffers, &pool,
+                gpu,
+                raster,
+                variant,
+                Run {
+                    submitter,
+                    timer,
+                    target,
+                    scene,
+                    batches: &batches,
+                    shared: &shared,
+                    per_batch: &per_batch,
+                    pool: &pool,
+                },
             );
             pool.destroy(gpu);
             r
         })();
-        for buffer in buffers {
+        for buffer in shared {
             buffer.destroy(gpu);
+        }
+        for b in per_batch {
+            b.destroy(gpu);
         }
         let passes = result?;
         Ok(Frame::new(target.read_image(), passes))
@@ -190,7 +310,15 @@ fn make_variant(gpu: &Gpu, compiler: &mut ShaderCompiler, effects: Effects) -> G
     let shade = match pipeline::compute(
         gpu,
         &shade_spv,
-        &[sb, sb, sb, sb, sb, vk::DescriptorType::STORAGE_IMAGE],
+        &[
+            sb,
+            sb,
+            sb,
+            sb,
+            sb,
+            vk::DescriptorType::STORAGE_IMAGE,
+            vk::DescriptorType::STORAGE_IMAGE,
+        ],
         push,
     ) {
         Ok(p) => p,
@@ -202,58 +330,87 @@ fn make_variant(gpu: &Gpu, compiler: &mut ShaderCompiler, effects: Effects) -> G
     Ok(Variant { light, shade })
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What one frame's recording reads.
+struct Run<'a> {
+    submitter: &'a mut Submitter,
+    timer: &'a mut Timer,
+    target: &'a Target,
+    scene: &'a Scene3D,
+    batches: &'a [Batch],
+    /// Lights, materials, the visibility buffer.
+    shared: &'a [Buffer],
+    per_batch: &'a [BatchBuffers],
+    pool: &'a DescriptorPool,
+}
+
+/// The descriptor sets of one batch: raster, per-vertex light, shade.
+struct BatchSets {
+    raster: vk::DescriptorSet,
+    light: vk::DescriptorSet,
+    shade: vk::DescriptorSet,
+}
+
 fn record_and_run(
     gpu: &Gpu,
     raster: &Pipeline,
     variant: &Variant,
-    submitter: &mut Submitter,
-    timer: &mut Timer,
-    target: &Target,
-    scene: &Scene3D,
-    b: &Batch,
-    buffers: &[Buffer],
-    pool: &DescriptorPool,
+    run: Run,
 ) -> GpuResult<Vec<PassTime>> {
-    let [lights, materials, polygons, points, items, planes, verts, colors, vis] = buffers else {
-        unreachable!("nine buffers")
+    let Run {
+        submitter,
+        timer,
+        target,
+        scene,
+        batches,
+        shared,
+        per_batch,
+        pool,
+    } = run;
+    let [lights, materials, vis] = shared else {
+        unreachable!("three shared buffers")
     };
-    let raster_set = pool.set(
-        gpu,
-        raster.set_layout,
-        &[
-            Resource::Buffer(polygons),
-            Resource::Buffer(points),
-            Resource::Buffer(items),
-            Resource::Buffer(vis),
-            Resource::Buffer(planes),
-        ],
-    )?;
-    let light_set = pool.set(
-        gpu,
-        variant.light.set_layout,
-        &[
-            Resource::Buffer(lights),
-            Resource::Buffer(materials),
-            Resource::Buffer(verts),
-            Resource::Buffer(colors),
-        ],
-    )?;
-    let shade_set = pool.set(
-        gpu,
-        variant.shade.set_layout,
-        &[
-            Resource::Buffer(lights),
-            Resource::Buffer(materials),
-            Resource::Buffer(vis),
-            Resource::Buffer(verts),
-            Resource::Buffer(colors),
-            Resource::StorageImage(target.color.view),
-        ],
-    )?;
+    let mut sets = Vec::with_capacity(per_batch.len());
+    for bb in per_batch {
+        sets.push(BatchSets {
+            raster: pool.set(
+                gpu,
+                raster.set_layout,
+                &[
+                    Resource::Buffer(&bb.polygons),
+                    Resource::Buffer(&bb.points),
+                    Resource::Buffer(&bb.items),
+                    Resource::Buffer(vis),
+                    Resource::Buffer(&bb.planes),
+                ],
+            )?,
+            light: pool.set(
+                gpu,
+                variant.light.set_layout,
+                &[
+                    Resource::Buffer(lights),
+                    Resource::Buffer(materials),
+                    Resource::Buffer(&bb.vertices),
+                    Resource::Buffer(&bb.colors),
+                ],
+            )?,
+            shade: pool.set(
+                gpu,
+                variant.shade.set_layout,
+                &[
+                    Resource::Buffer(lights),
+                    Resource::Buffer(materials),
+                    Resource::Buffer(vis),
+                    Resource::Buffer(&bb.vertices),
+                    Resource::Buffer(&bb.colors),
+                    Resource::StorageImage(target.color.view),
+                    Resource::StorageImage(target.ids.view),
+                ],
+            )?,
+        });
+    }
     let (w, h) = (scene.width, scene.height);
     let rows = slice_rows(gpu, w, h, 8);
-    timer.ensure_capacity(gpu, 3 + 3 * h.div_ceil(rows))?;
+    timer.ensure_capacity(gpu, 4 + 3 * h.div_ceil(rows))?;
     let d = &gpu.device;
     let stage = vk::ShaderStageFlags::COMPUTE;
     let transfer = Access {
@@ -267,6 +424,7 @@ fn record_and_run(
     let max_groups = gpu.info.max_compute_work_group_count[0];
     let per_vertex = scene.shading != ShadingModel::Phong;
     let background = pack_rgba(scene.background);
+    let flags = if host_fuses() { DEPTH_FLAG_FUSED } else { 0 };
     submitter.run(gpu, |cmd| {
         timer.reset(gpu, cmd);
         timer.mark(gpu, cmd, "start")?;
@@ -274,14 +432,22 @@ fn record_and_run(
             d,
             cmd,
             &[],
-            &[image_barrier(
-                target.color.raw,
-                vk::ImageAspectFlags::COLOR,
-                Access::NONE,
-                Access::COMPUTE_RW,
-            )],
+            &[
+                image_barrier(
+                    target.color.raw,
+                    vk::ImageAspectFlags::COLOR,
+                    Access::NONE,
+                    Access::COMPUTE_RW,
+                ),
+                image_barrier(
+                    target.ids.raw,
+                    vk::ImageAspectFlags::COLOR,
+                    Access::NONE,
+                    Access::COMPUTE_RW,
+                ),
+            ],
         );
-        let push = |count, row0: u32| Push {
+        let push = |count, row0: u32, batch: Option<&Batch>| Push {
             width: w,
             height: h,
             count,
@@ -290,12 +456,18 @@ fn record_and_run(
             background,
             clip_min: 0,
             clip_max: w | h << 16,
+            id_base: batch.map_or(0, |b| b.first),
+            id_count: batch.map_or(0, Batch::count),
+            flags,
+            pad: 0,
         };
         if per_vertex {
-            let n = b.vertices.len() as u32;
-            variant.light.bind(gpu, cmd, Some(light_set));
-            variant.light.push(gpu, cmd, stage, &push(n, 0));
-            dispatch_1d(gpu, cmd, n.div_ceil(WORKGROUP_SIZE), max_groups);
+            for (b, set) in batches.iter().zip(&sets) {
+                let n = b.vertices.len() as u32;
+                variant.light.bind(gpu, cmd, Some(set.light));
+                variant.light.push(gpu, cmd, stage, &push(n, 0, Some(b)));
+                dispatch_1d(gpu, cmd, n.div_ceil(WORKGROUP_SIZE), max_groups);
+            }
             timer.mark(gpu, cmd, "light vertices")?;
         }
         let mut row0 = 0;
@@ -305,17 +477,24 @@ fn record_and_run(
             unsafe { d.cmd_fill_buffer(cmd, vis.raw, 0, vk::WHOLE_SIZE, u32::MAX) };
             barrier(d, cmd, &[memory_barrier(transfer, compute)], &[]);
             timer.mark(gpu, cmd, "clear")?;
-            let n = b.items.len() as u32;
-            raster.bind(gpu, cmd, Some(raster_set));
-            raster.push(gpu, cmd, stage, &push(n, row0));
-            dispatch_1d(gpu, cmd, n.div_ceil(WORKGROUP_SIZE), max_groups);
+            for (b, set) in batches.iter().zip(&sets) {
+                let n = b.items.len() as u32;
+                raster.bind(gpu, cmd, Some(set.raster));
+                raster.push(gpu, cmd, stage, &push(n, row0, Some(b)));
+                dispatch_1d(gpu, cmd, n.div_ceil(WORKGROUP_SIZE), max_groups);
+                // Atomics of one batch need no ordering against the next.
+            }
             timer.mark(gpu, cmd, "visibility")?;
             barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
-            let p = push(0, row0);
-            variant.shade.bind(gpu, cmd, Some(shade_set));
-            variant.shade.push(gpu, cmd, stage, &p);
-            // SAFETY: recording state; bound compute pipeline and set.
-            unsafe { d.cmd_dispatch(cmd, w.div_ceil(8), p.slice_rows.div_ceil(8), 1) };
+            // Each batch shades the pixels its triangles won; the first also
+            // writes the background.
+            for (b, set) in batches.iter().zip(&sets) {
+                let p = push(0, row0, Some(b));
+                variant.shade.bind(gpu, cmd, Some(set.shade));
+                variant.shade.push(gpu, cmd, stage, &p);
+                // SAFETY: recording state; bound compute pipeline and set.
+                unsafe { d.cmd_dispatch(cmd, w.div_ceil(8), p.slice_rows.div_ceil(8), 1) };
+            }
             timer.mark(gpu, cmd, "shade")?;
             row0 += rows;
             if row0 < h {
@@ -323,6 +502,7 @@ fn record_and_run(
             }
         }
         target.record_readback(gpu, cmd, Access::COMPUTE_RW);
+        target.record_id_readback(gpu, cmd, Access::COMPUTE_RW);
         timer.mark(gpu, cmd, "readback")?;
         Ok(())
     })?;

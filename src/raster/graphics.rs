@@ -12,7 +12,7 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
 use super::{Frame, PassTime};
-use crate::constants::FIXED_ONE;
+use crate::constants::{FIXED_ONE, NO_TRIANGLE};
 use crate::gpu::commands::{Submitter, Timer};
 use crate::gpu::pipeline::{self, GraphicsDesc, Pipeline, StencilMode};
 use crate::gpu::shader::spirv;
@@ -84,6 +84,7 @@ impl GraphicsRaster {
                     stencil,
                     bindings: &[],
                     depth_test: false,
+                    write_ids: false,
                     cull_back: false,
                     push_size: std::mem::size_of::<Push>() as u32,
                 },
@@ -179,7 +180,15 @@ impl GraphicsRaster {
     ) {
         let d = &gpu.device;
         let [r, g, b] = scene.background;
-        begin_rendering(gpu, cmd, target, [r, g, b, 255], push.1, scene.clip_rect());
+        begin_rendering(
+            gpu,
+            cmd,
+            target,
+            [r, g, b, 255],
+            push.1,
+            scene.clip_rect(),
+            false,
+        );
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         // SAFETY: recording state; attachments are in the layouts named above;
         // every draw stays inside the vertex buffer built with `draws`.
@@ -224,8 +233,9 @@ impl GraphicsRaster {
     }
 }
 
-/// Makes the target's attachments ready, clears colour to `background` and
-/// depth to 1, and begins dynamic rendering with `viewport` and the
+/// Makes the target's attachments ready, clears colour to `background`,
+/// depth to 0 (reversed Z) and, with `ids`, the id attachment to
+/// NO_TRIANGLE, and begins dynamic rendering with `viewport` and the
 /// scissor `clip` ([x0, y0, x1, y1) in pixels). The caller ends rendering.
 pub(super) fn begin_rendering(
     gpu: &Gpu,
@@ -234,37 +244,52 @@ pub(super) fn begin_rendering(
     background: [u8; 4],
     viewport: vk::Viewport,
     clip: [u32; 4],
+    ids: bool,
 ) {
     let d = &gpu.device;
     let ds_aspect = vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL;
-    barrier(
-        d,
-        cmd,
-        &[],
-        &[
-            image_barrier(
-                target.color.raw,
-                vk::ImageAspectFlags::COLOR,
-                Access::NONE,
-                Access::COLOR_ATTACHMENT,
-            ),
-            image_barrier(
-                target.depth.raw,
-                ds_aspect,
-                Access::NONE,
-                Access::DEPTH_STENCIL_ATTACHMENT,
-            ),
-        ],
-    );
+    let to_attachment = |image: vk::Image| {
+        image_barrier(
+            image,
+            vk::ImageAspectFlags::COLOR,
+            Access::NONE,
+            Access::COLOR_ATTACHMENT,
+        )
+    };
+    let mut barriers = vec![
+        to_attachment(target.color.raw),
+        image_barrier(
+            target.depth.raw,
+            ds_aspect,
+            Access::NONE,
+            Access::DEPTH_STENCIL_ATTACHMENT,
+        ),
+    ];
+    if ids {
+        barriers.push(to_attachment(target.ids.raw));
+    }
+    barrier(d, cmd, &[], &barriers);
     let clear = vk::ClearColorValue {
         float32: background.map(|c| f32::from(c) / 255.0),
     };
-    let color = [vk::RenderingAttachmentInfo::default()
-        .image_view(target.color.view)
-        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::STORE)
-        .clear_value(vk::ClearValue { color: clear })];
+    let attachment = |view: vk::ImageView, clear: vk::ClearColorValue| {
+        vk::RenderingAttachmentInfo::default()
+            .image_view(view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue { color: clear })
+    };
+    let color = [
+        attachment(target.color.view, clear),
+        attachment(
+            target.ids.view,
+            vk::ClearColorValue {
+                uint32: [NO_TRIANGLE; 4],
+            },
+        ),
+    ];
+    let color = &color[..if ids { 2 } else { 1 }];
     let depth = vk::RenderingAttachmentInfo::default()
         .image_view(target.depth.view)
         .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
@@ -272,7 +297,7 @@ pub(super) fn begin_rendering(
         .store_op(vk::AttachmentStoreOp::DONT_CARE)
         .clear_value(vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
-                depth: 1.0,
+                depth: 0.0,
                 stencil: 0,
             },
         });
@@ -283,7 +308,7 @@ pub(super) fn begin_rendering(
     let info = vk::RenderingInfo::default()
         .render_area(area)
         .layer_count(1)
-        .color_attachments(&color)
+        .color_attachments(color)
         .depth_attachment(&depth)
         .stencil_attachment(&depth);
     // SAFETY: recording state; the attachments are in the layouts named

@@ -1,5 +1,6 @@
 //! The graphics strategy for 3D scenes: the ordinary pipeline with a depth
-//! attachment (LESS, cleared to 1).
+//! attachment (reversed Z: GREATER, cleared to 0) and a second colour
+//! attachment that records each pixel's visible triangle.
 //!
 //! Vertices arrive already projected and snapped by the geometry stage; the
 //! vertex shader maps them through the same exact power-of-two viewport as
@@ -56,6 +57,7 @@ impl GraphicsMesh {
                     stencil: StencilMode::Off,
                     bindings: &[sb, sb],
                     depth_test: true,
+                    write_ids: true,
                     cull_back: false,
                     push_size: std::mem::size_of::<Push>() as u32,
                 },
@@ -116,7 +118,7 @@ impl GraphicsMesh {
                     timer.reset(gpu, cmd);
                     timer.mark(gpu, cmd, "start")?;
                     let whole = [0, 0, scene.width, scene.height];
-                    begin_rendering(gpu, cmd, target, scene.background, viewport, whole);
+                    begin_rendering(gpu, cmd, target, scene.background, viewport, whole, true);
                     pipe.bind(gpu, cmd, Some(set));
                     pipe.push(gpu, cmd, stages, &push);
                     // SAFETY: recording inside the rendering begun above; the
@@ -129,6 +131,7 @@ impl GraphicsMesh {
                     }
                     timer.mark(gpu, cmd, "draw")?;
                     target.record_readback(gpu, cmd, Access::COLOR_ATTACHMENT);
+                    target.record_id_readback(gpu, cmd, Access::COLOR_ATTACHMENT);
                     timer.mark(gpu, cmd, "readback")?;
                     Ok(())
                 })

@@ -46,9 +46,14 @@ pub fn vertices(triangles: &[ScreenTriangle]) -> Vec<GpuVertex> {
             let material = f32::from_bits(t.material);
             out.push(GpuVertex {
                 pos: [v.fixed[0] as f32, v.fixed[1] as f32, v.depth, v.inv_w],
-                world: [v.world.x, v.world.y, v.world.z, material],
-                normal: [v.normal.x, v.normal.y, v.normal.z, 0.0],
-                face: [t.face.x, t.face.y, t.face.z, 0.0],
+                world: [
+                    v.world.x as f32,
+                    v.world.y as f32,
+                    v.world.z as f32,
+                    material,
+                ],
+                normal: [v.normal.x as f32, v.normal.y as f32, v.normal.z as f32, 0.0],
+                face: [t.face.x as f32, t.face.y as f32, t.face.z as f32, 0.0],
             });
         }
     }

@@ -39,9 +39,12 @@ fn v4(v: glam::DVec3, w: f32) -> [f32; 4] {
     [v.x as f32, v.y as f32, v.z as f32, w]
 }
 
-/// The bytes of the `Lights` buffer.
+/// The bytes of the `Lights` buffer. Positions (the eye's, the lights')
+/// are relative to the camera's origin, like the vertices, subtracted in
+/// f64 before they become f32.
 pub fn lights(scene: &Scene3D) -> Vec<u8> {
-    let viewer = match scene.camera.viewer {
+    let origin = scene.camera.origin;
+    let viewer = match scene.camera.relative_viewer {
         Viewer::Point(p) => v4(p, 1.0),
         Viewer::Direction(d) => v4(d, 0.0),
     };
@@ -55,7 +58,7 @@ pub fn lights(scene: &Scene3D) -> Vec<u8> {
         let zero = glam::DVec3::ZERO;
         let (kind, position, direction, exponent, cos_cut) = match light.kind {
             LightKind::Directional { direction } => (LIGHT_DIRECTIONAL, zero, direction, 0.0, 0.0),
-            LightKind::Point { position } => (LIGHT_POINT, position, zero, 0.0, 0.0),
+            LightKind::Point { position } => (LIGHT_POINT, position - origin, zero, 0.0, 0.0),
             LightKind::Spot {
                 position,
                 direction,
@@ -63,7 +66,7 @@ pub fn lights(scene: &Scene3D) -> Vec<u8> {
                 cutoff_degrees,
             } => (
                 LIGHT_SPOT,
-                position,
+                position - origin,
                 direction,
                 exponent,
                 cutoff_degrees.to_radians().cos(),

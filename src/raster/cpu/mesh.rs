@@ -1,35 +1,35 @@
 //! The CPU oracle for 3D scenes: visibility and shading in plain Rust.
 //!
 //! Coverage is the 2D polygon fill itself (so it is exactly the GPU
-//! paths'), depth is each triangle's plane evaluated in f64, and the
-//! nearest triangle wins (the lower index on an exact tie, as on both GPU
-//! paths). Besides the winner it records, per pixel, how far the runner-up
-//! was: where two triangles' depths lie within [`TIE_DEPTH`], the GPU
-//! paths' f32 depths may legitimately pick either, and comparisons say so.
+//! paths'), depth is each triangle's exact plane through its f32 vertex
+//! depths, evaluated in f64 (reversed Z: the largest depth is nearest), and
+//! the nearest triangle wins (the lower index on an exact tie, as on both
+//! GPU paths). Besides the winner it records, per pixel, whether another
+//! triangle covering the pixel lies within the f32 error bounds of both
+//! planes ([`DepthPlane::error_bound`]): there the GPU paths' f32 depths
+//! may legitimately pick either, and comparisons say so.
 
 use glam::DVec3;
 use image::{Rgba, RgbaImage};
 
 use super::polygon_spans;
 use crate::constants::FIXED_ONE;
+use crate::geom::depth::exact_depth;
 use crate::geom::stage::ScreenTriangle;
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::scene::{FillRule, Polygon};
 use crate::shade::model::light_point;
 
-/// Depths closer than this (in [0, 1] depth units) count as a tie: the GPU
-/// paths interpolate depth in f32 from f32 planes, with errors measured
-/// below 1e-6 on lavapipe; the bound leaves a margin of about ten.
-pub const TIE_DEPTH: f64 = 1.0 / 65536.0;
-
 /// Per pixel, row-major: the winning triangle (u32::MAX for none), its
-/// depth, and the gap to the next-nearest triangle covering the pixel.
+/// depth, the gap to the next-nearest triangle covering the pixel, and
+/// whether that pixel is a depth tie.
 pub struct Visibility {
     pub width: u32,
     pub height: u32,
     pub winner: Vec<u32>,
     pub depth: Vec<f64>,
     pub gap: Vec<f64>,
+    ties: Vec<bool>,
 }
 
 impl Visibility {
@@ -37,17 +37,34 @@ impl Visibility {
         self.winner[i] != u32::MAX
     }
 
-    /// Whether pixel `i` is a depth tie (another triangle within TIE_DEPTH).
+    /// Whether pixel `i` is a depth tie: another triangle's depth there is
+    /// within the sum of both planes' f32 error bounds of the winner's.
     pub fn tie(&self, i: usize) -> bool {
-        self.gap[i] <= TIE_DEPTH
+        self.ties[i]
     }
 }
 
-fn depth_at(t: &ScreenTriangle, x: u32, y: u32) -> f64 {
-    let one = f64::from(FIXED_ONE);
-    let dx = (f64::from(x) + 0.5) - f64::from(t.v[0].fixed[0]) / one;
-    let dy = (f64::from(y) + 0.5) - f64::from(t.v[0].fixed[1]) / one;
-    f64::from(t.plane[2]) + f64::from(t.plane[0]) * dx + f64::from(t.plane[1]) * dy
+/// Calls `f(x, y, depth, error bound)` for every pixel `t` covers whose
+/// depth passes the test against the cleared depth (z > 0).
+fn fragments(t: &ScreenTriangle, width: u32, height: u32, f: &mut dyn FnMut(u32, u32, f64, f64)) {
+    let poly = Polygon {
+        points: t.v.iter().map(|v| v.fixed).collect(),
+        rule: FillRule::NonZero,
+        color: [0; 3],
+    };
+    let fixed = t.v.map(|v| v.fixed);
+    let z = t.v.map(|v| v.depth);
+    polygon_spans(&poly, width, height, &mut |y, x0, x1| {
+        for x in x0..x1 {
+            let (x, y) = (x as u32, y as u32);
+            let d = exact_depth(fixed, z, x, y).min(1.0);
+            // As on the GPU: GREATER against a clear of 0 (the back plane).
+            if d.is_nan() || d <= 0.0 {
+                continue;
+            }
+            f(x, y, d, t.plane.error_bound(fixed[0], z[0], x, y));
+        }
+    });
 }
 
 pub fn visibility(triangles: &[ScreenTriangle], width: u32, height: u32) -> Visibility {
@@ -56,31 +73,30 @@ pub fn visibility(triangles: &[ScreenTriangle], width: u32, height: u32) -> Visi
         width,
         height,
         winner: vec![u32::MAX; n],
-        depth: vec![f64::INFINITY; n],
+        depth: vec![f64::NEG_INFINITY; n],
         gap: vec![f64::INFINITY; n],
+        ties: vec![false; n],
     };
+    let mut bound = vec![0.0f64; n];
     for (index, t) in triangles.iter().enumerate() {
-        let poly = Polygon {
-            points: t.v.iter().map(|v| v.fixed).collect(),
-            rule: FillRule::NonZero,
-            color: [0; 3],
-        };
-        polygon_spans(&poly, width, height, &mut |y, x0, x1| {
-            for x in x0..x1 {
-                let (x, y) = (x as u32, y as u32);
-                let z = depth_at(t, x, y);
-                // As on the GPU: depth 1 (the far plane) never passes LESS.
-                if z.is_nan() || z >= 1.0 {
-                    continue;
-                }
-                let i = (y * width + x) as usize;
-                if z < v.depth[i] {
-                    v.gap[i] = v.depth[i] - z;
-                    v.depth[i] = z;
-                    v.winner[i] = index as u32;
-                } else {
-                    v.gap[i] = v.gap[i].min(z - v.depth[i]);
-                }
+        fragments(t, width, height, &mut |x, y, z, e| {
+            let i = (y * width + x) as usize;
+            if z > v.depth[i] {
+                v.gap[i] = z - v.depth[i];
+                v.depth[i] = z;
+                v.winner[i] = index as u32;
+                bound[i] = e;
+            } else {
+                v.gap[i] = v.gap[i].min(v.depth[i] - z);
+            }
+        });
+    }
+    // Second pass: a loser within both error bounds of the winner is a tie.
+    for (index, t) in triangles.iter().enumerate() {
+        fragments(t, width, height, &mut |x, y, z, e| {
+            let i = (y * width + x) as usize;
+            if v.winner[i] != index as u32 && v.depth[i] - z <= e + bound[i] {
+                v.ties[i] = true;
             }
         });
     }
@@ -102,19 +118,17 @@ fn weights(t: &ScreenTriangle, x: u32, y: u32) -> [f64; 3] {
     [w[0] / sum, w[1] / sum, w[2] / sum]
 }
 
-/// The shaded image of a 3D scene's geometry-stage output.
-pub fn render(scene: &Scene3D, triangles: &[ScreenTriangle]) -> RgbaImage {
+/// The shaded image of a 3D scene's geometry-stage output, and the visible
+/// triangle of every pixel (u32::MAX for none).
+pub fn render(scene: &Scene3D, triangles: &[ScreenTriangle]) -> (RgbaImage, Vec<u32>) {
     let vis = visibility(triangles, scene.width, scene.height);
     let mut image = RgbaImage::from_pixel(scene.width, scene.height, Rgba(scene.background));
+    // Vertices are relative to the camera's origin; the model is in world
+    // space (f64 either way).
+    let origin = scene.camera.origin;
     let lit = |t: &ScreenTriangle, k: usize| {
         let v = &t.v[k];
-        light_point(
-            scene,
-            v.world.as_dvec3(),
-            v.normal.as_dvec3(),
-            t.face.as_dvec3(),
-            t.material,
-        )
+        light_point(scene, origin + v.world, v.normal, t.face, t.material)
     };
     for y in 0..scene.height {
         for x in 0..scene.width {
@@ -131,9 +145,9 @@ pub fn render(scene: &Scene3D, triangles: &[ScreenTriangle]) -> RgbaImage {
                 }
                 ShadingModel::Phong => {
                     let w = weights(t, x, y);
-                    let world: DVec3 = (0..3).map(|k| t.v[k].world.as_dvec3() * w[k]).sum();
-                    let normal: DVec3 = (0..3).map(|k| t.v[k].normal.as_dvec3() * w[k]).sum();
-                    light_point(scene, world, normal, t.face.as_dvec3(), t.material)
+                    let world: DVec3 = (0..3).map(|k| t.v[k].world * w[k]).sum();
+                    let normal: DVec3 = (0..3).map(|k| t.v[k].normal * w[k]).sum();
+                    light_point(scene, origin + world, normal, t.face, t.material)
                 }
             };
             let c = color.clamp(DVec3::ZERO, DVec3::ONE) * 255.0;
@@ -144,5 +158,5 @@ pub fn render(scene: &Scene3D, triangles: &[ScreenTriangle]) -> RgbaImage {
             );
         }
     }
-    image
+    (image, vis.winner)
 }
