@@ -145,3 +145,326 @@ fn identical_overlapping_boxes_go_to_the_first_on_every_path() {
         Vec::<usize>::new()
     );
 }
+
+/// A scene like the default one (floor, sphere, torus, box; directional,
+/// attenuated point and spot lights; Phong), everything moved by `o` along
+/// (1, 1, 1): camera, lights and objects.
+fn far_away(o: f64) -> String {
+    let p = |x: f64, y: f64, z: f64| format!("[{:?}, {:?}, {:?}]", x + o, y + o, z + o);
+    format!(
+        r#"
+width = 128
+height = 96
+background = [18, 20, 28, 255]
+shading = "phong"
+culling = "camera"
+ambient = [0.12, 0.12, 0.14]
+
+[camera]
+type = "look-at"
+projection = "perspective"
+eye = {eye}
+center = {center}
+window = [-0.8, -0.6, 0.8, 0.6]
+near = 2.0
+far = 20.0
+
+[[lights]]
+type = "directional"
+direction = [-0.4, -1.0, -0.6]
+intensity = [0.55, 0.55, 0.5]
+
+[[lights]]
+type = "point"
+position = {point}
+intensity = [0.6, 0.6, 0.7]
+attenuation = [1.0, 0.05, 0.01]
+
+[[lights]]
+type = "spot"
+position = {spot}
+direction = [0.55, -1.0, -0.3]
+exponent = 8
+cutoff = 30
+intensity = [0.9, 0.7, 0.4]
+
+[materials.red]
+kd = [0.8, 0.15, 0.12]
+ks = [0.6, 0.6, 0.6]
+ns = 48
+
+[materials.gold]
+kd = [0.75, 0.6, 0.2]
+ks = [0.9, 0.8, 0.5]
+ns = 24
+
+[materials.floor]
+kd = [0.55, 0.55, 0.5]
+
+[[objects]]
+material = "floor"
+mesh = {{ type = "box", size = [8.0, 0.2, 6.0] }}
+transforms = [{{ translate = {floor} }}]
+
+[[objects]]
+material = "red"
+mesh = {{ type = "sphere", radius = 0.8, segments = 24, rings = 12 }}
+transforms = [{{ translate = {ball} }}]
+
+[[objects]]
+material = "gold"
+mesh = {{ type = "torus", major = 0.7, minor = 0.22, segments = 32, sides = 12 }}
+transforms = [{{ rotate_x = 70 }}, {{ translate = {ring} }}]
+"#,
+        eye = p(0.0, 2.2, 6.5),
+        center = p(0.0, 0.4, 0.0),
+        point = p(2.5, 2.5, 2.5),
+        spot = p(-2.5, 3.5, 1.5),
+        floor = p(0.0, -0.1, -0.5),
+        ball = p(-1.1, 0.8, 0.3),
+        ring = p(1.2, 0.95, 0.2),
+    )
+}
+
+fn max_channel_diff(a: &image::RgbaImage, b: &image::RgbaImage) -> u8 {
+    a.pixels()
+        .zip(b.pixels())
+        .map(|(p, q)| (0..4).map(|c| p[c].abs_diff(q[c])).max().unwrap_or(0))
+        .max()
+        .unwrap_or(0)
+}
+
+#[test]
+fn a_scene_far_from_the_origin_renders_as_at_the_origin() {
+    let near = scene(&far_away(0.0));
+    let reference = render_all("far-away-0", &near);
+    for o in [1e5, 1e6, 1e7] {
+        let s = scene(&far_away(o));
+        let r = render_all(&format!("far-away-{o:e}"), &s);
+        for (name, a, b) in [
+            ("compute", &reference.compute, &r.compute),
+            ("graphics", &reference.graphics, &r.graphics),
+            ("cpu", &reference.cpu, &r.cpu),
+        ] {
+            let d = max_channel_diff(&a.frame.image, &b.frame.image);
+            let moved = visibility_mismatch(a, b).len();
+            eprintln!(
+                "offset {o:e}, {name}: max diff {d}/255, visibility changed at {moved} pixels"
+            );
+            if d > 2 {
+                let _ = write_failure_images(
+                    &failure_dir(),
+                    &format!("far-away-{o:e}-{name}"),
+                    ("origin", &a.frame.image),
+                    ("far", &b.frame.image),
+                );
+            }
+            assert!(d <= 2, "offset {o:e}, {name}: images differ by {d}/255");
+            assert_eq!(moved, 0, "offset {o:e}, {name}: visibility changed");
+        }
+        assert_eq!(
+            visibility_mismatch(&r.compute, &r.graphics),
+            Vec::<usize>::new()
+        );
+        let f = mesh_figures(&r.compute.frame.image, &r.graphics.frame.image, |_| false);
+        assert!(
+            f.max_channel_diff <= 2,
+            "offset {o:e}: compute vs graphics {}",
+            f.summary()
+        );
+    }
+}
+
+/// Two squares facing the camera, `gap` apart at distance `distance`, with
+/// near = 1e-4 and far = 1e6: the nearer (red) must win every pixel.
+fn separated(distance: f64, gap: f64) -> String {
+    format!(
+        r#"
+width = 48
+height = 36
+background = [0, 0, 0, 255]
+shading = "flat"
+ambient = [1.0, 1.0, 1.0]
+
+[camera]
+type = "look-at"
+projection = "perspective"
+eye = [0.0, 0.0, {distance:?}]
+center = [0.0, 0.0, 0.0]
+window = [-0.00004, -0.00003, 0.00004, 0.00003]
+near = 0.0001
+far = 1000000.0
+
+[materials.red]
+ka = [1.0, 0.0, 0.0]
+[materials.blue]
+ka = [0.0, 0.0, 1.0]
+
+[[objects]]
+material = "blue"
+mesh = {{ type = "box", size = [{size:?}, {size:?}, {thin:?}] }}
+transforms = [{{ rotate_z = 7 }}, {{ translate = [0.0, 0.0, {back:?}] }}]
+
+[[objects]]
+material = "red"
+mesh = {{ type = "box", size = [{size:?}, {size:?}, {thin:?}] }}
+transforms = [{{ rotate_z = 11 }}]
+"#,
+        size = distance * 2.0,
+        thin = gap / 100.0,
+        back = -gap,
+    )
+}
+
+#[test]
+fn extreme_near_and_far_still_resolve_close_surfaces() {
+    // Reversed Z in f32 keeps about 2^-24 relative precision in 1 / depth:
+    // at 10 units with near = 1e-4 and far = 1e6, surfaces 1e-4 apart
+    // (1e-5 of the distance) still resolve on every path. With standard Z
+    // the same f32 depth resolves only about 0.06 units there.
+    for (distance, gap) in [(10.0, 1e-4), (1000.0, 1e-2), (0.01, 1e-7)] {
+        let s = scene(&separated(distance, gap));
+        let r = render_all(&format!("separated-{distance}"), &s);
+        for (name, f) in [
+            ("compute", &r.compute),
+            ("graphics", &r.graphics),
+            ("cpu", &r.cpu),
+        ] {
+            let red = f.frame.image.pixels().filter(|p| p[0] == 255).count();
+            let blue = f.frame.image.pixels().filter(|p| p[2] == 255).count();
+            assert_eq!(
+                blue, 0,
+                "{name}: distance {distance}, gap {gap}: the far square showed through"
+            );
+            assert_eq!(red, 48 * 36, "{name}: the near square covers the target");
+        }
+    }
+}
+
+/// Intersecting objects seen with near = 1e-4, far = 1e6.
+const NEAR_FAR: &str = r#"
+width = 128
+height = 96
+background = [0, 0, 0, 255]
+shading = "gouraud"
+
+[camera]
+type = "look-at"
+projection = "perspective"
+eye = [0.3, 1.2, 4.0]
+center = [0.0, 0.0, 0.0]
+window = [-0.00005, -0.0000375, 0.00005, 0.0000375]
+near = 0.0001
+far = 1000000.0
+
+[[lights]]
+type = "directional"
+direction = [-0.3, -1.0, -0.5]
+intensity = [1.0, 1.0, 1.0]
+
+[materials.red]
+kd = [0.9, 0.2, 0.1]
+[materials.blue]
+kd = [0.1, 0.3, 0.9]
+[materials.grey]
+kd = [0.6, 0.6, 0.6]
+
+[[objects]]
+material = "grey"
+mesh = { type = "box", size = [4.0, 0.2, 4.0] }
+transforms = [{ translate = [0.0, -0.5, 0.0] }]
+
+[[objects]]
+material = "red"
+mesh = { type = "sphere", radius = 0.7, segments = 24, rings = 12 }
+transforms = [{ translate = [-0.3, -0.2, 0.0] }]
+
+[[objects]]
+material = "blue"
+mesh = { type = "torus", major = 0.6, minor = 0.2, segments = 32, sides = 12 }
+transforms = [{ rotate_x = 60 }, { translate = [0.35, -0.3, 0.1] }]
+"#;
+
+#[test]
+fn intersections_under_extreme_near_and_far_agree_on_every_path() {
+    let s = scene(NEAR_FAR);
+    let r = render_all("near-far", &s);
+    let mismatch = visibility_mismatch(&r.compute, &r.graphics);
+    let oracle = visibility_mismatch(&r.compute, &r.cpu);
+    eprintln!(
+        "near-far: compute vs graphics {}, compute vs cpu {}",
+        mismatch.len(),
+        oracle.len()
+    );
+    assert_eq!(mismatch, Vec::<usize>::new());
+    let f = mesh_figures(&r.compute.frame.image, &r.graphics.frame.image, |_| false);
+    assert_eq!(f.coverage_mismatch, 0);
+    assert!(f.max_channel_diff <= 2, "{}", f.summary());
+}
+
+#[test]
+fn a_mesh_larger_than_one_storage_buffer_binding_draws_on_the_compute_path() {
+    // 1.6 million triangles, drawn from both sides: 192 bytes of vertices
+    // each exceed lavapipe's 128 MiB maxStorageBufferRange twice over, so
+    // the compute path draws in batches.
+    let s = scene(
+        r#"
+width = 256
+height = 192
+background = [0, 0, 0, 255]
+shading = "gouraud"
+culling = "none"
+
+[camera]
+type = "look-at"
+projection = "perspective"
+eye = [0.0, 0.0, 3.0]
+center = [0.0, 0.0, 0.0]
+window = [-0.6, -0.45, 0.6, 0.45]
+near = 1.0
+far = 10.0
+
+[[lights]]
+type = "directional"
+direction = [-0.3, -0.5, -1.0]
+intensity = [1.0, 1.0, 1.0]
+
+[materials.white]
+kd = [0.8, 0.8, 0.8]
+
+[[objects]]
+material = "white"
+mesh = { type = "sphere", radius = 1.0, segments = 1024, rings = 800 }
+"#,
+    );
+    let mut g = gpu();
+    let compute = g.render_mesh(RasterKind::Compute, &s, Variant::Specialised);
+    let range = u64::from(g.inner().gpu().info.max_storage_buffer_range);
+    let graphics = g.render_mesh(RasterKind::Graphics, &s, Variant::Specialised);
+    drop(g);
+    let drawn = compute.stats.output as u64;
+    eprintln!("big mesh: {drawn} triangles drawn");
+    assert!(drawn >= 1_500_000, "only {drawn} triangles drawn");
+    assert!(drawn * 192 > range, "the test needs more than one batch");
+    let mismatch = visibility_mismatch(&compute, &graphics);
+    assert_eq!(
+        mismatch.len(),
+        0,
+        "visible triangle differs at {} pixels",
+        mismatch.len()
+    );
+    let f = mesh_figures(&compute.frame.image, &graphics.frame.image, |_| false);
+    assert_eq!(f.coverage_mismatch, 0);
+    assert!(f.max_channel_diff <= 2, "{}", f.summary());
+    let covered = compute
+        .visible
+        .as_ref()
+        .unwrap()
+        .iter()
+        .filter(|&&t| t != NO_TRIANGLE)
+        .count();
+    assert!(
+        covered > 256 * 192 * 3 / 10,
+        "the sphere fills a third of the view ({covered} pixels)"
+    );
+}

@@ -21,7 +21,28 @@ use crate::gpu::pipeline::{self, GraphicsDesc, Pipeline, StencilMode};
 use crate::gpu::shader::ShaderCompiler;
 use crate::gpu::sync::Access;
 use crate::gpu::{Gpu, GpuResult};
+use crate::scene::space::ShadingModel;
 use crate::shade::{pack, Effects};
+
+/// `GpuVertex` as vertex attributes: pos, world, normal, face.
+const ATTRIBUTES: [(vk::Format, u32); 4] = [
+    (vk::Format::R32G32B32A32_SFLOAT, 0),
+    (vk::Format::R32G32B32A32_SFLOAT, 16),
+    (vk::Format::R32G32B32A32_SFLOAT, 32),
+    (vk::Format::R32G32B32A32_SFLOAT, 48),
+];
+
+/// How many of [`ATTRIBUTES`] a variant's vertex shader reads: one that
+/// lights per vertex with no light at all (ambient only) never reads the
+/// normals, and declaring them would be a validation warning.
+fn vertex_inputs(effects: Effects) -> usize {
+    let lit = !effects.specialised || effects.directional || effects.point || effects.spot;
+    if lit || effects.model == ShadingModel::Phong {
+        4
+    } else {
+        2
+    }
+}
 
 #[derive(Default)]
 pub struct GraphicsMesh {
@@ -44,7 +65,6 @@ impl GraphicsMesh {
         if let std::collections::hash_map::Entry::Vacant(slot) = self.variants.entry(effects) {
             let vert = effects.spirv(compiler, "mesh.vert")?;
             let frag = effects.spirv(compiler, "mesh.frag")?;
-            let f4 = vk::Format::R32G32B32A32_SFLOAT;
             let sb = vk::DescriptorType::STORAGE_BUFFER;
             let p = pipeline::graphics(
                 gpu,
@@ -52,7 +72,7 @@ impl GraphicsMesh {
                     vert: &vert,
                     frag: &frag,
                     topology: vk::PrimitiveTopology::TRIANGLE_LIST,
-                    attributes: &[(f4, 0), (f4, 16), (f4, 32), (f4, 48)],
+                    attributes: &ATTRIBUTES[..vertex_inputs(effects)],
                     stride: std::mem::size_of::<GpuVertex>() as u32,
                     stencil: StencilMode::Off,
                     bindings: &[sb, sb],

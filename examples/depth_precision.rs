@@ -1,0 +1,83 @@
+//! How close two surfaces may lie and still be told apart by the depth
+//! test, with near = 1e-4 and far = 1e6: two squares facing the camera at
+//! distance D, the nearer red, the farther blue, `gap` apart. For each D it
+//! prints the smallest gap (of a halving sweep) at which the red square
+//! wins every pixel on the compute and graphics paths.
+//!
+//!     cargo run --release --example depth_precision
+
+use std::path::Path;
+
+use trazo::raster::RasterKind;
+use trazo::render::{Renderer, Variant};
+use trazo::scene::file::Limits;
+use trazo::scene::file3d;
+
+fn scene_text(distance: f64, gap: f64) -> String {
+    let size = distance * 2.0;
+    let thin = gap / 100.0;
+    format!(
+        r#"
+width = 48
+height = 36
+background = [0, 0, 0, 255]
+shading = "flat"
+ambient = [1.0, 1.0, 1.0]
+
+[camera]
+type = "look-at"
+projection = "perspective"
+eye = [0.0, 0.0, {distance:?}]
+center = [0.0, 0.0, 0.0]
+window = [-0.00004, -0.00003, 0.00004, 0.00003]
+near = 0.0001
+far = 1000000.0
+
+[materials.red]
+ka = [1.0, 0.0, 0.0]
+[materials.blue]
+ka = [0.0, 0.0, 1.0]
+
+[[objects]]
+material = "blue"
+mesh = {{ type = "box", size = [{size:?}, {size:?}, {thin:?}] }}
+transforms = [{{ rotate_z = 7 }}, {{ translate = [0.0, 0.0, {back:?}] }}]
+
+[[objects]]
+material = "red"
+mesh = {{ type = "box", size = [{size:?}, {size:?}, {thin:?}] }}
+transforms = [{{ rotate_z = 11 }}]
+"#,
+        back = -gap,
+    )
+}
+
+fn main() -> anyhow::Result<()> {
+    let mut renderer = Renderer::new()?;
+    let limits = Limits { max_dimension: 64 };
+    println!("near = 1e-4, far = 1e6; smallest gap resolved at every pixel");
+    println!("{:>10} {:>14} {:>14}", "distance", "compute", "graphics");
+    for distance in [0.01, 1.0, 10.0, 1000.0, 100000.0] {
+        let mut row = Vec::new();
+        for kind in [RasterKind::Compute, RasterKind::Graphics] {
+            let mut smallest = None;
+            let mut gap = distance;
+            while gap > distance * 1e-12 {
+                let text = scene_text(distance, gap);
+                let s = file3d::parse(&text, "sweep.toml", Path::new("."), &limits)?;
+                let image = renderer
+                    .render_mesh(kind, &s, Variant::Specialised)?
+                    .frame
+                    .image;
+                if image.pixels().any(|p| p[0] != 255) {
+                    break;
+                }
+                smallest = Some(gap);
+                gap /= 2.0;
+            }
+            row.push(smallest.map_or("none".to_string(), |g| format!("{g:.3e}")));
+        }
+        println!("{distance:>10} {:>14} {:>14}", row[0], row[1]);
+    }
+    Ok(())
+}
