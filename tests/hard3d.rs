@@ -12,6 +12,8 @@ use std::path::Path;
 use common::{failure_dir, gpu};
 use trazo::compare::{mesh_figures, write_failure_images};
 use trazo::constants::NO_TRIANGLE;
+use trazo::geom::stage;
+use trazo::raster::cpu::mesh::visibility;
 use trazo::raster::RasterKind;
 use trazo::render::{MeshFrame, Variant};
 use trazo::scene::file::Limits;
@@ -59,14 +61,16 @@ fn render_all(name: &str, s: &Scene3D) -> Renders {
     r
 }
 
-/// Two squares in the plane y = 0, the second turned 90 degrees about y so
-/// that its diagonal runs the other way: every pixel is a z-fight between
-/// triangles of different shape.
+/// Two squares in one plane, the second turned 90 degrees about the
+/// plane's normal so that its diagonal runs the other way, both tilted off
+/// the axes: every covered pixel is a z-fight between triangles of
+/// different shape.
 fn coplanar(camera: &str, turn: &str) -> String {
+    let tilt = "{ rotate = 23, axis = [1.0, 2.0, 3.0], through = [0.1, 0.2, 0.3] }";
     format!(
         r#"
-width = 96
-height = 72
+width = 160
+height = 120
 background = [0, 0, 0, 255]
 shading = "flat"
 {camera}
@@ -82,12 +86,13 @@ kd = [0.1, 0.1, 0.9]
 
 [[objects]]
 material = "red"
-mesh = {{ type = "box", size = [2.0, 0.0001, 2.0] }}
+mesh = {{ type = "box", size = [3.0, 0.0001, 3.0] }}
+transforms = [{tilt}]
 
 [[objects]]
 material = "blue"
-mesh = {{ type = "box", size = [2.0, 0.0001, 2.0] }}
-transforms = [{turn}]
+mesh = {{ type = "box", size = [3.0, 0.0001, 3.0] }}
+transforms = [{turn}, {tilt}]
 "#
     )
 }
@@ -103,27 +108,47 @@ near = 1.0
 far = 9.0
 "#;
 
+fn covered(f: &MeshFrame) -> usize {
+    let v = f.visible.as_ref().unwrap();
+    v.iter().filter(|&&t| t != NO_TRIANGLE).count()
+}
+
 #[test]
 fn differently_triangulated_coplanar_surfaces_pick_the_same_triangle() {
     let s = scene(&coplanar(ORBIT, "{ rotate_y = 90 }"));
     let r = render_all("coplanar-quads", &s);
-    let covered = r
+    let covered = covered(&r.graphics);
+    // The second square wins where f32 rounding puts it in front: a real
+    // z-fight, not a tie that every pixel resolves the same way.
+    let blue = r
         .graphics
-        .visible
-        .as_ref()
-        .unwrap()
-        .iter()
-        .filter(|&&t| t != NO_TRIANGLE)
+        .frame
+        .image
+        .pixels()
+        .filter(|p| p[2] > p[0])
         .count();
     let mismatch = visibility_mismatch(&r.compute, &r.graphics);
     let oracle = visibility_mismatch(&r.compute, &r.cpu);
     eprintln!(
-        "coplanar: covered {covered}, compute vs graphics {}, compute vs cpu {}",
+        "coplanar: covered {covered}, second square wins {blue}, compute vs graphics {}, compute vs cpu {}",
         mismatch.len(),
         oracle.len()
     );
-    assert!(covered > 1000, "the squares cover the view");
+    assert!(covered > 5000, "the squares cover the view ({covered})");
+    assert!(
+        blue > 50,
+        "the scene z-fights ({blue} pixels to the second square)"
+    );
     assert_eq!(mismatch, Vec::<usize>::new(), "visible triangle differs");
+    // The f64 oracle may pick the other square only where it sees a tie.
+    let geometry = stage::run(&s);
+    let vis = visibility(&geometry.triangles, s.width, s.height);
+    let unexplained: Vec<usize> = oracle.iter().copied().filter(|&i| !vis.tie(i)).collect();
+    assert_eq!(
+        unexplained,
+        Vec::<usize>::new(),
+        "oracle differs away from ties"
+    );
 }
 
 #[test]
