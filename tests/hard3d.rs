@@ -493,3 +493,191 @@ mesh = { type = "sphere", radius = 1.0, segments = 1024, rings = 800 }
         "the sphere fills a third of the view ({covered} pixels)"
     );
 }
+
+/// A small lit scene around the origin for the cases below: a sphere, a
+/// box and a torus, Phong-lit by `lights` (TOML), seen by `camera`.
+fn lit_scene(size: (u32, u32), camera: &str, lights: &str, transforms: &str) -> String {
+    format!(
+        r#"
+width = {w}
+height = {h}
+background = [10, 10, 20, 255]
+shading = "phong"
+culling = "none"
+ambient = [0.1, 0.1, 0.1]
+{camera}
+{lights}
+[materials.red]
+kd = [0.8, 0.2, 0.1]
+ks = [0.5, 0.5, 0.5]
+ns = 20
+[materials.grey]
+kd = [0.6, 0.6, 0.6]
+
+[[objects]]
+material = "red"
+mesh = {{ type = "sphere", radius = 0.8, segments = 24, rings = 12 }}
+transforms = [{transforms}]
+
+[[objects]]
+material = "grey"
+mesh = {{ type = "box", size = [3.0, 0.2, 3.0] }}
+transforms = [{{ translate = [0.0, -0.9, 0.0] }}]
+
+[[objects]]
+material = "grey"
+mesh = {{ type = "torus", major = 0.9, minor = 0.15, segments = 24, sides = 8 }}
+transforms = [{{ rotate_x = 60 }}, {{ translate = [0.8, 0.1, 0.4] }}]
+"#,
+        w = size.0,
+        h = size.1,
+    )
+}
+
+const KEY_LIGHT: &str = r#"
+[[lights]]
+type = "point"
+position = [2.0, 3.0, 2.0]
+intensity = [1.0, 1.0, 1.0]
+attenuation = [1.0, 0.1, 0.02]
+"#;
+
+fn look_at(eye: [f64; 3], center: [f64; 3], up: [f64; 3], near: f64) -> String {
+    format!(
+        r#"
+[camera]
+type = "look-at"
+projection = "perspective"
+eye = {eye:?}
+center = {center:?}
+up = {up:?}
+window = [-0.4, -0.3, 0.4, 0.3]
+near = {near:?}
+far = 30.0
+"#
+    )
+}
+
+/// compute and graphics pick the same triangle everywhere and agree in
+/// colour within 2/255; the oracle covers the same pixels.
+fn assert_agree(name: &str, text: &str) {
+    let s = scene(text);
+    let r = render_all(name, &s);
+    let mismatch = visibility_mismatch(&r.compute, &r.graphics);
+    assert_eq!(mismatch.len(), 0, "{name}: visible triangle differs");
+    let f = mesh_figures(&r.compute.frame.image, &r.graphics.frame.image, |_| false);
+    assert!(f.max_channel_diff <= 2, "{name}: {}", f.summary());
+    let c = |f: &MeshFrame| -> Vec<bool> {
+        f.visible
+            .as_ref()
+            .unwrap()
+            .iter()
+            .map(|&t| t != NO_TRIANGLE)
+            .collect()
+    };
+    assert_eq!(
+        c(&r.compute),
+        c(&r.cpu),
+        "{name}: coverage differs from the oracle"
+    );
+}
+
+#[test]
+fn cases_that_already_held_keep_holding() {
+    // The camera inside the sphere: triangles all around, behind the eye.
+    assert_agree(
+        "inside",
+        &lit_scene(
+            (64, 48),
+            &look_at([0.1, 0.05, 0.2], [1.0, 0.0, -2.0], [0.0, 1.0, 0.0], 0.05),
+            KEY_LIGHT,
+            "",
+        ),
+    );
+    // w ~ 0: a near plane 1e-9 from the eye, geometry crossing the eye plane.
+    assert_agree(
+        "w-near-zero",
+        &lit_scene(
+            (64, 48),
+            &look_at([0.0, 0.2, 1.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0], 1e-9),
+            KEY_LIGHT,
+            "",
+        ),
+    );
+    // VUP a hair (1e-6 rad) from the VPN.
+    assert_agree(
+        "vup-near-vpn",
+        &lit_scene(
+            (64, 48),
+            &look_at([0.0, 5.0, 0.0], [0.0, 0.0, 0.0], [1e-6, 1.0, 0.0], 1.0),
+            KEY_LIGHT,
+            "",
+        ),
+    );
+    // An oblique, off-axis PHIGS parallel projection.
+    let phigs = r#"
+[camera]
+type = "phigs"
+projection = "parallel"
+vrp = [0.0, 0.0, 0.0]
+vpn = [0.3, 0.4, 1.0]
+vup = [0.0, 1.0, 0.0]
+prp = [0.9, 0.6, 3.0]
+window = [-1.6, -1.2, 1.9, 1.4]
+d = 0.0
+f = 3.0
+b = -3.0
+"#;
+    assert_agree("phigs-oblique", &lit_scene((64, 48), phigs, KEY_LIGHT, ""));
+    // 301 small transforms composed into one matrix.
+    let chain: Vec<String> = (0..301)
+        .map(|k| match k % 3 {
+            0 => "{ rotate_y = 1.19 }".to_string(),
+            1 => "{ translate = [0.0001, -0.0002, 0.0001] }".to_string(),
+            _ => "{ rotate = 0.7, axis = [1.0, 1.0, 0.0], through = [0.0, 0.1, 0.0] }".to_string(),
+        })
+        .collect();
+    let eye = look_at([0.5, 1.5, 4.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], 1.0);
+    assert_agree(
+        "chain-301",
+        &lit_scene((64, 48), &eye, KEY_LIGHT, &chain.join(", ")),
+    );
+    // Degenerate lights: zero intensity, a light inside the sphere, a
+    // spot with a 90-degree cone and exponent 0, no attenuation at all.
+    let odd = r#"
+[[lights]]
+type = "point"
+position = [0.0, 0.0, 0.0]
+intensity = [0.0, 0.0, 0.0]
+
+[[lights]]
+type = "point"
+position = [0.1, 0.1, 0.1]
+intensity = [1.0, 1.0, 1.0]
+attenuation = [0.0, 0.0, 0.0]
+
+[[lights]]
+type = "spot"
+position = [0.0, 3.0, 0.0]
+direction = [0.0, -1.0, 0.0]
+exponent = 0
+cutoff = 90
+intensity = [0.5, 0.5, 0.5]
+"#;
+    assert_agree("degenerate-lights", &lit_scene((64, 48), &eye, odd, ""));
+    // 240 lights.
+    let many: String = (0..240)
+        .map(|k| {
+            let a = k as f64 * 0.37;
+            format!(
+                "[[lights]]\ntype = \"point\"\nposition = [{:?}, 2.0, {:?}]\nintensity = [0.01, 0.01, 0.01]\n",
+                3.0 * a.cos(),
+                3.0 * a.sin()
+            )
+        })
+        .collect();
+    assert_agree("240-lights", &lit_scene((48, 36), &eye, &many, ""));
+    // 1x1 and 4096x16 targets.
+    assert_agree("one-pixel", &lit_scene((1, 1), &eye, KEY_LIGHT, ""));
+    assert_agree("wide", &lit_scene((4096, 16), &eye, KEY_LIGHT, ""));
+}
