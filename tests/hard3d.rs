@@ -140,8 +140,13 @@ fn differently_triangulated_coplanar_surfaces_pick_the_same_triangle() {
         "the scene z-fights ({blue} pixels to the second square)"
     );
     assert_eq!(mismatch, Vec::<usize>::new(), "visible triangle differs");
-    // The f64 oracle may pick the other square only where it sees a tie.
-    let geometry = stage::run(&s);
+    assert_oracle_differs_only_at_ties(&s, &oracle);
+}
+
+/// Every pixel whose visible triangle differs from the oracle's is one the
+/// oracle itself calls a depth tie.
+fn assert_oracle_differs_only_at_ties(s: &Scene3D, oracle: &[usize]) {
+    let geometry = stage::run(s);
     let vis = visibility(&geometry.triangles, s.width, s.height);
     let unexplained: Vec<usize> = oracle.iter().copied().filter(|&i| !vis.tie(i)).collect();
     assert_eq!(
@@ -149,6 +154,44 @@ fn differently_triangulated_coplanar_surfaces_pick_the_same_triangle() {
         Vec::<usize>::new(),
         "oracle differs away from ties"
     );
+}
+
+#[test]
+fn a_coplanar_back_face_z_fights_the_same_way_on_both_paths() {
+    // The second surface is a square facing away (culling off): its screen
+    // area is negative, so lavapipe sets its depth plane up from the
+    // vertices in the order (v0, v2, v1).
+    let text = coplanar(ORBIT, "{ rotate_y = 90 }")
+        .replace(
+            "shading = \"flat\"",
+            "shading = \"flat\"\nculling = \"none\"",
+        )
+        .replace(
+            "mesh = { type = \"box\", size = [3.0, 0.0001, 3.0] }\ntransforms = [{ rotate_y = 90 }, ",
+            "mesh = { type = \"obj\", path = \"hard-quad-down.obj\" }\ntransforms = [",
+        );
+    assert!(text.contains("hard-quad-down.obj"), "scene edited");
+    let s = scene(&text);
+    let r = render_all("coplanar-back-face", &s);
+    let blue = r
+        .graphics
+        .frame
+        .image
+        .pixels()
+        .filter(|p| p[2] > p[0])
+        .count();
+    let mismatch = visibility_mismatch(&r.compute, &r.graphics);
+    eprintln!(
+        "back face: second wins {blue} of {}, mismatch {}",
+        covered(&r.graphics),
+        mismatch.len()
+    );
+    assert!(
+        blue > 50,
+        "the scene z-fights ({blue} pixels to the second square)"
+    );
+    assert_eq!(mismatch, Vec::<usize>::new(), "visible triangle differs");
+    assert_oracle_differs_only_at_ties(&s, &visibility_mismatch(&r.compute, &r.cpu));
 }
 
 #[test]
