@@ -13,44 +13,8 @@ use trazo::render::{Renderer, Variant};
 use trazo::scene::file::Limits;
 use trazo::scene::file3d;
 
-fn scene_text(distance: f64, gap: f64) -> String {
-    let size = distance * 2.0;
-    let thin = gap / 100.0;
-    format!(
-        r#"
-width = 48
-height = 36
-background = [0, 0, 0, 255]
-shading = "flat"
-ambient = [1.0, 1.0, 1.0]
-
-[camera]
-type = "look-at"
-projection = "perspective"
-eye = [0.0, 0.0, {distance:?}]
-center = [0.0, 0.0, 0.0]
-window = [-0.00004, -0.00003, 0.00004, 0.00003]
-near = 0.0001
-far = 1000000.0
-
-[materials.red]
-ka = [1.0, 0.0, 0.0]
-[materials.blue]
-ka = [0.0, 0.0, 1.0]
-
-[[objects]]
-material = "blue"
-mesh = {{ type = "box", size = [{size:?}, {size:?}, {thin:?}] }}
-transforms = [{{ rotate_z = 7 }}, {{ translate = [0.0, 0.0, {back:?}] }}]
-
-[[objects]]
-material = "red"
-mesh = {{ type = "box", size = [{size:?}, {size:?}, {thin:?}] }}
-transforms = [{{ rotate_z = 11 }}]
-"#,
-        back = -gap,
-    )
-}
+#[path = "../tests/common/separated.rs"]
+mod separated;
 
 fn main() -> anyhow::Result<()> {
     let mut renderer = Renderer::new()?;
@@ -63,7 +27,7 @@ fn main() -> anyhow::Result<()> {
             let mut smallest = None;
             let mut gap = distance;
             while gap > distance * 1e-12 {
-                let text = scene_text(distance, gap);
+                let text = separated::separated(distance, gap);
                 let s = file3d::parse(&text, "sweep.toml", Path::new("."), &limits)?;
                 let image = renderer
                     .render_mesh(kind, &s, Variant::Specialised)?

@@ -6,10 +6,13 @@
 //! the graphics pipeline (lavapipe) does.
 
 mod common;
+#[path = "common/separated.rs"]
+mod separated;
 
 use std::path::Path;
 
 use common::{failure_dir, gpu};
+use separated::separated;
 use trazo::compare::{mesh_figures, write_failure_images};
 use trazo::constants::NO_TRIANGLE;
 use trazo::geom::stage;
@@ -343,53 +346,13 @@ fn a_scene_far_from_the_origin_renders_as_at_the_origin() {
     }
 }
 
-/// Two squares facing the camera, `gap` apart at distance `distance`, with
-/// near = 1e-4 and far = 1e6: the nearer (red) must win every pixel.
-fn separated(distance: f64, gap: f64) -> String {
-    format!(
-        r#"
-width = 48
-height = 36
-background = [0, 0, 0, 255]
-shading = "flat"
-ambient = [1.0, 1.0, 1.0]
-
-[camera]
-type = "look-at"
-projection = "perspective"
-eye = [0.0, 0.0, {distance:?}]
-center = [0.0, 0.0, 0.0]
-window = [-0.00004, -0.00003, 0.00004, 0.00003]
-near = 0.0001
-far = 1000000.0
-
-[materials.red]
-ka = [1.0, 0.0, 0.0]
-[materials.blue]
-ka = [0.0, 0.0, 1.0]
-
-[[objects]]
-material = "blue"
-mesh = {{ type = "box", size = [{size:?}, {size:?}, {thin:?}] }}
-transforms = [{{ rotate_z = 7 }}, {{ translate = [0.0, 0.0, {back:?}] }}]
-
-[[objects]]
-material = "red"
-mesh = {{ type = "box", size = [{size:?}, {size:?}, {thin:?}] }}
-transforms = [{{ rotate_z = 11 }}]
-"#,
-        size = distance * 2.0,
-        thin = gap / 100.0,
-        back = -gap,
-    )
-}
-
 #[test]
 fn extreme_near_and_far_still_resolve_close_surfaces() {
     // Reversed Z in f32 keeps about 2^-24 relative precision in 1 / depth:
     // at 10 units with near = 1e-4 and far = 1e6, surfaces 1e-4 apart
     // (1e-5 of the distance) still resolve on every path. With standard Z
-    // the same f32 depth resolves only about 0.06 units there.
+    // the same f32 depth resolved only 0.02 units there (measured by
+    // examples/depth_precision.rs).
     for (distance, gap) in [(10.0, 1e-4), (1000.0, 1e-2), (0.01, 1e-7)] {
         let s = scene(&separated(distance, gap));
         let r = render_all(&format!("separated-{distance}"), &s);
