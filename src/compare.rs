@@ -1,17 +1,21 @@
 //! Pixel comparison shared by `trazo compare` and the tests: exact pixel
-//! sets for 2D scenes, and for 3D scenes identical coverage plus colour
-//! bounds that are explained by depth ties (found by the CPU oracle).
+//! sets for 2D scenes and wireframes; for lit 3D scenes identical coverage,
+//! and colours within [`SHADING_BOUND`] except where the CPU oracle
+//! explains the difference (a depth tie, or a lighting discontinuity; see
+//! [`crate::raster::cpu::explain`]). Every rule lives in
+//! [`MeshFigures::passes`], so the CLI and the tests apply the same one.
 
 use std::path::Path;
 
 use image::{Rgba, RgbaImage};
 
 use crate::geom::stage;
-use crate::gpu::GpuResult;
-use crate::raster::cpu::mesh::visibility;
+use crate::gpu::{GpuError, GpuResult};
+use crate::raster::cpu::explain::{Explanation, Oracle};
 use crate::raster::RasterKind;
 use crate::render::{MeshFrame, Renderer, Variant};
 use crate::scene::space::Scene3D;
+use crate::scene::{LineAlgorithm, Scene2D, Shape};
 
 /// Coordinates of every pixel where `a` and `b` differ (sizes must match).
 pub fn differing_pixels(a: &RgbaImage, b: &RgbaImage) -> Vec<(u32, u32)> {
@@ -55,16 +59,74 @@ pub fn write_failure_images(
     save(&diff_image(a, b), format!("{stem}-diff.png"))
 }
 
-/// Largest per-channel difference the two GPU paths' shading may show away
-/// from depth ties (the bound; lavapipe measured below it).
+/// Largest per-channel difference allowed where the oracle explains
+/// nothing: f32 against f32 or f64 shading of the same surface point
+/// (lavapipe measured at most 1/255 on every example).
 pub const SHADING_BOUND: u8 = 2;
-/// Largest share of pixels that may differ by more than [`SHADING_BOUND`]
-/// (and each of those must be a depth tie).
-pub const MAX_TIE_SHARE: f64 = 0.001;
+/// Largest per-channel difference between a path's specialised and
+/// all-effects shader variants (the same arithmetic, minus dead terms).
+pub const VARIANT_BOUND: u8 = 1;
 
-/// How two renders of one 3D scene differ. Coverage is read from alpha:
-/// compare renders with a transparent background (alpha 0), and covered
-/// pixels always have alpha 255.
+/// Which rule a pair of renders is held to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Rule {
+    /// Identical images (2D lines: wireframes).
+    Exact,
+    /// Compute against graphics: identical coverage, the same visible
+    /// triangle wherever both report one, and every pixel beyond
+    /// [`SHADING_BOUND`] at a depth tie.
+    GpuPair,
+    /// A GPU path (f32) against the CPU oracle (f64): identical coverage,
+    /// and every pixel beyond [`SHADING_BOUND`] at a depth tie or a
+    /// lighting discontinuity.
+    Oracle,
+    /// Specialised against all-effects variant: identical coverage, within
+    /// [`VARIANT_BOUND`] everywhere.
+    Variants,
+}
+
+impl Rule {
+    /// Whether a lighting discontinuity explains a difference under this
+    /// rule (only where f64 meets f32).
+    pub fn lighting_explains(self) -> bool {
+        self == Rule::Oracle
+    }
+
+    pub fn describe(self) -> &'static str {
+        match self {
+            Rule::Exact => "identical pixels",
+            Rule::GpuPair => {
+                "identical coverage and visible triangles; beyond 2/255 only at depth ties"
+            }
+            Rule::Oracle => {
+                "identical coverage; beyond 2/255 only at depth ties or lighting discontinuities"
+            }
+            Rule::Variants => "identical coverage; within 1/255",
+        }
+    }
+}
+
+/// How coverage is read from an image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Coverage {
+    /// Covered where alpha is non-zero (meshes on a transparent background).
+    Alpha,
+    /// Covered where the colour differs from this background, which no
+    /// drawn shape uses (2D lines write alpha 255 everywhere).
+    NotBackground([u8; 3]),
+}
+
+impl Coverage {
+    pub fn covered(self, p: &Rgba<u8>) -> bool {
+        match self {
+            Coverage::Alpha => p[3] != 0,
+            Coverage::NotBackground(bg) => p.0[..3] != bg,
+        }
+    }
+}
+
+/// How two renders of one 3D scene differ.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct MeshFigures {
     pub pixels: usize,
@@ -78,6 +140,17 @@ pub struct MeshFigures {
     pub beyond_bound: usize,
     /// ... of which the CPU oracle does not see a depth tie.
     pub beyond_bound_not_tie: usize,
+    /// ... of those beyond the bound: explained by a depth tie,
+    pub explained_tie: usize,
+    /// by a lighting discontinuity (only under [`Rule::Oracle`]),
+    pub explained_lighting: usize,
+    /// and by nothing (any one fails the lit-scene rules).
+    pub unexplained: usize,
+    /// Largest channel difference at an unexplained pixel.
+    pub max_unexplained_diff: u8,
+    /// Pixels where the two frames' visible triangle ids differ; None when
+    /// either frame does not report ids.
+    pub visibility_mismatch: Option<usize>,
 }
 
 impl MeshFigures {
@@ -85,40 +158,68 @@ impl MeshFigures {
         self.differing as f64 / self.pixels.max(1) as f64
     }
 
-    /// The rule between the two GPU paths: identical coverage; pixels
-    /// beyond the shading bound are at most MAX_TIE_SHARE of the image and
-    /// all at depth ties.
-    pub fn acceptable(&self) -> bool {
-        self.acceptable_against_oracle() && self.beyond_bound_not_tie == 0
+    /// Whether the figures satisfy `rule`.
+    pub fn passes(&self, rule: Rule) -> bool {
+        let coverage = self.coverage_mismatch == 0;
+        match rule {
+            Rule::Exact => coverage && self.differing == 0,
+            Rule::Variants => coverage && self.max_channel_diff <= VARIANT_BOUND,
+            Rule::GpuPair => {
+                coverage
+                    && self.unexplained == 0
+                    && self.explained_lighting == 0
+                    && self.visibility_mismatch.unwrap_or(0) == 0
+            }
+            Rule::Oracle => coverage && self.unexplained == 0,
+        }
     }
 
-    /// The rule between a GPU path (f32) and the CPU oracle (f64): identical
-    /// coverage and at most MAX_TIE_SHARE of the pixels beyond the shading
-    /// bound, which may also lie where the lighting itself is
-    /// discontinuous (a spot cone's cutoff, the N.L = 0 terminator where the
-    /// specular term switches off) and f32 and f64 fall on either side.
+    /// [`Rule::GpuPair`].
+    pub fn acceptable(&self) -> bool {
+        self.passes(Rule::GpuPair)
+    }
+
+    /// [`Rule::Oracle`].
     pub fn acceptable_against_oracle(&self) -> bool {
-        self.coverage_mismatch == 0
-            && (self.beyond_bound as f64) <= MAX_TIE_SHARE * self.pixels as f64
+        self.passes(Rule::Oracle)
     }
 
     pub fn summary(&self) -> String {
+        let ids = match self.visibility_mismatch {
+            Some(n) => format!(", visible triangle differs at {n}"),
+            None => String::new(),
+        };
         format!(
-            "coverage mismatch {}, differing {} ({:.4}%), max diff {}/255, beyond {}/255: {} ({} not at a depth tie)",
+            "coverage mismatch {}, differing {} ({:.4}%), max diff {}/255, beyond {}/255: {} (depth tie {}, lighting discontinuity {}, unexplained {}){ids}",
             self.coverage_mismatch,
             self.differing,
             100.0 * self.differing_share(),
             self.max_channel_diff,
             SHADING_BOUND,
             self.beyond_bound,
-            self.beyond_bound_not_tie
+            self.explained_tie,
+            self.explained_lighting,
+            self.unexplained,
         )
     }
 }
 
-/// Compares `a` and `b`; `tie(i)` says whether row-major pixel i is a depth
-/// tie according to the CPU oracle.
+/// Compares `a` and `b` (coverage from alpha); `tie(i)` says whether
+/// row-major pixel i is a depth tie according to the CPU oracle.
 pub fn mesh_figures(a: &RgbaImage, b: &RgbaImage, tie: impl Fn(usize) -> bool) -> MeshFigures {
+    mesh_figures_with(a, b, Coverage::Alpha, |i| {
+        tie(i).then_some(Explanation::DepthTie)
+    })
+}
+
+/// Compares `a` and `b`; `explain(i)` is asked only about pixels beyond
+/// [`SHADING_BOUND`], and says why row-major pixel i may differ there.
+pub fn mesh_figures_with(
+    a: &RgbaImage,
+    b: &RgbaImage,
+    coverage: Coverage,
+    explain: impl Fn(usize) -> Option<Explanation>,
+) -> MeshFigures {
     assert_eq!(
         a.dimensions(),
         b.dimensions(),
@@ -129,7 +230,7 @@ pub fn mesh_figures(a: &RgbaImage, b: &RgbaImage, tie: impl Fn(usize) -> bool) -
         ..MeshFigures::default()
     };
     for (i, (p, q)) in a.pixels().zip(b.pixels()).enumerate() {
-        if (p[3] == 0) != (q[3] == 0) {
+        if coverage.covered(p) != coverage.covered(q) {
             f.coverage_mismatch += 1;
             continue;
         }
@@ -141,12 +242,25 @@ pub fn mesh_figures(a: &RgbaImage, b: &RgbaImage, tie: impl Fn(usize) -> bool) -
         f.max_channel_diff = f.max_channel_diff.max(d);
         if d > SHADING_BOUND {
             f.beyond_bound += 1;
-            if !tie(i) {
-                f.beyond_bound_not_tie += 1;
+            match explain(i) {
+                Some(Explanation::DepthTie) => f.explained_tie += 1,
+                Some(Explanation::Lighting) => f.explained_lighting += 1,
+                None => {
+                    f.unexplained += 1;
+                    f.max_unexplained_diff = f.max_unexplained_diff.max(d);
+                }
             }
         }
     }
+    f.beyond_bound_not_tie = f.beyond_bound - f.explained_tie;
     f
+}
+
+/// Pixels where the visible triangle ids differ, when both frames have ids.
+pub fn visibility_mismatch(a: Option<&[u32]>, b: Option<&[u32]>) -> Option<usize> {
+    let (a, b) = (a?, b?);
+    assert_eq!(a.len(), b.len(), "compared id buffers differ in size");
+    Some(a.iter().zip(b).filter(|(x, y)| x != y).count())
 }
 
 /// Pixels where alpha says "covered" (non-zero), row-major.
@@ -159,92 +273,224 @@ pub fn coverage(image: &RgbaImage) -> Vec<bool> {
 pub struct MeshPair {
     pub a: &'static str,
     pub b: &'static str,
+    pub rule: Rule,
     pub figures: MeshFigures,
     pub pass: bool,
 }
 
+/// A strategy `compare` left out, and why.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Skipped {
+    pub strategy: &'static str,
+    pub reason: String,
+}
+
+/// What a wireframe comparison drew.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct WireframeInfo {
+    /// Edges drawn as 2D lines (after culling and clipping).
+    pub edges: usize,
+    pub algorithm: &'static str,
+    /// True when the algorithm is not Bresenham: the graphics path draws
+    /// Bresenham lines only, so its pairs compare against the other paths
+    /// drawing every edge as Bresenham, and the algorithm itself is
+    /// compared between compute and cpu only.
+    pub graphics_compared_as_bresenham: bool,
+}
+
 /// Every path and variant of one 3D scene, compared pairwise.
 pub struct MeshComparison {
-    /// compute, graphics, cpu, compute-all, graphics-all.
+    /// compute, graphics, cpu, compute-all, graphics-all (less what was
+    /// skipped; plus compute-bresenham and cpu-bresenham for wireframes
+    /// whose lines graphics cannot draw).
     pub frames: Vec<(&'static str, MeshFrame)>,
     pub pairs: Vec<MeshPair>,
+    pub skipped: Vec<Skipped>,
+    pub wireframe: Option<WireframeInfo>,
 }
 
 impl MeshComparison {
     pub fn frame(&self, name: &str) -> &MeshFrame {
-        &self
-            .frames
-            .iter()
-            .find(|(n, _)| *n == name)
-            .expect("known frame")
-            .1
+        self.try_frame(name).expect("known frame")
+    }
+
+    pub fn try_frame(&self, name: &str) -> Option<&MeshFrame> {
+        self.frames.iter().find(|(n, _)| *n == name).map(|(_, f)| f)
     }
 
     pub fn ok(&self) -> bool {
         self.pairs.iter().all(|p| p.pass)
     }
+
+    /// One line saying what this scene's shading is: the shader variant, or
+    /// for a wireframe the edges and their algorithm.
+    pub fn variant(&self) -> String {
+        match &self.wireframe {
+            Some(w) => format!(
+                "wireframe: {} edges as {} lines (no lighting)",
+                w.edges, w.algorithm
+            ),
+            None => match self.try_frame("compute").or(self.try_frame("graphics")) {
+                Some(f) => f.effects.describe(),
+                None => "cpu oracle only".into(),
+            },
+        }
+    }
+}
+
+/// A background colour that no line of `lines` uses, so a wireframe's
+/// coverage can be read from its colours.
+pub fn free_background(lines: &Scene2D) -> [u8; 3] {
+    let used: std::collections::HashSet<[u8; 3]> = lines
+        .shapes
+        .iter()
+        .map(|s| match s {
+            Shape::Line(l) => l.color,
+            Shape::Polygon(p) => p.color,
+        })
+        .collect();
+    (0u32..)
+        .map(|n| [(n >> 16) as u8, (n >> 8) as u8, n as u8])
+        .find(|c| !used.contains(c))
+        .expect("fewer than 2^24 colours in use")
 }
 
 /// Renders `scene` on every path (compute and graphics with both shader
-/// variants, after a warm-up frame each) with a transparent background and
-/// compares: coverage must be identical everywhere; colours of compute and
-/// graphics may differ beyond [`SHADING_BOUND`] only at depth ties and on at
-/// most [`MAX_TIE_SHARE`] of the pixels (against the cpu oracle, see
-/// [`MeshFigures::acceptable_against_oracle`]); each path's specialised and
-/// all-effects variants within 1/255.
+/// variants, after a warm-up frame each) with a background that shows
+/// coverage, and compares each pair under its [`Rule`]. A GPU strategy
+/// that cannot draw the scene exactly (a device limit, e.g. the graphics
+/// path's viewport) is left out, with the reason, and the other pairs are
+/// still compared.
 pub fn compare_mesh(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<MeshComparison> {
     let mut scene = scene.clone();
-    scene.background[3] = 0;
+    let wireframe = scene.wireframe.map(|algorithm| {
+        let lines = stage::wireframe(&scene, algorithm);
+        let [r, g, b] = free_background(&lines);
+        scene.background = [r, g, b, 255];
+        WireframeInfo {
+            edges: lines.shapes.len(),
+            algorithm: algorithm.name(),
+            graphics_compared_as_bresenham: algorithm != LineAlgorithm::Bresenham,
+        }
+    });
+    let coverage = match wireframe {
+        Some(_) => {
+            let [r, g, b, _] = scene.background;
+            Coverage::NotBackground([r, g, b])
+        }
+        None => {
+            scene.background[3] = 0;
+            Coverage::Alpha
+        }
+    };
+    let mut skipped = Vec::new();
     // The driver compiles pipelines on first use; keep that out of the times.
-    for kind in [RasterKind::Compute, RasterKind::Graphics] {
+    for (name, kind) in [
+        ("compute", RasterKind::Compute),
+        ("graphics", RasterKind::Graphics),
+    ] {
         for variant in [Variant::Specialised, Variant::AllEffects] {
-            renderer.render_mesh(kind, &scene, variant)?;
+            match renderer.render_mesh(kind, &scene, variant) {
+                Ok(_) => {}
+                Err(GpuError::Limit(reason)) => {
+                    skipped.push(Skipped {
+                        strategy: name,
+                        reason,
+                    });
+                    break;
+                }
+                Err(e) => return Err(e),
+            }
         }
     }
-    let mut frames = Vec::new();
-    for (name, kind, variant) in [
-        ("compute", RasterKind::Compute, Variant::Specialised),
-        ("graphics", RasterKind::Graphics, Variant::Specialised),
-        ("cpu", RasterKind::Cpu, Variant::Specialised),
-        ("compute-all", RasterKind::Compute, Variant::AllEffects),
-        ("graphics-all", RasterKind::Graphics, Variant::AllEffects),
-    ] {
-        frames.push((name, renderer.render_mesh(kind, &scene, variant)?));
+    let left_out = |kind: RasterKind| skipped.iter().any(|s| s.strategy == kind.name());
+    let mut bresenham = scene.clone();
+    bresenham.wireframe = Some(LineAlgorithm::Bresenham);
+    let as_bresenham = wireframe
+        .as_ref()
+        .is_some_and(|w| w.graphics_compared_as_bresenham);
+    let mut jobs = vec![
+        ("compute", RasterKind::Compute, Variant::Specialised, &scene),
+        (
+            "graphics",
+            RasterKind::Graphics,
+            Variant::Specialised,
+            &scene,
+        ),
+        ("cpu", RasterKind::Cpu, Variant::Specialised, &scene),
+        (
+            "compute-all",
+            RasterKind::Compute,
+            Variant::AllEffects,
+            &scene,
+        ),
+        (
+            "graphics-all",
+            RasterKind::Graphics,
+            Variant::AllEffects,
+            &scene,
+        ),
+    ];
+    if as_bresenham {
+        jobs.push((
+            "compute-bresenham",
+            RasterKind::Compute,
+            Variant::Specialised,
+            &bresenham,
+        ));
+        jobs.push((
+            "cpu-bresenham",
+            RasterKind::Cpu,
+            Variant::Specialised,
+            &bresenham,
+        ));
     }
-    // Depth ties, from the CPU oracle (a wireframe has none).
-    let ties: Vec<bool> = if scene.wireframe.is_some() {
-        vec![false; (scene.width * scene.height) as usize]
+    let mut frames = Vec::new();
+    for (name, kind, variant, s) in jobs {
+        if !left_out(kind) {
+            frames.push((name, renderer.render_mesh(kind, s, variant)?));
+        }
+    }
+    let geometry = stage::run(&scene);
+    let oracle = wireframe
+        .is_none()
+        .then(|| Oracle::new(&scene, &geometry.triangles));
+    let (cg, gc) = if as_bresenham {
+        ("compute-bresenham", "cpu-bresenham")
     } else {
-        let geometry = stage::run(&scene);
-        let v = visibility(&geometry.triangles, scene.width, scene.height);
-        (0..v.winner.len())
-            .map(|i| v.covered(i) && v.tie(i))
-            .collect()
+        ("compute", "cpu")
     };
+    let is_wireframe = wireframe.is_some();
+    let lit = |rule| if is_wireframe { Rule::Exact } else { rule };
     let mut c = MeshComparison {
         frames,
         pairs: Vec::new(),
+        skipped,
+        wireframe,
     };
-    for (a, b) in [
-        ("compute", "graphics"),
-        ("compute", "cpu"),
-        ("graphics", "cpu"),
-        ("compute", "compute-all"),
-        ("graphics", "graphics-all"),
+    for (a, b, rule) in [
+        (cg, "graphics", lit(Rule::GpuPair)),
+        ("compute", "cpu", lit(Rule::Oracle)),
+        ("graphics", gc, lit(Rule::Oracle)),
+        ("compute", "compute-all", lit(Rule::Variants)),
+        ("graphics", "graphics-all", lit(Rule::Variants)),
     ] {
-        let figures = mesh_figures(&c.frame(a).frame.image, &c.frame(b).frame.image, |i| {
-            ties[i]
-        });
-        let pass = if b.ends_with("-all") {
-            figures.coverage_mismatch == 0 && figures.max_channel_diff <= 1
-        } else if b == "cpu" {
-            figures.acceptable_against_oracle()
-        } else {
-            figures.acceptable()
+        let (Some(fa), Some(fb)) = (c.try_frame(a), c.try_frame(b)) else {
+            continue;
         };
+        let mut figures = mesh_figures_with(&fa.frame.image, &fb.frame.image, coverage, |i| {
+            oracle
+                .as_ref()
+                .and_then(|o| o.explain(i, rule.lighting_explains()))
+        });
+        // Reported for every pair; only the GPU pair fails on it.
+        figures.visibility_mismatch =
+            visibility_mismatch(fa.visible.as_deref(), fb.visible.as_deref());
+        let pass = figures.passes(rule);
         c.pairs.push(MeshPair {
             a,
             b,
+            rule,
             figures,
             pass,
         });

@@ -1,13 +1,16 @@
 //! The `trazo` command line: render, compare and info.
 //!
 //! Exit status: 0 on success, 1 when `compare` finds differing pixels, 2 for
-//! bad input (scene files, sizes, device limits), 3 when the GPU fails.
+//! bad input (scene files, sizes, device limits), 3 when the GPU fails or
+//! the validation layer reports anything during `render` or `compare`.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 
 use clap::{Parser, Subcommand};
-use trazo::compare::{compare_mesh, differing_pixels, write_failure_images};
+use trazo::compare::{compare_mesh, differing_pixels, write_failure_images, Skipped};
+use trazo::gpu::context::MessageCounter;
 use trazo::gpu::GpuError;
 use trazo::raster::{Frame, RasterKind};
 use trazo::render::{MeshFrame, Renderer, Variant};
@@ -78,6 +81,9 @@ impl From<SceneError> for Failure {
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
+    // Filled by the command once it has a device: validation messages may
+    // still arrive while the device is destroyed, so it is read afterwards.
+    let mut counter = None;
     let result = match cli.command {
         Command::Render {
             scene,
@@ -85,25 +91,51 @@ fn main() -> ExitCode {
             raster,
             stats,
             all_effects,
-        } => render(scene.as_deref(), &output, raster, stats, all_effects),
+        } => render(
+            scene.as_deref(),
+            &output,
+            raster,
+            stats,
+            all_effects,
+            &mut counter,
+        ),
         Command::Compare {
             scene,
             json,
             diff_dir,
-        } => compare(&scene, json, diff_dir.as_deref()),
+        } => compare(&scene, json, diff_dir.as_deref(), &mut counter),
         Command::Info => info(),
     };
-    match result {
-        Ok(code) => code,
-        Err(e) => {
-            eprintln!("trazo: {e}");
-            ExitCode::from(match e {
+    let messages = counter.map_or(0, |c: Arc<MessageCounter>| c.count());
+    let (code, message) = outcome(result, messages);
+    if let Some(m) = message {
+        eprintln!("trazo: {m}");
+    }
+    ExitCode::from(code)
+}
+
+/// The exit status and the error line for a command's result, given how
+/// many validation messages it caused (each already printed on stderr by
+/// the layer's callback): any message is a GPU failure, exit 3.
+fn outcome(result: Result<u8, Failure>, validation_messages: u32) -> (u8, Option<String>) {
+    let (code, message) = match result {
+        Ok(code) => (code, None),
+        Err(e) => (
+            match e {
                 Failure::Input(_) => 2,
                 Failure::Gpu(GpuError::Limit(_)) => 2,
                 Failure::Gpu(_) | Failure::Io(_) => 3,
-            })
-        }
+            },
+            Some(e.to_string()),
+        ),
+    };
+    if validation_messages == 0 {
+        return (code, message);
     }
+    let v = format!(
+        "{validation_messages} Vulkan validation message(s) (printed above); any message fails the command"
+    );
+    (3, Some(message.map_or(v.clone(), |m| format!("{m}; {v}"))))
 }
 
 fn limits(renderer: Option<&Renderer>) -> Limits {
@@ -134,11 +166,14 @@ fn render(
     raster: RasterKind,
     stats: bool,
     all_effects: bool,
-) -> Result<ExitCode, Failure> {
+    counter: &mut Option<Arc<MessageCounter>>,
+) -> Result<u8, Failure> {
     let mut renderer = if raster == RasterKind::Cpu {
         None
     } else {
-        Some(Renderer::new()?)
+        let r = Renderer::new()?;
+        *counter = Some(r.gpu().message_counter());
+        Some(r)
     };
     let scene = load(path, &limits(renderer.as_ref()))?;
     let variant = if all_effects {
@@ -184,7 +219,7 @@ fn render(
         size.1,
         raster.name()
     );
-    Ok(ExitCode::SUCCESS)
+    Ok(0)
 }
 
 fn print_mesh_stats(m: &MeshFrame, raster: RasterKind) {
@@ -218,8 +253,14 @@ fn print_stats(kind: RasterKind, frame: &Frame) {
     println!("  {:<16} {:>10.3} ms", "raster", frame.total_ms);
 }
 
-fn compare(path: &Path, json: bool, diff_dir: Option<&Path>) -> Result<ExitCode, Failure> {
+fn compare(
+    path: &Path,
+    json: bool,
+    diff_dir: Option<&Path>,
+    counter: &mut Option<Arc<MessageCounter>>,
+) -> Result<u8, Failure> {
     let mut renderer = Renderer::new()?;
+    *counter = Some(renderer.gpu().message_counter());
     match load(Some(path), &limits(Some(&renderer)))? {
         AnyScene::Flat(scene) => compare_2d(&mut renderer, &scene, path, json, diff_dir),
         AnyScene::Space(scene) => compare_3d(&mut renderer, &scene, path, json, diff_dir),
@@ -232,7 +273,7 @@ fn compare_2d(
     path: &Path,
     json: bool,
     diff_dir: Option<&Path>,
-) -> Result<ExitCode, Failure> {
+) -> Result<u8, Failure> {
     let other_lines: Vec<&'static str> = {
         let mut names: Vec<_> = scene
             .shapes
@@ -254,15 +295,33 @@ fn compare_2d(
             .map_err(|e| in_scene(Some(path), e))
     };
     // One warm-up frame per GPU path, so the times below are not dominated
-    // by the driver compiling pipelines on first use.
+    // by the driver compiling pipelines on first use. A path that cannot
+    // draw the scene exactly (a device limit) is left out, with the reason.
     render(RasterKind::Compute, None)?;
-    render(RasterKind::Graphics, None)?;
+    let mut skipped = Vec::new();
+    match renderer.render(RasterKind::Graphics, scene, None) {
+        Ok(_) => {}
+        Err(GpuError::Limit(reason)) => skipped.push(Skipped {
+            strategy: "graphics",
+            reason,
+        }),
+        Err(e) => return Err(in_scene(Some(path), e)),
+    }
+    let mut render = |kind, lines_as| {
+        renderer
+            .render(kind, scene, lines_as)
+            .map_err(|e| in_scene(Some(path), e))
+    };
     let compute = render(RasterKind::Compute, None)?;
-    let graphics = render(RasterKind::Graphics, None)?;
+    let graphics = if skipped.is_empty() {
+        Some(render(RasterKind::Graphics, None)?)
+    } else {
+        None
+    };
     let cpu = render(RasterKind::Cpu, None)?;
     // The graphics path has Bresenham lines only: its pairs compare against
     // the other paths drawing every line as Bresenham.
-    let (compute_b, cpu_b) = if other_lines.is_empty() {
+    let (compute_b, cpu_b) = if other_lines.is_empty() || graphics.is_none() {
         (None, None)
     } else {
         let b = Some(LineAlgorithm::Bresenham);
@@ -273,11 +332,11 @@ fn compare_2d(
     };
     let compute_g = compute_b.as_ref().unwrap_or(&compute);
     let cpu_g = cpu_b.as_ref().unwrap_or(&cpu);
-    let pairs = [
-        ("compute", compute_g, "graphics", &graphics),
-        ("compute", &compute, "cpu", &cpu),
-        ("graphics", &graphics, "cpu", cpu_g),
-    ];
+    let mut pairs = vec![("compute", &compute, "cpu", &cpu)];
+    if let Some(g) = &graphics {
+        pairs.insert(0, ("compute", compute_g, "graphics", g));
+        pairs.push(("graphics", g, "cpu", cpu_g));
+    }
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
     let mut any_differ = false;
     let mut rows = Vec::new();
@@ -297,11 +356,13 @@ fn compare_2d(
         }
         rows.push((a_name, b_name, n));
     }
+    let graphics_ms = graphics.as_ref().map(|g| g.total_ms);
     if json {
         let value = serde_json::json!({
             "pairs": rows.iter().map(|(a, b, n)| serde_json::json!({"a": a, "b": b, "differing_pixels": n})).collect::<Vec<_>>(),
-            "timings_ms": {"compute": compute.total_ms, "graphics": graphics.total_ms, "cpu": cpu.total_ms},
+            "timings_ms": {"compute": compute.total_ms, "graphics": graphics_ms, "cpu": cpu.total_ms},
             "lines_compared_as_bresenham_with_graphics": other_lines,
+            "skipped": skipped,
         });
         println!("{value}");
     } else {
@@ -312,7 +373,8 @@ fn compare_2d(
             scene.height,
             scene.shapes.len()
         );
-        if !other_lines.is_empty() {
+        print_skipped(&skipped);
+        if !other_lines.is_empty() && graphics.is_some() {
             println!(
                 "note: lines drawn with {} are compared between compute and cpu only; \
                  the pairs with graphics draw every line as bresenham",
@@ -323,27 +385,33 @@ fn compare_2d(
             println!("  {a:>8} vs {b:<8} {n:>8} differing pixels");
         }
         println!(
-            "  raster time after a warm-up frame: compute {:.3} ms (GPU), graphics {:.3} ms (GPU), \
+            "  raster time after a warm-up frame: compute {:.3} ms (GPU), graphics {} (GPU), \
              cpu {:.3} ms (wall clock)",
-            compute.total_ms, graphics.total_ms, cpu.total_ms
+            compute.total_ms,
+            graphics_ms.map_or("-".into(), |ms| format!("{ms:.3} ms")),
+            cpu.total_ms
         );
     }
-    Ok(if any_differ {
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(u8::from(any_differ))
 }
 
-/// 3D compare: coverage must be identical on every path; colours of the two
-/// GPU paths may differ only within the documented bounds.
+fn print_skipped(skipped: &[Skipped]) {
+    for s in skipped {
+        println!(
+            "note: {} left out (cannot draw this scene exactly): {}; the other pairs are compared",
+            s.strategy, s.reason
+        );
+    }
+}
+
+/// 3D compare: each pair under its rule (see `trazo::compare::Rule`).
 fn compare_3d(
     renderer: &mut Renderer,
     scene: &Scene3D,
     path: &Path,
     json: bool,
     diff_dir: Option<&Path>,
-) -> Result<ExitCode, Failure> {
+) -> Result<u8, Failure> {
     let c = compare_mesh(renderer, scene).map_err(|e| in_scene(Some(path), e))?;
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
     for p in &c.pairs {
@@ -359,60 +427,80 @@ fn compare_3d(
             }
         }
     }
-    let (compute, graphics, cpu) = (c.frame("compute"), c.frame("graphics"), c.frame("cpu"));
-    let (compute_all, graphics_all) = (c.frame("compute-all"), c.frame("graphics-all"));
+    let ms = |name: &str| c.try_frame(name).map(|f| f.frame.total_ms);
+    let cpu = c.frame("cpu");
+    // What was drawn: edges for a wireframe, else the geometry stage's
+    // triangles (the same on every path).
+    let drawn = match &c.wireframe {
+        Some(w) => w.edges,
+        None => cpu.stats.output,
+    };
     let ok = c.ok();
     if json {
         let value = serde_json::json!({
-            "variant": compute.effects.describe(),
-            "geometry": compute.stats,
-            "pairs": c.pairs.iter().map(|p| serde_json::json!({"a": p.a, "b": p.b, "figures": p.figures, "pass": p.pass})).collect::<Vec<_>>(),
+            "variant": c.variant(),
+            "geometry": cpu.stats,
+            "drawn": drawn,
+            "wireframe": c.wireframe,
+            "skipped": c.skipped,
+            "pairs": c.pairs.iter().map(|p| serde_json::json!({
+                "a": p.a, "b": p.b, "rule": p.rule, "figures": p.figures, "pass": p.pass,
+            })).collect::<Vec<_>>(),
             "timings_ms": {
-                "compute": compute.frame.total_ms, "graphics": graphics.frame.total_ms, "cpu": cpu.frame.total_ms,
-                "compute_all_effects": compute_all.frame.total_ms, "graphics_all_effects": graphics_all.frame.total_ms,
+                "compute": ms("compute"), "graphics": ms("graphics"), "cpu": ms("cpu"),
+                "compute_all_effects": ms("compute-all"), "graphics_all_effects": ms("graphics-all"),
             },
             "pass": ok,
         });
         println!("{value}");
     } else {
+        let what = if c.wireframe.is_some() {
+            "edges"
+        } else {
+            "triangles"
+        };
         println!(
-            "{} ({}x{}, 3D, {} objects, {} triangles drawn)",
+            "{} ({}x{}, 3D, {} objects, {drawn} {what} drawn)",
             path.display(),
             scene.width,
             scene.height,
             scene.objects.len(),
-            compute.stats.output
         );
-        match compute.wireframe_lines {
-            Some(n) => println!("  wireframe: {n} edges drawn as 2D lines (no lighting)"),
-            None => println!("  shader variant: {}", compute.effects.describe()),
+        println!("  {}", c.variant());
+        print_skipped(&c.skipped);
+        if let Some(w) = &c.wireframe {
+            if w.graphics_compared_as_bresenham {
+                println!(
+                    "  note: {} edges are compared between compute and cpu only; the pairs with graphics draw every edge as bresenham",
+                    w.algorithm
+                );
+            }
         }
         for p in &c.pairs {
-            println!("  {:>8} vs {:<12} {}", p.a, p.b, p.figures.summary());
+            println!(
+                "  {:>17} vs {:<12} {} [{}] {}",
+                p.a,
+                p.b,
+                p.figures.summary(),
+                p.rule.describe(),
+                if p.pass { "ok" } else { "FAIL" }
+            );
         }
+        let t = |name: &str| ms(name).map_or("-".into(), |v| format!("{v:.3} ms"));
         println!(
-            "  rule: identical coverage on all paths; compute vs graphics beyond {}/255 on at most {}% of pixels, all at depth ties; against the cpu oracle (f64) the same share, also at lighting discontinuities; specialised vs all-effects within 1/255",
-            trazo::compare::SHADING_BOUND,
-            100.0 * trazo::compare::MAX_TIE_SHARE
-        );
-        println!(
-            "  GPU time after a warm-up frame: compute {:.3} ms (all effects {:.3} ms), graphics {:.3} ms (all effects {:.3} ms); cpu {:.3} ms wall clock",
-            compute.frame.total_ms,
-            compute_all.frame.total_ms,
-            graphics.frame.total_ms,
-            graphics_all.frame.total_ms,
-            cpu.frame.total_ms
+            "  GPU time after a warm-up frame: compute {} (all effects {}), graphics {} (all effects {}); cpu {} wall clock",
+            t("compute"),
+            t("compute-all"),
+            t("graphics"),
+            t("graphics-all"),
+            t("cpu")
         );
         println!("  {}", if ok { "PASS" } else { "FAIL" });
     }
-    Ok(if ok {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(u8::from(!ok))
 }
 
-fn info() -> Result<ExitCode, Failure> {
+fn info() -> Result<u8, Failure> {
     let renderer = Renderer::new()?;
     let i = &renderer.gpu().info;
     let v = i.api_version;
@@ -450,5 +538,5 @@ fn info() -> Result<ExitCode, Failure> {
         "shaderBufferInt64Atomics: {}",
         i.shader_buffer_int64_atomics
     );
-    Ok(ExitCode::SUCCESS)
+    Ok(0)
 }

@@ -71,3 +71,53 @@ pub fn light_point(scene: &Scene3D, p: DVec3, n_in: DVec3, face: DVec3, material
     }
     color
 }
+
+/// How near the lighting at `p` (arguments as for [`light_point`]) is to one
+/// of its discontinuities: the smallest of |N.V| (where the two-sided normal
+/// flips), |cos angle - cos cutoff| of every spot light (the cone's edge) and,
+/// where the material has a specular term, |N.L| of every light (the
+/// terminator, where the specular term switches off). All are cosines, so
+/// one margin fits them all; `INFINITY` when nothing can switch.
+pub fn discontinuity_distance(
+    scene: &Scene3D,
+    p: DVec3,
+    n_in: DVec3,
+    face: DVec3,
+    material: u32,
+) -> f64 {
+    let mat = &scene.materials[material as usize];
+    let v = match scene.camera.viewer {
+        Viewer::Direction(d) => d,
+        Viewer::Point(e) => (e - p).try_normalize().unwrap_or(DVec3::Z),
+    };
+    let mut n = n_in.try_normalize().unwrap_or(face);
+    let mut nearest = n.dot(v).abs();
+    if n.dot(v) < 0.0 {
+        n = -n;
+    }
+    let specular = mat.ks.max_element() > 0.0;
+    for light in &scene.lights {
+        let l = match light.kind {
+            LightKind::Directional { direction } => -direction,
+            LightKind::Point { position } | LightKind::Spot { position, .. } => {
+                let to = position - p;
+                let d = to.length();
+                let l = if d > 0.0 { to / d } else { n };
+                if let LightKind::Spot {
+                    direction,
+                    cutoff_degrees,
+                    ..
+                } = light.kind
+                {
+                    let c = (-l).dot(direction);
+                    nearest = nearest.min((c - cutoff_degrees.to_radians().cos()).abs());
+                }
+                l
+            }
+        };
+        if specular {
+            nearest = nearest.min(n.dot(l).abs());
+        }
+    }
+    nearest
+}

@@ -88,7 +88,7 @@ pub fn visibility(triangles: &[ScreenTriangle], width: u32, height: u32) -> Visi
 }
 
 /// Perspective-correct barycentric weights of pixel (x, y) in `t`.
-fn weights(t: &ScreenTriangle, x: u32, y: u32) -> [f64; 3] {
+pub(crate) fn weights(t: &ScreenTriangle, x: u32, y: u32) -> [f64; 3] {
     let one = i64::from(FIXED_ONE);
     let p = [i64::from(x) * one + one / 2, i64::from(y) * one + one / 2];
     let f = |k: usize| [i64::from(t.v[k].fixed[0]), i64::from(t.v[k].fixed[1])];

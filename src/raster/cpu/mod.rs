@@ -5,6 +5,7 @@
 //! can repeat it bit for bit. Each algorithm emits pixels (lines, unclipped)
 //! or spans (polygons, clipped); [`render`] composites them in scene order.
 
+pub mod explain;
 pub mod line;
 pub mod mesh;
 pub mod polygon;

@@ -1,0 +1,107 @@
+//! Why two renders of a 3D scene may differ at a pixel, as the CPU oracle
+//! sees it.
+//!
+//! The comparison lets a pixel differ by more than the shading bound only
+//! when this module explains it: the oracle finds a depth tie there (either
+//! triangle may legitimately win in f32), or the surface point(s) whose
+//! lighting makes the pixel's colour lie within [`LIGHTING_MARGIN`] of a
+//! discontinuity of the lighting, where f32 and f64 may fall on either side.
+//! The surface data are the oracle's own: the winning triangle and its
+//! perspective-correct weights, exactly as `mesh::render` uses them.
+
+use glam::DVec3;
+
+use super::mesh::{visibility, weights, Visibility};
+use crate::geom::stage::ScreenTriangle;
+use crate::scene::space::{Scene3D, ShadingModel};
+use crate::shade::model::discontinuity_distance;
+
+/// How close (in cosine units) to a lighting discontinuity a surface point
+/// must be for a colour difference there to count as explained. The GPU
+/// paths compute the cosines in f32 from f32 positions and normals
+/// (interpolated in f32 for Phong); their error, measured on lavapipe at
+/// the pixels where the oracle and a GPU path differ beyond the bound, is
+/// below 2e-5 (see README, "What the 3D comparison allows"); this margin
+/// leaves a factor of about five.
+pub const LIGHTING_MARGIN: f64 = 1e-4;
+
+/// Why a pixel may differ beyond the shading bound.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Explanation {
+    /// Another triangle lies within the tie bound of the winner's depth.
+    DepthTie,
+    /// The pixel's lighting is within [`LIGHTING_MARGIN`] of a discontinuity.
+    Lighting,
+}
+
+/// The oracle's view of one scene: visibility plus what it needs to find
+/// lighting discontinuities.
+pub struct Oracle<'a> {
+    scene: &'a Scene3D,
+    triangles: &'a [ScreenTriangle],
+    pub visibility: Visibility,
+}
+
+impl<'a> Oracle<'a> {
+    pub fn new(scene: &'a Scene3D, triangles: &'a [ScreenTriangle]) -> Oracle<'a> {
+        Oracle {
+            scene,
+            triangles,
+            visibility: visibility(triangles, scene.width, scene.height),
+        }
+    }
+
+    /// Whether row-major pixel `i` is covered and a depth tie.
+    pub fn tie(&self, i: usize) -> bool {
+        self.visibility.covered(i) && self.visibility.tie(i)
+    }
+
+    /// The nearest lighting discontinuity of pixel `i`'s surface point(s)
+    /// (see [`discontinuity_distance`]); `INFINITY` where nothing is drawn.
+    pub fn lighting_distance(&self, i: usize) -> f64 {
+        if !self.visibility.covered(i) {
+            return f64::INFINITY;
+        }
+        let w = self.scene.width as usize;
+        let (x, y) = ((i % w) as u32, (i / w) as u32);
+        let t = &self.triangles[self.visibility.winner[i] as usize];
+        surface_points(self.scene.shading, t, x, y)
+            .into_iter()
+            .map(|(p, n)| discontinuity_distance(self.scene, p, n, t.face.as_dvec3(), t.material))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Why pixel `i` may differ beyond the bound, if it may at all. With
+    /// `lighting` false only depth ties explain (two f32 paths).
+    pub fn explain(&self, i: usize, lighting: bool) -> Option<Explanation> {
+        if self.tie(i) {
+            Some(Explanation::DepthTie)
+        } else if lighting && self.lighting_distance(i) <= LIGHTING_MARGIN {
+            Some(Explanation::Lighting)
+        } else {
+            None
+        }
+    }
+}
+
+/// The surface points (world position, shading normal) whose lighting
+/// makes pixel (x, y) of `t`: the first vertex (flat), all three vertices
+/// (Gouraud) or the interpolated point (Phong), as in `mesh::render`.
+pub fn surface_points(
+    shading: ShadingModel,
+    t: &ScreenTriangle,
+    x: u32,
+    y: u32,
+) -> Vec<(DVec3, DVec3)> {
+    let vertex = |k: usize| (t.v[k].world.as_dvec3(), t.v[k].normal.as_dvec3());
+    match shading {
+        ShadingModel::Flat => vec![vertex(0)],
+        ShadingModel::Gouraud => (0..3).map(vertex).collect(),
+        ShadingModel::Phong => {
+            let w = weights(t, x, y);
+            let world: DVec3 = (0..3).map(|k| t.v[k].world.as_dvec3() * w[k]).sum();
+            let normal: DVec3 = (0..3).map(|k| t.v[k].normal.as_dvec3() * w[k]).sum();
+            vec![(world, normal)]
+        }
+    }
+}
