@@ -307,6 +307,8 @@ pub struct MeshComparison {
     pub pairs: Vec<MeshPair>,
     pub skipped: Vec<Skipped>,
     pub wireframe: Option<WireframeInfo>,
+    /// How the frames show coverage.
+    pub coverage: Coverage,
 }
 
 impl MeshComparison {
@@ -320,6 +322,17 @@ impl MeshComparison {
 
     pub fn ok(&self) -> bool {
         self.pairs.iter().all(|p| p.pass)
+    }
+
+    /// Covered pixels of frame `name` (lines for a wireframe).
+    pub fn covered(&self, name: &str) -> usize {
+        let c = self.coverage;
+        self.frame(name)
+            .frame
+            .image
+            .pixels()
+            .filter(|p| c.covered(p))
+            .count()
     }
 
     /// One line saying what this scene's shading is: the shader variant, or
@@ -467,6 +480,7 @@ pub fn compare_mesh(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<MeshC
         pairs: Vec::new(),
         skipped,
         wireframe,
+        coverage,
     };
     for (a, b, rule) in [
         (cg, "graphics", lit(Rule::GpuPair)),
@@ -496,4 +510,159 @@ pub fn compare_mesh(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<MeshC
         });
     }
     Ok(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GREY: Rgba<u8> = Rgba([100, 100, 100, 255]);
+
+    /// A 100x100 covered grey image and a copy with pixel 0 changed to
+    /// `p` (10 000 pixels: one is 0.01%, far below the old 0.1% share).
+    fn pair(p: Rgba<u8>) -> (RgbaImage, RgbaImage) {
+        let a = RgbaImage::from_pixel(100, 100, GREY);
+        let mut b = a.clone();
+        b.put_pixel(0, 0, p);
+        (a, b)
+    }
+
+    fn figures(p: Rgba<u8>, why: Option<Explanation>) -> MeshFigures {
+        let (a, b) = pair(p);
+        mesh_figures_with(&a, &b, Coverage::Alpha, |i| if i == 0 { why } else { None })
+    }
+
+    const LIT: [Rule; 2] = [Rule::GpuPair, Rule::Oracle];
+
+    #[test]
+    fn within_the_shading_bound_passes_anywhere_and_one_step_over_fails() {
+        let f = figures(Rgba([102, 98, 100, 255]), None);
+        assert_eq!((f.differing, f.beyond_bound, f.max_channel_diff), (1, 0, 2));
+        for rule in LIT {
+            assert!(f.passes(rule), "{rule:?}: {}", f.summary());
+        }
+        // One pixel of 10 000, unexplained, one step beyond: fails.
+        let f = figures(Rgba([103, 100, 100, 255]), None);
+        assert_eq!(
+            (f.beyond_bound, f.unexplained, f.max_unexplained_diff),
+            (1, 1, 3)
+        );
+        for rule in LIT {
+            assert!(!f.passes(rule), "{rule:?}: {}", f.summary());
+        }
+    }
+
+    #[test]
+    fn a_depth_tie_explains_any_difference_on_every_lit_pair() {
+        let f = figures(Rgba([255, 0, 0, 255]), Some(Explanation::DepthTie));
+        assert_eq!(
+            (f.explained_tie, f.unexplained, f.beyond_bound_not_tie),
+            (1, 0, 0)
+        );
+        for rule in LIT {
+            assert!(f.passes(rule), "{rule:?}: {}", f.summary());
+        }
+    }
+
+    #[test]
+    fn a_lighting_discontinuity_explains_only_against_the_oracle() {
+        let f = figures(Rgba([200, 100, 100, 255]), Some(Explanation::Lighting));
+        assert_eq!(
+            (f.explained_lighting, f.unexplained, f.beyond_bound_not_tie),
+            (1, 0, 1)
+        );
+        assert!(f.passes(Rule::Oracle), "{}", f.summary());
+        assert!(!f.passes(Rule::GpuPair), "{}", f.summary());
+        assert!(Rule::Oracle.lighting_explains() && !Rule::GpuPair.lighting_explains());
+    }
+
+    #[test]
+    fn one_coverage_mismatch_fails_every_rule() {
+        let f = figures(Rgba([100, 100, 100, 0]), Some(Explanation::DepthTie));
+        assert_eq!((f.coverage_mismatch, f.differing), (1, 0));
+        for rule in [Rule::Exact, Rule::GpuPair, Rule::Oracle, Rule::Variants] {
+            assert!(!f.passes(rule), "{rule:?}");
+        }
+        // Same colour, both covered: nothing to report.
+        let f = figures(GREY, None);
+        for rule in [Rule::Exact, Rule::GpuPair, Rule::Oracle, Rule::Variants] {
+            assert!(f.passes(rule), "{rule:?}");
+        }
+    }
+
+    #[test]
+    fn variants_allow_one_step_and_fail_at_two() {
+        let f = figures(Rgba([101, 100, 99, 255]), None);
+        assert!(f.passes(Rule::Variants), "{}", f.summary());
+        let f = figures(Rgba([102, 100, 100, 255]), None);
+        assert!(!f.passes(Rule::Variants), "{}", f.summary());
+    }
+
+    #[test]
+    fn exact_fails_on_one_step_and_reads_line_coverage_from_colour() {
+        let f = figures(Rgba([101, 100, 100, 255]), None);
+        assert!(!f.passes(Rule::Exact));
+        // A wireframe: alpha is 255 everywhere, so coverage comes from the
+        // background colour; a missing line pixel is a coverage mismatch.
+        let bg = [0, 0, 1];
+        let mut a = RgbaImage::from_pixel(8, 8, Rgba([0, 0, 1, 255]));
+        a.put_pixel(3, 3, Rgba([255, 255, 255, 255]));
+        let b = RgbaImage::from_pixel(8, 8, Rgba([0, 0, 1, 255]));
+        let alpha = mesh_figures_with(&a, &b, Coverage::Alpha, |_| None);
+        assert_eq!(alpha.coverage_mismatch, 0, "alpha is blind to lines");
+        let lines = mesh_figures_with(&a, &b, Coverage::NotBackground(bg), |_| None);
+        assert_eq!(lines.coverage_mismatch, 1);
+        assert!(!lines.passes(Rule::Exact));
+        assert!(
+            mesh_figures_with(&a, &a, Coverage::NotBackground(bg), |_| None).passes(Rule::Exact)
+        );
+    }
+
+    #[test]
+    fn differing_visible_triangles_fail_the_gpu_pair_only() {
+        let ids: Vec<u32> = vec![0, 1, u32::MAX, 2];
+        assert_eq!(visibility_mismatch(Some(&ids), None), None);
+        assert_eq!(visibility_mismatch(None, Some(&ids)), None);
+        assert_eq!(visibility_mismatch(Some(&ids), Some(&ids)), Some(0));
+        let mut other = ids.clone();
+        other[1] = 2;
+        assert_eq!(visibility_mismatch(Some(&ids), Some(&other)), Some(1));
+        let mut f = figures(GREY, None);
+        f.visibility_mismatch = Some(0);
+        assert!(f.passes(Rule::GpuPair));
+        f.visibility_mismatch = Some(1);
+        assert!(!f.passes(Rule::GpuPair));
+        assert!(f.passes(Rule::Oracle));
+        f.visibility_mismatch = None;
+        assert!(f.passes(Rule::GpuPair));
+    }
+
+    #[test]
+    fn the_old_tie_predicate_form_still_counts_ties() {
+        let (a, b) = pair(Rgba([0, 0, 0, 255]));
+        let f = mesh_figures(&a, &b, |i| i == 0);
+        assert!(f.acceptable() && f.acceptable_against_oracle());
+        let f = mesh_figures(&a, &b, |_| false);
+        assert!(!f.acceptable() && !f.acceptable_against_oracle());
+    }
+
+    #[test]
+    fn the_free_background_is_no_line_colour() {
+        let line = |color| {
+            Shape::Line(crate::scene::Line {
+                from: [0, 0],
+                to: [1, 1],
+                algorithm: LineAlgorithm::Bresenham,
+                color,
+            })
+        };
+        let lines = Scene2D {
+            width: 4,
+            height: 4,
+            background: [0, 0, 0],
+            shapes: vec![line([0, 0, 0]), line([0, 0, 1]), line([0, 0, 3])],
+            clip: None,
+        };
+        assert_eq!(free_background(&lines), [0, 0, 2]);
+    }
 }

@@ -99,12 +99,64 @@ fn every_example_agrees_on_every_path() {
                 );
             }
         }
-        // Something is drawn in every example.
-        let drawn = coverage(&c.frame("compute").frame.image)
-            .iter()
-            .filter(|&&c| c)
-            .count();
+        assert!(c.skipped.is_empty(), "{name}: {:?}", c.skipped);
+        assert_eq!(c.pairs.len(), 5, "{name}");
+        // Something is drawn in every example (line pixels for wireframes).
+        let drawn = c.covered("compute");
         assert!(drawn > 500, "{name}: only {drawn} pixels covered");
+        assert!(drawn < c.pairs[0].figures.pixels, "{name}: all covered");
+    }
+}
+
+#[test]
+fn wireframes_compare_line_pixels_and_other_algorithms_without_graphics() {
+    let base = file3d::load(&assets().join("wireframe.toml"), &LIMITS).unwrap();
+    let mut g = gpu();
+    for algorithm in trazo::scene::LineAlgorithm::ALL {
+        let mut s = base.clone();
+        s.wireframe = Some(algorithm);
+        let c = compare_mesh(g.inner(), &s).unwrap();
+        let w = c.wireframe.as_ref().expect("a wireframe comparison");
+        assert_eq!(w.edges, stage::wireframe(&s, algorithm).shapes.len());
+        assert!(w.edges > 100, "{}", w.edges);
+        assert!(c.variant().starts_with("wireframe: "), "{}", c.variant());
+        let bresenham = algorithm == trazo::scene::LineAlgorithm::Bresenham;
+        assert_eq!(w.graphics_compared_as_bresenham, !bresenham);
+        let names: Vec<(&str, &str)> = c.pairs.iter().map(|p| (p.a, p.b)).collect();
+        let (cg, gc) = if bresenham {
+            ("compute", "cpu")
+        } else {
+            ("compute-bresenham", "cpu-bresenham")
+        };
+        assert_eq!(
+            names,
+            [
+                (cg, "graphics"),
+                ("compute", "cpu"),
+                ("graphics", gc),
+                ("compute", "compute-all"),
+                ("graphics", "graphics-all")
+            ]
+        );
+        for p in &c.pairs {
+            assert_eq!(p.rule, trazo::compare::Rule::Exact);
+            assert!(
+                p.pass,
+                "{} {} vs {}: {}",
+                w.algorithm,
+                p.a,
+                p.b,
+                p.figures.summary()
+            );
+        }
+        // Coverage is the line pixels: the same count on every frame, and
+        // far from the whole image.
+        let lines = c.covered("compute");
+        assert_eq!(lines, c.covered("cpu"));
+        assert!(
+            lines > 1000 && lines < c.pairs[0].figures.pixels / 2,
+            "{lines}"
+        );
     }
 }
 
@@ -667,32 +719,38 @@ fn shader_variants_are_compiled_once_per_effect_set() {
             .clone()
     };
     let (a, b) = (by_name("oblique"), by_name("spheres-gouraud"));
-    let mut g = gpu();
+    assert_ne!(trazo::shade::Effects::of(&a), trazo::shade::Effects::of(&b));
+    // A renderer of its own, so the counts are exact whatever other tests ran.
+    let mut r = common::renderer();
+    let draw = |r: &mut trazo::render::Renderer, kind, s: &Scene3D| {
+        r.render_mesh(kind, s, Variant::Specialised)
+            .unwrap_or_else(|e| panic!("{}: {e}", kind.name()));
+    };
+    assert_eq!(r.compiled_variants(), 0);
     for kind in [RasterKind::Compute, RasterKind::Graphics] {
-        g.render_mesh(kind, &a, Variant::Specialised);
+        draw(&mut r, kind, &a);
     }
-    let after_a = g.inner().compiled_variants();
+    // light_vertices + shade_mesh (compute), mesh.vert + mesh.frag (graphics).
+    assert_eq!(r.compiled_variants(), 4, "one effect set: four shaders");
     for _ in 0..3 {
         for kind in [RasterKind::Compute, RasterKind::Graphics] {
-            g.render_mesh(kind, &a, Variant::Specialised);
+            draw(&mut r, kind, &a);
         }
     }
     assert_eq!(
-        g.inner().compiled_variants(),
-        after_a,
+        r.compiled_variants(),
+        4,
         "the same effects compile nothing new"
     );
     for kind in [RasterKind::Compute, RasterKind::Graphics] {
-        g.render_mesh(kind, &b, Variant::Specialised);
+        draw(&mut r, kind, &b);
     }
-    // Other effects: light_vertices + shade_mesh + mesh.vert + mesh.frag, unless
-    // an earlier test already compiled them.
-    let after_b = g.inner().compiled_variants();
-    assert!(after_b <= after_a + 4, "{after_a} -> {after_b}");
+    assert_eq!(r.compiled_variants(), 8, "other effects: four more");
     let mut c = b.clone();
     c.lights.clear();
     c.shading = trazo::scene::space::ShadingModel::Phong;
-    g.render_mesh(RasterKind::Graphics, &c, Variant::Specialised);
-    g.render_mesh(RasterKind::Graphics, &c, Variant::Specialised);
-    assert!(g.inner().compiled_variants() <= after_b + 2);
+    draw(&mut r, RasterKind::Graphics, &c);
+    draw(&mut r, RasterKind::Graphics, &c);
+    assert_eq!(r.compiled_variants(), 10, "graphics only: two more, once");
+    assert_eq!(r.gpu().validation_messages(), 0);
 }

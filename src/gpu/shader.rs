@@ -113,19 +113,23 @@ mod tests {
         let again = c.compile("resolve.comp", &[]).unwrap().to_vec();
         assert_eq!(plain, again);
         assert_eq!(c.cached_variants(), 1);
-        // a define that changes the code gives another, cached, variant
-        let other = c
-            .compile("resolve.comp", &[("WORKGROUP_SIZE_UNUSED", Some("1"))])
+        // another define set gives another, cached, variant; one that
+        // removes every lighting effect must change the code
+        let all = c.compile("shade_mesh.comp", &[]).unwrap().to_vec();
+        let ambient = c
+            .compile("shade_mesh.comp", &[("TRAZO_VARIANT", Some("1"))])
             .unwrap()
             .to_vec();
-        assert_eq!(c.cached_variants(), 2);
-        assert_eq!(other[0], 0x0723_0203);
+        assert_eq!(c.cached_variants(), 3);
+        assert_eq!(ambient[0], 0x0723_0203);
+        assert_ne!(all, ambient, "the variants compile to the same SPIR-V");
+        assert!(ambient.len() < all.len(), "ambient only is the smaller");
         // define order does not matter for the cache
         c.compile("raster_lines.comp", &[("A", Some("1")), ("B", None)])
             .unwrap();
         c.compile("raster_lines.comp", &[("B", None), ("A", Some("1"))])
             .unwrap();
-        assert_eq!(c.cached_variants(), 3);
+        assert_eq!(c.cached_variants(), 4);
     }
 
     #[test]

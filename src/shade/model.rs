@@ -121,3 +121,53 @@ pub fn discontinuity_distance(
     }
     nearest
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::file::Limits;
+    use crate::scene::file3d;
+
+    fn scene(lights: &str, ks: f64) -> Scene3D {
+        let text = format!(
+            "width = 8\nheight = 8\n[camera]\ntype = \"look-at\"\nprojection = \"perspective\"\n\
+             eye = [0.0, 0.0, 5.0]\ncenter = [0.0, 0.0, 0.0]\nwindow = [-1.0, -1.0, 1.0, 1.0]\n\
+             near = 1.0\nfar = 10.0\n[materials.m]\nkd = [0.5, 0.5, 0.5]\nks = [{ks:?}, {ks:?}, {ks:?}]\n{lights}"
+        );
+        let limits = Limits { max_dimension: 64 };
+        file3d::parse(&text, "t.toml", std::path::Path::new("."), &limits)
+            .unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    const SPOT: &str = "[[lights]]\ntype = \"spot\"\nposition = [0.0, 0.0, 2.0]\n\
+        direction = [0.0, 0.0, -1.0]\ncutoff = 30.0\nintensity = [1.0, 1.0, 1.0]\n";
+
+    #[test]
+    fn the_spot_cone_edge_is_a_discontinuity() {
+        let s = scene(SPOT, 0.0);
+        let d = |r: f64| discontinuity_distance(&s, DVec3::new(r, 0.0, 0.0), DVec3::Z, DVec3::Z, 0);
+        let edge = 2.0 * 30f64.to_radians().tan();
+        assert!(d(edge) < 1e-12, "{}", d(edge));
+        // On the axis: 1 - cos 30 away.
+        assert!((d(0.0) - (1.0 - 30f64.to_radians().cos())).abs() < 1e-12);
+        // The colour really does jump there.
+        let inside = light_point(&s, DVec3::new(edge - 1e-9, 0.0, 0.0), DVec3::Z, DVec3::Z, 0);
+        let outside = light_point(&s, DVec3::new(edge + 1e-9, 0.0, 0.0), DVec3::Z, DVec3::Z, 0);
+        assert!((inside - outside).max_element() > 0.1, "{inside} {outside}");
+    }
+
+    #[test]
+    fn the_terminator_counts_only_with_a_specular_term() {
+        let light = "[[lights]]\ntype = \"directional\"\ndirection = [-1.0, 0.0, 0.0]\n\
+            intensity = [1.0, 1.0, 1.0]\n";
+        // N.L = 0 at a normal facing the viewer (N.V = 1): the terminator.
+        let n = DVec3::Z;
+        let shiny = scene(light, 1.0);
+        assert!(discontinuity_distance(&shiny, DVec3::ZERO, n, n, 0) < 1e-12);
+        let matte = scene(light, 0.0);
+        assert!(discontinuity_distance(&matte, DVec3::ZERO, n, n, 0) > 0.9);
+        // N.V = 0 flips the two-sided normal, with or without specular.
+        let grazing = DVec3::X;
+        assert!(discontinuity_distance(&matte, DVec3::ZERO, grazing, grazing, 0) < 1e-12);
+    }
+}

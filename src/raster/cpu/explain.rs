@@ -19,10 +19,12 @@ use crate::shade::model::discontinuity_distance;
 /// How close (in cosine units) to a lighting discontinuity a surface point
 /// must be for a colour difference there to count as explained. The GPU
 /// paths compute the cosines in f32 from f32 positions and normals
-/// (interpolated in f32 for Phong); their error, measured on lavapipe at
-/// the pixels where the oracle and a GPU path differ beyond the bound, is
-/// below 2e-5 (see README, "What the 3D comparison allows"); this margin
-/// leaves a factor of about five.
+/// (interpolated in f32 for Phong), the oracle in f64 from the same f32
+/// inputs. Measured on lavapipe (`examples/lighting_margin.rs`, every lit
+/// example at 16x its size): the 9 pixels where a GPU path and the oracle
+/// differ beyond the bound off depth ties lie between 8e-9 and 1.1e-5 from
+/// a discontinuity; the margin leaves a factor of nine over the largest,
+/// and at 1x only 63 of 156 658 covered pixels lie within it.
 pub const LIGHTING_MARGIN: f64 = 1e-4;
 
 /// Why a pixel may differ beyond the shading bound.
