@@ -540,3 +540,26 @@ fn info() -> Result<u8, Failure> {
     );
     Ok(0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn any_validation_message_is_exit_3() {
+        assert_eq!(outcome(Ok(0), 0), (0, None));
+        assert_eq!(outcome(Ok(1), 0), (1, None));
+        let (code, m) = outcome(Ok(0), 1);
+        assert_eq!(code, 3);
+        assert!(m.unwrap().starts_with("1 Vulkan validation message(s)"));
+        // It overrides a difference and a bad-input failure, keeping both reasons.
+        assert_eq!(outcome(Ok(1), 2).0, 3);
+        let (code, m) = outcome(Err(Failure::Input("a.toml: width: zero".into())), 1);
+        assert_eq!(code, 3);
+        let m = m.unwrap();
+        assert!(m.starts_with("a.toml: width: zero; 1 Vulkan"), "{m}");
+        assert!(!m.contains('\n'));
+        assert_eq!(outcome(Err(Failure::Input("x".into())), 0).0, 2);
+        assert_eq!(outcome(Err(Failure::Io("x".into())), 0).0, 3);
+    }
+}

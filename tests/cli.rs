@@ -5,11 +5,16 @@ use std::path::PathBuf;
 use std::process::Command;
 
 fn trazo(args: &[&str]) -> (i32, String, String) {
+    trazo_env(args, &[])
+}
+
+fn trazo_env(args: &[&str], env: &[(&str, &str)]) -> (i32, String, String) {
     // lavapipe, unless TRAZO_DEVICE names another device
     let device = std::env::var("TRAZO_DEVICE").unwrap_or_else(|_| "llvmpipe".into());
     let out = Command::new(env!("CARGO_BIN_EXE_trazo"))
         .args(args)
         .env("TRAZO_DEVICE", device)
+        .envs(env.iter().copied())
         .output()
         .expect("run trazo");
     (
@@ -167,13 +172,16 @@ fn default_render_and_compare_every_example() {
             // 3D: five pairs, each within its bounds, coverage identical.
             assert_eq!(pairs.len(), 5);
             assert_eq!(v["pass"], true, "{}: {stdout}", scene.display());
+            assert!(v["drawn"].as_u64().unwrap() > 0, "{}: {v}", scene.display());
+            assert_eq!(v["skipped"].as_array().map(Vec::len), Some(0));
             for p in pairs {
-                assert_eq!(
-                    p["figures"]["coverage_mismatch"],
-                    0,
-                    "{}: {p}",
-                    scene.display()
-                );
+                let f = &p["figures"];
+                assert_eq!(f["coverage_mismatch"], 0, "{}: {p}", scene.display());
+                assert_eq!(f["unexplained"], 0, "{}: {p}", scene.display());
+                for k in ["explained_tie", "explained_lighting", "visibility_mismatch"] {
+                    assert!(f.get(k).is_some(), "{}: no {k} in {p}", scene.display());
+                }
+                assert!(p["rule"].is_string(), "{p}");
             }
         } else {
             assert_eq!(pairs.len(), 3);
@@ -309,4 +317,131 @@ fn an_empty_3d_scene_renders_its_background() {
     assert_eq!(code, 0, "{err}");
     let img = image::open(&out).unwrap().to_rgba8();
     assert!(img.pixels().all(|p| p.0 == [9, 8, 7, 255]));
+}
+
+#[test]
+fn a_validation_message_during_render_or_compare_is_exit_3() {
+    // The layer's best-practices checks, switched on from outside through
+    // the layer's own variable, warn about trazo's (valid) timestamp stage
+    // masks: a real message, reported by the real layer.
+    let env = [(
+        "VK_LAYER_ENABLES",
+        "VK_VALIDATION_FEATURE_ENABLE_BEST_PRACTICES_EXT",
+    )];
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/shapes.toml");
+    let out = temp("validation.png", "");
+    let runs: [&[&str]; 2] = [
+        &[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &["compare", scene.to_str().unwrap()],
+    ];
+    for args in runs {
+        let (code, _, err) = trazo(args);
+        assert_eq!(code, 0, "{args:?} without the checks: {err}");
+        let (code, _, err) = trazo_env(args, &env);
+        assert_eq!(code, 3, "{args:?}: {err}");
+        assert!(err.contains("vulkan validation: "), "{err}");
+        let last = err.lines().last().unwrap();
+        assert!(
+            last.starts_with("trazo: ") && last.contains("validation message(s)"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn compare_leaves_out_a_strategy_that_cannot_draw_the_scene() {
+    let path = temp(
+        "wide-compare.toml",
+        "width = 16\nheight = 16\n[[polygons]]\npoints = [[-8192.0, 0.0], [8192.0, 3.0], [0.0, 10.0]]\n",
+    );
+    let (code, stdout, err) = trazo(&["compare", path.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stdout} {err}");
+    assert!(
+        stdout.contains("graphics left out") && stdout.contains("viewport"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("compute vs cpu"), "{stdout}");
+    let (code, stdout, err) = trazo(&["compare", path.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
+    assert_eq!(v["skipped"][0]["strategy"], "graphics", "{v}");
+    assert!(v["skipped"][0]["reason"]
+        .as_str()
+        .unwrap()
+        .contains("16384"));
+    let pairs = v["pairs"].as_array().unwrap();
+    assert_eq!(pairs.len(), 1, "{v}");
+    assert_eq!(
+        (pairs[0]["a"].as_str(), pairs[0]["b"].as_str()),
+        (Some("compute"), Some("cpu"))
+    );
+    assert_eq!(pairs[0]["differing_pixels"], 0);
+    assert!(v["timings_ms"]["graphics"].is_null());
+}
+
+#[test]
+fn a_wireframe_compare_reports_its_edges_and_what_graphics_cannot_draw() {
+    let text = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/wireframe.toml"),
+    )
+    .unwrap()
+    .replace("wireframe = \"bresenham\"", "wireframe = \"dda\"");
+    let path = temp("wire-dda.toml", &text);
+    let (code, stdout, err) = trazo(&["compare", path.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{stdout} {err}");
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
+    let edges = v["wireframe"]["edges"].as_u64().unwrap();
+    assert!(edges > 100, "{v}");
+    assert_eq!(v["drawn"], edges);
+    assert_eq!(v["wireframe"]["algorithm"], "dda");
+    assert_eq!(v["wireframe"]["graphics_compared_as_bresenham"], true);
+    let variant = v["variant"].as_str().unwrap();
+    assert!(
+        variant.starts_with("wireframe: ") && variant.contains("dda"),
+        "{variant}"
+    );
+    let pairs: Vec<(String, String)> = v["pairs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            (
+                p["a"].as_str().unwrap().into(),
+                p["b"].as_str().unwrap().into(),
+            )
+        })
+        .collect();
+    assert!(
+        pairs.contains(&("compute".into(), "cpu".into())),
+        "{pairs:?}"
+    );
+    assert!(
+        pairs.contains(&("compute-bresenham".into(), "graphics".into())),
+        "{pairs:?}"
+    );
+    assert!(
+        pairs.contains(&("graphics".into(), "cpu-bresenham".into())),
+        "{pairs:?}"
+    );
+    let (code, stdout, _) = trazo(&["compare", path.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(
+        stdout.contains("compared between compute and cpu only"),
+        "{stdout}"
+    );
+    assert!(stdout.contains(&format!("{edges} edges drawn")), "{stdout}");
+}
+
+#[test]
+fn an_unknown_material_key_names_its_key_path() {
+    assert_bad_input(
+        "material-key.toml",
+        &format!("width = 8\nheight = 8\n{CAMERA_3D}[materials.shiny]\nkd = [1.0, 1.0, 1.0]\ncolour = [1.0, 0.0, 0.0]\n"),
+        "materials.shiny.colour",
+    );
 }

@@ -550,6 +550,16 @@ fn bad_cameras_and_meshes_are_one_line_errors_naming_the_field() {
             format!("{CAMERA}\n[[objects]]\nmesh = {{ type = \"obj\", path = \"missing.obj\" }}\n"),
             "missing.obj",
         ),
+        // An unknown key in a table only a dotted header opens, and one
+        // elsewhere in a file that has such a table.
+        (
+            format!("{CAMERA}\n[materials.shiny]\nkd = [1.0, 1.0, 1.0]\ncolour = [1.0, 0.0, 0.0]\n"),
+            "materials.shiny.colour: unknown field `colour`",
+        ),
+        (
+            format!("[materials.m]\nkd = [1.0, 1.0, 1.0]\n{CAMERA}\n[[lights]]\ntype = \"point\"\nposition = [0.0, 0.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\ncolour = 1\n"),
+            "lights[0].colour: unknown field `colour`",
+        ),
     ];
     for (body, field) in cases {
         let m = scene_error(&format!("width = 32\nheight = 24\n{body}"));

@@ -86,7 +86,8 @@ unsafe extern "system" fn debug_callback(
             | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
     ) {
         counter.count.fetch_add(1, Ordering::SeqCst);
-        log::error!("vulkan validation: {message}");
+        // Always on stderr (not through the logger, which may be off): the
+        // CLI fails on any message and must show why.
         eprintln!("vulkan validation: {message}");
     } else {
         log::debug!("vulkan: {message}");

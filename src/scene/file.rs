@@ -763,7 +763,13 @@ impl<'de> Deserialize<'de> for Node {
 /// value whose span equals `span` matches (and the document root, which has no
 /// span of its own, gives no path).
 fn locate(text: &str, span: &Range<usize>, table: bool) -> Option<String> {
-    let root: Node = toml::from_str(text).ok()?;
+    // A table only implied by a dotted header (`[materials.shiny]` with no
+    // `[materials]`) has no span, so it cannot be read as `Spanned`; the
+    // same document with those parents declared at its end parses, and
+    // every earlier span stays where it was.
+    let root: Node = toml::from_str(text)
+        .or_else(|_| toml::from_str(&with_parent_tables(text)))
+        .ok()?;
     let hit = |s: &Range<usize>| {
         if table {
             s == span
@@ -773,6 +779,43 @@ fn locate(text: &str, span: &Range<usize>, table: bool) -> Option<String> {
     };
     let mut path = String::new();
     locate_in(&root, &hit, table, &mut path).then_some(path)
+}
+
+/// `text` plus a `[parent]` header at the end for every parent of a dotted
+/// `[a.b]` header (bare keys only) that no header of its own declares.
+fn with_parent_tables(text: &str) -> String {
+    let headers: Vec<(bool, &str)> = text
+        .lines()
+        .filter_map(|l| {
+            let l = l.split('#').next().unwrap_or("").trim();
+            let array = l.starts_with("[[");
+            let inner = l.trim_start_matches('[').trim_end_matches(']').trim();
+            let bare = !inner.is_empty()
+                && inner
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
+            (l.starts_with('[') && l.ends_with(']') && bare).then_some((array, inner))
+        })
+        .collect();
+    let mut out = text.to_owned();
+    let mut added = std::collections::BTreeSet::new();
+    for (array, key) in &headers {
+        if *array {
+            continue;
+        }
+        let mut prefix = String::new();
+        for part in key.split('.').take(key.split('.').count() - 1) {
+            if !prefix.is_empty() {
+                prefix.push('.');
+            }
+            prefix.push_str(part);
+            let declared = headers.iter().any(|(_, k)| *k == prefix);
+            if !declared && added.insert(prefix.clone()) {
+                let _ = write!(out, "\n[{prefix}]\n");
+            }
+        }
+    }
+    out
 }
 
 fn locate_in(
