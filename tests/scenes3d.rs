@@ -764,3 +764,59 @@ fn shader_variants_are_compiled_once_per_effect_set() {
     assert_eq!(r.compiled_variants(), 10, "graphics only: two more, once");
     assert_eq!(r.gpu().validation_messages(), 0);
 }
+
+#[test]
+fn one_wrong_pixel_fails_unless_the_oracle_explains_it() {
+    use trazo::compare::{mesh_figures_with, Coverage, Rule};
+    use trazo::raster::cpu::explain::{Explanation, Oracle};
+    // The default scene: spot light, specular, many triangles.
+    let s = {
+        let mut s = file3d::load(&assets().join("default.toml"), &LIMITS).unwrap();
+        s.background[3] = 0;
+        s
+    };
+    let geometry = stage::run(&s);
+    let oracle = Oracle::new(&s, &geometry.triangles);
+    let cpu = trazo::render::cpu_mesh(&s, Variant::Specialised)
+        .frame
+        .image;
+    let compute = render(RasterKind::Compute, &s);
+    let check = |img: &RgbaImage, rule: Rule| {
+        let f = mesh_figures_with(img, &cpu, Coverage::Alpha, |i| {
+            oracle.explain(i, rule.lighting_explains())
+        });
+        (f.passes(rule), f)
+    };
+    let (ok, f) = check(&compute, Rule::Oracle);
+    assert!(ok, "{}", f.summary());
+    let n = oracle.visibility.winner.len();
+    let same = |i: usize| {
+        let (x, y) = (i as u32 % s.width, i as u32 / s.width);
+        compute.get_pixel(x, y) == cpu.get_pixel(x, y)
+    };
+    let plain = (0..n)
+        .find(|&i| oracle.visibility.covered(i) && oracle.explain(i, true).is_none() && same(i))
+        .unwrap();
+    let on_edge = (0..n)
+        .find(|&i| oracle.explain(i, true) == Some(Explanation::Lighting))
+        .expect("pixels near a lighting discontinuity in the default scene");
+    let bump = |i: usize, by: u8| {
+        let mut img = compute.clone();
+        let (x, y) = (i as u32 % s.width, i as u32 / s.width);
+        let p = img.get_pixel_mut(x, y);
+        p[1] = if p[1] >= 128 { p[1] - by } else { p[1] + by };
+        img
+    };
+    // One pixel of 76 800, where nothing explains a difference: 2/255 off
+    // passes, 3/255 fails (the old rule let 0.1% of the image differ).
+    let (ok, f) = check(&bump(plain, 2), Rule::Oracle);
+    assert!(ok, "{}", f.summary());
+    let (ok, f) = check(&bump(plain, 3), Rule::Oracle);
+    assert!(!ok && f.unexplained == 1, "{}", f.summary());
+    // At a lighting discontinuity: explained against the oracle only.
+    let wrong = bump(on_edge, 100);
+    let (ok, f) = check(&wrong, Rule::Oracle);
+    assert!(ok && f.explained_lighting >= 1, "{}", f.summary());
+    let (ok, f) = check(&wrong, Rule::GpuPair);
+    assert!(!ok, "{}", f.summary());
+}
