@@ -398,16 +398,13 @@ pub fn compare_mesh(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<MeshC
     };
     let mut skipped = Vec::new();
     // The driver compiles pipelines on first use; keep that out of the times.
-    for (name, kind) in [
-        ("compute", RasterKind::Compute),
-        ("graphics", RasterKind::Graphics),
-    ] {
+    for kind in [RasterKind::Compute, RasterKind::Graphics] {
         for variant in [Variant::Specialised, Variant::AllEffects] {
             match renderer.render_mesh(kind, &scene, variant) {
                 Ok(_) => {}
                 Err(GpuError::Limit(reason)) => {
                     skipped.push(Skipped {
-                        strategy: name,
+                        strategy: kind.name(),
                         reason,
                     });
                     break;
