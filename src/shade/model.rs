@@ -71,3 +71,103 @@ pub fn light_point(scene: &Scene3D, p: DVec3, n_in: DVec3, face: DVec3, material
     }
     color
 }
+
+/// How near the lighting at `p` (arguments as for [`light_point`]) is to one
+/// of its discontinuities: the smallest of |N.V| (where the two-sided normal
+/// flips), |cos angle - cos cutoff| of every spot light (the cone's edge) and,
+/// where the material has a specular term, |N.L| of every light (the
+/// terminator, where the specular term switches off). All are cosines, so
+/// one margin fits them all; `INFINITY` when nothing can switch.
+pub fn discontinuity_distance(
+    scene: &Scene3D,
+    p: DVec3,
+    n_in: DVec3,
+    face: DVec3,
+    material: u32,
+) -> f64 {
+    let mat = &scene.materials[material as usize];
+    let v = match scene.camera.viewer {
+        Viewer::Direction(d) => d,
+        Viewer::Point(e) => (e - p).try_normalize().unwrap_or(DVec3::Z),
+    };
+    let mut n = n_in.try_normalize().unwrap_or(face);
+    let mut nearest = n.dot(v).abs();
+    if n.dot(v) < 0.0 {
+        n = -n;
+    }
+    let specular = mat.ks.max_element() > 0.0;
+    for light in &scene.lights {
+        let l = match light.kind {
+            LightKind::Directional { direction } => -direction,
+            LightKind::Point { position } | LightKind::Spot { position, .. } => {
+                let to = position - p;
+                let d = to.length();
+                let l = if d > 0.0 { to / d } else { n };
+                if let LightKind::Spot {
+                    direction,
+                    cutoff_degrees,
+                    ..
+                } = light.kind
+                {
+                    let c = (-l).dot(direction);
+                    nearest = nearest.min((c - cutoff_degrees.to_radians().cos()).abs());
+                }
+                l
+            }
+        };
+        if specular {
+            nearest = nearest.min(n.dot(l).abs());
+        }
+    }
+    nearest
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::file::Limits;
+    use crate::scene::file3d;
+
+    fn scene(lights: &str, ks: f64) -> Scene3D {
+        let text = format!(
+            "width = 8\nheight = 8\n[camera]\ntype = \"look-at\"\nprojection = \"perspective\"\n\
+             eye = [0.0, 0.0, 5.0]\ncenter = [0.0, 0.0, 0.0]\nwindow = [-1.0, -1.0, 1.0, 1.0]\n\
+             near = 1.0\nfar = 10.0\n[materials.m]\nkd = [0.5, 0.5, 0.5]\nks = [{ks:?}, {ks:?}, {ks:?}]\n{lights}"
+        );
+        let limits = Limits { max_dimension: 64 };
+        file3d::parse(&text, "t.toml", std::path::Path::new("."), &limits)
+            .unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    const SPOT: &str = "[[lights]]\ntype = \"spot\"\nposition = [0.0, 0.0, 2.0]\n\
+        direction = [0.0, 0.0, -1.0]\ncutoff = 30.0\nintensity = [1.0, 1.0, 1.0]\n";
+
+    #[test]
+    fn the_spot_cone_edge_is_a_discontinuity() {
+        let s = scene(SPOT, 0.0);
+        let d = |r: f64| discontinuity_distance(&s, DVec3::new(r, 0.0, 0.0), DVec3::Z, DVec3::Z, 0);
+        let edge = 2.0 * 30f64.to_radians().tan();
+        assert!(d(edge) < 1e-12, "{}", d(edge));
+        // On the axis: 1 - cos 30 away.
+        assert!((d(0.0) - (1.0 - 30f64.to_radians().cos())).abs() < 1e-12);
+        // The colour really does jump there.
+        let inside = light_point(&s, DVec3::new(edge - 1e-9, 0.0, 0.0), DVec3::Z, DVec3::Z, 0);
+        let outside = light_point(&s, DVec3::new(edge + 1e-9, 0.0, 0.0), DVec3::Z, DVec3::Z, 0);
+        assert!((inside - outside).max_element() > 0.1, "{inside} {outside}");
+    }
+
+    #[test]
+    fn the_terminator_counts_only_with_a_specular_term() {
+        let light = "[[lights]]\ntype = \"directional\"\ndirection = [-1.0, 0.0, 0.0]\n\
+            intensity = [1.0, 1.0, 1.0]\n";
+        // N.L = 0 at a normal facing the viewer (N.V = 1): the terminator.
+        let n = DVec3::Z;
+        let shiny = scene(light, 1.0);
+        assert!(discontinuity_distance(&shiny, DVec3::ZERO, n, n, 0) < 1e-12);
+        let matte = scene(light, 0.0);
+        assert!(discontinuity_distance(&matte, DVec3::ZERO, n, n, 0) > 0.9);
+        // N.V = 0 flips the two-sided normal, with or without specular.
+        let grazing = DVec3::X;
+        assert!(discontinuity_distance(&matte, DVec3::ZERO, grazing, grazing, 0) < 1e-12);
+    }
+}
