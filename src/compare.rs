@@ -75,7 +75,10 @@ pub enum Rule {
     Exact,
     /// Compute against graphics: identical coverage, the same visible
     /// triangle wherever both report one, and every pixel beyond
-    /// [`SHADING_BOUND`] at a depth tie.
+    /// [`SHADING_BOUND`] at a depth tie or a lighting discontinuity (both
+    /// paths light in f32, but interpolate positions and normals with
+    /// different arithmetic, so a point on a discontinuity may fall on
+    /// either side).
     GpuPair,
     /// A GPU path (f32) against the CPU oracle (f64): identical coverage,
     /// and every pixel beyond [`SHADING_BOUND`] at a depth tie or a
@@ -88,16 +91,16 @@ pub enum Rule {
 
 impl Rule {
     /// Whether a lighting discontinuity explains a difference under this
-    /// rule (only where f64 meets f32).
+    /// rule (the lit pairs).
     pub fn lighting_explains(self) -> bool {
-        self == Rule::Oracle
+        matches!(self, Rule::Oracle | Rule::GpuPair)
     }
 
     pub fn describe(self) -> &'static str {
         match self {
             Rule::Exact => "identical pixels",
             Rule::GpuPair => {
-                "identical coverage and visible triangles; beyond 2/255 only at depth ties"
+                "identical coverage and visible triangles; beyond 2/255 only at depth ties or lighting discontinuities"
             }
             Rule::Oracle => {
                 "identical coverage; beyond 2/255 only at depth ties or lighting discontinuities"
@@ -165,10 +168,7 @@ impl MeshFigures {
             Rule::Exact => coverage && self.differing == 0,
             Rule::Variants => coverage && self.max_channel_diff <= VARIANT_BOUND,
             Rule::GpuPair => {
-                coverage
-                    && self.unexplained == 0
-                    && self.explained_lighting == 0
-                    && self.visibility_mismatch.unwrap_or(0) == 0
+                coverage && self.unexplained == 0 && self.visibility_mismatch.unwrap_or(0) == 0
             }
             Rule::Oracle => coverage && self.unexplained == 0,
         }
@@ -562,15 +562,18 @@ mod tests {
     }
 
     #[test]
-    fn a_lighting_discontinuity_explains_only_against_the_oracle() {
+    fn a_lighting_discontinuity_explains_on_the_lit_pairs_only() {
         let f = figures(Rgba([200, 100, 100, 255]), Some(Explanation::Lighting));
         assert_eq!(
             (f.explained_lighting, f.unexplained, f.beyond_bound_not_tie),
             (1, 0, 1)
         );
-        assert!(f.passes(Rule::Oracle), "{}", f.summary());
-        assert!(!f.passes(Rule::GpuPair), "{}", f.summary());
-        assert!(Rule::Oracle.lighting_explains() && !Rule::GpuPair.lighting_explains());
+        for rule in LIT {
+            assert!(f.passes(rule), "{rule:?}: {}", f.summary());
+            assert!(rule.lighting_explains());
+        }
+        assert!(!f.passes(Rule::Variants), "{}", f.summary());
+        assert!(!f.passes(Rule::Exact), "{}", f.summary());
     }
 
     #[test]

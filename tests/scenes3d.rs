@@ -698,21 +698,28 @@ fn a_target_larger_than_one_visibility_buffer_slice() {
         6000 * 3000 * 8 > range,
         "the test needs more than one slice"
     );
-    let compute = g
-        .render_mesh(RasterKind::Compute, &s, Variant::Specialised)
-        .frame
-        .image;
-    let graphics = g
-        .render_mesh(RasterKind::Graphics, &s, Variant::Specialised)
-        .frame
-        .image;
+    let compute_frame = g.render_mesh(RasterKind::Compute, &s, Variant::Specialised);
+    let graphics_frame = g.render_mesh(RasterKind::Graphics, &s, Variant::Specialised);
     drop(g);
+    let (compute, graphics) = (&compute_frame.frame.image, &graphics_frame.frame.image);
     let geometry = stage::run(&s);
-    let vis = visibility(&geometry.triangles, s.width, s.height);
-    let f = mesh_figures(&compute, &graphics, |i| vis.covered(i) && vis.tie(i));
+    let oracle = trazo::raster::cpu::explain::Oracle::new(&s, &geometry.triangles);
+    let rule = trazo::compare::Rule::GpuPair;
+    let mut f = trazo::compare::mesh_figures_with(
+        compute,
+        graphics,
+        trazo::compare::Coverage::Alpha,
+        |i| oracle.explain(i, rule.lighting_explains()),
+    );
+    f.visibility_mismatch = trazo::compare::visibility_mismatch(
+        compute_frame.visible.as_deref(),
+        graphics_frame.visible.as_deref(),
+    );
     println!("6000x3000: {}", f.summary());
-    assert!(f.acceptable(), "{}", f.summary());
-    let covered = coverage(&compute);
+    assert_eq!(f.visibility_mismatch, Some(0), "{}", f.summary());
+    assert!(f.passes(rule), "{}", f.summary());
+    let vis = &oracle.visibility;
+    let covered = coverage(compute);
     let want = (0..vis.winner.len()).filter(|&i| vis.covered(i)).count();
     assert_eq!(covered.iter().filter(|&&c| c).count(), want);
 }
@@ -813,10 +820,16 @@ fn one_wrong_pixel_fails_unless_the_oracle_explains_it() {
     assert!(ok, "{}", f.summary());
     let (ok, f) = check(&bump(plain, 3), Rule::Oracle);
     assert!(!ok && f.unexplained == 1, "{}", f.summary());
-    // At a lighting discontinuity: explained against the oracle only.
+    // At a lighting discontinuity: explained on the lit pairs, not between
+    // shader variants, which must agree within 1/255 everywhere.
     let wrong = bump(on_edge, 100);
-    let (ok, f) = check(&wrong, Rule::Oracle);
-    assert!(ok && f.explained_lighting >= 1, "{}", f.summary());
-    let (ok, f) = check(&wrong, Rule::GpuPair);
+    for rule in [Rule::Oracle, Rule::GpuPair] {
+        let (ok, f) = check(&wrong, rule);
+        assert!(ok && f.explained_lighting >= 1, "{rule:?}: {}", f.summary());
+    }
+    let (ok, f) = check(&wrong, Rule::Variants);
     assert!(!ok, "{}", f.summary());
+    // The same pixel off a discontinuity fails both lit pairs.
+    let (ok, f) = check(&bump(plain, 100), Rule::GpuPair);
+    assert!(!ok && f.unexplained == 1, "{}", f.summary());
 }

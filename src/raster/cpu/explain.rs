@@ -67,9 +67,10 @@ impl<'a> Oracle<'a> {
         let w = self.scene.width as usize;
         let (x, y) = ((i % w) as u32, (i / w) as u32);
         let t = &self.triangles[self.visibility.winner[i] as usize];
+        let origin = self.scene.camera.origin;
         surface_points(self.scene.shading, t, x, y)
             .into_iter()
-            .map(|(p, n)| discontinuity_distance(self.scene, p, n, t.face.as_dvec3(), t.material))
+            .map(|(p, n)| discontinuity_distance(self.scene, origin + p, n, t.face, t.material))
             .fold(f64::INFINITY, f64::min)
     }
 
@@ -86,23 +87,24 @@ impl<'a> Oracle<'a> {
     }
 }
 
-/// The surface points (world position, shading normal) whose lighting
-/// makes pixel (x, y) of `t`: the first vertex (flat), all three vertices
-/// (Gouraud) or the interpolated point (Phong), as in `mesh::render`.
+/// The surface points (position relative to the camera's origin, shading
+/// normal) whose lighting makes pixel (x, y) of `t`: the first vertex
+/// (flat), all three vertices (Gouraud) or the interpolated point (Phong),
+/// as in `mesh::render`.
 pub fn surface_points(
     shading: ShadingModel,
     t: &ScreenTriangle,
     x: u32,
     y: u32,
 ) -> Vec<(DVec3, DVec3)> {
-    let vertex = |k: usize| (t.v[k].world.as_dvec3(), t.v[k].normal.as_dvec3());
+    let vertex = |k: usize| (t.v[k].world, t.v[k].normal);
     match shading {
         ShadingModel::Flat => vec![vertex(0)],
         ShadingModel::Gouraud => (0..3).map(vertex).collect(),
         ShadingModel::Phong => {
             let w = weights(t, x, y);
-            let world: DVec3 = (0..3).map(|k| t.v[k].world.as_dvec3() * w[k]).sum();
-            let normal: DVec3 = (0..3).map(|k| t.v[k].normal.as_dvec3() * w[k]).sum();
+            let world: DVec3 = (0..3).map(|k| t.v[k].world * w[k]).sum();
+            let normal: DVec3 = (0..3).map(|k| t.v[k].normal * w[k]).sum();
             vec![(world, normal)]
         }
     }
