@@ -445,3 +445,40 @@ fn an_unknown_material_key_names_its_key_path() {
         "materials.shiny.colour",
     );
 }
+
+#[test]
+fn a_3d_compare_leaves_out_graphics_when_the_viewport_spans_more_than_it_can() {
+    // The viewport may reach 8192 px past each side of the target, 16 448 px
+    // in all: more than the graphics path's exact 16384-px viewport holds.
+    let text = format!(
+        "width = 64\nheight = 48\nviewport = [-8190.0, 0.0, 16444.0, 48.0]\n{CAMERA_3D}\
+         [[lights]]\ntype = \"directional\"\ndirection = [0.0, -1.0, -1.0]\nintensity = [1.0, 1.0, 1.0]\n\
+         [materials.m]\nkd = [0.7, 0.7, 0.7]\n\
+         [[objects]]\nmaterial = \"m\"\nmesh = {{ type = \"box\", size = [80.0, 0.2, 60.0] }}\n\
+         transforms = [{{ translate = [0.0, -1.0, 0.0] }}]\n"
+    );
+    let path = temp("wide-compare-3d.toml", &text);
+    let (code, stdout, err) = trazo(&["compare", path.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{stdout} {err}");
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
+    assert_eq!(v["skipped"][0]["strategy"], "graphics", "{v}");
+    let pairs: Vec<(String, String)> = v["pairs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            (
+                p["a"].as_str().unwrap().into(),
+                p["b"].as_str().unwrap().into(),
+            )
+        })
+        .collect();
+    assert!(pairs.contains(&("compute".into(), "cpu".into())), "{v}");
+    assert!(
+        pairs
+            .iter()
+            .all(|(a, b)| !a.starts_with("graphics") && !b.starts_with("graphics")),
+        "{v}"
+    );
+    assert_eq!(v["pass"], true, "{v}");
+}
