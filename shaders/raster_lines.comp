@@ -1,7 +1,8 @@
 // Compute-path lines: one invocation per line, walking its pixels with the
-// same integer/f32 steps as the CPU oracle (include/line.glsl). Overlaps
-// resolve by atomicMax on 1-based scene-order ids, so the later primitive
-// wins whatever order invocations run in; colours are applied by resolve.comp.
+// same integer/f32 steps as the CPU oracle (include/line.glsl), every
+// algorithm in one shared loop. Overlaps resolve by atomicMax on 1-based
+// scene-order ids, so the later primitive wins whatever order invocations
+// run in; colours are applied by resolve.comp.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
@@ -25,6 +26,9 @@ layout(std430, set = 0, binding = 1) buffer Ids {
     uint ids[];
 };
 #include "compute_push.glsl"
+#define COMPLETION_BINDING 2
+#define COMPLETION_SLOT 0
+#include "completion.glsl"
 
 uint g_id;
 
@@ -46,4 +50,5 @@ void main() {
     GpuLine line = lines[i];
     g_id = line.id;
     draw_line(line.from, line.to, line.algorithm);
+    record_completion();
 }

@@ -24,6 +24,9 @@ layout(std430, set = 0, binding = 4) readonly buffer Planes {
     vec4 planes[];
 };
 #include "compute_push.glsl"
+#define COMPLETION_BINDING 5
+#define COMPLETION_SLOT 0
+#include "completion.glsl"
 #include "scanline.glsl"
 
 void fill(uint row, int x0, int x1, uint id) {
@@ -53,4 +56,7 @@ void fill(uint row, int x0, int x1, uint id) {
 
 void main() {
     scan_item(gl_GlobalInvocationID.x);
+    if (gl_GlobalInvocationID.x < pc.count) {
+        record_completion();
+    }
 }

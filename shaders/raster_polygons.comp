@@ -2,6 +2,12 @@
 // chunk of columns), filled by the shared scanline code in scanline.glsl.
 // Overlaps resolve by atomicMax on 1-based scene-order ids (colours come
 // from resolve.comp).
+//
+// A row's spans are collected first and filled by one loop per row
+// (row_end): llvmpipe counts loop iterations per SIMD vector, so a fill
+// loop per span would cost, per row, the widest first span of any lane,
+// plus the widest second span, and so on, up to 8 chunks wide; one loop
+// costs the row's widest lane, at most FILL_CHUNK plus its span count.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
@@ -13,7 +19,16 @@ layout(std430, set = 0, binding = 3) buffer Ids {
     uint ids[];
 };
 #include "compute_push.glsl"
+#define COMPLETION_BINDING 4
+#define COMPLETION_SLOT 1
+#include "completion.glsl"
+#define SCAN_ROW_END
 #include "scanline.glsl"
+
+// The current row's spans, cut to the item's chunk, the target and the clip.
+int s_a[MAX_POLYGON_POINTS / 2];
+int s_b[MAX_POLYGON_POINTS / 2];
+int s_count = 0;
 
 void fill(uint row, int x0, int x1, uint id) {
     int srow = int(row) - int(pc.slice_row0);
@@ -28,12 +43,38 @@ void fill(uint row, int x0, int x1, uint id) {
     }
     a = max(a, int(pc.clip_min & 0xffffu));
     b = min(b, int(pc.clip_max & 0xffffu));
-    for (int x = a; x < b; x++) {
-        atomicMax(ids[srow * int(pc.width) + x], id);
+    if (a < b && s_count < MAX_POLYGON_POINTS / 2) {
+        s_a[s_count] = a;
+        s_b[s_count] = b;
+        s_count++;
     }
 }
 
+// One iteration per pixel, plus one per span to move to the next.
+void row_end(uint row, uint id) {
+    int base = (int(row) - int(pc.slice_row0)) * int(pc.width);
+    int k = 0;
+    int x = s_count > 0 ? s_a[0] : 0;
+    for (;;) {
+        if (k >= s_count) {
+            break;
+        }
+        if (x >= s_b[k]) {
+            k++;
+            if (k < s_count) {
+                x = s_a[k];
+            }
+            continue;
+        }
+        atomicMax(ids[base + x], id);
+        x++;
+    }
+    s_count = 0;
+}
 
 void main() {
     scan_item(gl_GlobalInvocationID.x);
+    if (gl_GlobalInvocationID.x < pc.count) {
+        record_completion();
+    }
 }

@@ -127,6 +127,19 @@ impl Renderer {
         &self.gpu
     }
 
+    /// Only to test that truncated compute work is detected: the loop
+    /// budget that sizes 2D work items (`constants::LOOP_BUDGET` by default)
+    /// and the passes of the completion sentinel (2 by default) of every
+    /// compute raster pass. Too large a budget or sentinel makes renders
+    /// fail with `GpuError::Incomplete`.
+    #[doc(hidden)]
+    pub fn set_compute_limits_for_tests(&mut self, loop_budget: u64, sentinel_passes: u32) {
+        let parts = self.parts.as_mut().expect("parts live until drop");
+        parts.compute.loop_budget = loop_budget;
+        parts.compute.sentinel_passes = sentinel_passes;
+        parts.compute_mesh.sentinel_passes = sentinel_passes;
+    }
+
     /// How many shader variants (shader, defines) have been compiled so far:
     /// each effect set is compiled once and then served from the cache.
     pub fn compiled_variants(&self) -> usize {

@@ -65,62 +65,6 @@ float div_rn(int n, int d) {
     return negative ? -v : v;
 }
 
-// Textbook integer Bresenham: E = -dmaj; per step E += 2 dmin; E >= 0 steps.
-void line_classic(ivec2 from, ivec2 to) {
-    LineAxes a = line_axes(from, to);
-    int p = from[a.major];
-    int q = from[1 - a.major];
-    int64_t e = -int64_t(a.dmaj);
-    for (int i = 0; i < a.dmaj; i++) {
-        line_plot(a.major, p, q);
-        e += 2l * int64_t(a.dmin);
-        if (e >= 0l) {
-            q += a.smin;
-            e -= 2l * int64_t(a.dmaj);
-        }
-        p += a.smaj;
-    }
-}
-
-// Bresenham with an f32 error term: e += |m|; e >= 0.5 steps, e -= 1.
-void line_float(ivec2 from, ivec2 to) {
-    LineAxes a = line_axes(from, to);
-    if (a.dmaj == 0) {
-        return;
-    }
-    precise float m = div_rn(a.dmin, a.dmaj);
-    int p = from[a.major];
-    int q = from[1 - a.major];
-    precise float e = 0.0;
-    for (int i = 0; i < a.dmaj; i++) {
-        line_plot(a.major, p, q);
-        e = e + m;
-        if (e >= 0.5) {
-            q += a.smin;
-            e = e - 1.0;
-        }
-        p += a.smaj;
-    }
-}
-
-// DDA: minor starts at the start's minor coordinate, += m per step (f32),
-// pixel = floor(minor + 0.5).
-void line_dda(ivec2 from, ivec2 to) {
-    LineAxes a = line_axes(from, to);
-    if (a.dmaj == 0) {
-        return;
-    }
-    precise float m = div_rn(a.smin * a.dmin, a.dmaj);
-    int p = from[a.major];
-    precise float minor = float(from[1 - a.major]);
-    for (int i = 0; i < a.dmaj; i++) {
-        precise float centre = minor + 0.5;
-        line_plot(a.major, p, int(floor(centre)));
-        minor = minor + m;
-        p += a.smaj;
-    }
-}
-
 // lavapipe's parallelogram: a pixel (px, py) is inside when, for each i,
 // c[i] - dcdx[i] * 256 px + dcdy[i] * 256 py > 0.
 struct LinePlanes {
@@ -337,13 +281,16 @@ int64_t last_above(int64_t c, int64_t k) {
     return floor_div64(c - 1l, -k * int64_t(FIXED_ONE));
 }
 
-// lavapipe's Bresenham line: the pixels inside its parallelogram, one
-// major-axis step at a time from `from`, the side planes 0 and 2 (parallel,
-// one pixel apart) as the decision variables; see walk_planes in line.rs.
-void line_lavapipe(ivec2 from, ivec2 to) {
+// Where lavapipe's Bresenham walk starts: the pixels inside its
+// parallelogram, one major-axis step at a time from `from`, the side planes
+// 0 and 2 (parallel, one pixel apart) as the decision variables; see
+// walk_planes in line.rs. False when it draws nothing.
+bool lavapipe_walk(ivec2 from, ivec2 to, out int major, out int t, out int u, out int step,
+                   out int plots, out int64_t e0, out int64_t e2, out int64_t dmaj0,
+                   out int64_t dmaj2, out int64_t dmin0, out int64_t dmin2) {
     LinePlanes lp;
     if (!lavapipe_line_planes(from, to, lp)) {
-        return;
+        return false;
     }
     // Edge function of plane i at (major t, minor u):
     // c[i] + kmaj[i] * 256 t + kmin[i] * 256 u.
@@ -364,58 +311,138 @@ void line_lavapipe(ivec2 from, ivec2 to) {
         } else if (kmaj[i] < 0l) {
             hi = min(hi, last_above(lp.c[i], kmaj[i]));
         } else if (lp.c[i] <= 0l) {
-            return;
+            return false;
         }
     }
     if (lo > hi) {
-        return;
+        return false;
     }
     const int64_t f = int64_t(FIXED_ONE);
     int64_t start = int64_t(lp.x_major ? from.x : from.y);
     bool up = abs(start - lo) <= abs(start - hi);
-    int64_t t = up ? lo : hi;
-    int64_t last = up ? hi : lo;
-    int64_t step = up ? 1l : -1l;
-    int64_t e0 = lp.c[0] + kmaj[0] * f * t;
-    int64_t e2 = lp.c[2] + kmaj[2] * f * t;
+    int64_t t0 = up ? lo : hi;
+    e0 = lp.c[0] + kmaj[0] * f * t0;
+    e2 = lp.c[2] + kmaj[2] * f * t0;
     // Exact division once, at the first step.
-    int64_t u = first_above(e0, kmin[0]);
-    e0 += kmin[0] * f * u;
-    e2 += kmin[2] * f * u;
-    int64_t dmaj0 = kmaj[0] * f * step;
-    int64_t dmaj2 = kmaj[2] * f * step;
-    int64_t dmin0 = kmin[0] * f;
-    int64_t dmin2 = kmin[2] * f;
-    int major = lp.x_major ? 0 : 1;
-    for (;;) {
-        line_plot(major, int(t), int(u));
-        if (t == last) {
-            break;
-        }
-        t += step;
-        e0 += dmaj0;
-        e2 += dmaj2;
-        while (e0 <= 0l) {
-            u += 1l;
-            e0 += dmin0;
-            e2 += dmin2;
-        }
-        while (e2 <= 0l) {
-            u -= 1l;
-            e0 -= dmin0;
-            e2 -= dmin2;
-        }
-    }
+    int64_t u0 = first_above(e0, kmin[0]);
+    e0 += kmin[0] * f * u0;
+    e2 += kmin[2] * f * u0;
+    step = up ? 1 : -1;
+    dmaj0 = kmaj[0] * f * int64_t(step);
+    dmaj2 = kmaj[2] * f * int64_t(step);
+    dmin0 = kmin[0] * f;
+    dmin2 = kmin[2] * f;
+    major = lp.x_major ? 0 : 1;
+    t = int(t0);
+    u = int(u0);
+    plots = int(hi - lo) + 1;
+    return true;
 }
 
+// Every algorithm steps in this one loop. llvmpipe counts loop iterations
+// per SIMD vector across all loops, so lanes running different algorithms
+// in loops of their own would add their lengths up; here they share
+// iterations, and a vector costs as much as its longest line. An iteration
+// plots one pixel and takes one major step, or (lavapipe's walk only) moves
+// the minor coordinate by one: a line costs its pixels plus its minor
+// moves, which the host bounds (see line_iterations in compute.rs).
+//
+// bresenham: lavapipe's walk (above): after a major step, minor moves up
+//   while e0 <= 0, then down while e2 <= 0, then the pixel is plotted.
+// bresenham_classic: textbook integer Bresenham: E = -dmaj; per step
+//   E += 2 dmin; E >= 0 steps the minor axis and E -= 2 dmaj.
+// bresenham_float: an f32 error term: e += |m|; e >= 0.5 steps, e -= 1.
+// dda: minor starts at the start's minor coordinate, += m per step (f32),
+//   pixel = floor(minor + 0.5).
 void draw_line(ivec2 from, ivec2 to, uint algorithm) {
-    if (algorithm == ALGO_BRESENHAM) {
-        line_lavapipe(from, to);
-    } else if (algorithm == ALGO_BRESENHAM_CLASSIC) {
-        line_classic(from, to);
-    } else if (algorithm == ALGO_BRESENHAM_FLOAT) {
-        line_float(from, to);
+    bool walk = algorithm == ALGO_BRESENHAM;
+    int major = 0;
+    int p = 0;      // major coordinate
+    int q = 0;      // minor coordinate (all but dda)
+    int smaj = 1;
+    int smin = 1;
+    int plots = 0;  // pixels left to plot
+    int64_t e = 0l; // classic: error term, + de_step per step, - de_minor per minor step
+    int64_t de_step = 0l;
+    int64_t de_minor = 0l;
+    precise float fe = 0.0; // float: error term; dda: minor coordinate
+    precise float m = 0.0;
+    int64_t e0 = 0l; // lavapipe's walk: side planes 0 and 2 and their steps
+    int64_t e2 = 0l;
+    int64_t dmaj0 = 0l;
+    int64_t dmaj2 = 0l;
+    int64_t dmin0 = 0l;
+    int64_t dmin2 = 0l;
+    int phase = 2; // walk: 0 may move up, 1 only down, 2 plot now
+    if (walk) {
+        if (!lavapipe_walk(from, to, major, p, q, smaj, plots, e0, e2, dmaj0, dmaj2, dmin0,
+                           dmin2)) {
+            plots = 0;
+        }
     } else {
-        line_dda(from, to);
+        LineAxes a = line_axes(from, to);
+        major = a.major;
+        p = from[a.major];
+        q = from[1 - a.major];
+        smaj = a.smaj;
+        smin = a.smin;
+        plots = a.dmaj;
+        if (a.dmaj != 0) {
+            if (algorithm == ALGO_BRESENHAM_CLASSIC) {
+                e = -int64_t(a.dmaj);
+                de_step = 2l * int64_t(a.dmin);
+                de_minor = 2l * int64_t(a.dmaj);
+            } else if (algorithm == ALGO_BRESENHAM_FLOAT) {
+                m = div_rn(a.dmin, a.dmaj);
+            } else {
+                m = div_rn(a.smin * a.dmin, a.dmaj);
+                fe = float(q);
+            }
+        }
+    }
+    for (;;) {
+        if (plots <= 0) {
+            break;
+        }
+        if (walk && phase == 0 && e0 <= 0l) {
+            q += 1;
+            e0 += dmin0;
+            e2 += dmin2;
+            continue;
+        }
+        if (walk && phase != 2 && e2 <= 0l) {
+            q -= 1;
+            e0 -= dmin0;
+            e2 -= dmin2;
+            phase = 1;
+            continue;
+        }
+        int minor = q;
+        if (algorithm == ALGO_DDA) {
+            precise float centre = fe + 0.5;
+            minor = int(floor(centre));
+        }
+        line_plot(major, p, minor);
+        plots -= 1;
+        p += smaj;
+        if (walk) {
+            e0 += dmaj0;
+            e2 += dmaj2;
+            phase = 0;
+        } else if (algorithm == ALGO_BRESENHAM_CLASSIC) {
+            e += de_step;
+            if (e >= 0l) {
+                q += smin;
+                e -= de_minor;
+            }
+        } else if (algorithm == ALGO_BRESENHAM_FLOAT) {
+            fe = fe + m;
+            if (fe >= 0.5) {
+                q += smin;
+                fe = fe - 1.0;
+            }
+        } else {
+            fe = fe + m;
+        }
     }
 }

@@ -5,7 +5,9 @@
 //     void fill(uint row, int x0, int x1, uint id);
 // which receives every span [x0, x1) of target row `row`, unclipped; it
 // must cut the span to the item's columns g_col0 .. g_col0 + FILL_CHUNK and
-// to the target. One invocation runs one work item: a band of rows and a
+// to the target. An includer that defines SCAN_ROW_END also defines
+//     void row_end(uint row, uint id);
+// called once per row after its spans. One invocation runs one work item: a band of rows and a
 // column chunk of one polygon. Edges are set up at the band's first scanline with
 // exact int64 division, then stepped scanline to scanline with an integer
 // quotient and remainder, as src/raster/cpu/polygon.rs does; nothing is
@@ -41,6 +43,9 @@ layout(std430, set = 0, binding = 2) readonly buffer Items {
 
 // Defined by the including shader.
 void fill(uint row, int x0, int x1, uint id);
+#ifdef SCAN_ROW_END
+void row_end(uint row, uint id);
+#endif
 
 // First column of the current item's chunk.
 int g_col0;
@@ -168,5 +173,8 @@ void scan_item(uint item) {
                 fill(uint(row), start, c_x[k], poly.id);
             }
         }
+#ifdef SCAN_ROW_END
+        row_end(uint(row), poly.id);
+#endif
     }
 }

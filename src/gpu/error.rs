@@ -27,6 +27,17 @@ pub enum GpuError {
     Shader { name: String, message: String },
     #[error("{0}")]
     Limit(String),
+    /// A compute raster pass finished fewer work items than it was given:
+    /// some invocation's loops were cut short (on lavapipe, by its
+    /// per-invocation loop limit), so the image would be incomplete.
+    #[error(
+        "the compute {pass} pass completed {finished} of {expected} work items: loops were cut short (lavapipe's per-invocation loop limit of 65535 iterations), so the image would be incomplete"
+    )]
+    Incomplete {
+        pass: &'static str,
+        finished: u64,
+        expected: u64,
+    },
 }
 
 pub type GpuResult<T> = Result<T, GpuError>;

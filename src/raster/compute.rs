@@ -11,6 +11,7 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use gpu_allocator::MemoryLocation;
 
+use super::completion::{Completion, SENTINEL_PASSES};
 use super::{Frame, PassTime};
 use crate::constants::{BAND_ROWS, FILL_CHUNK, FIXED_ONE, LOOP_BUDGET, WORKGROUP_SIZE};
 use crate::gpu::buffer::Buffer;
@@ -20,7 +21,7 @@ use crate::gpu::pipeline::{self, Pipeline};
 use crate::gpu::shader::spirv;
 use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
 use crate::gpu::target::Target;
-use crate::gpu::{Gpu, GpuResult};
+use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::scene::{LineAlgorithm, Scene2D, Shape};
 
 #[repr(C)]
@@ -87,17 +88,54 @@ pub(super) fn covered_rows(y_min: i32, y_max: i32, height: u32) -> std::ops::Ran
     first..end.max(first)
 }
 
-/// Rows per polygon work item, the same for the whole dispatch: lanes of one
-/// SIMD vector share lavapipe's loop counter, so every item is bounded by the
-/// worst polygon. Per row an item runs at most: the active-edge loop (n),
-/// insertion-sort shifts (n(n-1)/2), the span loop (n) and the fill loop
-/// (FILL_CHUNK); set-up runs the edge loop once more.
-pub(super) fn rows_per_item(max_points: u64) -> u32 {
-    let n = max_points;
-    let per_row = 2 * n + n * n.saturating_sub(1) / 2 + u64::from(FILL_CHUNK) + 1;
-    let rows = LOOP_BUDGET.saturating_sub(n) / per_row;
-    rows.clamp(1, u64::from(BAND_ROWS)) as u32
+/// Loop iterations, at most, of one polygon work item of `rows` rows when
+/// no polygon of the dispatch has more than `n` points, counted the way
+/// llvmpipe counts them: per SIMD vector, so each loop pass costs the
+/// longest lane, and every loop entered costs one pass more than it runs
+/// (its exit), even in lanes with nothing to do. Edge set-up runs n + 1
+/// passes; per row, the active-edge loop n + 1, insertion-sort shifts at
+/// most 0 + 1 + ... + n (shifts plus exit, per edge pass), the span loop
+/// n + 1, and the one fill loop of the row (row_end in
+/// raster_polygons.comp) FILL_CHUNK pixels plus one pass per span (at most
+/// n / 2) plus its exit; then the row loop's own pass, and the sentinel of
+/// completion.glsl. The tests check this against a simulation of the loops.
+pub(super) fn item_iterations(n: u64, rows: u64) -> u64 {
+    // One pass of the row loop with e active edges and `fill` pixels.
+    let row_pass =
+        |e: u64, fill: u64| 1 + (e + 1) + (e * (e + 1) / 2 + 1) + (e + 1) + (fill + e / 2 + 1);
+    // set-up, the rows, the row loop's exit pass (which still enters each
+    // inner loop once), the sentinel
+    (n + 1)
+        + rows * row_pass(n, u64::from(FILL_CHUNK))
+        + row_pass(0, 0)
+        + u64::from(SENTINEL_PASSES)
+        + 1
 }
+
+/// Rows per polygon work item, the same for the whole dispatch: lanes of
+/// one SIMD vector share lavapipe's loop counter, so every item is sized
+/// for the worst polygon of the dispatch (see `item_iterations`).
+pub(super) fn rows_per_item(max_points: u64, budget: u64) -> u32 {
+    let rows = (1..=u64::from(BAND_ROWS))
+        .rev()
+        .find(|&r| item_iterations(max_points, r) <= budget)
+        .unwrap_or(1);
+    rows as u32
+}
+
+/// Loop iterations, at most, of the invocation that draws a line from
+/// `from` to `to` (raster_lines.comp: one shared loop for every algorithm).
+/// A pass plots a pixel (at most dmaj + 1) or moves lavapipe's walk one
+/// pixel along the minor axis (at most dmin + 1 in all; the walk's band is
+/// one pixel wide); set-up loops, the loop exit and the sentinel add a few.
+pub(super) fn line_iterations(from: [i32; 2], to: [i32; 2]) -> u64 {
+    let dx = u64::from(from[0].abs_diff(to[0]));
+    let dy = u64::from(from[1].abs_diff(to[1]));
+    dx.max(dy) + dx.min(dy) + 2 + LINE_SET_UP_ITERATIONS + u64::from(SENTINEL_PASSES) + 1
+}
+
+/// Set-up loop passes of lavapipe's walk (two small loops over its planes).
+const LINE_SET_UP_ITERATIONS: u64 = 16;
 
 /// The work items of polygon `index`: (polygon, first row, end row, first
 /// column) for every band of `band` rows and FILL_CHUNK columns of its
@@ -142,7 +180,7 @@ fn covered_columns(points: &[[i32; 2]], width: u32) -> std::ops::Range<u32> {
     first..end.max(first)
 }
 
-fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>) -> Batches {
+fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>, budget: u64) -> GpuResult<Batches> {
     let max_points = scene
         .shapes
         .iter()
@@ -152,7 +190,7 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>) -> Batches {
         })
         .max()
         .unwrap_or(0);
-    let band = rows_per_item(max_points);
+    let band = rows_per_item(max_points, budget);
     let mut b = Batches {
         lines: Vec::new(),
         polygons: Vec::new(),
@@ -164,6 +202,13 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>) -> Batches {
         let id = index as u32 + 1;
         match shape {
             Shape::Line(line) => {
+                let cost = line_iterations(line.from, line.to);
+                if cost > budget {
+                    return Err(GpuError::Limit(format!(
+                        "shapes[{index}]: a line from {:?} to {:?} is too long for the compute path: up to {cost} loop iterations in one invocation, more than the {budget} it may run (lavapipe cuts loops after 65535)",
+                        line.from, line.to
+                    )));
+                }
                 b.colors.push(pack(line.color));
                 b.lines.push(GpuLine {
                     from: line.from,
@@ -197,24 +242,29 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>) -> Batches {
             }
         }
     }
-    b
+    Ok(b)
 }
 
 pub struct ComputeRaster {
     lines: Pipeline,
     polygons: Pipeline,
     resolve: Pipeline,
+    /// Loop iterations one invocation may run (LOOP_BUDGET; other values
+    /// only to test that truncation is detected).
+    pub(crate) loop_budget: u64,
+    /// Passes of the completion sentinel (SENTINEL_PASSES; likewise).
+    pub(crate) sentinel_passes: u32,
 }
 
 impl ComputeRaster {
     pub fn new(gpu: &Gpu) -> GpuResult<ComputeRaster> {
         let sb = vk::DescriptorType::STORAGE_BUFFER;
         let push = std::mem::size_of::<Push>() as u32;
-        let lines = pipeline::compute(gpu, &spirv("raster_lines.comp")?, &[sb, sb], push)?;
+        let lines = pipeline::compute(gpu, &spirv("raster_lines.comp")?, &[sb, sb, sb], push)?;
         let polygons = match pipeline::compute(
             gpu,
             &spirv("raster_polygons.comp")?,
-            &[sb, sb, sb, sb],
+            &[sb, sb, sb, sb, sb],
             push,
         ) {
             Ok(p) => p,
@@ -240,6 +290,8 @@ impl ComputeRaster {
             lines,
             polygons,
             resolve,
+            loop_budget: LOOP_BUDGET,
+            sentinel_passes: SENTINEL_PASSES,
         })
     }
 
@@ -261,9 +313,10 @@ impl ComputeRaster {
         scene: &Scene2D,
         lines_as: Option<LineAlgorithm>,
     ) -> GpuResult<Frame> {
-        let batches = flatten(scene, lines_as);
+        let batches = flatten(scene, lines_as, self.loop_budget)?;
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let mut buffers: Vec<Buffer> = Vec::new();
+        let completion = Completion::new(gpu, &["lines", "polygons"], self.sentinel_passes)?;
         let result = (|| {
             for (name, bytes) in [
                 (
@@ -287,7 +340,15 @@ impl ComputeRaster {
             )?);
             let pool = DescriptorPool::new(gpu, 3)?;
             let r = self.record_and_run(
-                gpu, submitter, timer, target, scene, &batches, &buffers, &pool,
+                gpu,
+                submitter,
+                timer,
+                target,
+                scene,
+                &batches,
+                &buffers,
+                &completion,
+                &pool,
             );
             pool.destroy(gpu);
             r
@@ -295,6 +356,7 @@ impl ComputeRaster {
         for b in buffers {
             b.destroy(gpu);
         }
+        completion.destroy(gpu);
         let passes = result?;
         Ok(Frame::new(target.read_image(), passes))
     }
@@ -309,6 +371,7 @@ impl ComputeRaster {
         scene: &Scene2D,
         batches: &Batches,
         buffers: &[Buffer],
+        completion: &Completion,
         pool: &DescriptorPool,
     ) -> GpuResult<Vec<PassTime>> {
         let [lines, polygons, points, items, colors, ids] = buffers else {
@@ -317,7 +380,11 @@ impl ComputeRaster {
         let line_set = pool.set(
             gpu,
             self.lines.set_layout,
-            &[Resource::Buffer(lines), Resource::Buffer(ids)],
+            &[
+                Resource::Buffer(lines),
+                Resource::Buffer(ids),
+                completion.resource(),
+            ],
         )?;
         let poly_set = pool.set(
             gpu,
@@ -327,6 +394,7 @@ impl ComputeRaster {
                 Resource::Buffer(points),
                 Resource::Buffer(items),
                 Resource::Buffer(ids),
+                completion.resource(),
             ],
         )?;
         let resolve_set = pool.set(
@@ -411,9 +479,15 @@ impl ComputeRaster {
                 }
             }
             target.record_readback(gpu, cmd, Access::COMPUTE_RW);
+            completion.record_host_read(gpu, cmd);
             timer.mark(gpu, cmd, "readback")?;
             Ok(())
         })?;
+        let slices = u64::from(h.div_ceil(rows));
+        completion.check(&[
+            slices * batches.lines.len() as u64,
+            slices * batches.items.len() as u64,
+        ])?;
         Ok(merge_by_pass(timer.passes(gpu)?))
     }
 }
@@ -452,7 +526,7 @@ pub(super) fn dispatch_1d(gpu: &Gpu, cmd: vk::CommandBuffer, groups: u32, max_gr
 
 #[cfg(test)]
 mod tests {
-    use super::{covered_rows, rows_per_item};
+    use super::*;
 
     #[test]
     fn rows_are_half_open_at_pixel_centres() {
@@ -464,14 +538,227 @@ mod tests {
         assert_eq!(covered_rows(5000, 6000, 8), 8..8);
     }
 
+    /// Loop passes of one SIMD vector running `lanes` polygon work items,
+    /// simulated on the polygons themselves: the loops of scanline.glsl and
+    /// raster_polygons.comp (set-up, rows, active edges, insertion shifts,
+    /// spans, the row's fill, the sentinel) as llvmpipe runs them: a loop
+    /// runs until its last lane is done plus one exit pass, and is entered
+    /// once per pass of the loop around it, even by lanes with nothing to do.
+    fn vector_passes(lanes: &[(&[[i32; 2]], [u32; 4])], width: u32, height: u32) -> u64 {
+        use crate::raster::cpu::polygon::Edge;
+        // per lane: set-up iterations, then per row (crossings in edge
+        // order, or None for an inactive edge; fill iterations)
+        struct Row {
+            crossings: Vec<Option<i64>>,
+            fill: u64,
+        }
+        type Lane = (u64, Vec<Row>);
+        let traces: Vec<Lane> = lanes
+            .iter()
+            .map(|&(pts, [_, row0, row1, col0])| {
+                let n = pts.len();
+                let mut edges: Vec<Edge> = (0..n)
+                    .filter_map(|i| Edge::new(pts[i], pts[(i + 1) % n], i64::from(row0)))
+                    .filter(|e| e.row < i64::from(row1))
+                    .collect();
+                let mut rows = Vec::new();
+                for row in row0..row1.min(height) {
+                    let mut crossings = Vec::new();
+                    let mut active = Vec::new();
+                    for e in edges.iter_mut() {
+                        if i64::from(row) < e.row || i64::from(row) >= e.end {
+                            crossings.push(None);
+                            continue;
+                        }
+                        crossings.push(Some(e.x));
+                        active.push((e.x, e.winding));
+                        e.step();
+                    }
+                    let (mut fill, lo, hi) = (0, i64::from(col0), i64::from(col0 + FILL_CHUNK));
+                    let mut spans = |a: i32, b: i32| {
+                        let (a, b) = (i64::from(a).max(lo), i64::from(b).min(hi));
+                        if a < b {
+                            fill += (b - a) as u64 + 1;
+                        }
+                    };
+                    crate::raster::cpu::polygon::scanline_spans(
+                        &mut active,
+                        crate::scene::FillRule::EvenOdd,
+                        width,
+                        &mut spans,
+                    );
+                    rows.push(Row { crossings, fill });
+                }
+                (n as u64, rows)
+            })
+            .collect();
+        let max = |f: &dyn Fn(&Lane) -> Option<u64>| traces.iter().filter_map(f).max().unwrap_or(0);
+        let mut passes = max(&|t| Some(t.0)) + 1;
+        let rows = max(&|t| Some(t.1.len() as u64));
+        for r in 0..=rows as usize {
+            passes += 1;
+            let edges = max(&|t| t.1.get(r).map(|row| row.crossings.len() as u64));
+            passes += edges + 1;
+            for j in 0..=edges as usize {
+                // shifts: crossings inserted earlier in this row that lie
+                // strictly right of this one
+                let shifts = max(&|t| {
+                    let row = t.1.get(r)?;
+                    let x = (*row.crossings.get(j)?)?;
+                    Some(
+                        row.crossings[..j]
+                            .iter()
+                            .flatten()
+                            .filter(|&&c| c > x)
+                            .count() as u64,
+                    )
+                });
+                passes += shifts + 1;
+            }
+            passes += max(&|t| {
+                t.1.get(r)
+                    .map(|row| row.crossings.iter().flatten().count() as u64)
+            }) + 1;
+            passes += max(&|t| t.1.get(r).map(|row| row.fill)) + 1;
+        }
+        passes + u64::from(SENTINEL_PASSES) + 1
+    }
+
+    const F: i32 = crate::constants::FIXED_ONE;
+
+    /// A polygon whose every row from y0 to y1 crosses vertical edges at
+    /// `xs`, visited in the order given (horizontal edges join them).
+    fn zigzag(xs: &[i32], y0: i32, y1: i32) -> Vec<[i32; 2]> {
+        let mut pts = Vec::new();
+        for (k, &x) in xs.iter().enumerate() {
+            let (a, b) = if k % 2 == 0 { (y0, y1) } else { (y1, y0) };
+            pts.push([x * F, a * F]);
+            pts.push([x * F, b * F]);
+        }
+        pts
+    }
+
+    /// Every item of `polys` (sized as `flatten` sizes them), in vectors of
+    /// eight as dispatched, and the eight costliest items in one vector: the
+    /// largest loop-pass count of any vector, and the bound for the scene.
+    fn worst_vector(polys: &[Vec<[i32; 2]>], width: u32, height: u32, budget: u64) -> (u64, u64) {
+        let n = polys.iter().map(|p| p.len() as u64).max().unwrap();
+        let band = rows_per_item(n, budget);
+        let mut items = Vec::new();
+        for (i, p) in polys.iter().enumerate() {
+            push_items(&mut items, i as u32, p, band, width, height);
+        }
+        let lanes: Vec<_> = items
+            .iter()
+            .map(|&it| (polys[it[0] as usize].as_slice(), it))
+            .collect();
+        let mut worst = lanes
+            .chunks(8)
+            .map(|v| vector_passes(v, width, height))
+            .max()
+            .unwrap();
+        let mut alone: Vec<_> = lanes
+            .iter()
+            .map(|&l| (vector_passes(&[l], width, height), l))
+            .collect();
+        alone.sort_by_key(|a| std::cmp::Reverse(a.0));
+        let costliest: Vec<_> = alone.iter().take(8).map(|a| a.1).collect();
+        worst = worst.max(vector_passes(&costliest, width, height));
+        (worst, item_iterations(n, u64::from(band)))
+    }
+
     #[test]
     fn work_items_stay_within_lavapipes_loop_limit() {
-        for n in [0, 3, 4, 16, 64, 128, 256] {
-            let rows = u64::from(rows_per_item(n));
-            let per_row = 2 * n + n * n.saturating_sub(1) / 2 + u64::from(super::FILL_CHUNK) + 1;
-            assert!(rows >= 1);
-            assert!(n + rows * per_row <= 65_535, "{n} points: {rows} rows");
+        const LIMIT: u64 = 65_535;
+        let (w, h) = (8192u32, 40u32);
+        let wide = |x0: i32| {
+            vec![
+                [x0 * F, 0],
+                [(x0 + 4096) * F, 0],
+                [(x0 + 4096) * F, 40 * F],
+                [x0 * F, 40 * F],
+            ]
+        };
+        let tiny = |x: i32| vec![[x * F, 2 * F], [(x + 1) * F, 2 * F], [x * F, 3 * F]];
+        // 128 vertical edges, visited right to left: every crossing is
+        // inserted before all the earlier ones (insertion sort's worst)
+        let right_to_left: Vec<i32> = (0..128).map(|k| 8000 - 60 * k).collect();
+        // spans of 1 pixel, then one wide span at crossing 2k
+        let comb = |k: i32| {
+            let mut xs: Vec<i32> = (0..2 * k).map(|j| 1 + j).collect();
+            xs.extend([2 * k + 1, 4095]);
+            zigzag(&xs, 0, 40)
+        };
+        let scenes: Vec<(&str, Vec<Vec<[i32; 2]>>)> = vec![
+            (
+                "wide quads and tiny triangles",
+                vec![wide(0), tiny(5), wide(4096), tiny(9), wide(100)],
+            ),
+            ("combs", (0..8).map(comb).collect()),
+            (
+                "most points, worst insertion, with combs and tiny ones",
+                vec![
+                    zigzag(&right_to_left, 0, 40),
+                    tiny(3),
+                    comb(7),
+                    wide(0),
+                    comb(2),
+                    tiny(4000),
+                ],
+            ),
+        ];
+        for (name, polys) in &scenes {
+            let (worst, bound) = worst_vector(polys, w, h, LOOP_BUDGET);
+            assert!(worst <= LIMIT, "{name}: a vector runs {worst} loop passes");
+            assert!(
+                worst <= bound,
+                "{name}: {worst} passes, more than the bound {bound}"
+            );
         }
-        assert_eq!(rows_per_item(3), 14);
+        // The simulation does see truncation: items of BAND_ROWS rows of a
+        // full chunk run past the limit.
+        let (worst, _) = worst_vector(&[wide(0)], w, h, u64::MAX);
+        assert!(worst > LIMIT, "16 full rows: {worst} passes");
+    }
+
+    #[test]
+    fn line_iterations_bound_the_pixels_and_minor_moves_of_every_algorithm() {
+        use crate::raster::cpu::line::line_pixels;
+        use crate::scene::{Line, LineAlgorithm};
+        for (from, to) in [
+            ([0, 0], [16383, 7]),
+            ([-8192, 3], [24576, 0]),
+            ([5, 9000], [1000, -8000]),
+            ([0, 0], [4000, 4000]),
+        ] {
+            for algorithm in LineAlgorithm::ALL {
+                let line = Line {
+                    from,
+                    to,
+                    algorithm,
+                    color: [255; 3],
+                };
+                let mut pixels = Vec::new();
+                line_pixels(&line, &mut |x, y| pixels.push([x, y]));
+                // one pass per pixel, one per unit move along the minor axis
+                let major = usize::from(from[0].abs_diff(to[0]) < from[1].abs_diff(to[1]));
+                let moves: u64 = pixels
+                    .windows(2)
+                    .map(|p| u64::from(p[0][1 - major].abs_diff(p[1][1 - major])))
+                    .sum();
+                let passes = pixels.len() as u64 + moves;
+                let bound = line_iterations(from, to);
+                assert!(
+                    passes <= bound,
+                    "{algorithm:?} {from:?} -> {to:?}: {passes} passes > {bound}"
+                );
+                assert!(
+                    bound <= passes + 64,
+                    "{algorithm:?}: the bound {bound} is loose"
+                );
+            }
+        }
+        // the longest lines the coordinates allow on a 16384-wide target fit
+        assert!(line_iterations([-8192, 0], [24576, 7]) <= LOOP_BUDGET);
     }
 }

@@ -13,12 +13,13 @@ use std::collections::HashMap;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use super::completion::{Completion, SENTINEL_PASSES};
 use super::compute::{
     dispatch_1d, merge_by_pass, push_items, rows_per_item, slice_rows, GpuPolygon, Push,
 };
 use super::mesh::{vertices, GpuVertex, MeshJob};
 use super::{Frame, PassTime};
-use crate::constants::{RULE_NON_ZERO, WORKGROUP_SIZE};
+use crate::constants::{LOOP_BUDGET, RULE_NON_ZERO, WORKGROUP_SIZE};
 use crate::geom::stage::ScreenTriangle;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::commands::{Submitter, Timer};
@@ -42,6 +43,9 @@ pub struct ComputeMesh {
     /// on this path with an error, while everything else still works.
     raster: Option<Pipeline>,
     variants: HashMap<Effects, Variant>,
+    /// Passes of the completion sentinel (SENTINEL_PASSES; others only to
+    /// test that truncation is detected).
+    pub(crate) sentinel_passes: u32,
 }
 
 /// What the raster pass reads.
@@ -54,7 +58,7 @@ struct Batch {
 }
 
 fn batch(triangles: &[ScreenTriangle], width: u32, height: u32) -> Batch {
-    let band = rows_per_item(3);
+    let band = rows_per_item(3, LOOP_BUDGET);
     let mut b = Batch {
         polygons: Vec::with_capacity(triangles.len()),
         points: Vec::with_capacity(triangles.len() * 3),
@@ -90,7 +94,7 @@ impl ComputeMesh {
             Some(pipeline::compute(
                 gpu,
                 &spirv("raster_mesh.comp")?,
-                &[sb, sb, sb, sb, sb],
+                &[sb, sb, sb, sb, sb, sb],
                 push,
             )?)
         } else {
@@ -99,6 +103,7 @@ impl ComputeMesh {
         Ok(ComputeMesh {
             raster,
             variants: HashMap::new(),
+            sentinel_passes: SENTINEL_PASSES,
         })
     }
 
@@ -138,6 +143,7 @@ impl ComputeMesh {
         let mut buffers: Vec<Buffer> = Vec::new();
         let lights = pack::lights(scene);
         let materials = pack::materials(scene);
+        let completion = Completion::new(gpu, &["visibility"], self.sentinel_passes)?;
         let result = (|| {
             for (name, bytes) in [
                 ("mesh lights", lights.as_slice()),
@@ -167,7 +173,17 @@ impl ComputeMesh {
             )?);
             let pool = DescriptorPool::new(gpu, 3)?;
             let r = record_and_run(
-                gpu, raster, variant, submitter, timer, target, scene, &b, &buffers, &pool,
+                gpu,
+                raster,
+                variant,
+                submitter,
+                timer,
+                target,
+                scene,
+                &b,
+                &buffers,
+                &completion,
+                &pool,
             );
             pool.destroy(gpu);
             r
@@ -175,6 +191,7 @@ impl ComputeMesh {
         for buffer in buffers {
             buffer.destroy(gpu);
         }
+        completion.destroy(gpu);
         let passes = result?;
         Ok(Frame::new(target.read_image(), passes))
     }
@@ -213,6 +230,7 @@ fn record_and_run(
     scene: &Scene3D,
     b: &Batch,
     buffers: &[Buffer],
+    completion: &Completion,
     pool: &DescriptorPool,
 ) -> GpuResult<Vec<PassTime>> {
     let [lights, materials, polygons, points, items, planes, verts, colors, vis] = buffers else {
@@ -227,6 +245,7 @@ fn record_and_run(
             Resource::Buffer(items),
             Resource::Buffer(vis),
             Resource::Buffer(planes),
+            completion.resource(),
         ],
     )?;
     let light_set = pool.set(
@@ -323,8 +342,10 @@ fn record_and_run(
             }
         }
         target.record_readback(gpu, cmd, Access::COMPUTE_RW);
+        completion.record_host_read(gpu, cmd);
         timer.mark(gpu, cmd, "readback")?;
         Ok(())
     })?;
+    completion.check(&[u64::from(h.div_ceil(rows)) * b.items.len() as u64])?;
     Ok(merge_by_pass(timer.passes(gpu)?))
 }

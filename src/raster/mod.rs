@@ -4,6 +4,7 @@
 //! and integer arithmetic; `graphics` uses the Vulkan graphics pipeline. All
 //! three take the same `Scene2D` and must produce the same pixels.
 
+pub mod completion;
 pub mod compute;
 pub mod compute_mesh;
 pub mod cpu;
