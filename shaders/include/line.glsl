@@ -343,9 +343,10 @@ bool lavapipe_walk(ivec2 from, ivec2 to, out int major, out int t, out int u, ou
 // per SIMD vector across all loops, so lanes running different algorithms
 // in loops of their own would add their lengths up; here they share
 // iterations, and a vector costs as much as its longest line. An iteration
-// plots one pixel and takes one major step, or (lavapipe's walk only) moves
-// the minor coordinate by one: a line costs its pixels plus its minor
-// moves, which the host bounds (see line_iterations in compute.rs).
+// plots one pixel and takes one major step; lavapipe's walk first moves the
+// minor coordinate once up and once down as needed, and spends a pass of
+// its own on any further move. A line costs at most its pixels plus its
+// minor moves, which the host bounds (see line_iterations in compute.rs).
 //
 // bresenham: lavapipe's walk (above): after a major step, minor moves up
 //   while e0 <= 0, then down while e2 <= 0, then the pixel is plotted.
@@ -373,7 +374,7 @@ void draw_line(ivec2 from, ivec2 to, uint algorithm) {
     int64_t dmaj2 = 0l;
     int64_t dmin0 = 0l;
     int64_t dmin2 = 0l;
-    int phase = 2; // walk: 0 may move up, 1 only down, 2 plot now
+    int phase = 2; // walk: 0 may move up, 1 only down, 2 plot now (first pixel)
     if (walk) {
         if (!lavapipe_walk(from, to, major, p, q, smaj, plots, e0, e2, dmaj0, dmaj2, dmin0,
                            dmin2)) {
@@ -404,18 +405,26 @@ void draw_line(ivec2 from, ivec2 to, uint algorithm) {
         if (plots <= 0) {
             break;
         }
-        if (walk && phase == 0 && e0 <= 0l) {
-            q += 1;
-            e0 += dmin0;
-            e2 += dmin2;
-            continue;
-        }
-        if (walk && phase != 2 && e2 <= 0l) {
-            q -= 1;
-            e0 -= dmin0;
-            e2 -= dmin2;
+        if (walk && phase != 2) {
+            // One move up and one down in this pass; a pass of its own for
+            // each further move (a slope of at most 1 rarely needs one).
+            if (phase == 0 && e0 <= 0l) {
+                q += 1;
+                e0 += dmin0;
+                e2 += dmin2;
+            }
+            if (phase == 0 && e0 <= 0l) {
+                continue;
+            }
             phase = 1;
-            continue;
+            if (e2 <= 0l) {
+                q -= 1;
+                e0 -= dmin0;
+                e2 -= dmin2;
+            }
+            if (e2 <= 0l) {
+                continue;
+            }
         }
         int minor = q;
         if (algorithm == ALGO_DDA) {

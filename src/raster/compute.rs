@@ -205,7 +205,7 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>, budget: u64) -> Gpu
                 let cost = line_iterations(line.from, line.to);
                 if cost > budget {
                     return Err(GpuError::Limit(format!(
-                        "shapes[{index}]: a line from {:?} to {:?} is too long for the compute path: up to {cost} loop iterations in one invocation, more than the {budget} it may run (lavapipe cuts loops after 65535)",
+                        "shape {index}, a line from {:?} to {:?}, is too long for the compute path: up to {cost} loop iterations in one invocation, more than the {budget} it may run (lavapipe cuts loops after 65535)",
                         line.from, line.to
                     )));
                 }
