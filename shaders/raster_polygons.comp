@@ -3,11 +3,13 @@
 // Overlaps resolve by atomicMax on 1-based scene-order ids (colours come
 // from resolve.comp).
 //
-// A row's spans are collected first and filled by one loop per row
-// (row_end): llvmpipe counts loop iterations per SIMD vector, so a fill
-// loop per span would cost, per row, the widest first span of any lane,
-// plus the widest second span, and so on, up to 8 chunks wide; one loop
-// costs the row's widest lane, at most FILL_CHUNK plus its span count.
+// A row's spans are collected first and filled once the row's crossings
+// are done (row_end): its first span by a loop of its own, all the others
+// by one second loop. llvmpipe counts loop iterations per SIMD vector, so a
+// fill loop per span would cost, per row, the widest first span of any lane
+// plus the widest second span, and so on, up to 8 chunks wide; this costs
+// at most two chunks (one for triangles), plus a pass per span. Most rows
+// have one span, which then never touches the arrays.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
@@ -25,9 +27,13 @@ layout(std430, set = 0, binding = 3) buffer Ids {
 #define SCAN_ROW_END
 #include "scanline.glsl"
 
-// The current row's spans, cut to the item's chunk, the target and the clip.
-int s_a[MAX_POLYGON_POINTS / 2];
-int s_b[MAX_POLYGON_POINTS / 2];
+// The current row's spans, cut to the item's chunk, the target and the
+// clip: the first in registers, the others in arrays (a row of n <= 256
+// crossings has at most n / 2 spans).
+int s_a = 0;
+int s_b = 0;
+int s_more_a[MAX_POLYGON_POINTS / 2];
+int s_more_b[MAX_POLYGON_POINTS / 2];
 int s_count = 0;
 
 void fill(uint row, int x0, int x1, uint id) {
@@ -43,27 +49,38 @@ void fill(uint row, int x0, int x1, uint id) {
     }
     a = max(a, int(pc.clip_min & 0xffffu));
     b = min(b, int(pc.clip_max & 0xffffu));
-    if (a < b && s_count < MAX_POLYGON_POINTS / 2) {
-        s_a[s_count] = a;
-        s_b[s_count] = b;
-        s_count++;
+    if (a >= b) {
+        return;
     }
+    if (s_count == 0) {
+        s_a = a;
+        s_b = b;
+    } else {
+        s_more_a[s_count - 1] = a;
+        s_more_b[s_count - 1] = b;
+    }
+    s_count++;
 }
 
-// One iteration per pixel, plus one per span to move to the next.
+// The first span, then one pass per pixel of the others plus one to reach
+// each of them (see item_iterations in src/raster/compute.rs).
 void row_end(uint row, uint id) {
     int base = (int(row) - int(pc.slice_row0)) * int(pc.width);
-    int k = 0;
-    int x = s_count > 0 ? s_a[0] : 0;
+    int end = s_count > 0 ? s_b : s_a;
+    for (int x = s_a; x < end; x++) {
+        atomicMax(ids[base + x], id);
+    }
+    int k = 1;
+    int x = 0;
+    end = 0;
     for (;;) {
-        if (k >= s_count) {
-            break;
-        }
-        if (x >= s_b[k]) {
-            k++;
-            if (k < s_count) {
-                x = s_a[k];
+        if (x >= end) {
+            if (k >= s_count) {
+                break;
             }
+            x = s_more_a[k - 1];
+            end = s_more_b[k - 1];
+            k++;
             continue;
         }
         atomicMax(ids[base + x], id);

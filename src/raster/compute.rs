@@ -95,21 +95,25 @@ pub(super) fn covered_rows(y_min: i32, y_max: i32, height: u32) -> std::ops::Ran
 /// (its exit), even in lanes with nothing to do. Edge set-up runs n + 1
 /// passes; per row, the active-edge loop n + 1, insertion-sort shifts at
 /// most 0 + 1 + ... + n (shifts plus exit, per edge pass), the span loop
-/// n + 1, and the one fill loop of the row (row_end in
-/// raster_polygons.comp) FILL_CHUNK pixels plus one pass per span (at most
-/// n / 2) plus its exit; then the row loop's own pass, and the sentinel of
-/// completion.glsl. The tests check this against a simulation of the loops.
+/// n + 1, and the fill of the row (row_end in raster_polygons.comp): its
+/// first span in one loop (up to FILL_CHUNK pixels) and the others in a
+/// second (up to FILL_CHUNK pixels more, across lanes, plus a pass per span,
+/// at most n / 2), each plus its exit; then the row loop's own pass, and
+/// the sentinel of completion.glsl. The tests check this against a simulation of the loops.
 pub(super) fn item_iterations(n: u64, rows: u64) -> u64 {
     // One pass of the row loop with e active edges and `fill` pixels.
-    let row_pass =
-        |e: u64, fill: u64| 1 + (e + 1) + (e * (e + 1) / 2 + 1) + (e + 1) + (fill + e / 2 + 1);
+    // One pass of the row loop with e active edges: the row's first span
+    // in a loop of its own, the other spans (one pass each to reach them)
+    // in a second loop; a triangle has one span per row, so its second
+    // loop only exits.
+    let chunk = u64::from(FILL_CHUNK);
+    let row_pass = |e: u64, first: u64, rest: u64| {
+        1 + (e + 1) + (e * (e + 1) / 2 + 1) + (e + 1) + (first + 1) + (rest + e / 2 + 1)
+    };
+    let rest = if n <= 3 { 0 } else { chunk };
     // set-up, the rows, the row loop's exit pass (which still enters each
     // inner loop once), the sentinel
-    (n + 1)
-        + rows * row_pass(n, u64::from(FILL_CHUNK))
-        + row_pass(0, 0)
-        + u64::from(SENTINEL_PASSES)
-        + 1
+    (n + 1) + rows * row_pass(n, chunk, rest) + row_pass(0, 0, 0) + u64::from(SENTINEL_PASSES) + 1
 }
 
 /// Rows per polygon work item, the same for the whole dispatch: lanes of
@@ -550,7 +554,8 @@ mod tests {
         // order, or None for an inactive edge; fill iterations)
         struct Row {
             crossings: Vec<Option<i64>>,
-            fill: u64,
+            first: u64,
+            rest: u64,
         }
         type Lane = (u64, Vec<Row>);
         let traces: Vec<Lane> = lanes
@@ -574,11 +579,12 @@ mod tests {
                         active.push((e.x, e.winding));
                         e.step();
                     }
-                    let (mut fill, lo, hi) = (0, i64::from(col0), i64::from(col0 + FILL_CHUNK));
+                    let (lo, hi) = (i64::from(col0), i64::from(col0 + FILL_CHUNK));
+                    let mut widths = Vec::new();
                     let mut spans = |a: i32, b: i32| {
                         let (a, b) = (i64::from(a).max(lo), i64::from(b).min(hi));
                         if a < b {
-                            fill += (b - a) as u64 + 1;
+                            widths.push((b - a) as u64);
                         }
                     };
                     crate::raster::cpu::polygon::scanline_spans(
@@ -587,7 +593,13 @@ mod tests {
                         width,
                         &mut spans,
                     );
-                    rows.push(Row { crossings, fill });
+                    let first = widths.first().copied().unwrap_or(0);
+                    let rest = widths.iter().skip(1).map(|w| w + 1).sum();
+                    rows.push(Row {
+                        crossings,
+                        first,
+                        rest,
+                    });
                 }
                 (n as u64, rows)
             })
@@ -619,7 +631,8 @@ mod tests {
                 t.1.get(r)
                     .map(|row| row.crossings.iter().flatten().count() as u64)
             }) + 1;
-            passes += max(&|t| t.1.get(r).map(|row| row.fill)) + 1;
+            passes += max(&|t| t.1.get(r).map(|row| row.first)) + 1;
+            passes += max(&|t| t.1.get(r).map(|row| row.rest)) + 1;
         }
         passes + u64::from(SENTINEL_PASSES) + 1
     }
