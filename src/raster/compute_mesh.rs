@@ -18,12 +18,13 @@ use std::collections::HashMap;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use super::completion::{Completion, SENTINEL_PASSES};
 use super::compute::{
     dispatch_1d, merge_by_pass, push_items, rows_per_item, slice_rows, GpuPolygon, Push,
 };
 use super::mesh::{vertices, GpuVertex, MeshJob};
 use super::{Frame, PassTime};
-use crate::constants::{DEPTH_FLAG_FUSED, RULE_NON_ZERO, WORKGROUP_SIZE};
+use crate::constants::{DEPTH_FLAG_FUSED, LOOP_BUDGET, RULE_NON_ZERO, WORKGROUP_SIZE};
 use crate::geom::depth::host_fuses;
 use crate::geom::stage::ScreenTriangle;
 use crate::gpu::buffer::Buffer;
@@ -48,6 +49,9 @@ pub struct ComputeMesh {
     /// on this path with an error, while everything else still works.
     raster: Option<Pipeline>,
     variants: HashMap<Effects, Variant>,
+    /// Passes of the completion sentinel (SENTINEL_PASSES; others only to
+    /// test that truncation is detected).
+    pub(crate) sentinel_passes: u32,
 }
 
 /// One batch of consecutive triangles, small enough that every buffer it
@@ -75,7 +79,7 @@ const VERTEX_BYTES: u64 = 3 * std::mem::size_of::<GpuVertex>() as u64;
 const ITEM_BYTES: u64 = 16;
 
 fn batches(triangles: &[ScreenTriangle], width: u32, height: u32, range: u64) -> Vec<Batch> {
-    let band = rows_per_item(3);
+    let band = rows_per_item(3, LOOP_BUDGET);
     let max_triangles = (range / VERTEX_BYTES).max(1);
     let max_items = (range / ITEM_BYTES).max(1) as usize;
     let mut out: Vec<Batch> = Vec::new();
@@ -202,7 +206,7 @@ impl ComputeMesh {
             Some(pipeline::compute(
                 gpu,
                 &spirv("raster_mesh.comp")?,
-                &[sb, sb, sb, sb, sb],
+                &[sb, sb, sb, sb, sb, sb],
                 push,
             )?)
         } else {
@@ -211,6 +215,7 @@ impl ComputeMesh {
         Ok(ComputeMesh {
             raster,
             variants: HashMap::new(),
+            sentinel_passes: SENTINEL_PASSES,
         })
     }
 
@@ -252,6 +257,7 @@ impl ComputeMesh {
         let materials = pack::materials(scene);
         let mut shared: Vec<Buffer> = Vec::new();
         let mut per_batch: Vec<BatchBuffers> = Vec::new();
+        let completion = Completion::new(gpu, &["visibility"], self.sentinel_passes)?;
         let result = (|| {
             for (name, bytes) in [
                 ("mesh lights", lights.as_slice()),
@@ -283,6 +289,7 @@ impl ComputeMesh {
                     batches: &batches,
                     shared: &shared,
                     per_batch: &per_batch,
+                    completion: &completion,
                     pool: &pool,
                 },
             );
@@ -295,6 +302,7 @@ impl ComputeMesh {
         for b in per_batch {
             b.destroy(gpu);
         }
+        completion.destroy(gpu);
         let passes = result?;
         Ok(Frame::new(target.read_image(), passes))
     }
@@ -340,6 +348,7 @@ struct Run<'a> {
     /// Lights, materials, the visibility buffer.
     shared: &'a [Buffer],
     per_batch: &'a [BatchBuffers],
+    completion: &'a Completion,
     pool: &'a DescriptorPool,
 }
 
@@ -364,6 +373,7 @@ fn record_and_run(
         batches,
         shared,
         per_batch,
+        completion,
         pool,
     } = run;
     let [lights, materials, vis] = shared else {
@@ -381,6 +391,7 @@ fn record_and_run(
                     Resource::Buffer(&bb.items),
                     Resource::Buffer(vis),
                     Resource::Buffer(&bb.planes),
+                    completion.resource(),
                 ],
             )?,
             light: pool.set(
@@ -503,8 +514,12 @@ fn record_and_run(
         }
         target.record_readback(gpu, cmd, Access::COMPUTE_RW);
         target.record_id_readback(gpu, cmd, Access::COMPUTE_RW);
+        completion.record_host_read(gpu, cmd);
         timer.mark(gpu, cmd, "readback")?;
         Ok(())
     })?;
+    // Every slice runs every batch's items.
+    let items: u64 = batches.iter().map(|b| b.items.len() as u64).sum();
+    completion.check(&[u64::from(h.div_ceil(rows)) * items])?;
     Ok(merge_by_pass(timer.passes(gpu)?))
 }
