@@ -162,8 +162,8 @@ fn assert_oracle_differs_only_at_ties(s: &Scene3D, oracle: &[usize]) {
 #[test]
 fn a_coplanar_back_face_z_fights_the_same_way_on_both_paths() {
     // The second surface is a square facing away (culling off): its screen
-    // area is negative, so lavapipe sets its depth plane up from the
-    // vertices in the order (v0, v2, v1).
+    // area is negative (lavapipe then sets its plane up from (v0, v2, v1),
+    // which the set-up's symmetry makes bit-identical).
     let text = coplanar(ORBIT, "{ rotate_y = 90 }")
         .replace(
             "shading = \"flat\"",
@@ -686,4 +686,86 @@ intensity = [0.5, 0.5, 0.5]
     // 1x1 and 4096x16 targets.
     assert_agree("one-pixel", &lit_scene((1, 1), &eye, KEY_LIGHT, ""));
     assert_agree("wide", &lit_scene((4096, 16), &eye, KEY_LIGHT, ""));
+}
+
+/// A soup of `n` seeded random triangles in [-1, 1]^3 as OBJ text: they
+/// cross each other everywhere (depth order decided along intersection
+/// lines by the last bits), face both ways, and every fourth one is
+/// repeated with its vertices rotated, a coplanar twin set up from another
+/// first vertex.
+fn soup(seed: u64, n: usize) -> String {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let mut obj = String::new();
+    let mut faces = String::new();
+    let mut v = 0;
+    for k in 0..n {
+        let p: Vec<[f64; 3]> = (0..3)
+            .map(|_| [0; 3].map(|_| rng.random_range(-1.0..1.0)))
+            .collect();
+        for q in &p {
+            obj.push_str(&format!("v {:?} {:?} {:?}\n", q[0], q[1], q[2]));
+        }
+        faces.push_str(&format!("f {} {} {}\n", v + 1, v + 2, v + 3));
+        if k % 4 == 0 {
+            faces.push_str(&format!("f {} {} {}\n", v + 2, v + 3, v + 1));
+        }
+        v += 3;
+    }
+    obj + &faces
+}
+
+#[test]
+fn random_triangle_soups_pick_the_same_triangle_on_both_paths() {
+    let dir = failure_dir().join("soups");
+    std::fs::create_dir_all(&dir).unwrap();
+    for seed in 0..6u64 {
+        let path = dir.join(format!("soup-{seed}.obj"));
+        std::fs::write(&path, soup(seed, 300)).unwrap();
+        let text = format!(
+            r#"
+width = 96
+height = 72
+background = [0, 0, 0, 255]
+shading = "flat"
+culling = "none"
+ambient = [1.0, 1.0, 1.0]
+
+[camera]
+type = "look-at"
+projection = "{projection}"
+eye = [0.4, 0.7, 3.1]
+center = [0.0, 0.0, 0.0]
+window = [-0.5, -0.375, 0.5, 0.375]
+near = {near:?}
+far = 6.0
+
+[[objects]]
+mesh = {{ type = "obj", path = "{path}" }}
+"#,
+            projection = if seed % 2 == 0 {
+                "perspective"
+            } else {
+                "parallel"
+            },
+            near = if seed % 2 == 0 { 1.5 } else { -2.0 },
+            path = path.display(),
+        );
+        let s = scene(&text);
+        let r = render_all(&format!("soup-{seed}"), &s);
+        let mismatch = visibility_mismatch(&r.compute, &r.graphics);
+        let oracle = visibility_mismatch(&r.compute, &r.cpu);
+        eprintln!(
+            "soup {seed}: {} covered, compute vs graphics {}, vs cpu {}",
+            covered(&r.graphics),
+            mismatch.len(),
+            oracle.len()
+        );
+        assert_eq!(
+            mismatch,
+            Vec::<usize>::new(),
+            "soup {seed}: visible triangle differs"
+        );
+        assert_oracle_differs_only_at_ties(&s, &oracle);
+    }
 }

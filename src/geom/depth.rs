@@ -55,6 +55,10 @@ impl DepthPlane {
             return None;
         }
         // Area < 0: vertices 1 and 2 swap (flatshade_first, Vulkan's rule).
+        // The set-up below is exactly symmetric under that swap (e and f
+        // trade places, every difference only changes sign), so the plane
+        // comes out bit-identical either way; the order is kept to mirror
+        // llvmpipe, and the tests show no pixel depends on it.
         let order = if area > 0 { [0, 1, 2] } else { [0, 2, 1] };
         let p = order.map(|k| (fixed[k][0] as f32 / one, fixed[k][1] as f32 / one, z[k]));
         let [(x0, y0, z0), (x1, y1, z1), (x2, y2, z2)] = p;
