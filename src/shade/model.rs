@@ -19,11 +19,59 @@ fn power(x: f64, e: f64) -> f64 {
     }
 }
 
+/// Where positions are measured from: world space, or relative to the
+/// camera's origin as the geometry stage hands them on (which keeps the
+/// oracle's f64 exact for scenes far from the world origin).
+#[derive(Clone, Copy, Debug)]
+struct Space {
+    viewer: Viewer,
+    origin: DVec3,
+}
+
+impl Space {
+    fn world(scene: &Scene3D) -> Space {
+        Space {
+            viewer: scene.camera.viewer,
+            origin: DVec3::ZERO,
+        }
+    }
+
+    fn relative(scene: &Scene3D) -> Space {
+        Space {
+            viewer: scene.camera.relative_viewer,
+            origin: scene.camera.origin,
+        }
+    }
+}
+
 /// Intensity (unclamped RGB) at world point `p` with shading normal `n_in`
 /// (`face` where it vanishes) and scene material `material`.
 pub fn light_point(scene: &Scene3D, p: DVec3, n_in: DVec3, face: DVec3, material: u32) -> DVec3 {
+    light_in(scene, Space::world(scene), p, n_in, face, material)
+}
+
+/// [`light_point`] at `p` relative to the camera's origin (world minus
+/// `Camera::origin`), as the geometry stage's vertices are.
+pub fn light_point_relative(
+    scene: &Scene3D,
+    p: DVec3,
+    n_in: DVec3,
+    face: DVec3,
+    material: u32,
+) -> DVec3 {
+    light_in(scene, Space::relative(scene), p, n_in, face, material)
+}
+
+fn light_in(
+    scene: &Scene3D,
+    space: Space,
+    p: DVec3,
+    n_in: DVec3,
+    face: DVec3,
+    material: u32,
+) -> DVec3 {
     let mat = &scene.materials[material as usize];
-    let v = match scene.camera.viewer {
+    let v = match space.viewer {
         Viewer::Direction(d) => d,
         Viewer::Point(e) => (e - p).try_normalize().unwrap_or(DVec3::Z),
     };
@@ -36,7 +84,7 @@ pub fn light_point(scene: &Scene3D, p: DVec3, n_in: DVec3, face: DVec3, material
         let (l, f) = match light.kind {
             LightKind::Directional { direction } => (-direction, 1.0),
             LightKind::Point { position } | LightKind::Spot { position, .. } => {
-                let to = position - p;
+                let to = (position - space.origin) - p;
                 let d = to.length();
                 let l = if d > 0.0 { to / d } else { n };
                 let [a0, a1, a2] = light.attenuation;
@@ -85,8 +133,30 @@ pub fn discontinuity_distance(
     face: DVec3,
     material: u32,
 ) -> f64 {
+    discontinuity_in(scene, Space::world(scene), p, n_in, face, material)
+}
+
+/// [`discontinuity_distance`] at `p` relative to the camera's origin.
+pub fn discontinuity_distance_relative(
+    scene: &Scene3D,
+    p: DVec3,
+    n_in: DVec3,
+    face: DVec3,
+    material: u32,
+) -> f64 {
+    discontinuity_in(scene, Space::relative(scene), p, n_in, face, material)
+}
+
+fn discontinuity_in(
+    scene: &Scene3D,
+    space: Space,
+    p: DVec3,
+    n_in: DVec3,
+    face: DVec3,
+    material: u32,
+) -> f64 {
     let mat = &scene.materials[material as usize];
-    let v = match scene.camera.viewer {
+    let v = match space.viewer {
         Viewer::Direction(d) => d,
         Viewer::Point(e) => (e - p).try_normalize().unwrap_or(DVec3::Z),
     };
@@ -100,7 +170,7 @@ pub fn discontinuity_distance(
         let l = match light.kind {
             LightKind::Directional { direction } => -direction,
             LightKind::Point { position } | LightKind::Spot { position, .. } => {
-                let to = position - p;
+                let to = (position - space.origin) - p;
                 let d = to.length();
                 let l = if d > 0.0 { to / d } else { n };
                 if let LightKind::Spot {

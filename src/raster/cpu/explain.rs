@@ -14,7 +14,7 @@ use glam::DVec3;
 use super::mesh::{visibility, weights, Visibility};
 use crate::geom::stage::ScreenTriangle;
 use crate::scene::space::{Scene3D, ShadingModel};
-use crate::shade::model::discontinuity_distance;
+use crate::shade::model::discontinuity_distance_relative;
 
 /// How close (in cosine units) to a lighting discontinuity a surface point
 /// must be for a colour difference there to count as explained. The GPU
@@ -67,10 +67,9 @@ impl<'a> Oracle<'a> {
         let w = self.scene.width as usize;
         let (x, y) = ((i % w) as u32, (i / w) as u32);
         let t = &self.triangles[self.visibility.winner[i] as usize];
-        let origin = self.scene.camera.origin;
         surface_points(self.scene.shading, t, x, y)
             .into_iter()
-            .map(|(p, n)| discontinuity_distance(self.scene, origin + p, n, t.face, t.material))
+            .map(|(p, n)| discontinuity_distance_relative(self.scene, p, n, t.face, t.material))
             .fold(f64::INFINITY, f64::min)
     }
 

@@ -18,7 +18,7 @@ use crate::geom::depth::exact_depth;
 use crate::geom::stage::ScreenTriangle;
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::scene::{FillRule, Polygon};
-use crate::shade::model::light_point;
+use crate::shade::model::light_point_relative;
 
 /// Per pixel, row-major: the winning triangle (u32::MAX for none), its
 /// depth, the gap to the next-nearest triangle covering the pixel, and
@@ -123,12 +123,10 @@ pub(crate) fn weights(t: &ScreenTriangle, x: u32, y: u32) -> [f64; 3] {
 pub fn render(scene: &Scene3D, triangles: &[ScreenTriangle]) -> (RgbaImage, Vec<u32>) {
     let vis = visibility(triangles, scene.width, scene.height);
     let mut image = RgbaImage::from_pixel(scene.width, scene.height, Rgba(scene.background));
-    // Vertices are relative to the camera's origin; the model is in world
-    // space (f64 either way).
-    let origin = scene.camera.origin;
+    // Vertices are relative to the camera's origin, and so is the lighting.
     let lit = |t: &ScreenTriangle, k: usize| {
         let v = &t.v[k];
-        light_point(scene, origin + v.world, v.normal, t.face, t.material)
+        light_point_relative(scene, v.world, v.normal, t.face, t.material)
     };
     for y in 0..scene.height {
         for x in 0..scene.width {
@@ -147,7 +145,7 @@ pub fn render(scene: &Scene3D, triangles: &[ScreenTriangle]) -> (RgbaImage, Vec<
                     let w = weights(t, x, y);
                     let world: DVec3 = (0..3).map(|k| t.v[k].world * w[k]).sum();
                     let normal: DVec3 = (0..3).map(|k| t.v[k].normal * w[k]).sum();
-                    light_point(scene, origin + world, normal, t.face, t.material)
+                    light_point_relative(scene, world, normal, t.face, t.material)
                 }
             };
             let c = color.clamp(DVec3::ZERO, DVec3::ONE) * 255.0;
