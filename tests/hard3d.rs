@@ -769,3 +769,15 @@ mesh = {{ type = "obj", path = "{path}" }}
         assert_oracle_differs_only_at_ties(&s, &oracle);
     }
 }
+
+#[test]
+fn every_pair_agrees_1e15_from_the_origin() {
+    // So far out that f64 itself rounds the scene (to 1/8 unit), yet every
+    // path, the oracle included, works relative to the camera and agrees.
+    let s = scene(&far_away(1e15));
+    let mut g = gpu();
+    let c = trazo::compare::compare_mesh(g.inner(), &s).unwrap();
+    for p in &c.pairs {
+        assert!(p.pass, "{} vs {}: {}", p.a, p.b, p.figures.summary());
+    }
+}
