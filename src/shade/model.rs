@@ -62,6 +62,16 @@ pub fn light_point_relative(
     light_in(scene, Space::relative(scene), p, n_in, face, material)
 }
 
+/// The unit vector from `p` toward the viewer, and the unit shading normal
+/// (`face` where `n_in` vanishes) before the two-sided flip.
+fn view_and_normal(space: Space, p: DVec3, n_in: DVec3, face: DVec3) -> (DVec3, DVec3) {
+    let v = match space.viewer {
+        Viewer::Direction(d) => d,
+        Viewer::Point(e) => (e - p).try_normalize().unwrap_or(DVec3::Z),
+    };
+    (v, n_in.try_normalize().unwrap_or(face))
+}
+
 fn light_in(
     scene: &Scene3D,
     space: Space,
@@ -71,11 +81,7 @@ fn light_in(
     material: u32,
 ) -> DVec3 {
     let mat = &scene.materials[material as usize];
-    let v = match space.viewer {
-        Viewer::Direction(d) => d,
-        Viewer::Point(e) => (e - p).try_normalize().unwrap_or(DVec3::Z),
-    };
-    let mut n = n_in.try_normalize().unwrap_or(face);
+    let (v, mut n) = view_and_normal(space, p, n_in, face);
     if n.dot(v) < 0.0 {
         n = -n;
     }
@@ -156,11 +162,7 @@ fn discontinuity_in(
     material: u32,
 ) -> f64 {
     let mat = &scene.materials[material as usize];
-    let v = match space.viewer {
-        Viewer::Direction(d) => d,
-        Viewer::Point(e) => (e - p).try_normalize().unwrap_or(DVec3::Z),
-    };
-    let mut n = n_in.try_normalize().unwrap_or(face);
+    let (v, mut n) = view_and_normal(space, p, n_in, face);
     let mut nearest = n.dot(v).abs();
     if n.dot(v) < 0.0 {
         n = -n;
