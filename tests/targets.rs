@@ -158,3 +158,31 @@ fn target_at_the_device_limit() {
     };
     assert_all_paths_agree("device-limit", &scene);
 }
+
+#[test]
+fn buffers_larger_than_one_binding_are_an_error_not_a_wrong_image() {
+    // 4.5 million lines: 32 bytes each on the compute path is more than
+    // lavapipe's 128 MiB maxStorageBufferRange, which the 2D path does not
+    // split (the 3D path batches its triangles instead).
+    let mut g = common::gpu();
+    let range = u64::from(g.inner().gpu().info.max_storage_buffer_range);
+    let n = (range / 32 + 1000) as usize;
+    let line = Shape::Line(Line {
+        from: [0, 0],
+        to: [3, 1],
+        algorithm: LineAlgorithm::Dda,
+        color: [1, 2, 3],
+    });
+    let scene = common::scene(8, 8, vec![line; n]);
+    let err = match g
+        .inner()
+        .render(trazo::raster::RasterKind::Compute, &scene, None)
+    {
+        Ok(_) => panic!("{n} lines rendered though their buffer exceeds one binding"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        err.contains("compute lines") && err.contains("maxStorageBufferRange"),
+        "{err}"
+    );
+}

@@ -13,6 +13,8 @@ use super::error::{GpuError, GpuResult, VkContext};
 pub struct Buffer {
     pub raw: vk::Buffer,
     pub size: u64,
+    /// The allocation's name, for errors about this buffer.
+    pub name: String,
     allocation: Option<Allocation>,
 }
 
@@ -54,6 +56,7 @@ impl Buffer {
         let buffer = Buffer {
             raw,
             size,
+            name: name.into(),
             allocation: Some(allocation),
         };
         let a = buffer.allocation.as_ref().expect("just set");

@@ -8,7 +8,7 @@ use ash::vk;
 
 use super::buffer::Buffer;
 use super::context::Gpu;
-use super::error::{GpuResult, VkContext};
+use super::error::{GpuError, GpuResult, VkContext};
 
 /// What one binding points at.
 pub enum Resource<'a> {
@@ -71,6 +71,21 @@ impl DescriptorPool {
         layout: vk::DescriptorSetLayout,
         resources: &[Resource],
     ) -> GpuResult<vk::DescriptorSet> {
+        // A binding past maxStorageBufferRange would read past its end (or
+        // not at all): refuse it, naming the buffer, rather than draw wrong.
+        let range = u64::from(gpu.info.max_storage_buffer_range);
+        for r in resources {
+            if let Resource::Buffer(b) = r {
+                if b.size > range {
+                    return Err(GpuError::Limit(format!(
+                        "{}: {} MiB exceed one storage-buffer binding ({} MiB, the device's maxStorageBufferRange); the scene is too large for this path",
+                        b.name,
+                        b.size.div_ceil(1 << 20),
+                        range >> 20
+                    )));
+                }
+            }
+        }
         let layouts = [layout];
         let info = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(self.raw)
