@@ -781,3 +781,21 @@ fn every_pair_agrees_1e15_from_the_origin() {
         assert!(p.pass, "{} vs {}: {}", p.a, p.b, p.figures.summary());
     }
 }
+
+#[test]
+fn more_lights_than_a_shader_loop_may_run_is_an_error() {
+    let light = "[[lights]]\ntype = \"directional\"\ndirection = [0.0, -1.0, 0.0]\nintensity = [0.001, 0.001, 0.001]\n";
+    let eye = look_at([0.5, 1.5, 4.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], 1.0);
+    let ok = lit_scene((8, 8), &eye, &light.repeat(4096), "");
+    assert_eq!(scene(&ok).lights.len(), 4096);
+    let text = lit_scene((8, 8), &eye, &light.repeat(4097), "");
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let err = file3d::parse(&text, "lights.toml", &assets, &LIMITS)
+        .err()
+        .expect("4097 lights are refused")
+        .to_string();
+    assert!(
+        err.contains("lights.toml") && err.contains("lights: at most 4096 lights"),
+        "{err}"
+    );
+}

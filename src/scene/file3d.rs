@@ -25,6 +25,10 @@ use crate::geom::GeomError;
 
 /// Most triangles all objects together may have.
 const MAX_TRIANGLES: usize = 4_000_000;
+/// Most lights a scene may have: every shaded point loops over all of
+/// them, and lavapipe silently cuts a shader invocation's loops after 65535
+/// iterations in all, so a scene with more lights would be lit wrongly.
+const MAX_LIGHTS: usize = 4096;
 /// Largest specular exponent (it must stay finite in f32).
 const MAX_NS: f64 = 1e30;
 
@@ -301,6 +305,15 @@ impl Checker<'_> {
             Some(a) => self.non_negative3("ambient", a)?,
             None => DVec3::splat(0.1),
         };
+        if raw.lights.len() > MAX_LIGHTS {
+            return Err(self.invalid(
+                "lights",
+                format!(
+                    "at most {MAX_LIGHTS} lights, got {} (every shaded point loops over all of them)",
+                    raw.lights.len()
+                ),
+            ));
+        }
         let mut lights = Vec::new();
         for (i, l) in raw.lights.into_iter().enumerate() {
             lights.push(self.light(&format!("lights[{i}]"), l)?);
