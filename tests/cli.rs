@@ -482,3 +482,39 @@ fn a_3d_compare_leaves_out_graphics_when_the_viewport_spans_more_than_it_can() {
     );
     assert_eq!(v["pass"], true, "{v}");
 }
+
+#[test]
+fn without_fma_on_the_host_both_paths_still_pick_the_same_triangles() {
+    // Mesa's override takes AVX and FMA from llvmpipe, which then evaluates
+    // depth with separate multiplies and adds; the compute path must follow
+    // (`geom::depth::host_fuses`). Two differently triangulated, tilted
+    // coplanar squares z-fight at thousands of pixels.
+    let square = |turn: &str| {
+        format!(
+            "[[objects]]\nmaterial = \"m\"\nmesh = {{ type = \"box\", size = [3.0, 0.0001, 3.0] }}\n\
+             transforms = [{turn}{{ rotate = 23, axis = [1.0, 2.0, 3.0], through = [0.1, 0.2, 0.3] }}]\n"
+        )
+    };
+    let text = format!(
+        "width = 96\nheight = 72\nshading = \"flat\"\n\
+         [camera]\ntype = \"look-at\"\nprojection = \"perspective\"\neye = [1.3, 2.1, 2.7]\n\
+         center = [0.1, 0.0, -0.2]\nwindow = [-0.6, -0.45, 0.6, 0.45]\nnear = 1.0\nfar = 9.0\n\
+         [[lights]]\ntype = \"directional\"\ndirection = [0.3, -1.0, -0.4]\nintensity = [1.0, 1.0, 1.0]\n\
+         [materials.m]\nkd = [0.9, 0.1, 0.1]\n{}{}",
+        square(""),
+        square("{ rotate_y = 90 }, ")
+    );
+    let path = temp("zfight-nofma.toml", &text);
+    for caps in ["sse4.1", "avx"] {
+        let env = [("GALLIUM_OVERRIDE_CPU_CAPS", caps)];
+        let (code, stdout, err) = trazo_env(&["compare", path.to_str().unwrap(), "--json"], &env);
+        assert_eq!(code, 0, "{caps}: {stdout} {err}");
+        let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
+        let pair = &v["pairs"][0];
+        assert_eq!(
+            (pair["a"].as_str(), pair["b"].as_str()),
+            (Some("compute"), Some("graphics"))
+        );
+        assert_eq!(pair["figures"]["visibility_mismatch"], 0, "{caps}: {v}");
+    }
+}

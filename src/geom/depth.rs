@@ -141,16 +141,38 @@ pub fn exact_depth(fixed: [[i32; 2]; 3], z: [f32; 3], x: u32, y: u32) -> f64 {
 
 /// Whether llvmpipe fuses its depth multiply-adds on this host: its JIT
 /// targets FMA where the CPU has it (with AVX), and fuses `llvm.fmuladd`
-/// there; other hosts (and GPUs) are assumed to fuse.
+/// there, unless Mesa's `GALLIUM_OVERRIDE_CPU_CAPS` or `GALLIUM_NOSSE` take
+/// AVX (and with it FMA) away. Other hosts (and GPUs) are assumed to fuse.
 pub fn host_fuses() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx")
+        let cpu = std::arch::is_x86_feature_detected!("fma")
+            && std::arch::is_x86_feature_detected!("avx");
+        let caps = std::env::var("GALLIUM_OVERRIDE_CPU_CAPS").ok();
+        let nosse = std::env::var("GALLIUM_NOSSE").ok();
+        cpu && !mesa_drops_fma(caps.as_deref(), nosse.as_deref())
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         true
     }
+}
+
+/// Whether Mesa's CPU-capability overrides clear FMA: every
+/// `GALLIUM_OVERRIDE_CPU_CAPS` level below `avx` clears AVX, and FMA with
+/// it, as does a true `GALLIUM_NOSSE`.
+fn mesa_drops_fma(override_caps: Option<&str>, nosse: Option<&str>) -> bool {
+    let below_avx = matches!(
+        override_caps,
+        Some("nosse" | "sse" | "sse2" | "sse3" | "ssse3" | "sse4.1")
+    );
+    let no_sse = nosse.is_some_and(|v| {
+        matches!(
+            v.to_ascii_lowercase().as_str(),
+            "1" | "true" | "t" | "yes" | "y"
+        )
+    });
+    below_avx || no_sse
 }
 
 #[cfg(test)]
@@ -207,6 +229,17 @@ mod tests {
         let got = p.eval(4, 4, true);
         assert!((got - Z[0]).abs() <= 4.0 * f32::EPSILON, "{got}");
         assert_eq!(exact_depth(tri, Z, 4, 4), f64::from(Z[0]));
+    }
+
+    #[test]
+    fn mesa_overrides_below_avx_turn_fusing_off() {
+        assert!(!mesa_drops_fma(None, None));
+        assert!(!mesa_drops_fma(Some("avx"), None));
+        assert!(!mesa_drops_fma(None, Some("false")));
+        for level in ["nosse", "sse", "sse2", "sse3", "ssse3", "sse4.1"] {
+            assert!(mesa_drops_fma(Some(level), None), "{level}");
+        }
+        assert!(mesa_drops_fma(None, Some("TRUE")));
     }
 
     #[test]
