@@ -791,8 +791,7 @@ fn more_lights_than_a_shader_loop_may_run_is_an_error() {
     let text = lit_scene((8, 8), &eye, &light.repeat(4097), "");
     let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
     let err = file3d::parse(&text, "lights.toml", &assets, &LIMITS)
-        .err()
-        .expect("4097 lights are refused")
+        .expect_err("4097 lights are refused")
         .to_string();
     assert!(
         err.contains("lights.toml") && err.contains("lights: at most 4096 lights"),
