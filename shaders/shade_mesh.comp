@@ -47,7 +47,9 @@ void main() {
     if (word == ~uint64_t(0)) {
         if (pc.id_base == 0u) {
             imageStore(target, px, unpackUnorm4x8(pc.background));
-            imageStore(ids, px, uvec4(0xffffffffu));
+            if ((pc.flags & FLAG_WRITE_IDS) != 0u) {
+                imageStore(ids, px, uvec4(0xffffffffu));
+            }
         }
         return;
     }
@@ -55,7 +57,9 @@ void main() {
     if (id < pc.id_base || id - pc.id_base >= pc.id_count) {
         return;
     }
-    imageStore(ids, px, uvec4(id));
+    if ((pc.flags & FLAG_WRITE_IDS) != 0u) {
+        imageStore(ids, px, uvec4(id));
+    }
     uint first = 3u * (id - pc.id_base);
 #if SHADING_MODEL == SHADING_FLAT
     vec3 color = colors[first].rgb;

@@ -375,6 +375,15 @@ pub fn free_background(lines: &Scene2D) -> [u8; 3] {
 /// path's viewport) is left out, with the reason, and the other pairs are
 /// still compared.
 pub fn compare_mesh(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<MeshComparison> {
+    let before = renderer.reports_visibility();
+    renderer.report_visibility(true);
+    let result = compare_mesh_with_ids(renderer, scene);
+    renderer.report_visibility(before);
+    result
+}
+
+/// [`compare_mesh`], with the renderer already reporting visibility.
+fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<MeshComparison> {
     let mut scene = scene.clone();
     let wireframe = scene.wireframe.map(|algorithm| {
         let lines = stage::wireframe(&scene, algorithm);

@@ -52,13 +52,16 @@ pub const MATERIALS_BINDING: u32 = 1;
 /// Push-constant flag of the 3D compute passes: the depth plane's
 /// multiply-adds are fused, as llvmpipe fuses them on an FMA host.
 pub const DEPTH_FLAG_FUSED: u32 = 1;
+/// Push-constant flag of the 3D shading pass: write each pixel's visible
+/// triangle to the target's id image.
+pub const FLAG_WRITE_IDS: u32 = 2;
 /// Marks "no triangle" in the per-pixel id outputs of every path (GLSL:
 /// `0xffffffffu`, the visibility buffer's cleared low word).
 pub const NO_TRIANGLE: u32 = u32::MAX;
 
 /// The `#define` block for GLSL: one line per constant above.
 pub fn glsl_header() -> String {
-    let items: [(&str, i64); 23] = [
+    let items: [(&str, i64); 24] = [
         ("SUBPIXEL_BITS", SUBPIXEL_BITS as i64),
         ("FIXED_ONE", FIXED_ONE as i64),
         ("WORKGROUP_SIZE", WORKGROUP_SIZE as i64),
@@ -82,6 +85,7 @@ pub fn glsl_header() -> String {
         ("LIGHTS_BINDING", LIGHTS_BINDING as i64),
         ("MATERIALS_BINDING", MATERIALS_BINDING as i64),
         ("DEPTH_FLAG_FUSED", DEPTH_FLAG_FUSED as i64),
+        ("FLAG_WRITE_IDS", FLAG_WRITE_IDS as i64),
     ];
     let mut s = String::from("// Generated from src/constants.rs; do not edit.\n");
     for (name, value) in items {

@@ -27,6 +27,8 @@ const TIMESTAMPS: u32 = 16;
 
 pub struct Renderer {
     parts: Option<Parts>,
+    /// Whether 3D renders on the GPU paths report `MeshFrame::visible`.
+    visibility: bool,
     gpu: Gpu,
 }
 
@@ -61,8 +63,9 @@ pub struct MeshFrame {
     /// Wireframe scenes are drawn as 2D lines.
     pub wireframe_lines: Option<usize>,
     /// Per pixel (row-major), the index of the geometry-stage triangle that
-    /// is visible there (`u32::MAX` where none is), when the strategy can
-    /// say: `compare` checks that every strategy picks the same triangle.
+    /// is visible there (`NO_TRIANGLE` where none is): always from the CPU
+    /// oracle, from the GPU paths when [`Renderer::report_visibility`] is
+    /// on. `compare` checks that every strategy picks the same triangle.
     pub visible: Option<Vec<u32>>,
 }
 
@@ -119,8 +122,23 @@ impl Renderer {
                 compiler,
                 target: None,
             }),
+            visibility: false,
             gpu,
         })
+    }
+
+    /// Whether 3D renders on the GPU paths also write and read back the
+    /// visible triangle of every pixel (`MeshFrame::visible`): off by
+    /// default, so plain renders and their timings do not pay for it;
+    /// `compare::compare_mesh` turns it on for its renders. The CPU oracle
+    /// always reports it.
+    pub fn report_visibility(&mut self, on: bool) {
+        self.visibility = on;
+    }
+
+    /// See [`Renderer::report_visibility`].
+    pub fn reports_visibility(&self) -> bool {
+        self.visibility
     }
 
     pub fn gpu(&self) -> &Gpu {
@@ -214,12 +232,13 @@ impl Renderer {
                 scene,
                 triangles: &geometry.triangles,
                 effects,
+                ids: self.visibility,
             };
             let frame = match kind {
                 RasterKind::Compute => parts.compute_mesh.render(job)?,
                 _ => parts.graphics_mesh.render(job)?,
             };
-            (frame, target.read_ids())
+            (frame, self.visibility.then(|| target.read_ids()))
         };
         with_geometry_pass(&mut frame, geometry_ms);
         Ok(MeshFrame {
@@ -227,7 +246,7 @@ impl Renderer {
             effects,
             stats: geometry.stats,
             wireframe_lines: None,
-            visible: Some(visible),
+            visible,
         })
     }
 }

@@ -798,3 +798,28 @@ fn more_lights_than_a_shader_loop_may_run_is_an_error() {
         "{err}"
     );
 }
+
+#[test]
+fn visibility_ids_are_reported_only_when_asked_for() {
+    let s = scene(&far_away(0.0));
+    let mut r = common::renderer();
+    for kind in [RasterKind::Compute, RasterKind::Graphics] {
+        let plain = r.render_mesh(kind, &s, Variant::Specialised).unwrap();
+        assert!(
+            plain.visible.is_none(),
+            "{}: ids without asking",
+            kind.name()
+        );
+        r.report_visibility(true);
+        let with = r.render_mesh(kind, &s, Variant::Specialised).unwrap();
+        r.report_visibility(false);
+        assert_eq!(
+            plain.frame.image,
+            with.frame.image,
+            "{}: ids change the image",
+            kind.name()
+        );
+        assert!(covered(&with) > 1000, "{}", kind.name());
+    }
+    assert_eq!(r.gpu().validation_messages(), 0);
+}

@@ -13,7 +13,7 @@ layout(push_constant) uniform Push {
     uint clip_max;    // [min, max) (the whole target when none is set)
     uint id_base;     // 3D passes: first triangle id of this batch,
     uint id_count;    // and how many it holds
-    uint flags;       // 3D passes: DEPTH_FLAG_*
+    uint flags;       // 3D passes: DEPTH_FLAG_FUSED, FLAG_WRITE_IDS
     uint pad;
 } pc;
 

@@ -24,7 +24,9 @@ use super::compute::{
 };
 use super::mesh::{vertices, GpuVertex, MeshJob};
 use super::{Frame, PassTime};
-use crate::constants::{DEPTH_FLAG_FUSED, LOOP_BUDGET, RULE_NON_ZERO, WORKGROUP_SIZE};
+use crate::constants::{
+    DEPTH_FLAG_FUSED, FLAG_WRITE_IDS, LOOP_BUDGET, RULE_NON_ZERO, WORKGROUP_SIZE,
+};
 use crate::geom::depth::host_fuses;
 use crate::geom::stage::ScreenTriangle;
 use crate::gpu::buffer::Buffer;
@@ -240,6 +242,7 @@ impl ComputeMesh {
             scene,
             triangles,
             effects,
+            ids,
         } = job;
         let Some(raster) = &self.raster else {
             return Err(GpuError::Limit(
@@ -282,6 +285,7 @@ impl ComputeMesh {
                 raster,
                 variant,
                 Run {
+                    ids,
                     submitter,
                     timer,
                     target,
@@ -340,6 +344,8 @@ fn make_variant(gpu: &Gpu, compiler: &mut ShaderCompiler, effects: Effects) -> G
 
 /// What one frame's recording reads.
 struct Run<'a> {
+    /// Write and read back each pixel's visible triangle.
+    ids: bool,
     submitter: &'a mut Submitter,
     timer: &'a mut Timer,
     target: &'a Target,
@@ -366,6 +372,7 @@ fn record_and_run(
     run: Run,
 ) -> GpuResult<Vec<PassTime>> {
     let Run {
+        ids,
         submitter,
         timer,
         target,
@@ -435,7 +442,8 @@ fn record_and_run(
     let max_groups = gpu.info.max_compute_work_group_count[0];
     let per_vertex = scene.shading != ShadingModel::Phong;
     let background = pack_rgba(scene.background);
-    let flags = if host_fuses() { DEPTH_FLAG_FUSED } else { 0 };
+    let flags =
+        if host_fuses() { DEPTH_FLAG_FUSED } else { 0 } | if ids { FLAG_WRITE_IDS } else { 0 };
     submitter.run(gpu, |cmd| {
         timer.reset(gpu, cmd);
         timer.mark(gpu, cmd, "start")?;
@@ -513,7 +521,9 @@ fn record_and_run(
             }
         }
         target.record_readback(gpu, cmd, Access::COMPUTE_RW);
-        target.record_id_readback(gpu, cmd, Access::COMPUTE_RW);
+        if ids {
+            target.record_id_readback(gpu, cmd, Access::COMPUTE_RW);
+        }
         completion.record_host_read(gpu, cmd);
         timer.mark(gpu, cmd, "readback")?;
         Ok(())

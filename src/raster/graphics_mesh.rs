@@ -98,6 +98,7 @@ impl GraphicsMesh {
             scene,
             triangles,
             effects,
+            ids,
         } = job;
         self.variant(gpu, compiler, effects)?;
         let pipe = &self.variants[&effects];
@@ -151,7 +152,9 @@ impl GraphicsMesh {
                     }
                     timer.mark(gpu, cmd, "draw")?;
                     target.record_readback(gpu, cmd, Access::COLOR_ATTACHMENT);
-                    target.record_id_readback(gpu, cmd, Access::COLOR_ATTACHMENT);
+                    if ids {
+                        target.record_id_readback(gpu, cmd, Access::COLOR_ATTACHMENT);
+                    }
                     timer.mark(gpu, cmd, "readback")?;
                     Ok(())
                 })

@@ -26,6 +26,8 @@ pub struct MeshJob<'a> {
     pub scene: &'a Scene3D,
     pub triangles: &'a [ScreenTriangle],
     pub effects: Effects,
+    /// Write and read back each pixel's visible triangle (the target's ids).
+    pub ids: bool,
 }
 
 /// Mirrors `MeshVertex` in `shaders/include/mesh_vertex.glsl`.

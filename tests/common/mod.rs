@@ -23,7 +23,9 @@ pub struct Gpu {
 
 pub fn gpu() -> Gpu {
     let m = RENDERER.get_or_init(|| {
-        let r = renderer();
+        let mut r = renderer();
+        // The tests compare the visible triangle of every pixel.
+        r.report_visibility(true);
         assert!(
             r.gpu().info.validation,
             "tests need the validation layer (apt-get install vulkan-validationlayers)"
