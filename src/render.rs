@@ -223,6 +223,10 @@ impl Renderer {
             let gpu = &self.gpu;
             let parts = self.parts.as_mut().expect("parts live until drop");
             let target = ensure_target(gpu, &mut parts.target, scene.width, scene.height)?;
+            if self.visibility {
+                target.ensure_id_readback(gpu)?;
+            }
+            let target = &*target;
             let job = MeshJob {
                 gpu,
                 compiler: &mut parts.compiler,
@@ -321,7 +325,7 @@ fn ensure_target<'a>(
     slot: &'a mut Option<Target>,
     width: u32,
     height: u32,
-) -> GpuResult<&'a Target> {
+) -> GpuResult<&'a mut Target> {
     let reuse = matches!(slot, Some(t) if t.width == width && t.height == height);
     if !reuse {
         if let Some(old) = slot.take() {
@@ -330,7 +334,7 @@ fn ensure_target<'a>(
         }
         *slot = Some(Target::new(gpu, width, height)?);
     }
-    Ok(slot.as_ref().expect("just made"))
+    Ok(slot.as_mut().expect("just made"))
 }
 
 /// The CPU oracle, timed by wall clock; needs no device.

@@ -29,7 +29,8 @@ pub struct Target {
     pub width: u32,
     pub height: u32,
     readback: Buffer,
-    id_readback: Buffer,
+    /// Made on first use: only renders that report visibility read ids.
+    id_readback: Option<Buffer>,
     row_pitch: u64,
 }
 
@@ -78,15 +79,7 @@ impl Target {
                 vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
                 vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL,
             )?);
-            for name in ["target readback", "target id readback"] {
-                buffers.push(Buffer::new(
-                    gpu,
-                    name,
-                    row_pitch * u64::from(height),
-                    vk::BufferUsageFlags::TRANSFER_DST,
-                    MemoryLocation::GpuToCpu,
-                )?);
-            }
+            buffers.push(readback_buffer(gpu, "target readback", row_pitch, height)?);
             Ok(())
         })();
         if let Err(e) = result {
@@ -107,9 +100,19 @@ impl Target {
             width,
             height,
             readback: buffers.next().expect("readback"),
-            id_readback: buffers.next().expect("id readback"),
+            id_readback: None,
             row_pitch,
         })
+    }
+
+    /// Makes the id readback buffer, if it is not there yet: call before
+    /// recording [`Target::record_id_readback`].
+    pub fn ensure_id_readback(&mut self, gpu: &Gpu) -> GpuResult<()> {
+        if self.id_readback.is_none() {
+            let name = "target id readback";
+            self.id_readback = Some(readback_buffer(gpu, name, self.row_pitch, self.height)?);
+        }
+        Ok(())
     }
 
     /// Records the copy of the colour image (last used as `from`) into the
@@ -119,9 +122,12 @@ impl Target {
     }
 
     /// Records the copy of the id image (last used as `from`), like
-    /// [`Target::record_readback`]; for 3D renders.
+    /// [`Target::record_readback`]; for 3D renders, after
+    /// [`Target::ensure_id_readback`] (without it, nothing is copied).
     pub fn record_id_readback(&self, gpu: &Gpu, cmd: vk::CommandBuffer, from: Access) {
-        self.record_copy(gpu, cmd, &self.ids, &self.id_readback, from);
+        if let Some(buffer) = &self.id_readback {
+            self.record_copy(gpu, cmd, &self.ids, buffer, from);
+        }
     }
 
     /// Copies a 4-byte-per-pixel image into `buffer` with the target's
@@ -185,7 +191,10 @@ impl Target {
 
     /// The ids last read back, row-major.
     pub fn read_ids(&self) -> Vec<u32> {
-        let bytes = self.unpitched(&self.id_readback);
+        let Some(buffer) = &self.id_readback else {
+            return Vec::new();
+        };
+        let bytes = self.unpitched(buffer);
         bytes
             .chunks_exact(4)
             .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
@@ -204,10 +213,23 @@ impl Target {
     }
 
     pub fn destroy(self, gpu: &Gpu) {
-        self.id_readback.destroy(gpu);
+        if let Some(b) = self.id_readback {
+            b.destroy(gpu);
+        }
         self.readback.destroy(gpu);
         self.depth.destroy(gpu);
         self.ids.destroy(gpu);
         self.color.destroy(gpu);
     }
+}
+
+/// A host-visible buffer for `height` rows of `row_pitch` bytes.
+fn readback_buffer(gpu: &Gpu, name: &str, row_pitch: u64, height: u32) -> GpuResult<Buffer> {
+    Buffer::new(
+        gpu,
+        name,
+        row_pitch * u64::from(height),
+        vk::BufferUsageFlags::TRANSFER_DST,
+        MemoryLocation::GpuToCpu,
+    )
 }
