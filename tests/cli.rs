@@ -32,6 +32,17 @@ fn temp(name: &str, text: &str) -> PathBuf {
     path
 }
 
+/// The (a, b) names of every pair in `compare --json` output.
+fn pair_names(v: &serde_json::Value) -> Vec<(String, String)> {
+    let name = |p: &serde_json::Value, k: &str| p[k].as_str().unwrap().to_string();
+    v["pairs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (name(p, "a"), name(p, "b")))
+        .collect()
+}
+
 /// Asserts a bad-input failure: exit 2, one line naming file and field.
 fn assert_bad_input(file: &str, text: &str, field: &str) {
     let path = temp(file, text);
@@ -405,17 +416,7 @@ fn a_wireframe_compare_reports_its_edges_and_what_graphics_cannot_draw() {
         variant.starts_with("wireframe: ") && variant.contains("dda"),
         "{variant}"
     );
-    let pairs: Vec<(String, String)> = v["pairs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| {
-            (
-                p["a"].as_str().unwrap().into(),
-                p["b"].as_str().unwrap().into(),
-            )
-        })
-        .collect();
+    let pairs = pair_names(&v);
     assert!(
         pairs.contains(&("compute".into(), "cpu".into())),
         "{pairs:?}"
@@ -462,17 +463,7 @@ fn a_3d_compare_leaves_out_graphics_when_the_viewport_spans_more_than_it_can() {
     assert_eq!(code, 0, "{stdout} {err}");
     let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
     assert_eq!(v["skipped"][0]["strategy"], "graphics", "{v}");
-    let pairs: Vec<(String, String)> = v["pairs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| {
-            (
-                p["a"].as_str().unwrap().into(),
-                p["b"].as_str().unwrap().into(),
-            )
-        })
-        .collect();
+    let pairs = pair_names(&v);
     assert!(pairs.contains(&("compute".into(), "cpu".into())), "{v}");
     assert!(
         pairs

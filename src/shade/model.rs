@@ -6,7 +6,7 @@
 use glam::DVec3;
 
 use crate::geom::camera::Viewer;
-use crate::scene::space::{LightKind, Scene3D, SpecularForm};
+use crate::scene::space::{Light, LightKind, Scene3D, SpecularForm};
 
 /// x^e on [0, 1] with x^0 = 1 and 0^e = 0 for e > 0.
 fn power(x: f64, e: f64) -> f64 {
@@ -72,6 +72,19 @@ fn view_and_normal(space: Space, p: DVec3, n_in: DVec3, face: DVec3) -> (DVec3, 
     (v, n_in.try_normalize().unwrap_or(face))
 }
 
+/// The unit vector from `p` toward `light` (a light at `p` itself shines
+/// along the normal `n`) and, for point and spot lights, the distance.
+fn toward_light(space: Space, light: &Light, p: DVec3, n: DVec3) -> (DVec3, Option<f64>) {
+    match light.kind {
+        LightKind::Directional { direction } => (-direction, None),
+        LightKind::Point { position } | LightKind::Spot { position, .. } => {
+            let to = (position - space.origin) - p;
+            let d = to.length();
+            (if d > 0.0 { to / d } else { n }, Some(d))
+        }
+    }
+}
+
 fn light_in(
     scene: &Scene3D,
     space: Space,
@@ -87,31 +100,26 @@ fn light_in(
     }
     let mut color = mat.ka * scene.ambient;
     for light in &scene.lights {
-        let (l, f) = match light.kind {
-            LightKind::Directional { direction } => (-direction, 1.0),
-            LightKind::Point { position } | LightKind::Spot { position, .. } => {
-                let to = (position - space.origin) - p;
-                let d = to.length();
-                let l = if d > 0.0 { to / d } else { n };
-                let [a0, a1, a2] = light.attenuation;
-                let q = a0 + a1 * d + a2 * d * d;
-                let mut f = if q > 1.0 { 1.0 / q } else { 1.0 };
-                if let LightKind::Spot {
-                    direction,
-                    exponent,
-                    cutoff_degrees,
-                    ..
-                } = light.kind
-                {
-                    let c = (-l).dot(direction);
-                    if c < cutoff_degrees.to_radians().cos() {
-                        continue;
-                    }
-                    f *= power(c, exponent);
-                }
-                (l, f)
+        let (l, distance) = toward_light(space, light, p, n);
+        let mut f = 1.0;
+        if let Some(d) = distance {
+            let [a0, a1, a2] = light.attenuation;
+            let q = a0 + a1 * d + a2 * d * d;
+            f = if q > 1.0 { 1.0 / q } else { 1.0 };
+        }
+        if let LightKind::Spot {
+            direction,
+            exponent,
+            cutoff_degrees,
+            ..
+        } = light.kind
+        {
+            let c = (-l).dot(direction);
+            if c < cutoff_degrees.to_radians().cos() {
+                continue;
             }
-        };
+            f *= power(c, exponent);
+        }
         let ndl = n.dot(l);
         if ndl <= 0.0 {
             continue;
@@ -169,24 +177,16 @@ fn discontinuity_in(
     }
     let specular = mat.ks.max_element() > 0.0;
     for light in &scene.lights {
-        let l = match light.kind {
-            LightKind::Directional { direction } => -direction,
-            LightKind::Point { position } | LightKind::Spot { position, .. } => {
-                let to = (position - space.origin) - p;
-                let d = to.length();
-                let l = if d > 0.0 { to / d } else { n };
-                if let LightKind::Spot {
-                    direction,
-                    cutoff_degrees,
-                    ..
-                } = light.kind
-                {
-                    let c = (-l).dot(direction);
-                    nearest = nearest.min((c - cutoff_degrees.to_radians().cos()).abs());
-                }
-                l
-            }
-        };
+        let (l, _) = toward_light(space, light, p, n);
+        if let LightKind::Spot {
+            direction,
+            cutoff_degrees,
+            ..
+        } = light.kind
+        {
+            let c = (-l).dot(direction);
+            nearest = nearest.min((c - cutoff_degrees.to_radians().cos()).abs());
+        }
         if specular {
             nearest = nearest.min(n.dot(l).abs());
         }
