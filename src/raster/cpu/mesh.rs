@@ -21,14 +21,12 @@ use crate::scene::{FillRule, Polygon};
 use crate::shade::model::light_point_relative;
 
 /// Per pixel, row-major: the winning triangle (u32::MAX for none), its
-/// depth, the gap to the next-nearest triangle covering the pixel, and
-/// whether that pixel is a depth tie.
+/// depth, and whether that pixel is a depth tie.
 pub struct Visibility {
     pub width: u32,
     pub height: u32,
     pub winner: Vec<u32>,
     pub depth: Vec<f64>,
-    pub gap: Vec<f64>,
     ties: Vec<bool>,
 }
 
@@ -44,9 +42,9 @@ impl Visibility {
     }
 }
 
-/// Calls `f(x, y, depth, error bound)` for every pixel `t` covers whose
-/// depth passes the test against the cleared depth (z > 0).
-fn fragments(t: &ScreenTriangle, width: u32, height: u32, f: &mut dyn FnMut(u32, u32, f64, f64)) {
+/// Calls `f(x, y, depth)` for every pixel `t` covers whose depth passes the
+/// test against the cleared depth (z > 0).
+fn fragments(t: &ScreenTriangle, width: u32, height: u32, f: &mut dyn FnMut(u32, u32, f64)) {
     let poly = Polygon {
         points: t.v.iter().map(|v| v.fixed).collect(),
         rule: FillRule::NonZero,
@@ -62,45 +60,57 @@ fn fragments(t: &ScreenTriangle, width: u32, height: u32, f: &mut dyn FnMut(u32,
             if d.is_nan() || d <= 0.0 {
                 continue;
             }
-            f(x, y, d, t.plane.error_bound(fixed[0], z[0], x, y));
+            f(x, y, d);
         }
     });
 }
 
-pub fn visibility(triangles: &[ScreenTriangle], width: u32, height: u32) -> Visibility {
+/// The nearest triangle of every pixel (u32::MAX for none) and its depth;
+/// an exact tie goes to the earlier triangle.
+fn nearest(triangles: &[ScreenTriangle], width: u32, height: u32) -> (Vec<u32>, Vec<f64>) {
     let n = width as usize * height as usize;
-    let mut v = Visibility {
+    let mut winner = vec![u32::MAX; n];
+    let mut depth = vec![f64::NEG_INFINITY; n];
+    for (index, t) in triangles.iter().enumerate() {
+        fragments(t, width, height, &mut |x, y, z| {
+            let i = (y * width + x) as usize;
+            if z > depth[i] {
+                depth[i] = z;
+                winner[i] = index as u32;
+            }
+        });
+    }
+    (winner, depth)
+}
+
+/// The f32 error bound of triangle `t`'s depth plane at pixel (x, y).
+fn bound(t: &ScreenTriangle, x: u32, y: u32) -> f64 {
+    t.plane.error_bound(t.v[0].fixed, t.v[0].depth, x, y)
+}
+
+/// Visibility with its depth ties: a second pass over the fragments marks
+/// every pixel where a losing triangle lies within both error bounds of the
+/// winner.
+pub fn visibility(triangles: &[ScreenTriangle], width: u32, height: u32) -> Visibility {
+    let (winner, depth) = nearest(triangles, width, height);
+    let mut ties = vec![false; winner.len()];
+    for (index, t) in triangles.iter().enumerate() {
+        fragments(t, width, height, &mut |x, y, z| {
+            let i = (y * width + x) as usize;
+            let w = winner[i];
+            if w != index as u32 && !ties[i] {
+                let slack = bound(t, x, y) + bound(&triangles[w as usize], x, y);
+                ties[i] = depth[i] - z <= slack;
+            }
+        });
+    }
+    Visibility {
         width,
         height,
-        winner: vec![u32::MAX; n],
-        depth: vec![f64::NEG_INFINITY; n],
-        gap: vec![f64::INFINITY; n],
-        ties: vec![false; n],
-    };
-    let mut bound = vec![0.0f64; n];
-    for (index, t) in triangles.iter().enumerate() {
-        fragments(t, width, height, &mut |x, y, z, e| {
-            let i = (y * width + x) as usize;
-            if z > v.depth[i] {
-                v.gap[i] = z - v.depth[i];
-                v.depth[i] = z;
-                v.winner[i] = index as u32;
-                bound[i] = e;
-            } else {
-                v.gap[i] = v.gap[i].min(v.depth[i] - z);
-            }
-        });
+        winner,
+        depth,
+        ties,
     }
-    // Second pass: a loser within both error bounds of the winner is a tie.
-    for (index, t) in triangles.iter().enumerate() {
-        fragments(t, width, height, &mut |x, y, z, e| {
-            let i = (y * width + x) as usize;
-            if v.winner[i] != index as u32 && v.depth[i] - z <= e + bound[i] {
-                v.ties[i] = true;
-            }
-        });
-    }
-    v
 }
 
 /// Perspective-correct barycentric weights of pixel (x, y) in `t`.
@@ -121,7 +131,8 @@ pub(crate) fn weights(t: &ScreenTriangle, x: u32, y: u32) -> [f64; 3] {
 /// The shaded image of a 3D scene's geometry-stage output, and the visible
 /// triangle of every pixel (u32::MAX for none).
 pub fn render(scene: &Scene3D, triangles: &[ScreenTriangle]) -> (RgbaImage, Vec<u32>) {
-    let vis = visibility(triangles, scene.width, scene.height);
+    // Shading needs only the winners, not the ties.
+    let (winner, _) = nearest(triangles, scene.width, scene.height);
     let mut image = RgbaImage::from_pixel(scene.width, scene.height, Rgba(scene.background));
     // Vertices are relative to the camera's origin, and so is the lighting.
     let lit = |t: &ScreenTriangle, k: usize| {
@@ -131,10 +142,10 @@ pub fn render(scene: &Scene3D, triangles: &[ScreenTriangle]) -> (RgbaImage, Vec<
     for y in 0..scene.height {
         for x in 0..scene.width {
             let i = (y * scene.width + x) as usize;
-            if !vis.covered(i) {
+            if winner[i] == u32::MAX {
                 continue;
             }
-            let t = &triangles[vis.winner[i] as usize];
+            let t = &triangles[winner[i] as usize];
             let color = match scene.shading {
                 ShadingModel::Flat => lit(t, 0),
                 ShadingModel::Gouraud => {
@@ -156,5 +167,5 @@ pub fn render(scene: &Scene3D, triangles: &[ScreenTriangle]) -> (RgbaImage, Vec<
             );
         }
     }
-    (image, vis.winner)
+    (image, winner)
 }
