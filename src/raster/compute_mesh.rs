@@ -22,7 +22,7 @@ use super::completion::{Completion, SENTINEL_PASSES};
 use super::compute::{
     dispatch_1d, merge_by_pass, push_items, rows_per_item, slice_rows, GpuPolygon, Push,
 };
-use super::mesh::{vertices, GpuVertex, MeshJob};
+use super::mesh::{push_vertices, GpuVertex, MeshJob};
 use super::{Frame, PassTime};
 use crate::constants::{
     DEPTH_FLAG_FUSED, FLAG_WRITE_IDS, LOOP_BUDGET, RULE_NON_ZERO, WORKGROUP_SIZE,
@@ -115,7 +115,7 @@ fn batches(triangles: &[ScreenTriangle], width: u32, height: u32, range: u64) ->
         b.planes.push([t.plane.dzdx, t.plane.dzdy, t.plane.a0, 0.0]);
         b.items
             .extend(scratch.iter().map(|&[_, y0, y1, x]| [local, y0, y1, x]));
-        b.vertices.extend(vertices(std::slice::from_ref(t)));
+        push_vertices(&mut b.vertices, t);
     }
     if out.is_empty() {
         // No triangles: one empty batch still shades the background.

@@ -44,20 +44,25 @@ const _: () = assert!(std::mem::size_of::<GpuVertex>() == 64);
 pub fn vertices(triangles: &[ScreenTriangle]) -> Vec<GpuVertex> {
     let mut out = Vec::with_capacity(triangles.len() * 3);
     for t in triangles {
-        for v in &t.v {
-            let material = f32::from_bits(t.material);
-            out.push(GpuVertex {
-                pos: [v.fixed[0] as f32, v.fixed[1] as f32, v.depth, v.inv_w],
-                world: [
-                    v.world.x as f32,
-                    v.world.y as f32,
-                    v.world.z as f32,
-                    material,
-                ],
-                normal: [v.normal.x as f32, v.normal.y as f32, v.normal.z as f32, 0.0],
-                face: [t.face.x as f32, t.face.y as f32, t.face.z as f32, 0.0],
-            });
-        }
+        push_vertices(&mut out, t);
     }
     out
+}
+
+/// Appends the three vertices of `t`.
+pub fn push_vertices(out: &mut Vec<GpuVertex>, t: &ScreenTriangle) {
+    let material = f32::from_bits(t.material);
+    for v in &t.v {
+        out.push(GpuVertex {
+            pos: [v.fixed[0] as f32, v.fixed[1] as f32, v.depth, v.inv_w],
+            world: [
+                v.world.x as f32,
+                v.world.y as f32,
+                v.world.z as f32,
+                material,
+            ],
+            normal: [v.normal.x as f32, v.normal.y as f32, v.normal.z as f32, 0.0],
+            face: [t.face.x as f32, t.face.y as f32, t.face.z as f32, 0.0],
+        });
+    }
 }
