@@ -8,7 +8,6 @@ use std::time::Duration;
 use criterion::{criterion_group, BenchmarkId, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
-use trazo::raster::RasterKind;
 use trazo::render::Renderer;
 use trazo::scene::{FillRule, Line, LineAlgorithm, Polygon, Scene2D, Shape};
 
@@ -68,7 +67,7 @@ fn random_polygons(n: usize, points: usize, seed: u64) -> Scene2D {
 
 fn timed(
     r: &mut Renderer,
-    kind: RasterKind,
+    kind: &str,
     scene: &Scene2D,
     lines_as: Option<LineAlgorithm>,
     iters: u64,
@@ -87,14 +86,14 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("lines-2048");
     for alg in LineAlgorithm::ALL {
         g.bench_function(BenchmarkId::new("compute", alg.name()), |b| {
-            b.iter_custom(|n| timed(&mut r, RasterKind::Compute, &lines, Some(alg), n))
+            b.iter_custom(|n| timed(&mut r, "compute", &lines, Some(alg), n))
         });
         g.bench_function(BenchmarkId::new("cpu", alg.name()), |b| {
-            b.iter_custom(|n| timed(&mut r, RasterKind::Cpu, &lines, Some(alg), n))
+            b.iter_custom(|n| timed(&mut r, "cpu", &lines, Some(alg), n))
         });
     }
     g.bench_function(BenchmarkId::new("graphics", "bresenham"), |b| {
-        b.iter_custom(|n| timed(&mut r, RasterKind::Graphics, &lines, None, n))
+        b.iter_custom(|n| timed(&mut r, "graphics", &lines, None, n))
     });
     g.finish();
     for (name, scene) in [
@@ -102,8 +101,8 @@ fn benches(c: &mut Criterion) {
         ("octagons-512", random_polygons(512, 8, 3)),
     ] {
         let mut g = c.benchmark_group(name);
-        for kind in RasterKind::ALL {
-            g.bench_function(kind.name(), |b| {
+        for kind in r.strategies().into_iter().map(|s| s.name) {
+            g.bench_function(kind, |b| {
                 b.iter_custom(|n| timed(&mut r, kind, &scene, None, n))
             });
         }
@@ -126,34 +125,24 @@ fn summary() {
     let lines = random_lines(2048, 1);
     let triangles = random_polygons(2048, 3, 2);
     let octagons = random_polygons(512, 8, 3);
-    type Case<'a> = (String, RasterKind, &'a Scene2D, Option<LineAlgorithm>);
+    type Case<'a> = (String, &'static str, &'a Scene2D, Option<LineAlgorithm>);
     let mut line_cases: Vec<Case> = Vec::new();
-    for kind in [RasterKind::Compute, RasterKind::Cpu] {
+    for kind in ["compute", "cpu"] {
         for alg in [
             LineAlgorithm::BresenhamClassic,
             LineAlgorithm::Bresenham,
             LineAlgorithm::BresenhamFloat,
             LineAlgorithm::Dda,
         ] {
-            line_cases.push((
-                format!("{} {}", kind.name(), alg.name()),
-                kind,
-                &lines,
-                Some(alg),
-            ));
+            line_cases.push((format!("{} {}", kind, alg.name()), kind, &lines, Some(alg)));
         }
     }
-    line_cases.push((
-        "graphics bresenham".into(),
-        RasterKind::Graphics,
-        &lines,
-        None,
-    ));
+    line_cases.push(("graphics bresenham".into(), "graphics", &lines, None));
+    let names: Vec<&'static str> = r.strategies().iter().rev().map(|s| s.name).collect();
     let poly = |scene| {
-        RasterKind::ALL
+        names
             .iter()
-            .rev()
-            .map(move |&k| (k.name().to_string(), k, scene, None))
+            .map(move |&k| (k.to_string(), k, scene, None))
             .collect::<Vec<Case>>()
     };
     for (title, cases) in [

@@ -8,7 +8,6 @@ use std::path::Path;
 use std::time::Duration;
 
 use criterion::{criterion_group, BenchmarkId, Criterion};
-use trazo::raster::RasterKind;
 use trazo::render::{Renderer, Variant};
 use trazo::scene::file::Limits;
 use trazo::scene::file3d;
@@ -48,7 +47,7 @@ fn examples(limits: &Limits) -> Vec<(String, Scene3D)> {
 }
 
 /// GPU ms of a frame: the whole raster time and the lighting passes alone.
-fn frame_ms(r: &mut Renderer, kind: RasterKind, s: &Scene3D, v: Variant) -> (f64, f64) {
+fn frame_ms(r: &mut Renderer, kind: &str, s: &Scene3D, v: Variant) -> (f64, f64) {
     let f = r.render_mesh(kind, s, v).expect("render").frame;
     let light: f64 = f
         .passes
@@ -84,7 +83,7 @@ fn summary() {
         "scene", "path", "specialised variant", "spec ms", "all ms", "all/sp", "lighting all/sp"
     );
     for (name, s) in examples(&limits) {
-        for kind in [RasterKind::Compute, RasterKind::Graphics] {
+        for kind in ["compute", "graphics"] {
             let mut t = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
             for run in 0..=RUNS {
                 let a = frame_ms(&mut r, kind, &s, Variant::Specialised);
@@ -99,7 +98,7 @@ fn summary() {
             let [sp, all, sp_l, all_l] = t.map(median);
             println!(
                 "{name:<16} {:<9} {:<44} {sp:>10.3} {all:>10.3} {:>7.2} {:>16.2}",
-                kind.name(),
+                kind,
                 trazo::shade::Effects::of(&s).describe(),
                 all / sp,
                 all_l / sp_l
@@ -112,7 +111,7 @@ fn summary() {
         .find(|(n, _)| n == "default")
         .expect("default scene");
     println!("shading models on the default scene (ratios to flat):");
-    for kind in [RasterKind::Compute, RasterKind::Graphics] {
+    for kind in ["compute", "graphics"] {
         let models = [
             ShadingModel::Flat,
             ShadingModel::Gouraud,
@@ -132,7 +131,7 @@ fn summary() {
         let med: Vec<f64> = t.into_iter().map(median).collect();
         println!(
             "  {:<9} flat {:.3} ms, gouraud {:.3} ms (x{:.2}), phong {:.3} ms (x{:.2})",
-            kind.name(),
+            kind,
             med[0],
             med[1],
             med[1] / med[0],
@@ -149,12 +148,12 @@ fn benches(c: &mut Criterion) {
     };
     for (name, s) in examples(&limits) {
         let mut g = c.benchmark_group(format!("shading-{name}"));
-        for kind in [RasterKind::Compute, RasterKind::Graphics] {
+        for kind in ["compute", "graphics"] {
             for (label, v) in [
                 ("specialised", Variant::Specialised),
                 ("all-effects", Variant::AllEffects),
             ] {
-                g.bench_function(BenchmarkId::new(kind.name(), label), |b| {
+                g.bench_function(BenchmarkId::new(kind, label), |b| {
                     b.iter_custom(|n| {
                         (0..n)
                             .map(|_| Duration::from_secs_f64(frame_ms(&mut r, kind, &s, v).0 / 1e3))

@@ -8,7 +8,6 @@
 
 use std::path::Path;
 
-use trazo::raster::RasterKind;
 use trazo::render::{Renderer, Variant};
 use trazo::scene::file::Limits;
 use trazo::scene::file3d;
@@ -23,7 +22,7 @@ fn main() -> anyhow::Result<()> {
     println!("{:>10} {:>14} {:>14}", "distance", "compute", "graphics");
     for distance in [0.01, 1.0, 10.0, 1000.0, 100000.0] {
         let mut row = Vec::new();
-        for kind in [RasterKind::Compute, RasterKind::Graphics] {
+        for kind in ["compute", "graphics"] {
             let mut smallest = None;
             let mut gap = distance;
             while gap > distance * 1e-12 {

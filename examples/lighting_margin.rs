@@ -11,7 +11,6 @@ use std::path::Path;
 use trazo::compare::SHADING_BOUND;
 use trazo::geom::stage;
 use trazo::raster::cpu::explain::{Oracle, LIGHTING_MARGIN};
-use trazo::raster::RasterKind;
 use trazo::render::{Renderer, Variant};
 use trazo::scene::file::Limits;
 use trazo::scene::file3d;
@@ -63,7 +62,7 @@ fn main() {
             .filter(|&i| oracle.lighting_distance(i) <= LIGHTING_MARGIN)
             .count();
         println!("{name} x{scale}: {near} of {covered} covered pixels within {LIGHTING_MARGIN:e} of a discontinuity");
-        for kind in [RasterKind::Compute, RasterKind::Graphics] {
+        for kind in ["compute", "graphics"] {
             let gpu = renderer
                 .render_mesh(kind, &scene, Variant::Specialised)
                 .unwrap()
@@ -84,7 +83,7 @@ fn main() {
             }
             println!(
                 "{name} x{scale} {}: {} pixels beyond {SHADING_BOUND}/255 off depth ties; (distance, diff): {:?}",
-                kind.name(),
+                kind,
                 distances.len(),
                 distances
             );

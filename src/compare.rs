@@ -12,7 +12,8 @@ use image::{Rgba, RgbaImage};
 use crate::geom::stage;
 use crate::gpu::{GpuError, GpuResult};
 use crate::raster::cpu::explain::{Explanation, Oracle};
-use crate::raster::RasterKind;
+use crate::raster::strategy::{Lines, Runs, StrategyInfo};
+use crate::raster::Frame;
 use crate::render::{MeshFrame, Renderer, Variant};
 use crate::scene::space::Scene3D;
 use crate::scene::{LineAlgorithm, Scene2D, Shape};
@@ -271,8 +272,8 @@ pub fn coverage(image: &RgbaImage) -> Vec<bool> {
 /// One pair of a 3D comparison.
 #[derive(Clone, Debug)]
 pub struct MeshPair {
-    pub a: &'static str,
-    pub b: &'static str,
+    pub a: String,
+    pub b: String,
     pub rule: Rule,
     pub figures: MeshFigures,
     pub pass: bool,
@@ -291,19 +292,20 @@ pub struct WireframeInfo {
     /// Edges drawn as 2D lines (after culling and clipping).
     pub edges: usize,
     pub algorithm: &'static str,
-    /// True when the algorithm is not Bresenham: the graphics path draws
-    /// Bresenham lines only, so its pairs compare against the other paths
-    /// drawing every edge as Bresenham, and the algorithm itself is
-    /// compared between compute and cpu only.
+    /// True when the algorithm is not Bresenham: strategies that draw
+    /// Bresenham lines only (the pipeline) are compared against the others
+    /// drawing every edge as Bresenham (their `NAME-bresenham` frames), and
+    /// the algorithm itself among the strategies that draw it.
     pub graphics_compared_as_bresenham: bool,
 }
 
 /// Every path and variant of one 3D scene, compared pairwise.
 pub struct MeshComparison {
-    /// compute, graphics, cpu, compute-all, graphics-all (less what was
-    /// skipped; plus compute-bresenham and cpu-bresenham for wireframes
-    /// whose lines graphics cannot draw).
-    pub frames: Vec<(&'static str, MeshFrame)>,
+    /// Every registered strategy by name, and each device strategy's
+    /// all-effects variant as `NAME-all` (less what was skipped; plus
+    /// `NAME-bresenham` for wireframes whose lines some strategy cannot
+    /// draw).
+    pub frames: Vec<(String, MeshFrame)>,
     pub pairs: Vec<MeshPair>,
     pub skipped: Vec<Skipped>,
     pub wireframe: Option<WireframeInfo>,
@@ -343,9 +345,9 @@ impl MeshComparison {
                 "wireframe: {} edges as {} lines (no lighting)",
                 w.edges, w.algorithm
             ),
-            None => match self.try_frame("compute").or(self.try_frame("graphics")) {
-                Some(f) => f.effects.describe(),
-                None => "cpu oracle only".into(),
+            None => match self.frames.first() {
+                Some((_, f)) => f.effects.describe(),
+                None => "nothing drawn".into(),
             },
         }
     }
@@ -368,18 +370,37 @@ pub fn free_background(lines: &Scene2D) -> [u8; 3] {
         .expect("fewer than 2^24 colours in use")
 }
 
-/// Renders `scene` on every path (compute and graphics with both shader
-/// variants, after a warm-up frame each) with a background that shows
-/// coverage, and compares each pair under its [`Rule`]. A GPU strategy
-/// that cannot draw the scene exactly (a device limit, e.g. the graphics
-/// path's viewport) is left out, with the reason, and the other pairs are
-/// still compared.
+/// Renders `scene` on every registered strategy (each device strategy
+/// with both shader variants, after a warm-up frame each) with a
+/// background that shows coverage, and compares every pair under its
+/// [`Rule`]. A strategy that cannot draw the scene (a device limit, e.g.
+/// the graphics path's viewport, or a primitive it does not draw) is left
+/// out, with the reason, and the other pairs are still compared.
 pub fn compare_mesh(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<MeshComparison> {
     let before = renderer.reports_visibility();
     renderer.report_visibility(true);
     let result = compare_mesh_with_ids(renderer, scene);
     renderer.report_visibility(before);
     result
+}
+
+/// The rule a pair of strategies is held to.
+fn rule_for(a: &StrategyInfo, b: &StrategyInfo) -> Rule {
+    if a.runs == Runs::Oracle || b.runs == Runs::Oracle {
+        Rule::Oracle
+    } else {
+        Rule::GpuPair
+    }
+}
+
+/// Whether an error means "this strategy cannot draw this scene" rather
+/// than a failure.
+fn cannot_draw(e: &GpuError) -> Option<String> {
+    match e {
+        GpuError::Limit(reason) => Some(reason.clone()),
+        GpuError::Unsupported { reason, .. } => Some(reason.clone()),
+        _ => None,
+    }
 }
 
 /// [`compare_mesh`], with the renderer already reporting visibility.
@@ -405,82 +426,93 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
             Coverage::Alpha
         }
     };
-    let mut skipped = Vec::new();
-    // The driver compiles pipelines on first use; keep that out of the times.
-    for kind in [RasterKind::Compute, RasterKind::Graphics] {
-        for variant in [Variant::Specialised, Variant::AllEffects] {
-            match renderer.render_mesh(kind, &scene, variant) {
-                Ok(_) => {}
-                Err(GpuError::Limit(reason)) => {
-                    skipped.push(Skipped {
-                        strategy: kind.name(),
-                        reason,
-                    });
-                    break;
-                }
-                Err(e) => return Err(e),
-            }
-        }
-    }
-    let left_out = |kind: RasterKind| skipped.iter().any(|s| s.strategy == kind.name());
     let mut bresenham = scene.clone();
     bresenham.wireframe = Some(LineAlgorithm::Bresenham);
     let as_bresenham = wireframe
         .as_ref()
         .is_some_and(|w| w.graphics_compared_as_bresenham);
-    let mut jobs = vec![
-        ("compute", RasterKind::Compute, Variant::Specialised, &scene),
-        (
-            "graphics",
-            RasterKind::Graphics,
-            Variant::Specialised,
-            &scene,
-        ),
-        ("cpu", RasterKind::Cpu, Variant::Specialised, &scene),
-        (
-            "compute-all",
-            RasterKind::Compute,
-            Variant::AllEffects,
-            &scene,
-        ),
-        (
-            "graphics-all",
-            RasterKind::Graphics,
-            Variant::AllEffects,
-            &scene,
-        ),
-    ];
-    if as_bresenham {
-        jobs.push((
-            "compute-bresenham",
-            RasterKind::Compute,
-            Variant::Specialised,
-            &bresenham,
-        ));
-        jobs.push((
-            "cpu-bresenham",
-            RasterKind::Cpu,
-            Variant::Specialised,
-            &bresenham,
-        ));
+    let strategies = renderer.strategies();
+    // A Bresenham-only strategy draws a wireframe's edges as Bresenham.
+    let own_scene = |info: &StrategyInfo| {
+        if as_bresenham && info.draws.lines == Lines::BresenhamOnly {
+            &bresenham
+        } else {
+            &scene
+        }
+    };
+    let mut skipped = Vec::new();
+    let mut drawn = Vec::new();
+    // The driver compiles pipelines on first use; keep that out of the times.
+    for info in &strategies {
+        let warm = match info.runs {
+            Runs::Device => renderer
+                .render_mesh(info.name, own_scene(info), Variant::Specialised)
+                .and_then(|_| renderer.render_mesh(info.name, own_scene(info), Variant::AllEffects))
+                .map(|_| ()),
+            Runs::Oracle => Ok(()),
+        };
+        match warm {
+            Ok(_) => drawn.push(*info),
+            Err(e) => match cannot_draw(&e) {
+                Some(reason) => skipped.push(Skipped {
+                    strategy: info.name,
+                    reason,
+                }),
+                None => return Err(e),
+            },
+        }
     }
+    let some_bresenham_only = drawn.iter().any(|i| i.draws.lines == Lines::BresenhamOnly);
     let mut frames = Vec::new();
-    for (name, kind, variant, s) in jobs {
-        if !left_out(kind) {
-            frames.push((name, renderer.render_mesh(kind, s, variant)?));
+    for info in &drawn {
+        let name = info.name;
+        frames.push((
+            name.to_string(),
+            renderer.render_mesh(name, own_scene(info), Variant::Specialised)?,
+        ));
+        if info.runs == Runs::Device {
+            frames.push((
+                format!("{name}-all"),
+                renderer.render_mesh(name, own_scene(info), Variant::AllEffects)?,
+            ));
+        }
+        if as_bresenham && some_bresenham_only && info.draws.lines == Lines::All {
+            frames.push((
+                format!("{name}-bresenham"),
+                renderer.render_mesh(name, &bresenham, Variant::Specialised)?,
+            ));
         }
     }
     let geometry = stage::run(&scene);
     let oracle = wireframe
         .is_none()
         .then(|| Oracle::new(&scene, &geometry.triangles));
-    let (cg, gc) = if as_bresenham {
-        ("compute-bresenham", "cpu-bresenham")
-    } else {
-        ("compute", "cpu")
-    };
     let is_wireframe = wireframe.is_some();
     let lit = |rule| if is_wireframe { Rule::Exact } else { rule };
+    let mut pairs: Vec<(String, String, Rule)> = Vec::new();
+    for (i, a) in drawn.iter().enumerate() {
+        for b in &drawn[i + 1..] {
+            // The frame of `x` that `y` is compared with.
+            let side = |x: &StrategyInfo, y: &StrategyInfo| {
+                let redrawn = as_bresenham
+                    && x.draws.lines == Lines::All
+                    && y.draws.lines == Lines::BresenhamOnly;
+                if redrawn {
+                    format!("{}-bresenham", x.name)
+                } else {
+                    x.name.to_string()
+                }
+            };
+            pairs.push((side(a, b), side(b, a), lit(rule_for(a, b))));
+        }
+    }
+    for info in drawn.iter().filter(|i| i.runs == Runs::Device) {
+        pairs.push((
+            info.name.to_string(),
+            format!("{}-all", info.name),
+            lit(Rule::Variants),
+        ));
+    }
     let mut c = MeshComparison {
         frames,
         pairs: Vec::new(),
@@ -488,14 +520,8 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
         wireframe,
         coverage,
     };
-    for (a, b, rule) in [
-        (cg, "graphics", lit(Rule::GpuPair)),
-        ("compute", "cpu", lit(Rule::Oracle)),
-        ("graphics", gc, lit(Rule::Oracle)),
-        ("compute", "compute-all", lit(Rule::Variants)),
-        ("graphics", "graphics-all", lit(Rule::Variants)),
-    ] {
-        let (Some(fa), Some(fb)) = (c.try_frame(a), c.try_frame(b)) else {
+    for (a, b, rule) in pairs {
+        let (Some(fa), Some(fb)) = (c.try_frame(&a), c.try_frame(&b)) else {
             continue;
         };
         let mut figures = mesh_figures_with(&fa.frame.image, &fb.frame.image, coverage, |i| {
@@ -503,7 +529,7 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
                 .as_ref()
                 .and_then(|o| o.explain(i, rule.lighting_explains()))
         });
-        // Reported for every pair; only the GPU pair fails on it.
+        // Reported for every pair; only a GPU pair fails on it.
         figures.visibility_mismatch =
             visibility_mismatch(fa.visible.as_deref(), fb.visible.as_deref());
         let pass = figures.passes(rule);
@@ -514,6 +540,127 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
             figures,
             pass,
         });
+    }
+    Ok(c)
+}
+
+/// One pair of a 2D comparison: pixel sets must be equal.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FlatPair {
+    pub a: String,
+    pub b: String,
+    pub differing_pixels: usize,
+}
+
+/// Every registered strategy's frame of one 2D scene, compared pairwise.
+pub struct FlatComparison {
+    /// By strategy name; plus `NAME-bresenham` where some strategy draws
+    /// Bresenham lines only and the scene has other lines.
+    pub frames: Vec<(String, Frame)>,
+    pub pairs: Vec<FlatPair>,
+    pub skipped: Vec<Skipped>,
+    /// The scene's line algorithms other than Bresenham, compared only
+    /// among strategies that draw them.
+    pub other_lines: Vec<&'static str>,
+}
+
+impl FlatComparison {
+    pub fn frame(&self, name: &str) -> Option<&Frame> {
+        self.frames.iter().find(|(n, _)| n == name).map(|(_, f)| f)
+    }
+
+    pub fn ok(&self) -> bool {
+        self.pairs.iter().all(|p| p.differing_pixels == 0)
+    }
+}
+
+/// Renders a 2D scene on every registered strategy (device strategies after
+/// a warm-up frame) and counts differing pixels for every pair. A strategy
+/// that draws Bresenham lines only is compared with the others drawing
+/// every line as Bresenham.
+pub fn compare_flat(renderer: &mut Renderer, scene: &Scene2D) -> GpuResult<FlatComparison> {
+    let mut other_lines: Vec<&'static str> = scene
+        .shapes
+        .iter()
+        .filter_map(|s| match s {
+            Shape::Line(l) if l.algorithm != LineAlgorithm::Bresenham => Some(l.algorithm.name()),
+            _ => None,
+        })
+        .collect();
+    other_lines.sort();
+    other_lines.dedup();
+    let as_bresenham = !other_lines.is_empty();
+    let b = Some(LineAlgorithm::Bresenham);
+    let lines_as = |info: &StrategyInfo| {
+        if as_bresenham && info.draws.lines == Lines::BresenhamOnly {
+            b
+        } else {
+            None
+        }
+    };
+    let mut skipped = Vec::new();
+    let mut drawn = Vec::new();
+    for info in renderer.strategies() {
+        let warm = match info.runs {
+            Runs::Device => renderer
+                .render(info.name, scene, lines_as(&info))
+                .map(|_| ()),
+            Runs::Oracle => Ok(()),
+        };
+        match warm {
+            Ok(()) => drawn.push(info),
+            Err(e) => match cannot_draw(&e) {
+                Some(reason) => skipped.push(Skipped {
+                    strategy: info.name,
+                    reason,
+                }),
+                None => return Err(e),
+            },
+        }
+    }
+    let some_bresenham_only = drawn.iter().any(|i| i.draws.lines == Lines::BresenhamOnly);
+    let mut frames = Vec::new();
+    for info in &drawn {
+        frames.push((
+            info.name.to_string(),
+            renderer.render(info.name, scene, lines_as(info))?,
+        ));
+        if as_bresenham && some_bresenham_only && info.draws.lines == Lines::All {
+            frames.push((
+                format!("{}-bresenham", info.name),
+                renderer.render(info.name, scene, b)?,
+            ));
+        }
+    }
+    let mut c = FlatComparison {
+        frames,
+        pairs: Vec::new(),
+        skipped,
+        other_lines,
+    };
+    for (i, x) in drawn.iter().enumerate() {
+        for y in &drawn[i + 1..] {
+            let side = |x: &StrategyInfo, y: &StrategyInfo| {
+                if as_bresenham
+                    && x.draws.lines == Lines::All
+                    && y.draws.lines == Lines::BresenhamOnly
+                {
+                    format!("{}-bresenham", x.name)
+                } else {
+                    x.name.to_string()
+                }
+            };
+            let (a, b) = (side(x, y), side(y, x));
+            let n = match (c.frame(&a), c.frame(&b)) {
+                (Some(fa), Some(fb)) => differing_pixels(&fa.image, &fb.image).len(),
+                _ => continue,
+            };
+            c.pairs.push(FlatPair {
+                a,
+                b,
+                differing_pixels: n,
+            });
+        }
     }
     Ok(c)
 }

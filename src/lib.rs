@@ -6,10 +6,10 @@
 //! ([`geom::stage`], on the CPU) first, and are lit by a shader variant
 //! holding only the effects they use ([`shade::Effects`]); see
 //! [`render::Renderer::render_mesh`]. The CPU strategy is the oracle the two
-//! GPU strategies are tested against.
+//! GPU strategies are tested against. Strategies plug in through one seam,
+//! [`raster::strategy`], and are named by string (`trazo info` lists them).
 //!
 //! ```no_run
-//! use trazo::raster::RasterKind;
 //! use trazo::render::{Renderer, Variant};
 //! use trazo::scene::file::{load_any, AnyScene, Limits};
 //!
@@ -17,9 +17,9 @@
 //! let mut renderer = Renderer::new()?;
 //! let limits = Limits { max_dimension: renderer.gpu().info.max_image_dimension_2d };
 //! let frame = match load_any("assets/default.toml".as_ref(), &limits)? {
-//!     AnyScene::Flat(scene) => renderer.render(RasterKind::Compute, &scene, None)?,
+//!     AnyScene::Flat(scene) => renderer.render("compute", &scene, None)?,
 //!     AnyScene::Space(scene) => {
-//!         let m = renderer.render_mesh(RasterKind::Compute, &scene, Variant::Specialised)?;
+//!         let m = renderer.render_mesh("compute", &scene, Variant::Specialised)?;
 //!         println!("variant: {}, {} triangles drawn", m.effects.describe(), m.stats.output);
 //!         m.frame
 //!     }

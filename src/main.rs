@@ -9,15 +9,16 @@ use std::process::ExitCode;
 use std::sync::Arc;
 
 use clap::{Parser, Subcommand};
-use trazo::compare::{compare_mesh, differing_pixels, write_failure_images, Skipped};
+use trazo::compare::{compare_flat, compare_mesh, write_failure_images, Skipped};
 use trazo::gpu::context::MessageCounter;
 use trazo::gpu::GpuError;
-use trazo::raster::{Frame, RasterKind};
+use trazo::raster::strategy::{self, Runs};
+use trazo::raster::Frame;
 use trazo::render::{MeshFrame, Renderer, Variant};
 use trazo::scene::file::{self, AnyScene, Limits, SceneError};
 use trazo::scene::file3d;
 use trazo::scene::space::Scene3D;
-use trazo::scene::{LineAlgorithm, Scene2D, Shape};
+use trazo::scene::Scene2D;
 
 #[derive(Parser)]
 #[command(
@@ -37,8 +38,9 @@ enum Command {
         scene: Option<PathBuf>,
         #[arg(short, long, default_value = "out.png")]
         output: PathBuf,
-        #[arg(long, value_enum, default_value = "compute")]
-        raster: RasterKind,
+        /// Any registered strategy (`trazo info` lists them).
+        #[arg(long, default_value = "compute", value_parser = clap::builder::PossibleValuesParser::new(strategy::builtin_names()))]
+        raster: String,
         /// Print the GPU time of each pass (and, for 3D scenes, the shader
         /// variant and what the geometry stage did).
         #[arg(long)]
@@ -48,7 +50,7 @@ enum Command {
         #[arg(long)]
         all_effects: bool,
     },
-    /// Render with all three paths and count differing pixels per pair.
+    /// Render with every registered strategy and compare every pair.
     Compare {
         scene: PathBuf,
         #[arg(long)]
@@ -57,7 +59,8 @@ enum Command {
         #[arg(long)]
         diff_dir: Option<PathBuf>,
     },
-    /// Print the device, the driver and the limits that matter.
+    /// Print the device, the driver, the limits that matter and the
+    /// registered strategies.
     Info,
 }
 
@@ -94,7 +97,7 @@ fn main() -> ExitCode {
         } => render(
             scene.as_deref(),
             &output,
-            raster,
+            &raster,
             stats,
             all_effects,
             &mut counter,
@@ -123,7 +126,7 @@ fn outcome(result: Result<u8, Failure>, validation_messages: u32) -> (u8, Option
         Err(e) => (
             match e {
                 Failure::Input(_) => 2,
-                Failure::Gpu(GpuError::Limit(_)) => 2,
+                Failure::Gpu(GpuError::Limit(_) | GpuError::Unsupported { .. }) => 2,
                 Failure::Gpu(_) | Failure::Io(_) => 3,
             },
             Some(e.to_string()),
@@ -156,6 +159,7 @@ fn in_scene(path: Option<&Path>, e: GpuError) -> Failure {
     let name = path.map_or("default scene".to_string(), |p| p.display().to_string());
     match e {
         GpuError::Limit(msg) => Failure::Input(format!("{name}: {msg}")),
+        e @ GpuError::Unsupported { .. } => Failure::Input(format!("{name}: {e}")),
         other => Failure::Gpu(other),
     }
 }
@@ -163,12 +167,16 @@ fn in_scene(path: Option<&Path>, e: GpuError) -> Failure {
 fn render(
     path: Option<&Path>,
     output: &Path,
-    raster: RasterKind,
+    raster: &str,
     stats: bool,
     all_effects: bool,
     counter: &mut Option<Arc<MessageCounter>>,
 ) -> Result<u8, Failure> {
-    let mut renderer = if raster == RasterKind::Cpu {
+    let info = strategy::builtin(raster)
+        .map(|r| r.info)
+        .ok_or_else(|| Failure::Input(format!("--raster: no strategy called '{raster}'")))?;
+    // The oracle needs no device.
+    let mut renderer = if info.runs == Runs::Oracle {
         None
     } else {
         let r = Renderer::new()?;
@@ -200,7 +208,7 @@ fn render(
                 None => trazo::render::cpu_mesh(s, variant),
             };
             if stats {
-                print_mesh_stats(&m, raster);
+                print_mesh_stats(&m, info.runs);
             }
             (m.frame, (s.width, s.height))
         }
@@ -210,23 +218,23 @@ fn render(
         .save(output)
         .map_err(|e| Failure::Io(format!("{}: cannot write PNG: {e}", output.display())))?;
     if stats {
-        print_stats(raster, &frame);
+        print_stats(raster, info.runs, &frame);
     }
     println!(
         "wrote {} ({}x{}, {} raster)",
         output.display(),
         size.0,
         size.1,
-        raster.name()
+        raster
     );
     Ok(0)
 }
 
-fn print_mesh_stats(m: &MeshFrame, raster: RasterKind) {
+fn print_mesh_stats(m: &MeshFrame, runs: Runs) {
     match m.wireframe_lines {
         Some(n) => println!("wireframe: {n} clipped edges drawn as 2D lines (no lighting)"),
         None => {
-            if raster == RasterKind::Cpu {
+            if runs == Runs::Oracle {
                 println!("lighting: the cpu oracle's f64 model (every effect; no shader variant)");
             } else {
                 println!("shader variant: {}", m.effects.describe());
@@ -240,13 +248,13 @@ fn print_mesh_stats(m: &MeshFrame, raster: RasterKind) {
     }
 }
 
-fn print_stats(kind: RasterKind, frame: &Frame) {
-    let clock = if kind == RasterKind::Cpu {
+fn print_stats(name: &str, runs: Runs, frame: &Frame) {
+    let clock = if runs == Runs::Oracle {
         "wall clock"
     } else {
         "GPU timestamps"
     };
-    println!("{} passes ({clock}):", kind.name());
+    println!("{name} passes ({clock}):");
     for p in &frame.passes {
         println!("  {:<16} {:>10.3} ms", p.pass, p.ms);
     }
@@ -274,95 +282,34 @@ fn compare_2d(
     json: bool,
     diff_dir: Option<&Path>,
 ) -> Result<u8, Failure> {
-    let other_lines: Vec<&'static str> = {
-        let mut names: Vec<_> = scene
-            .shapes
-            .iter()
-            .filter_map(|s| match s {
-                Shape::Line(l) if l.algorithm != LineAlgorithm::Bresenham => {
-                    Some(l.algorithm.name())
-                }
-                _ => None,
-            })
-            .collect();
-        names.sort();
-        names.dedup();
-        names
-    };
-    let mut render = |kind, lines_as| {
-        renderer
-            .render(kind, scene, lines_as)
-            .map_err(|e| in_scene(Some(path), e))
-    };
-    // One warm-up frame per GPU path, so the times below are not dominated
-    // by the driver compiling pipelines on first use. A path that cannot
-    // draw the scene exactly (a device limit) is left out, with the reason.
-    render(RasterKind::Compute, None)?;
-    let mut skipped = Vec::new();
-    match renderer.render(RasterKind::Graphics, scene, None) {
-        Ok(_) => {}
-        Err(GpuError::Limit(reason)) => skipped.push(Skipped {
-            strategy: "graphics",
-            reason,
-        }),
-        Err(e) => return Err(in_scene(Some(path), e)),
-    }
-    let mut render = |kind, lines_as| {
-        renderer
-            .render(kind, scene, lines_as)
-            .map_err(|e| in_scene(Some(path), e))
-    };
-    let compute = render(RasterKind::Compute, None)?;
-    let graphics = if skipped.is_empty() {
-        Some(render(RasterKind::Graphics, None)?)
-    } else {
-        None
-    };
-    let cpu = render(RasterKind::Cpu, None)?;
-    // The graphics path has Bresenham lines only: its pairs compare against
-    // the other paths drawing every line as Bresenham.
-    let (compute_b, cpu_b) = if other_lines.is_empty() || graphics.is_none() {
-        (None, None)
-    } else {
-        let b = Some(LineAlgorithm::Bresenham);
-        (
-            Some(render(RasterKind::Compute, b)?),
-            Some(render(RasterKind::Cpu, b)?),
-        )
-    };
-    let compute_g = compute_b.as_ref().unwrap_or(&compute);
-    let cpu_g = cpu_b.as_ref().unwrap_or(&cpu);
-    let mut pairs = vec![("compute", &compute, "cpu", &cpu)];
-    if let Some(g) = &graphics {
-        pairs.insert(0, ("compute", compute_g, "graphics", g));
-        pairs.push(("graphics", g, "cpu", cpu_g));
-    }
+    let c = compare_flat(renderer, scene).map_err(|e| in_scene(Some(path), e))?;
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
-    let mut any_differ = false;
-    let mut rows = Vec::new();
-    for (a_name, a, b_name, b) in pairs {
-        let n = differing_pixels(&a.image, &b.image).len();
-        any_differ |= n > 0;
-        if n > 0 {
-            if let Some(dir) = diff_dir {
-                write_failure_images(
-                    dir,
-                    &format!("{stem}-{a_name}-{b_name}"),
-                    (a_name, &a.image),
-                    (b_name, &b.image),
-                )
-                .map_err(|e| Failure::Io(format!("{}: {e}", dir.display())))?;
-            }
+    for p in c.pairs.iter().filter(|p| p.differing_pixels > 0) {
+        if let Some(dir) = diff_dir {
+            let (fa, fb) = (c.frame(&p.a), c.frame(&p.b));
+            let (Some(fa), Some(fb)) = (fa, fb) else {
+                continue;
+            };
+            write_failure_images(
+                dir,
+                &format!("{stem}-{}-{}", p.a, p.b),
+                (&p.a, &fa.image),
+                (&p.b, &fb.image),
+            )
+            .map_err(|e| Failure::Io(format!("{}: {e}", dir.display())))?;
         }
-        rows.push((a_name, b_name, n));
     }
-    let graphics_ms = graphics.as_ref().map(|g| g.total_ms);
+    let timings: serde_json::Map<String, serde_json::Value> = c
+        .frames
+        .iter()
+        .map(|(n, f)| (n.clone(), serde_json::json!(f.total_ms)))
+        .collect();
     if json {
         let value = serde_json::json!({
-            "pairs": rows.iter().map(|(a, b, n)| serde_json::json!({"a": a, "b": b, "differing_pixels": n})).collect::<Vec<_>>(),
-            "timings_ms": {"compute": compute.total_ms, "graphics": graphics_ms, "cpu": cpu.total_ms},
-            "lines_compared_as_bresenham_with_graphics": other_lines,
-            "skipped": skipped,
+            "pairs": c.pairs,
+            "timings_ms": timings,
+            "lines_compared_as_bresenham_with_graphics": c.other_lines,
+            "skipped": c.skipped,
         });
         println!("{value}");
     } else {
@@ -373,32 +320,32 @@ fn compare_2d(
             scene.height,
             scene.shapes.len()
         );
-        print_skipped(&skipped);
-        if !other_lines.is_empty() && graphics.is_some() {
+        print_skipped(&c.skipped);
+        if !c.other_lines.is_empty() {
             println!(
-                "note: lines drawn with {} are compared between compute and cpu only; \
-                 the pairs with graphics draw every line as bresenham",
-                other_lines.join(", ")
+                "note: lines drawn with {} are compared among the strategies that draw them; \
+                 a strategy with Bresenham lines only is compared with the others drawing every line as bresenham",
+                c.other_lines.join(", ")
             );
         }
-        for (a, b, n) in &rows {
-            println!("  {a:>8} vs {b:<8} {n:>8} differing pixels");
+        for p in &c.pairs {
+            println!(
+                "  {:>20} vs {:<20} {:>8} differing pixels",
+                p.a, p.b, p.differing_pixels
+            );
         }
-        println!(
-            "  raster time after a warm-up frame: compute {:.3} ms (GPU), graphics {} (GPU), \
-             cpu {:.3} ms (wall clock)",
-            compute.total_ms,
-            graphics_ms.map_or("-".into(), |ms| format!("{ms:.3} ms")),
-            cpu.total_ms
-        );
+        println!("  raster time after a warm-up frame (GPU timestamps; cpu: wall clock):");
+        for (n, f) in &c.frames {
+            println!("    {n:<20} {:>10.3} ms", f.total_ms);
+        }
     }
-    Ok(u8::from(any_differ))
+    Ok(u8::from(!c.ok()))
 }
 
 fn print_skipped(skipped: &[Skipped]) {
     for s in skipped {
         println!(
-            "note: {} left out (cannot draw this scene exactly): {}; the other pairs are compared",
+            "note: {} left out (cannot draw this scene): {}; the other pairs are compared",
             s.strategy, s.reason
         );
     }
@@ -420,14 +367,13 @@ fn compare_3d(
                 write_failure_images(
                     dir,
                     &format!("{stem}-{}-{}", p.a, p.b),
-                    (p.a, &c.frame(p.a).frame.image),
-                    (p.b, &c.frame(p.b).frame.image),
+                    (&p.a, &c.frame(&p.a).frame.image),
+                    (&p.b, &c.frame(&p.b).frame.image),
                 )
                 .map_err(|e| Failure::Io(format!("{}: {e}", dir.display())))?;
             }
         }
     }
-    let ms = |name: &str| c.try_frame(name).map(|f| f.frame.total_ms);
     let cpu = c.frame("cpu");
     // What was drawn: edges for a wireframe, else the geometry stage's
     // triangles (the same on every path).
@@ -446,10 +392,7 @@ fn compare_3d(
             "pairs": c.pairs.iter().map(|p| serde_json::json!({
                 "a": p.a, "b": p.b, "rule": p.rule, "figures": p.figures, "pass": p.pass,
             })).collect::<Vec<_>>(),
-            "timings_ms": {
-                "compute": ms("compute"), "graphics": ms("graphics"), "cpu": ms("cpu"),
-                "compute_all_effects": ms("compute-all"), "graphics_all_effects": ms("graphics-all"),
-            },
+            "timings_ms": c.frames.iter().map(|(n, f)| (n.clone(), serde_json::json!(f.frame.total_ms))).collect::<serde_json::Map<_, _>>(),
             "pass": ok,
         });
         println!("{value}");
@@ -471,7 +414,7 @@ fn compare_3d(
         if let Some(w) = &c.wireframe {
             if w.graphics_compared_as_bresenham {
                 println!(
-                    "  note: {} edges are compared between compute and cpu only; the pairs with graphics draw every edge as bresenham",
+                    "  note: {} edges are compared among the strategies that draw them; a strategy with Bresenham lines only is compared with the others drawing every edge as bresenham",
                     w.algorithm
                 );
             }
@@ -486,15 +429,10 @@ fn compare_3d(
                 if p.pass { "ok" } else { "FAIL" }
             );
         }
-        let t = |name: &str| ms(name).map_or("-".into(), |v| format!("{v:.3} ms"));
-        println!(
-            "  GPU time after a warm-up frame: compute {} (all effects {}), graphics {} (all effects {}); cpu {} wall clock",
-            t("compute"),
-            t("compute-all"),
-            t("graphics"),
-            t("graphics-all"),
-            t("cpu")
-        );
+        println!("  time after a warm-up frame (GPU timestamps; cpu: wall clock):");
+        for (n, f) in &c.frames {
+            println!("    {n:<22} {:>10.3} ms", f.frame.total_ms);
+        }
         println!("  {}", if ok { "PASS" } else { "FAIL" });
     }
     Ok(u8::from(!ok))
@@ -538,6 +476,15 @@ fn info() -> Result<u8, Failure> {
         "shaderBufferInt64Atomics: {}",
         i.shader_buffer_int64_atomics
     );
+    println!("raster strategies (--raster NAME):");
+    for s in renderer.strategies() {
+        println!(
+            "  {:<14} {} [draws {}]",
+            s.name,
+            s.about,
+            s.draws.describe()
+        );
+    }
     Ok(0)
 }
 

@@ -8,15 +8,14 @@ use std::time::Instant;
 
 use crate::geom::stage::{self, GeometryStats};
 use crate::gpu::commands::{Submitter, Timer};
+use crate::gpu::resident::Uploads;
 use crate::gpu::shader::ShaderCompiler;
 use crate::gpu::target::Target;
-use crate::gpu::{Gpu, GpuResult};
-use crate::raster::compute::ComputeRaster;
-use crate::raster::compute_mesh::ComputeMesh;
-use crate::raster::graphics::GraphicsRaster;
-use crate::raster::graphics_mesh::GraphicsMesh;
-use crate::raster::mesh::MeshJob;
-use crate::raster::{cpu, Frame, PassTime, RasterKind};
+use crate::gpu::{Gpu, GpuError, GpuResult};
+use crate::raster::strategy::{
+    Context, Drawn, Job, MeshJob, RasterStrategy, Runs, StrategyInfo, BUILTIN,
+};
+use crate::raster::{cpu, Frame, PassTime};
 use crate::scene::space::Scene3D;
 use crate::scene::{LineAlgorithm, Scene2D};
 use crate::shade::Effects;
@@ -35,12 +34,19 @@ pub struct Renderer {
 struct Parts {
     submitter: Submitter,
     timer: Timer,
-    compute: ComputeRaster,
-    graphics: GraphicsRaster,
-    compute_mesh: ComputeMesh,
-    graphics_mesh: GraphicsMesh,
+    uploads: Uploads,
+    /// Registry order: the built-ins, then what `register` added.
+    strategies: Vec<(StrategyInfo, Box<dyn RasterStrategy>)>,
     compiler: ShaderCompiler,
     target: Option<Target>,
+}
+
+/// How much has been copied to the device so far (see `gpu::resident`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct UploadStats {
+    pub uploads: u64,
+    pub bytes: u64,
+    pub allocations: u64,
 }
 
 /// Which shader variant lights a 3D scene.
@@ -74,6 +80,7 @@ impl Renderer {
         Renderer::with_gpu(Gpu::new()?)
     }
 
+    /// A renderer on `gpu` with every built-in strategy.
     pub fn with_gpu(gpu: Gpu) -> GpuResult<Renderer> {
         let submitter = Submitter::new(&gpu)?;
         let timer = match Timer::new(&gpu, TIMESTAMPS) {
@@ -83,7 +90,7 @@ impl Renderer {
                 return Err(e);
             }
         };
-        let compute = match ComputeRaster::new(&gpu) {
+        let compiler = match ShaderCompiler::new() {
             Ok(c) => c,
             Err(e) => {
                 timer.destroy(&gpu);
@@ -91,40 +98,77 @@ impl Renderer {
                 return Err(e);
             }
         };
-        let graphics = match GraphicsRaster::new(&gpu) {
-            Ok(g) => g,
-            Err(e) => {
-                compute.destroy(&gpu);
-                timer.destroy(&gpu);
-                submitter.destroy(&gpu);
-                return Err(e);
-            }
+        let mut parts = Parts {
+            submitter,
+            timer,
+            uploads: Uploads::default(),
+            strategies: Vec::new(),
+            compiler,
+            target: None,
         };
-        let mesh = ShaderCompiler::new().and_then(|c| Ok((c, ComputeMesh::new(&gpu)?)));
-        let (compiler, compute_mesh) = match mesh {
-            Ok(m) => m,
-            Err(e) => {
-                graphics.destroy(&gpu);
-                compute.destroy(&gpu);
-                timer.destroy(&gpu);
-                submitter.destroy(&gpu);
-                return Err(e);
+        for r in BUILTIN {
+            match (r.make)(&gpu) {
+                Ok(s) => parts.strategies.push((r.info, s)),
+                Err(e) => {
+                    parts.destroy(&gpu);
+                    return Err(e);
+                }
             }
-        };
+        }
         Ok(Renderer {
-            parts: Some(Parts {
-                submitter,
-                timer,
-                compute,
-                graphics,
-                compute_mesh,
-                graphics_mesh: GraphicsMesh::default(),
-                compiler,
-                target: None,
-            }),
+            parts: Some(parts),
             visibility: false,
             gpu,
         })
+    }
+
+    /// Adds a strategy after the built-ins: from then on `render`,
+    /// `compare` and the benches include it. Its name must be new.
+    pub fn register(
+        &mut self,
+        info: StrategyInfo,
+        strategy: Box<dyn RasterStrategy>,
+    ) -> GpuResult<()> {
+        let parts = self.parts.as_mut().expect("parts live until drop");
+        if parts.strategies.iter().any(|(i, _)| i.name == info.name) {
+            strategy.destroy(&self.gpu);
+            return Err(GpuError::Limit(format!(
+                "a raster strategy called '{}' is already registered",
+                info.name
+            )));
+        }
+        parts.strategies.push((info, strategy));
+        Ok(())
+    }
+
+    /// Every registered strategy, in registry order.
+    pub fn strategies(&self) -> Vec<StrategyInfo> {
+        self.parts.as_ref().map_or(Vec::new(), |p| {
+            p.strategies.iter().map(|(i, _)| *i).collect()
+        })
+    }
+
+    /// The registered strategy called `name`.
+    pub fn strategy(&self, name: &str) -> GpuResult<StrategyInfo> {
+        let all = self.strategies();
+        all.iter()
+            .find(|i| i.name == name)
+            .copied()
+            .ok_or_else(|| GpuError::UnknownStrategy {
+                name: name.into(),
+                known: all.iter().map(|i| i.name).collect::<Vec<_>>().join(", "),
+            })
+    }
+
+    /// Uploads made so far: an unchanged scene rendered again adds none.
+    pub fn uploads(&self) -> UploadStats {
+        self.parts
+            .as_ref()
+            .map_or(UploadStats::default(), |p| UploadStats {
+                uploads: p.uploads.count,
+                bytes: p.uploads.bytes,
+                allocations: p.uploads.allocations,
+            })
     }
 
     /// Whether 3D renders on the GPU paths also write and read back the
@@ -153,9 +197,9 @@ impl Renderer {
     #[doc(hidden)]
     pub fn set_compute_limits_for_tests(&mut self, loop_budget: u64, sentinel_passes: u32) {
         let parts = self.parts.as_mut().expect("parts live until drop");
-        parts.compute.loop_budget = loop_budget;
-        parts.compute.sentinel_passes = sentinel_passes;
-        parts.compute_mesh.sentinel_passes = sentinel_passes;
+        for (_, s) in &mut parts.strategies {
+            s.set_limits_for_tests(loop_budget, sentinel_passes);
+        }
     }
 
     /// How many shader variants (shader, defines) have been compiled so far:
@@ -166,84 +210,117 @@ impl Renderer {
             .map_or(0, |p| p.compiler.cached_variants())
     }
 
-    /// Renders `scene` with `kind`. `lines_as` draws every line with one
-    /// algorithm instead of its own (the graphics path always uses Bresenham).
+    /// Renders `scene` with the strategy called `name`. `lines_as` draws
+    /// every line with one algorithm instead of its own.
     pub fn render(
         &mut self,
-        kind: RasterKind,
+        name: &str,
         scene: &Scene2D,
         lines_as: Option<LineAlgorithm>,
     ) -> GpuResult<Frame> {
-        if kind == RasterKind::Cpu {
-            return Ok(cpu_frame(scene, lines_as));
+        let job = Job::Flat { scene, lines_as };
+        let (frame, _) = self.draw(name, &job, true)?;
+        Ok(frame)
+    }
+
+    /// Draws `job` with `name` without reading the image back: the pass
+    /// times of one frame on resident data, for benches.
+    pub fn time(&mut self, name: &str, job: &Job) -> GpuResult<Vec<PassTime>> {
+        Ok(self.draw(name, job, false)?.0.passes)
+    }
+
+    /// One frame of `job` on `name`; the image (empty unless `readback` or
+    /// drawn on the host) and, for meshes, the visible triangles.
+    fn draw(
+        &mut self,
+        name: &str,
+        job: &Job,
+        readback: bool,
+    ) -> GpuResult<(Frame, Option<Vec<u32>>)> {
+        let info = self.strategy(name)?;
+        if let Some(reason) = info.draws.refuses(job) {
+            return Err(GpuError::Unsupported {
+                strategy: info.name,
+                reason,
+            });
         }
         let gpu = &self.gpu;
         let parts = self.parts.as_mut().expect("parts live until drop");
-        let target = ensure_target(gpu, &mut parts.target, scene.width, scene.height)?;
-        match kind {
-            RasterKind::Compute => parts.compute.render(
-                gpu,
-                &mut parts.submitter,
-                &mut parts.timer,
-                target,
-                scene,
-                lines_as,
-            ),
-            RasterKind::Graphics => {
-                parts
-                    .graphics
-                    .render(gpu, &mut parts.submitter, &mut parts.timer, target, scene)
-            }
-            RasterKind::Cpu => unreachable!("handled above"),
+        let (width, height) = job.size();
+        let target = ensure_target(gpu, &mut parts.target, width, height)?;
+        let ids = matches!(job, Job::Mesh(m) if m.ids);
+        if ids && readback {
+            target.ensure_id_readback(gpu)?;
         }
+        let strategy = &mut parts
+            .strategies
+            .iter_mut()
+            .find(|(i, _)| i.name == name)
+            .expect("found above")
+            .1;
+        let mut cx = Context {
+            gpu,
+            compiler: &mut parts.compiler,
+            submitter: &mut parts.submitter,
+            timer: &mut parts.timer,
+            target,
+            uploads: &mut parts.uploads,
+            readback,
+        };
+        Ok(match strategy.draw(&mut cx, job)? {
+            Drawn::Target(passes) => {
+                let image = if readback {
+                    target.read_image()
+                } else {
+                    image::RgbaImage::new(0, 0)
+                };
+                let visible = (ids && readback).then(|| target.read_ids());
+                (Frame::new(image, passes), visible)
+            }
+            Drawn::Host { image, ms, visible } => (Frame::wall_clock(image, ms), visible),
+        })
+    }
+}
+
+impl Parts {
+    fn destroy(self, gpu: &Gpu) {
+        if let Some(t) = self.target {
+            t.destroy(gpu);
+        }
+        for (_, s) in self.strategies.into_iter().rev() {
+            s.destroy(gpu);
+        }
+        self.uploads.destroy(gpu);
+        self.timer.destroy(gpu);
+        self.submitter.destroy(gpu);
     }
 }
 
 impl Renderer {
-    /// Renders a 3D scene with `kind`: the geometry stage on the host, then
-    /// the strategy's visibility and shading (or, for a wireframe scene, its
-    /// 2D line rasterizer).
+    /// Renders a 3D scene with the strategy called `name`: the geometry
+    /// stage on the host, then the strategy's visibility and shading (or,
+    /// for a wireframe scene, its 2D line rasterizer).
     pub fn render_mesh(
         &mut self,
-        kind: RasterKind,
+        name: &str,
         scene: &Scene3D,
         variant: Variant,
     ) -> GpuResult<MeshFrame> {
-        if kind == RasterKind::Cpu {
-            return Ok(cpu_mesh(scene, variant));
-        }
+        let info = self.strategy(name)?;
         let effects = variant.effects(scene);
         if let Some(algorithm) = scene.wireframe {
             let (lines, geometry_ms) = timed(|| stage::wireframe(scene, algorithm));
-            let frame = self.render(kind, &lines, None)?;
+            let frame = self.render(name, &lines, None)?;
             return Ok(MeshFrame::wireframe(frame, geometry_ms, effects, &lines));
         }
         let (geometry, geometry_ms) = timed(|| stage::run(scene));
-        let (mut frame, visible) = {
-            let gpu = &self.gpu;
-            let parts = self.parts.as_mut().expect("parts live until drop");
-            let target = ensure_target(gpu, &mut parts.target, scene.width, scene.height)?;
-            if self.visibility {
-                target.ensure_id_readback(gpu)?;
-            }
-            let target = &*target;
-            let job = MeshJob {
-                gpu,
-                compiler: &mut parts.compiler,
-                submitter: &mut parts.submitter,
-                timer: &mut parts.timer,
-                target,
-                scene,
-                triangles: &geometry.triangles,
-                effects,
-                ids: self.visibility,
-            };
-            let frame = match kind {
-                RasterKind::Compute => parts.compute_mesh.render(job)?,
-                _ => parts.graphics_mesh.render(job)?,
-            };
-            (frame, self.visibility.then(|| target.read_ids()))
-        };
+        let job = Job::Mesh(MeshJob {
+            scene,
+            triangles: &geometry.triangles,
+            effects,
+            ids: self.visibility || info.runs == Runs::Oracle,
+        });
+        let (mut frame, visible) = self.draw(name, &job, true)?;
         with_geometry_pass(&mut frame, geometry_ms);
         Ok(MeshFrame {
             frame,
@@ -339,41 +416,15 @@ fn ensure_target<'a>(
 
 /// The CPU oracle, timed by wall clock; needs no device.
 pub fn cpu_frame(scene: &Scene2D, lines_as: Option<LineAlgorithm>) -> Frame {
-    let (image, ms) = timed(|| cpu::render(with_lines_as(scene, lines_as).as_ref()));
+    let (image, ms) = timed(|| cpu::render(&scene.with_lines_as(lines_as)));
     Frame::wall_clock(image, ms)
-}
-
-fn with_lines_as(
-    scene: &Scene2D,
-    lines_as: Option<LineAlgorithm>,
-) -> std::borrow::Cow<'_, Scene2D> {
-    match lines_as {
-        None => std::borrow::Cow::Borrowed(scene),
-        Some(algorithm) => {
-            let mut s = scene.clone();
-            for shape in &mut s.shapes {
-                if let crate::scene::Shape::Line(l) = shape {
-                    l.algorithm = algorithm;
-                }
-            }
-            std::borrow::Cow::Owned(s)
-        }
-    }
 }
 
 impl Drop for Renderer {
     fn drop(&mut self) {
         let _ = self.gpu.wait_idle();
         if let Some(p) = self.parts.take() {
-            if let Some(t) = p.target {
-                t.destroy(&self.gpu);
-            }
-            p.graphics_mesh.destroy(&self.gpu);
-            p.compute_mesh.destroy(&self.gpu);
-            p.graphics.destroy(&self.gpu);
-            p.compute.destroy(&self.gpu);
-            p.timer.destroy(&self.gpu);
-            p.submitter.destroy(&self.gpu);
+            p.destroy(&self.gpu);
         }
         // `gpu` drops after this, destroying the device last.
     }

@@ -6,7 +6,6 @@ mod common;
 
 use common::renderer;
 use trazo::gpu::GpuError;
-use trazo::raster::RasterKind;
 use trazo::scene::file::{shapes_scene, Limits};
 use trazo::scene::Scene2D;
 
@@ -19,8 +18,13 @@ fn a_device_used_by_every_path_is_destroyed_without_leaks() {
         max_dimension: 4096,
     })
     .unwrap();
-    for kind in RasterKind::ALL {
-        r.render(kind, &scene, None).unwrap();
+    for kind in r.strategies() {
+        r.render(
+            kind.name,
+            &scene,
+            Some(trazo::scene::LineAlgorithm::Bresenham),
+        )
+        .unwrap();
     }
     // a size change replaces the target
     let small = Scene2D {
@@ -28,8 +32,8 @@ fn a_device_used_by_every_path_is_destroyed_without_leaks() {
         height: 5,
         ..scene.clone()
     };
-    r.render(RasterKind::Compute, &small, None).unwrap();
-    r.render(RasterKind::Graphics, &small, None).unwrap();
+    r.render("compute", &small, None).unwrap();
+    r.render("graphics", &small, None).unwrap();
     drop(r);
     assert_eq!(
         counter.count(),
@@ -51,7 +55,7 @@ fn impossible_targets_are_errors() {
             shapes: vec![],
             clip: None,
         };
-        for kind in [RasterKind::Compute, RasterKind::Graphics] {
+        for kind in ["compute", "graphics"] {
             match r.render(kind, &scene, None) {
                 Err(GpuError::Limit(msg)) => assert!(msg.contains("maxImageDimension2D"), "{msg}"),
                 other => panic!(
@@ -75,12 +79,12 @@ fn an_empty_scene_is_its_background() {
         shapes: vec![],
         clip: None,
     };
-    for kind in RasterKind::ALL {
-        let img = r.render(kind, &scene, None).unwrap().image;
+    for kind in r.strategies() {
+        let img = r.render(kind.name, &scene, None).unwrap().image;
         assert!(
             img.pixels().all(|p| p.0 == [12, 34, 56, 255]),
             "{}",
-            kind.name()
+            kind.name
         );
     }
 }

@@ -17,7 +17,6 @@ use trazo::compare::{mesh_figures, write_failure_images};
 use trazo::constants::NO_TRIANGLE;
 use trazo::geom::stage;
 use trazo::raster::cpu::mesh::visibility;
-use trazo::raster::RasterKind;
 use trazo::render::{MeshFrame, Variant};
 use trazo::scene::file::Limits;
 use trazo::scene::file3d;
@@ -48,9 +47,9 @@ struct Renders {
 fn render_all(name: &str, s: &Scene3D) -> Renders {
     let mut g = gpu();
     let r = Renders {
-        compute: g.render_mesh(RasterKind::Compute, s, Variant::Specialised),
-        graphics: g.render_mesh(RasterKind::Graphics, s, Variant::Specialised),
-        cpu: g.render_mesh(RasterKind::Cpu, s, Variant::Specialised),
+        compute: g.render_mesh("compute", s, Variant::Specialised),
+        graphics: g.render_mesh("graphics", s, Variant::Specialised),
+        cpu: g.render_mesh("cpu", s, Variant::Specialised),
     };
     let bad = visibility_mismatch(&r.compute, &r.graphics);
     if !bad.is_empty() {
@@ -469,9 +468,9 @@ mesh = { type = "sphere", radius = 1.0, segments = 1024, rings = 800 }
 "#,
     );
     let mut g = gpu();
-    let compute = g.render_mesh(RasterKind::Compute, &s, Variant::Specialised);
+    let compute = g.render_mesh("compute", &s, Variant::Specialised);
     let range = u64::from(g.inner().gpu().info.max_storage_buffer_range);
-    let graphics = g.render_mesh(RasterKind::Graphics, &s, Variant::Specialised);
+    let graphics = g.render_mesh("graphics", &s, Variant::Specialised);
     drop(g);
     let drawn = compute.stats.output as u64;
     eprintln!("big mesh: {drawn} triangles drawn");
@@ -803,23 +802,18 @@ fn more_lights_than_a_shader_loop_may_run_is_an_error() {
 fn visibility_ids_are_reported_only_when_asked_for() {
     let s = scene(&far_away(0.0));
     let mut r = common::renderer();
-    for kind in [RasterKind::Compute, RasterKind::Graphics] {
+    for kind in ["compute", "graphics"] {
         let plain = r.render_mesh(kind, &s, Variant::Specialised).unwrap();
-        assert!(
-            plain.visible.is_none(),
-            "{}: ids without asking",
-            kind.name()
-        );
+        assert!(plain.visible.is_none(), "{}: ids without asking", kind);
         r.report_visibility(true);
         let with = r.render_mesh(kind, &s, Variant::Specialised).unwrap();
         r.report_visibility(false);
         assert_eq!(
-            plain.frame.image,
-            with.frame.image,
+            plain.frame.image, with.frame.image,
             "{}: ids change the image",
-            kind.name()
+            kind
         );
-        assert!(covered(&with) > 1000, "{}", kind.name());
+        assert!(covered(&with) > 1000, "{}", kind);
     }
     assert_eq!(r.gpu().validation_messages(), 0);
 }

@@ -6,7 +6,6 @@ mod common;
 use common::{assert_all_paths_agree, check_tiled, gpu, scene};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
-use trazo::raster::RasterKind;
 use trazo::scene::{Line, LineAlgorithm, Scene2D, Shape};
 
 fn line(from: [i32; 2], to: [i32; 2], algorithm: LineAlgorithm, index: usize) -> Shape {
@@ -73,7 +72,7 @@ fn zero_length_draws_nothing() {
     let mut g = gpu();
     for algorithm in LineAlgorithm::ALL {
         let img = g.render(
-            RasterKind::Cpu,
+            "cpu",
             &scene(16, 16, vec![line([5, 5], [5, 5], algorithm, 0)]),
             None,
         );
@@ -135,15 +134,9 @@ fn lines_running_off_every_edge_are_clipped() {
     }
 }
 
-/// One tiled batch of lines against the compute path and, when `graphics`,
-/// the graphics path.
-fn check_lines(name: &str, width: u32, tile: i32, lines: &[(Shape, [i32; 2])], graphics: bool) {
-    let kinds: &[RasterKind] = if graphics {
-        &[RasterKind::Compute, RasterKind::Graphics]
-    } else {
-        &[RasterKind::Compute]
-    };
-    check_tiled(name, width, tile, lines, kinds);
+/// One tiled batch of lines against every device strategy that draws them.
+fn check_lines(name: &str, width: u32, tile: i32, lines: &[(Shape, [i32; 2])]) {
+    check_tiled(name, width, tile, lines);
 }
 
 /// Every line from a pixel centre to each offset in [-31, 31]^2 (the 3969
@@ -173,13 +166,13 @@ fn exhaustive_short_lines_match_lavapipe() {
                     origin,
                 ));
                 if lines.len() == batch {
-                    check_lines("exhaustive-lines", width, tile, &lines, true);
+                    check_lines("exhaustive-lines", width, tile, &lines);
                     lines.clear();
                 }
             }
         }
         if !lines.is_empty() {
-            check_lines("exhaustive-lines", width, tile, &lines, true);
+            check_lines("exhaustive-lines", width, tile, &lines);
         }
     }
 }
@@ -212,12 +205,11 @@ fn random_lines_property() {
     for batch in 0..40 {
         let algorithm = LineAlgorithm::ALL[batch % 4];
         let lines = random_tile_lines(&mut rng, algorithm);
-        let graphics = algorithm == LineAlgorithm::Bresenham;
-        check_lines(&format!("random-lines-{batch}"), 512, 32, &lines, graphics);
+        check_lines(&format!("random-lines-{batch}"), 512, 32, &lines);
     }
     for batch in 0..40 {
         let lines = random_tile_lines(&mut rng, LineAlgorithm::Bresenham);
-        check_lines(&format!("random-bresenham-{batch}"), 512, 32, &lines, true);
+        check_lines(&format!("random-bresenham-{batch}"), 512, 32, &lines);
     }
 }
 
@@ -235,9 +227,9 @@ fn lavapipe_drops_the_first_pixel_of_upward_y_major_lines() {
             .collect()
     };
     let up = |a| scene(8, 16, vec![line([3, 12], [3, 8], a, 0)]);
-    let graphics = pixels(&g.render(RasterKind::Graphics, &up(LineAlgorithm::Bresenham), None));
+    let graphics = pixels(&g.render("graphics", &up(LineAlgorithm::Bresenham), None));
     assert_eq!(graphics, vec![(3, 9), (3, 10), (3, 11)]);
-    let classic = pixels(&g.render(RasterKind::Cpu, &up(LineAlgorithm::BresenhamClassic), None));
+    let classic = pixels(&g.render("cpu", &up(LineAlgorithm::BresenhamClassic), None));
     assert_eq!(classic, vec![(3, 9), (3, 10), (3, 11), (3, 12)]);
     // the same line going down keeps its first pixel and drops its last
     let down = scene(
@@ -245,7 +237,7 @@ fn lavapipe_drops_the_first_pixel_of_upward_y_major_lines() {
         16,
         vec![line([3, 8], [3, 12], LineAlgorithm::Bresenham, 0)],
     );
-    let graphics = pixels(&g.render(RasterKind::Graphics, &down, None));
+    let graphics = pixels(&g.render("graphics", &down, None));
     assert_eq!(graphics, vec![(3, 8), (3, 9), (3, 10), (3, 11)]);
     // a y-major diagonal-ish line going up: first pixel (5, 20) missing
     let steep = scene(
@@ -253,7 +245,7 @@ fn lavapipe_drops_the_first_pixel_of_upward_y_major_lines() {
         24,
         vec![line([5, 20], [8, 10], LineAlgorithm::Bresenham, 0)],
     );
-    let graphics = pixels(&g.render(RasterKind::Graphics, &steep, None));
+    let graphics = pixels(&g.render("graphics", &steep, None));
     assert!(
         !graphics.contains(&(5, 20)) && graphics.len() == 9,
         "{graphics:?}"

@@ -6,11 +6,9 @@ mod common;
 use common::{assert_all_paths_agree, check_tiled, gpu, scene};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
-use trazo::raster::RasterKind;
 use trazo::scene::{snap, FillRule, Polygon, Shape};
 
 const F: i32 = 256;
-const BOTH_GPU_PATHS: [RasterKind; 2] = [RasterKind::Compute, RasterKind::Graphics];
 
 fn color(index: usize) -> [u8; 3] {
     let c = (index as u32 + 1).wrapping_mul(2_654_435_761);
@@ -183,10 +181,10 @@ fn overlapping_polygons_keep_drawing_order() {
     assert_all_paths_agree("overlap", &s);
     // the last polygon is on top where it covers
     let mut g = gpu();
-    let img = g.render(RasterKind::Compute, &s, None);
+    let img = g.render("compute", &s, None);
     assert_eq!(img.get_pixel(16, 12).0[..3], color(3));
     let reversed = scene(32, 32, shapes.into_iter().rev().collect());
-    let img = g.render(RasterKind::Compute, &reversed, None);
+    let img = g.render("compute", &reversed, None);
     assert_eq!(img.get_pixel(16, 12).0[..3], color(0));
 }
 
@@ -263,11 +261,11 @@ fn fill_rule_covers_every_pixel_exactly_once() {
             outline.extend((0..n).map(|i| at(n - i, n)));
             outline.extend((0..n).map(|j| at(0, n - j)));
             let outline_img = g.render(
-                RasterKind::Cpu,
+                "cpu",
                 &scene(w, h, vec![fixed_poly(outline, FillRule::EvenOdd, 0)]),
                 None,
             );
-            for kind in RasterKind::ALL {
+            for kind in g.strategies() {
                 let mut count = vec![0u32; (w * h) as usize];
                 for class in &classes {
                     let img = g.render(kind, &scene(w, h, class.clone()), None);
@@ -284,7 +282,7 @@ fn fill_rule_covers_every_pixel_exactly_once() {
                         n,
                         u32::from(inside),
                         "{} path, angle step {step}, diagonal {diagonal}: pixel ({x},{y}) covered {n} times",
-                        kind.name()
+                        kind
                     );
                 }
             }
@@ -327,13 +325,7 @@ fn random_triangles_property() {
             let tri = vec![q(), q(), q()];
             shapes.push((fixed_poly(tri, FillRule::EvenOdd, t as usize), o));
         }
-        check_tiled(
-            &format!("random-triangles-{batch}"),
-            width,
-            tile,
-            &shapes,
-            &BOTH_GPU_PATHS,
-        );
+        check_tiled(&format!("random-triangles-{batch}"), width, tile, &shapes);
     }
 }
 
@@ -365,12 +357,6 @@ fn random_polygons_property() {
             };
             shapes.push((fixed_poly(pts, rule, t as usize), o));
         }
-        check_tiled(
-            &format!("random-polygons-{batch}"),
-            width,
-            tile,
-            &shapes,
-            &BOTH_GPU_PATHS,
-        );
+        check_tiled(&format!("random-polygons-{batch}"), width, tile, &shapes);
     }
 }

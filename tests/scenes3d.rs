@@ -13,7 +13,6 @@ use trazo::compare::{compare_mesh, coverage, mesh_figures, write_failure_images}
 use trazo::geom::camera::CameraSpec;
 use trazo::geom::stage;
 use trazo::raster::cpu::mesh::visibility;
-use trazo::raster::RasterKind;
 use trazo::render::Variant;
 use trazo::scene::file::Limits;
 use trazo::scene::file3d;
@@ -87,8 +86,8 @@ fn every_example_agrees_on_every_path() {
                 let _ = write_failure_images(
                     &dir,
                     &format!("{name}-{}-{}", p.a, p.b),
-                    (p.a, &c.frame(p.a).frame.image),
-                    (p.b, &c.frame(p.b).frame.image),
+                    (&p.a, &c.frame(&p.a).frame.image),
+                    (&p.b, &c.frame(&p.b).frame.image),
                 );
                 panic!(
                     "{name}: {} vs {} outside the bounds: {} (images in {})",
@@ -122,7 +121,11 @@ fn wireframes_compare_line_pixels_and_other_algorithms_without_graphics() {
         assert!(c.variant().starts_with("wireframe: "), "{}", c.variant());
         let bresenham = algorithm == trazo::scene::LineAlgorithm::Bresenham;
         assert_eq!(w.graphics_compared_as_bresenham, !bresenham);
-        let names: Vec<(&str, &str)> = c.pairs.iter().map(|p| (p.a, p.b)).collect();
+        let names: Vec<(&str, &str)> = c
+            .pairs
+            .iter()
+            .map(|p| (p.a.as_str(), p.b.as_str()))
+            .collect();
         let (cg, gc) = if bresenham {
             ("compute", "cpu")
         } else {
@@ -185,7 +188,7 @@ fn specialised_variants_leave_out_what_the_scene_lacks() {
     assert!(trazo::shade::Effects::of(&shiny).specular);
 }
 
-fn render(kind: RasterKind, scene: &Scene3D) -> RgbaImage {
+fn render(kind: &str, scene: &Scene3D) -> RgbaImage {
     gpu()
         .render_mesh(kind, scene, Variant::Specialised)
         .frame
@@ -218,11 +221,11 @@ fn equivalent_phigs_and_look_at_cameras_render_the_same_image() {
             ),
         );
         let phigs = scene(&phigs_text);
-        for kind in [RasterKind::Compute, RasterKind::Graphics] {
+        for kind in ["compute", "graphics"] {
             let a = render(kind, &look);
             let b = render(kind, &phigs);
             assert_same(
-                &format!("cameras-{projection}-{}", kind.name()),
+                &format!("cameras-{projection}-{}", kind),
                 ("look-at", &a),
                 ("phigs", &b),
             );
@@ -273,11 +276,7 @@ fn culling_changes_only_the_work_on_closed_meshes() {
                 "{name}: culling {culling:?}: {} of {} triangles drawn",
                 g.stats.output, g.stats.input
             );
-            images.push((
-                culling,
-                render(RasterKind::Compute, &s),
-                render(RasterKind::Graphics, &s),
-            ));
+            images.push((culling, render("compute", &s), render("graphics", &s)));
         }
         for (culling, c, gr) in &images[1..] {
             assert_same(
@@ -328,8 +327,8 @@ fn interpenetrating_triangles_split_along_their_intersection() {
     );
     let g = stage::run(&s);
     let vis = visibility(&g.triangles, s.width, s.height);
-    let compute = render(RasterKind::Compute, &s);
-    let graphics = render(RasterKind::Graphics, &s);
+    let compute = render("compute", &s);
+    let graphics = render("graphics", &s);
     let (mut red, mut blue, mut ties) = (0, 0, 0);
     for i in 0..vis.winner.len() {
         if !vis.covered(i) {
@@ -380,12 +379,12 @@ fn coplanar_ties_resolve_the_same_way_on_every_run() {
         overlap > 300,
         "the triangles overlap ({overlap} tie pixels)"
     );
-    for kind in [RasterKind::Compute, RasterKind::Graphics] {
+    for kind in ["compute", "graphics"] {
         let first = render(kind, &s);
         for run in 0..3 {
             let again = render(kind, &s);
             assert_same(
-                &format!("coplanar-{}-run{run}", kind.name()),
+                &format!("coplanar-{}-run{run}", kind),
                 ("first", &first),
                 ("again", &again),
             );
@@ -395,15 +394,11 @@ fn coplanar_ties_resolve_the_same_way_on_every_run() {
             .filter(|&i| vis.covered(i) && vis.tie(i))
             .filter(|&i| first.get_pixel(i as u32 % 64, i as u32 / 64).0 == [255, 0, 0, 255])
             .count();
-        println!(
-            "coplanar {}: red wins {red} of {overlap} tie pixels",
-            kind.name()
-        );
+        println!("coplanar {}: red wins {red} of {overlap} tie pixels", kind);
         assert_eq!(
-            red,
-            overlap,
+            red, overlap,
             "{}: the earlier triangle wins exact ties",
-            kind.name()
+            kind
         );
     }
 }
@@ -504,13 +499,10 @@ fn an_empty_scene_is_the_background() {
     let s = scene(&format!(
         "width = 32\nheight = 24\nbackground = [1, 2, 3]\n{CAMERA}\n"
     ));
-    for kind in RasterKind::ALL {
+    let kinds = gpu().strategies();
+    for kind in kinds {
         let img = render(kind, &s);
-        assert!(
-            img.pixels().all(|p| p.0 == [1, 2, 3, 255]),
-            "{}",
-            kind.name()
-        );
+        assert!(img.pixels().all(|p| p.0 == [1, 2, 3, 255]), "{}", kind);
     }
 }
 
@@ -618,12 +610,8 @@ fn clipped_wireframe_lines_draw_a_subset_of_the_unclipped_pixels() {
             width: 120.0,
             height: 90.0,
         };
-        let kinds: &[RasterKind] = if algorithm == trazo::scene::LineAlgorithm::Bresenham {
-            &RasterKind::ALL
-        } else {
-            &[RasterKind::Compute, RasterKind::Cpu]
-        };
-        for &kind in kinds {
+        let kinds = gpu().strategies_drawing(&lines_full);
+        for kind in kinds.into_iter().chain(["cpu"]) {
             let a = gpu().render(kind, &lines_full, None);
             let b = gpu().render(kind, &lines_cut, None);
             let bg = image::Rgba([0, 0, 0, 255]);
@@ -635,7 +623,7 @@ fn clipped_wireframe_lines_draw_a_subset_of_the_unclipped_pixels() {
                         a.get_pixel(x, y),
                         "{} {}: ({x},{y})",
                         algorithm.name(),
-                        kind.name()
+                        kind
                     );
                     checked += usize::from(*p != bg);
                 } else {
@@ -644,7 +632,7 @@ fn clipped_wireframe_lines_draw_a_subset_of_the_unclipped_pixels() {
                         bg,
                         "{} {}: drawn outside the clip at ({x},{y})",
                         algorithm.name(),
-                        kind.name()
+                        kind
                     );
                 }
             }
@@ -663,17 +651,14 @@ fn wireframe_edges_behind_the_eye_are_clipped_before_the_divide() {
     s.wireframe = Some(trazo::scene::LineAlgorithm::Bresenham);
     let lines = stage::wireframe(&s, trazo::scene::LineAlgorithm::Bresenham);
     assert!(lines.shapes.len() > 100);
-    let images: Vec<RgbaImage> = RasterKind::ALL.iter().map(|&k| render(k, &s)).collect();
-    assert_same(
-        "wireframe-clipping-c-g",
-        ("compute", &images[0]),
-        ("graphics", &images[1]),
-    );
-    assert_same(
-        "wireframe-clipping-c-cpu",
-        ("compute", &images[0]),
-        ("cpu", &images[2]),
-    );
+    let cpu = render("cpu", &s);
+    for kind in gpu().device_strategies() {
+        assert_same(
+            &format!("wireframe-clipping-{kind}-cpu"),
+            (kind, &render(kind, &s)),
+            ("cpu", &cpu),
+        );
+    }
 }
 
 #[test]
@@ -698,8 +683,8 @@ fn a_target_larger_than_one_visibility_buffer_slice() {
         6000 * 3000 * 8 > range,
         "the test needs more than one slice"
     );
-    let compute_frame = g.render_mesh(RasterKind::Compute, &s, Variant::Specialised);
-    let graphics_frame = g.render_mesh(RasterKind::Graphics, &s, Variant::Specialised);
+    let compute_frame = g.render_mesh("compute", &s, Variant::Specialised);
+    let graphics_frame = g.render_mesh("graphics", &s, Variant::Specialised);
     drop(g);
     let (compute, graphics) = (&compute_frame.frame.image, &graphics_frame.frame.image);
     let geometry = stage::run(&s);
@@ -741,16 +726,16 @@ fn shader_variants_are_compiled_once_per_effect_set() {
     let mut r = common::renderer();
     let draw = |r: &mut trazo::render::Renderer, kind, s: &Scene3D| {
         r.render_mesh(kind, s, Variant::Specialised)
-            .unwrap_or_else(|e| panic!("{}: {e}", kind.name()));
+            .unwrap_or_else(|e| panic!("{}: {e}", kind));
     };
     assert_eq!(r.compiled_variants(), 0);
-    for kind in [RasterKind::Compute, RasterKind::Graphics] {
+    for kind in ["compute", "graphics"] {
         draw(&mut r, kind, &a);
     }
     // light_vertices + shade_mesh (compute), mesh.vert + mesh.frag (graphics).
     assert_eq!(r.compiled_variants(), 4, "one effect set: four shaders");
     for _ in 0..3 {
-        for kind in [RasterKind::Compute, RasterKind::Graphics] {
+        for kind in ["compute", "graphics"] {
             draw(&mut r, kind, &a);
         }
     }
@@ -759,15 +744,15 @@ fn shader_variants_are_compiled_once_per_effect_set() {
         4,
         "the same effects compile nothing new"
     );
-    for kind in [RasterKind::Compute, RasterKind::Graphics] {
+    for kind in ["compute", "graphics"] {
         draw(&mut r, kind, &b);
     }
     assert_eq!(r.compiled_variants(), 8, "other effects: four more");
     let mut c = b.clone();
     c.lights.clear();
     c.shading = trazo::scene::space::ShadingModel::Phong;
-    draw(&mut r, RasterKind::Graphics, &c);
-    draw(&mut r, RasterKind::Graphics, &c);
+    draw(&mut r, "graphics", &c);
+    draw(&mut r, "graphics", &c);
     assert_eq!(r.compiled_variants(), 10, "graphics only: two more, once");
     assert_eq!(r.gpu().validation_messages(), 0);
 }
@@ -787,7 +772,7 @@ fn one_wrong_pixel_fails_unless_the_oracle_explains_it() {
     let cpu = trazo::render::cpu_mesh(&s, Variant::Specialised)
         .frame
         .image;
-    let compute = render(RasterKind::Compute, &s);
+    let compute = render("compute", &s);
     let check = |img: &RgbaImage, rule: Rule| {
         let f = mesh_figures_with(img, &cpu, Coverage::Alpha, |i| {
             oracle.explain(i, rule.lighting_explains())

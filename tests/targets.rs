@@ -174,10 +174,7 @@ fn buffers_larger_than_one_binding_are_an_error_not_a_wrong_image() {
         color: [1, 2, 3],
     });
     let scene = common::scene(8, 8, vec![line; n]);
-    let err = match g
-        .inner()
-        .render(trazo::raster::RasterKind::Compute, &scene, None)
-    {
+    let err = match g.inner().render("compute", &scene, None) {
         Ok(_) => panic!("{n} lines rendered though their buffer exceeds one binding"),
         Err(e) => e.to_string(),
     };

@@ -9,7 +9,6 @@ mod common;
 use common::{assert_same, gpu, scene};
 use image::RgbaImage;
 use trazo::gpu::GpuError;
-use trazo::raster::RasterKind;
 use trazo::render::Variant;
 use trazo::scene::file::Limits;
 use trazo::scene::{file3d, FillRule, Line, LineAlgorithm, Polygon, Scene2D, Shape, COORD_MARGIN};
@@ -46,8 +45,8 @@ fn drawn(image: &RgbaImage) -> usize {
 /// can check the scene really drew what it was built to draw.
 fn compute_matches_cpu(name: &str, s: &Scene2D) -> usize {
     let mut g = gpu();
-    let cpu = g.render(RasterKind::Cpu, s, None);
-    let compute = g.render(RasterKind::Compute, s, None);
+    let cpu = g.render("cpu", s, None);
+    let compute = g.render("compute", s, None);
     drop(g);
     assert_same(name, ("cpu", &cpu), ("compute", &compute));
     drawn(&cpu)
@@ -205,8 +204,8 @@ transforms = [{ rotate_x = 25 }, { rotate_z = 4 }]
         let mut s = base.clone();
         s.wireframe = Some(algorithm);
         let mut g = gpu();
-        let cpu = g.render_mesh(RasterKind::Cpu, &s, Variant::Specialised);
-        let compute = g.render_mesh(RasterKind::Compute, &s, Variant::Specialised);
+        let cpu = g.render_mesh("cpu", &s, Variant::Specialised);
+        let compute = g.render_mesh("compute", &s, Variant::Specialised);
         drop(g);
         let name = format!("long-wireframe-{}", algorithm.name());
         assert_same(
@@ -270,7 +269,7 @@ fn polygon_items_sized_past_the_loop_limit_fail_instead_of_drawing_less() {
         h as u32,
         vec![polygon(quad, FillRule::NonZero, 0)],
     );
-    let r = with_limits(u64::MAX, 2, |r| r.render(RasterKind::Compute, &s, None));
+    let r = with_limits(u64::MAX, 2, |r| r.render("compute", &s, None));
     assert_incomplete("wide quad", r, "polygons");
     // The real budget draws it all.
     let n = compute_matches_cpu("wide-quad", &s);
@@ -283,13 +282,13 @@ fn every_compute_pass_reports_work_that_did_not_finish() {
     // unfinished: each pass's counter must reach the host's check.
     let lines = scene(64, 8, vec![line([0, 0], [63, 7], LineAlgorithm::Dda, 0)]);
     let r = with_limits(trazo::constants::LOOP_BUDGET, 70_000, |r| {
-        r.render(RasterKind::Compute, &lines, None)
+        r.render("compute", &lines, None)
     });
     assert_incomplete("lines", r, "lines");
     let tri = vec![[0, 0], [60 * F, 0], [0, 8 * F]];
     let polys = scene(64, 8, vec![polygon(tri, FillRule::NonZero, 0)]);
     let r = with_limits(trazo::constants::LOOP_BUDGET, 70_000, |r| {
-        r.render(RasterKind::Compute, &polys, None)
+        r.render("compute", &polys, None)
     });
     assert_incomplete("polygons", r, "polygons");
     let text = std::fs::read_to_string(
@@ -305,7 +304,7 @@ fn every_compute_pass_reports_work_that_did_not_finish() {
         .replace("height = 240", "height = 48");
     let s3 = file3d::parse(&text, "default.toml", &dir, &limits).unwrap_or_else(|e| panic!("{e}"));
     let r = with_limits(trazo::constants::LOOP_BUDGET, 70_000, |r| {
-        r.render_mesh(RasterKind::Compute, &s3, Variant::Specialised)
+        r.render_mesh("compute", &s3, Variant::Specialised)
     });
     assert_incomplete("3D visibility", r, "visibility");
     // And with the real sentinel, the same scenes render.

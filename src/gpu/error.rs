@@ -27,6 +27,15 @@ pub enum GpuError {
     Shader { name: String, message: String },
     #[error("{0}")]
     Limit(String),
+    /// No strategy of that name is registered.
+    #[error("no raster strategy called '{name}' (registered: {known})")]
+    UnknownStrategy { name: String, known: String },
+    /// The strategy does not draw a primitive the scene has.
+    #[error("the {strategy} strategy {reason}")]
+    Unsupported {
+        strategy: &'static str,
+        reason: String,
+    },
     /// A compute raster pass finished fewer work items than it was given:
     /// some invocation's loops were cut short (on lavapipe, by its
     /// per-invocation loop limit), so the image would be incomplete.

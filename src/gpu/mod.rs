@@ -11,6 +11,7 @@ pub mod descriptors;
 pub mod error;
 pub mod image;
 pub mod pipeline;
+pub mod resident;
 pub mod shader;
 pub mod sync;
 pub mod target;

@@ -9,18 +9,19 @@
 
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
-use gpu_allocator::MemoryLocation;
 
 use super::completion::{Completion, SENTINEL_PASSES};
-use super::{Frame, PassTime};
+use super::compute_mesh::ComputeMesh;
+use super::strategy::{
+    Context, Drawn, Draws, Job, RasterStrategy, Registration, Runs, StrategyInfo, TargetUse,
+};
+use super::PassTime;
 use crate::constants::{BAND_ROWS, FILL_CHUNK, FIXED_ONE, LOOP_BUDGET, WORKGROUP_SIZE};
-use crate::gpu::buffer::Buffer;
-use crate::gpu::commands::{Submitter, Timer};
 use crate::gpu::descriptors::{DescriptorPool, Resource};
 use crate::gpu::pipeline::{self, Pipeline};
+use crate::gpu::resident::{Resident, Scratch};
 use crate::gpu::shader::spirv;
 use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
-use crate::gpu::target::Target;
 use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::scene::{LineAlgorithm, Scene2D, Shape};
 
@@ -259,6 +260,9 @@ pub struct ComputeRaster {
     lines: Pipeline,
     polygons: Pipeline,
     resolve: Pipeline,
+    /// The flattened scene, resident while it is unchanged.
+    inputs: [Resident; 5],
+    ids: Scratch,
     /// Loop iterations one invocation may run (LOOP_BUDGET; other values
     /// only to test that truncation is detected).
     pub(crate) loop_budget: u64,
@@ -296,97 +300,80 @@ impl ComputeRaster {
                 return Err(e);
             }
         };
+        let sb = vk::BufferUsageFlags::STORAGE_BUFFER;
         Ok(ComputeRaster {
             lines,
             polygons,
             resolve,
+            inputs: [
+                Resident::new("compute lines", sb),
+                Resident::new("compute polygons", sb),
+                Resident::new("compute points", sb),
+                Resident::new("compute band items", sb),
+                Resident::new("compute colours", sb),
+            ],
+            ids: Scratch::new("compute id buffer", sb | vk::BufferUsageFlags::TRANSFER_DST),
             loop_budget: LOOP_BUDGET,
             sentinel_passes: SENTINEL_PASSES,
         })
     }
 
     pub fn destroy(self, gpu: &Gpu) {
+        for r in self.inputs {
+            r.destroy(gpu);
+        }
+        self.ids.destroy(gpu);
         self.lines.destroy(gpu);
         self.polygons.destroy(gpu);
         self.resolve.destroy(gpu);
     }
 
-    /// Renders `scene` into `target`. `lines_as` overrides every line's
-    /// algorithm (used to compare with the graphics path, which has only
-    /// Bresenham lines).
+    /// Draws `scene` into the context's target. `lines_as` overrides
+    /// every line's algorithm (used to compare with the graphics path,
+    /// which has only Bresenham lines).
     pub fn render(
-        &self,
-        gpu: &Gpu,
-        submitter: &mut Submitter,
-        timer: &mut Timer,
-        target: &Target,
+        &mut self,
+        cx: &mut Context,
         scene: &Scene2D,
         lines_as: Option<LineAlgorithm>,
-    ) -> GpuResult<Frame> {
+    ) -> GpuResult<Vec<PassTime>> {
+        let gpu = cx.gpu;
         let batches = flatten(scene, lines_as, self.loop_budget)?;
-        let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let mut buffers: Vec<Buffer> = Vec::new();
+        for (resident, bytes) in self.inputs.iter_mut().zip([
+            bytemuck::cast_slice::<_, u8>(&batches.lines),
+            bytemuck::cast_slice(&batches.polygons),
+            bytemuck::cast_slice(&batches.points),
+            bytemuck::cast_slice(&batches.items),
+            bytemuck::cast_slice(&batches.colors),
+        ]) {
+            cx.hold(resident, bytes)?;
+        }
+        let rows = slice_rows(gpu, scene.width, scene.height, 4);
+        self.ids
+            .ensure(gpu, u64::from(rows) * u64::from(scene.width) * 4)?;
         let completion = Completion::new(gpu, &["lines", "polygons"], self.sentinel_passes)?;
         let result = (|| {
-            for (name, bytes) in [
-                (
-                    "compute lines",
-                    bytemuck::cast_slice::<_, u8>(&batches.lines),
-                ),
-                ("compute polygons", bytemuck::cast_slice(&batches.polygons)),
-                ("compute points", bytemuck::cast_slice(&batches.points)),
-                ("compute band items", bytemuck::cast_slice(&batches.items)),
-                ("compute colours", bytemuck::cast_slice(&batches.colors)),
-            ] {
-                buffers.push(Buffer::with_data(gpu, name, bytes, usage)?);
-            }
-            let rows = slice_rows(gpu, scene.width, scene.height, 4);
-            buffers.push(Buffer::new(
-                gpu,
-                "compute id buffer",
-                u64::from(rows) * u64::from(scene.width) * 4,
-                usage | vk::BufferUsageFlags::TRANSFER_DST,
-                MemoryLocation::GpuOnly,
-            )?);
             let pool = DescriptorPool::new(gpu, 3)?;
-            let r = self.record_and_run(
-                gpu,
-                submitter,
-                timer,
-                target,
-                scene,
-                &batches,
-                &buffers,
-                &completion,
-                &pool,
-            );
+            let r = self.record_and_run(cx, scene, &batches, &completion, &pool);
             pool.destroy(gpu);
             r
         })();
-        for b in buffers {
-            b.destroy(gpu);
-        }
         completion.destroy(gpu);
-        let passes = result?;
-        Ok(Frame::new(target.read_image(), passes))
+        result
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn record_and_run(
         &self,
-        gpu: &Gpu,
-        submitter: &mut Submitter,
-        timer: &mut Timer,
-        target: &Target,
+        cx: &mut Context,
         scene: &Scene2D,
         batches: &Batches,
-        buffers: &[Buffer],
         completion: &Completion,
         pool: &DescriptorPool,
     ) -> GpuResult<Vec<PassTime>> {
-        let [lines, polygons, points, items, colors, ids] = buffers else {
-            unreachable!("six buffers")
-        };
+        let gpu = cx.gpu;
+        let target = cx.target;
+        let [lines, polygons, points, items, colors] = self.inputs.each_ref().map(Resident::buffer);
+        let ids = self.ids.buffer();
         let line_set = pool.set(
             gpu,
             self.lines.set_layout,
@@ -419,7 +406,7 @@ impl ComputeRaster {
         let (w, h) = (scene.width, scene.height);
         let rows = slice_rows(gpu, w, h, 4);
         // start, four passes per slice, readback
-        timer.ensure_capacity(gpu, 2 + 4 * h.div_ceil(rows))?;
+        cx.timer.ensure_capacity(gpu, 2 + 4 * h.div_ceil(rows))?;
         let d = &gpu.device;
         let stage = vk::ShaderStageFlags::COMPUTE;
         let transfer = Access {
@@ -432,7 +419,7 @@ impl ComputeRaster {
         };
         let max_groups = gpu.info.max_compute_work_group_count;
         let clip = scene.clip_rect();
-        submitter.run(gpu, |cmd| {
+        cx.submit(|cmd, timer| {
             timer.reset(gpu, cmd);
             timer.mark(gpu, cmd, "start")?;
             barrier(
@@ -489,17 +476,18 @@ impl ComputeRaster {
                     barrier(d, cmd, &[memory_barrier(compute, transfer)], &[]);
                 }
             }
-            target.record_readback(gpu, cmd, Access::COMPUTE_RW);
             completion.record_host_read(gpu, cmd);
-            timer.mark(gpu, cmd, "readback")?;
-            Ok(())
+            Ok(TargetUse {
+                color: Access::COMPUTE_RW,
+                ids: None,
+            })
         })?;
         let slices = u64::from(h.div_ceil(rows));
         completion.check(&[
             slices * batches.lines.len() as u64,
             slices * batches.items.len() as u64,
         ])?;
-        Ok(merge_by_pass(timer.passes(gpu)?))
+        Ok(merge_by_pass(cx.timer.passes(gpu)?))
     }
 }
 
@@ -532,6 +520,52 @@ pub(super) fn dispatch_1d(gpu: &Gpu, cmd: vk::CommandBuffer, groups: u32, max_gr
         // SAFETY: recording state; the pipeline was created with DISPATCH_BASE.
         unsafe { gpu.device.cmd_dispatch_base(cmd, base, 0, 0, n, 1, 1) };
         base += n;
+    }
+}
+
+/// The classic compute strategy: lines one invocation each, polygons by
+/// bands of scanlines, 3D through the visibility buffer (`compute_mesh`).
+pub const REGISTRATION: Registration = Registration {
+    info: StrategyInfo {
+        name: "compute",
+        about: "compute shaders: DDA/Bresenham lines one invocation each, scanline fill with edge coherence per band of rows, 3D by a 64-bit depth|id visibility buffer",
+        draws: Draws::EVERYTHING,
+        runs: Runs::Device,
+    },
+    make: |gpu| {
+        let flat = ComputeRaster::new(gpu)?;
+        match ComputeMesh::new(gpu) {
+            Ok(mesh) => Ok(Box::new(ComputeStrategy { flat, mesh })),
+            Err(e) => {
+                flat.destroy(gpu);
+                Err(e)
+            }
+        }
+    },
+};
+
+struct ComputeStrategy {
+    flat: ComputeRaster,
+    mesh: ComputeMesh,
+}
+
+impl RasterStrategy for ComputeStrategy {
+    fn draw(&mut self, cx: &mut Context<'_>, job: &Job<'_>) -> GpuResult<Drawn> {
+        Ok(Drawn::Target(match job {
+            Job::Flat { scene, lines_as } => self.flat.render(cx, scene, *lines_as)?,
+            Job::Mesh(m) => self.mesh.render(cx, m)?,
+        }))
+    }
+
+    fn set_limits_for_tests(&mut self, loop_budget: u64, sentinel_passes: u32) {
+        self.flat.loop_budget = loop_budget;
+        self.flat.sentinel_passes = sentinel_passes;
+        self.mesh.sentinel_passes = sentinel_passes;
+    }
+
+    fn destroy(self: Box<Self>, gpu: &Gpu) {
+        self.mesh.destroy(gpu);
+        self.flat.destroy(gpu);
     }
 }
 

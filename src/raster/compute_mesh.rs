@@ -16,26 +16,25 @@
 use std::collections::HashMap;
 
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 
 use super::completion::{Completion, SENTINEL_PASSES};
 use super::compute::{
     dispatch_1d, merge_by_pass, push_items, rows_per_item, slice_rows, GpuPolygon, Push,
 };
-use super::mesh::{push_vertices, GpuVertex, MeshJob};
-use super::{Frame, PassTime};
+use super::mesh::{push_vertices, GpuVertex};
+use super::strategy::{Context, MeshJob, TargetUse};
+use super::PassTime;
 use crate::constants::{
     DEPTH_FLAG_FUSED, FLAG_WRITE_IDS, LOOP_BUDGET, RULE_NON_ZERO, WORKGROUP_SIZE,
 };
 use crate::geom::depth::host_fuses;
 use crate::geom::stage::ScreenTriangle;
 use crate::gpu::buffer::Buffer;
-use crate::gpu::commands::{Submitter, Timer};
 use crate::gpu::descriptors::{DescriptorPool, Resource};
 use crate::gpu::pipeline::{self, Pipeline};
+use crate::gpu::resident::{Resident, Scratch};
 use crate::gpu::shader::{spirv, ShaderCompiler};
 use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
-use crate::gpu::target::Target;
 use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::shade::{pack, Effects};
@@ -51,6 +50,10 @@ pub struct ComputeMesh {
     /// on this path with an error, while everything else still works.
     raster: Option<Pipeline>,
     variants: HashMap<Effects, Variant>,
+    /// Lights, materials; the visibility buffer.
+    shared: [Resident; 2],
+    vis: Scratch,
+    per_batch: Vec<BatchBuffers>,
     /// Passes of the completion sentinel (SENTINEL_PASSES; others only to
     /// test that truncation is detected).
     pub(crate) sentinel_passes: u32,
@@ -131,55 +134,39 @@ fn batches(triangles: &[ScreenTriangle], width: u32, height: u32, range: u64) ->
     out
 }
 
-/// A batch's buffers on the device, in binding order of the passes.
+/// A batch's buffers on the device, in binding order of the passes: the
+/// packed triangles stay resident while the scene is unchanged.
 struct BatchBuffers {
-    polygons: Buffer,
-    points: Buffer,
-    items: Buffer,
-    planes: Buffer,
-    vertices: Buffer,
-    colors: Buffer,
+    polygons: Resident,
+    points: Resident,
+    items: Resident,
+    planes: Resident,
+    vertices: Resident,
+    colors: Scratch,
 }
 
 impl BatchBuffers {
-    fn new(gpu: &Gpu, b: &Batch) -> GpuResult<BatchBuffers> {
+    fn new() -> BatchBuffers {
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let mut made: Vec<Buffer> = Vec::new();
-        let result = (|| {
-            for (name, bytes) in [
-                ("mesh polygons", bytemuck::cast_slice(&b.polygons)),
-                ("mesh points", bytemuck::cast_slice(&b.points)),
-                ("mesh items", bytemuck::cast_slice(&b.items)),
-                ("mesh depth planes", bytemuck::cast_slice(&b.planes)),
-                ("mesh vertices", bytemuck::cast_slice(&b.vertices)),
-            ] {
-                made.push(Buffer::with_data(gpu, name, bytes, usage)?);
-            }
-            made.push(Buffer::new(
-                gpu,
-                "mesh vertex colours",
-                (b.vertices.len() as u64).max(1) * 16,
-                usage,
-                MemoryLocation::GpuOnly,
-            )?);
-            Ok(())
-        })();
-        if let Err(e) = result {
-            for buffer in made {
-                buffer.destroy(gpu);
-            }
-            return Err(e);
+        BatchBuffers {
+            polygons: Resident::new("mesh polygons", usage),
+            points: Resident::new("mesh points", usage),
+            items: Resident::new("mesh items", usage),
+            planes: Resident::new("mesh depth planes", usage),
+            vertices: Resident::new("mesh vertices", usage),
+            colors: Scratch::new("mesh vertex colours", usage),
         }
-        let mut it = made.into_iter();
-        let mut next = || it.next().expect("six buffers");
-        Ok(BatchBuffers {
-            polygons: next(),
-            points: next(),
-            items: next(),
-            planes: next(),
-            vertices: next(),
-            colors: next(),
-        })
+    }
+
+    fn hold(&mut self, cx: &mut Context, b: &Batch) -> GpuResult<()> {
+        cx.hold(&mut self.polygons, bytemuck::cast_slice(&b.polygons))?;
+        cx.hold(&mut self.points, bytemuck::cast_slice(&b.points))?;
+        cx.hold(&mut self.items, bytemuck::cast_slice(&b.items))?;
+        cx.hold(&mut self.planes, bytemuck::cast_slice(&b.planes))?;
+        cx.hold(&mut self.vertices, bytemuck::cast_slice(&b.vertices))?;
+        self.colors
+            .ensure(cx.gpu, (b.vertices.len() as u64).max(1) * 16)?;
+        Ok(())
     }
 
     fn destroy(self, gpu: &Gpu) {
@@ -189,10 +176,10 @@ impl BatchBuffers {
             self.items,
             self.planes,
             self.vertices,
-            self.colors,
         ] {
             b.destroy(gpu);
         }
+        self.colors.destroy(gpu);
     }
 }
 
@@ -214,14 +201,31 @@ impl ComputeMesh {
         } else {
             None
         };
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
         Ok(ComputeMesh {
             raster,
             variants: HashMap::new(),
+            shared: [
+                Resident::new("mesh lights", usage),
+                Resident::new("mesh materials", usage),
+            ],
+            vis: Scratch::new(
+                "mesh visibility buffer",
+                usage | vk::BufferUsageFlags::TRANSFER_DST,
+            ),
+            per_batch: Vec::new(),
             sentinel_passes: SENTINEL_PASSES,
         })
     }
 
     pub fn destroy(self, gpu: &Gpu) {
+        for r in self.shared {
+            r.destroy(gpu);
+        }
+        self.vis.destroy(gpu);
+        for b in self.per_batch {
+            b.destroy(gpu);
+        }
         if let Some(r) = self.raster {
             r.destroy(gpu);
         }
@@ -231,68 +235,56 @@ impl ComputeMesh {
         }
     }
 
-    /// Renders the job's geometry-stage triangles with its variant.
-    pub fn render(&mut self, job: MeshJob) -> GpuResult<Frame> {
+    /// Draws the job's geometry-stage triangles with its variant.
+    pub fn render(&mut self, cx: &mut Context, job: &MeshJob) -> GpuResult<Vec<PassTime>> {
+        let gpu = cx.gpu;
         let MeshJob {
-            gpu,
-            compiler,
-            submitter,
-            timer,
-            target,
             scene,
             triangles,
             effects,
             ids,
-        } = job;
+        } = *job;
         let Some(raster) = &self.raster else {
             return Err(GpuError::Limit(
                 "the compute path's 3D visibility buffer needs shaderBufferInt64Atomics and shaderFloat64, which this device lacks (the graphics path works)".into(),
             ));
         };
         if let std::collections::hash_map::Entry::Vacant(slot) = self.variants.entry(effects) {
-            slot.insert(make_variant(gpu, compiler, effects)?);
+            slot.insert(make_variant(gpu, cx.compiler, effects)?);
         }
         let variant = &self.variants[&effects];
         let range = u64::from(gpu.info.max_storage_buffer_range);
         let batches = batches(triangles, scene.width, scene.height, range);
-        let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let lights = pack::lights(scene);
         let materials = pack::materials(scene);
-        let mut shared: Vec<Buffer> = Vec::new();
-        let mut per_batch: Vec<BatchBuffers> = Vec::new();
+        cx.hold(&mut self.shared[0], &lights)?;
+        cx.hold(&mut self.shared[1], bytemuck::cast_slice(&materials))?;
+        let rows = slice_rows(gpu, scene.width, scene.height, 8);
+        self.vis
+            .ensure(gpu, u64::from(rows) * u64::from(scene.width) * 8)?;
+        while self.per_batch.len() < batches.len() {
+            self.per_batch.push(BatchBuffers::new());
+        }
+        for (bb, b) in self.per_batch.iter_mut().zip(&batches) {
+            bb.hold(cx, b)?;
+        }
         let completion = Completion::new(gpu, &["visibility"], self.sentinel_passes)?;
         let result = (|| {
-            for (name, bytes) in [
-                ("mesh lights", lights.as_slice()),
-                ("mesh materials", bytemuck::cast_slice(&materials)),
-            ] {
-                shared.push(Buffer::with_data(gpu, name, bytes, usage)?);
-            }
-            let rows = slice_rows(gpu, scene.width, scene.height, 8);
-            shared.push(Buffer::new(
-                gpu,
-                "mesh visibility buffer",
-                u64::from(rows) * u64::from(scene.width) * 8,
-                usage | vk::BufferUsageFlags::TRANSFER_DST,
-                MemoryLocation::GpuOnly,
-            )?);
-            for b in &batches {
-                per_batch.push(BatchBuffers::new(gpu, b)?);
-            }
             let pool = DescriptorPool::new(gpu, 3 * batches.len().max(1) as u32)?;
             let r = record_and_run(
-                gpu,
+                cx,
                 raster,
                 variant,
                 Run {
                     ids,
-                    submitter,
-                    timer,
-                    target,
                     scene,
                     batches: &batches,
-                    shared: &shared,
-                    per_batch: &per_batch,
+                    shared: [
+                        self.shared[0].buffer(),
+                        self.shared[1].buffer(),
+                        self.vis.buffer(),
+                    ],
+                    per_batch: &self.per_batch[..batches.len()],
                     completion: &completion,
                     pool: &pool,
                 },
@@ -300,15 +292,8 @@ impl ComputeMesh {
             pool.destroy(gpu);
             r
         })();
-        for buffer in shared {
-            buffer.destroy(gpu);
-        }
-        for b in per_batch {
-            b.destroy(gpu);
-        }
         completion.destroy(gpu);
-        let passes = result?;
-        Ok(Frame::new(target.read_image(), passes))
+        result
     }
 }
 
@@ -344,15 +329,12 @@ fn make_variant(gpu: &Gpu, compiler: &mut ShaderCompiler, effects: Effects) -> G
 
 /// What one frame's recording reads.
 struct Run<'a> {
-    /// Write and read back each pixel's visible triangle.
+    /// Write each pixel's visible triangle.
     ids: bool,
-    submitter: &'a mut Submitter,
-    timer: &'a mut Timer,
-    target: &'a Target,
     scene: &'a Scene3D,
     batches: &'a [Batch],
     /// Lights, materials, the visibility buffer.
-    shared: &'a [Buffer],
+    shared: [&'a Buffer; 3],
     per_batch: &'a [BatchBuffers],
     completion: &'a Completion,
     pool: &'a DescriptorPool,
@@ -366,16 +348,15 @@ struct BatchSets {
 }
 
 fn record_and_run(
-    gpu: &Gpu,
+    cx: &mut Context,
     raster: &Pipeline,
     variant: &Variant,
     run: Run,
 ) -> GpuResult<Vec<PassTime>> {
+    let gpu = cx.gpu;
+    let target = cx.target;
     let Run {
         ids,
-        submitter,
-        timer,
-        target,
         scene,
         batches,
         shared,
@@ -383,9 +364,7 @@ fn record_and_run(
         completion,
         pool,
     } = run;
-    let [lights, materials, vis] = shared else {
-        unreachable!("three shared buffers")
-    };
+    let [lights, materials, vis] = shared;
     let mut sets = Vec::with_capacity(per_batch.len());
     for bb in per_batch {
         sets.push(BatchSets {
@@ -393,11 +372,11 @@ fn record_and_run(
                 gpu,
                 raster.set_layout,
                 &[
-                    Resource::Buffer(&bb.polygons),
-                    Resource::Buffer(&bb.points),
-                    Resource::Buffer(&bb.items),
+                    Resource::Buffer(bb.polygons.buffer()),
+                    Resource::Buffer(bb.points.buffer()),
+                    Resource::Buffer(bb.items.buffer()),
                     Resource::Buffer(vis),
-                    Resource::Buffer(&bb.planes),
+                    Resource::Buffer(bb.planes.buffer()),
                     completion.resource(),
                 ],
             )?,
@@ -407,8 +386,8 @@ fn record_and_run(
                 &[
                     Resource::Buffer(lights),
                     Resource::Buffer(materials),
-                    Resource::Buffer(&bb.vertices),
-                    Resource::Buffer(&bb.colors),
+                    Resource::Buffer(bb.vertices.buffer()),
+                    Resource::Buffer(bb.colors.buffer()),
                 ],
             )?,
             shade: pool.set(
@@ -418,8 +397,8 @@ fn record_and_run(
                     Resource::Buffer(lights),
                     Resource::Buffer(materials),
                     Resource::Buffer(vis),
-                    Resource::Buffer(&bb.vertices),
-                    Resource::Buffer(&bb.colors),
+                    Resource::Buffer(bb.vertices.buffer()),
+                    Resource::Buffer(bb.colors.buffer()),
                     Resource::StorageImage(target.color.view),
                     Resource::StorageImage(target.ids.view),
                 ],
@@ -428,7 +407,7 @@ fn record_and_run(
     }
     let (w, h) = (scene.width, scene.height);
     let rows = slice_rows(gpu, w, h, 8);
-    timer.ensure_capacity(gpu, 4 + 3 * h.div_ceil(rows))?;
+    cx.timer.ensure_capacity(gpu, 4 + 3 * h.div_ceil(rows))?;
     let d = &gpu.device;
     let stage = vk::ShaderStageFlags::COMPUTE;
     let transfer = Access {
@@ -444,7 +423,7 @@ fn record_and_run(
     let background = pack_rgba(scene.background);
     let flags =
         if host_fuses() { DEPTH_FLAG_FUSED } else { 0 } | if ids { FLAG_WRITE_IDS } else { 0 };
-    submitter.run(gpu, |cmd| {
+    cx.submit(|cmd, timer| {
         timer.reset(gpu, cmd);
         timer.mark(gpu, cmd, "start")?;
         barrier(
@@ -520,16 +499,14 @@ fn record_and_run(
                 barrier(d, cmd, &[memory_barrier(compute, transfer)], &[]);
             }
         }
-        target.record_readback(gpu, cmd, Access::COMPUTE_RW);
-        if ids {
-            target.record_id_readback(gpu, cmd, Access::COMPUTE_RW);
-        }
         completion.record_host_read(gpu, cmd);
-        timer.mark(gpu, cmd, "readback")?;
-        Ok(())
+        Ok(TargetUse {
+            color: Access::COMPUTE_RW,
+            ids: ids.then_some(Access::COMPUTE_RW),
+        })
     })?;
     // Every slice runs every batch's items.
     let items: u64 = batches.iter().map(|b| b.items.len() as u64).sum();
     completion.check(&[u64::from(h.div_ceil(rows)) * items])?;
-    Ok(merge_by_pass(timer.passes(gpu)?))
+    Ok(merge_by_pass(cx.timer.passes(gpu)?))
 }

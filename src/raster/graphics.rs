@@ -11,15 +11,59 @@
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use super::{Frame, PassTime};
+use super::graphics_mesh::GraphicsMesh;
+use super::strategy::{
+    Context, Drawn, Draws, Job, Lines, RasterStrategy, Registration, Runs, StrategyInfo, TargetUse,
+};
+use super::PassTime;
 use crate::constants::{FIXED_ONE, NO_TRIANGLE};
-use crate::gpu::commands::{Submitter, Timer};
 use crate::gpu::pipeline::{self, GraphicsDesc, Pipeline, StencilMode};
+use crate::gpu::resident::Resident;
 use crate::gpu::shader::spirv;
 use crate::gpu::sync::{barrier, image_barrier, Access};
 use crate::gpu::target::Target;
 use crate::gpu::{buffer::Buffer, Gpu, GpuError, GpuResult};
 use crate::scene::{FillRule, Scene2D, Shape};
+
+/// The ordinary Vulkan pipeline: Bresenham lines (VK_EXT_line_rasterization),
+/// stencil-filled polygons, 3D with a depth attachment.
+pub const REGISTRATION: Registration = Registration {
+    info: StrategyInfo {
+        name: "graphics",
+        about: "the Vulkan graphics pipeline: Bresenham lines, stencil-filled polygons, 3D with a D32 reversed-Z depth buffer",
+        draws: Draws {
+            lines: Lines::BresenhamOnly,
+            polygons: true,
+            meshes: true,
+        },
+        runs: Runs::Device,
+    },
+    make: |gpu| {
+        Ok(Box::new(GraphicsStrategy {
+            flat: GraphicsRaster::new(gpu)?,
+            mesh: GraphicsMesh::default(),
+        }))
+    },
+};
+
+struct GraphicsStrategy {
+    flat: GraphicsRaster,
+    mesh: GraphicsMesh,
+}
+
+impl RasterStrategy for GraphicsStrategy {
+    fn draw(&mut self, cx: &mut Context<'_>, job: &Job<'_>) -> GpuResult<Drawn> {
+        Ok(Drawn::Target(match job {
+            Job::Flat { scene, .. } => self.flat.render(cx, scene)?,
+            Job::Mesh(m) => self.mesh.render(cx, m)?,
+        }))
+    }
+
+    fn destroy(self: Box<Self>, gpu: &Gpu) {
+        self.mesh.destroy(gpu);
+        self.flat.destroy(gpu);
+    }
+}
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -58,6 +102,7 @@ enum Draw {
 }
 
 pub struct GraphicsRaster {
+    vertices: Resident,
     triangles: Pipeline,
     lines: Pipeline,
     invert: Pipeline,
@@ -110,6 +155,7 @@ impl GraphicsRaster {
         let mut it = made.into_iter();
         let mut next = || it.next().expect("five pipelines");
         Ok(GraphicsRaster {
+            vertices: Resident::new("graphics vertices", vk::BufferUsageFlags::VERTEX_BUFFER),
             triangles: next(),
             lines: next(),
             invert: next(),
@@ -119,6 +165,7 @@ impl GraphicsRaster {
     }
 
     pub fn destroy(self, gpu: &Gpu) {
+        self.vertices.destroy(gpu);
         for p in [
             self.triangles,
             self.lines,
@@ -130,15 +177,9 @@ impl GraphicsRaster {
         }
     }
 
-    /// Renders `scene` into `target` (which must match its size).
-    pub fn render(
-        &self,
-        gpu: &Gpu,
-        submitter: &mut Submitter,
-        timer: &mut Timer,
-        target: &Target,
-        scene: &Scene2D,
-    ) -> GpuResult<Frame> {
+    /// Draws `scene` into the context's target (which matches its size).
+    pub fn render(&mut self, cx: &mut Context, scene: &Scene2D) -> GpuResult<Vec<PassTime>> {
+        let gpu = cx.gpu;
         let (vertices, draws) = build(scene);
         let push = viewport_push(
             gpu,
@@ -146,25 +187,27 @@ impl GraphicsRaster {
             scene.height,
             vertices.iter().map(|v| v.pos),
         )?;
-        let vbuf = Buffer::with_data(
-            gpu,
-            "graphics vertices",
-            bytemuck::cast_slice(&vertices),
-            vk::BufferUsageFlags::VERTEX_BUFFER,
-        )?;
-        let result = submitter.run(gpu, |cmd| {
+        cx.hold(&mut self.vertices, bytemuck::cast_slice(&vertices))?;
+        let target = cx.target;
+        cx.submit(|cmd, timer| {
             timer.reset(gpu, cmd);
             timer.mark(gpu, cmd, "start")?;
-            self.record(gpu, cmd, target, scene, &vbuf, &draws, &push);
+            self.record(
+                gpu,
+                cmd,
+                target,
+                scene,
+                self.vertices.buffer(),
+                &draws,
+                &push,
+            );
             timer.mark(gpu, cmd, "draw")?;
-            target.record_readback(gpu, cmd, Access::COLOR_ATTACHMENT);
-            timer.mark(gpu, cmd, "readback")?;
-            Ok(())
-        });
-        vbuf.destroy(gpu);
-        result?;
-        let passes: Vec<PassTime> = timer.passes(gpu)?;
-        Ok(Frame::new(target.read_image(), passes))
+            Ok(TargetUse {
+                color: Access::COLOR_ATTACHMENT,
+                ids: None,
+            })
+        })?;
+        cx.timer.passes(gpu)
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -13,11 +13,12 @@ use std::collections::HashMap;
 use ash::vk;
 
 use super::graphics::{begin_rendering, viewport_push, Push};
-use super::mesh::{vertices, GpuVertex, MeshJob};
-use super::{Frame, PassTime};
-use crate::gpu::buffer::Buffer;
+use super::mesh::{vertices, GpuVertex};
+use super::strategy::{Context, MeshJob, TargetUse};
+use super::PassTime;
 use crate::gpu::descriptors::{DescriptorPool, Resource};
 use crate::gpu::pipeline::{self, GraphicsDesc, Pipeline, StencilMode};
+use crate::gpu::resident::Resident;
 use crate::gpu::shader::ShaderCompiler;
 use crate::gpu::sync::Access;
 use crate::gpu::{Gpu, GpuResult};
@@ -44,13 +45,31 @@ fn vertex_inputs(effects: Effects) -> usize {
     }
 }
 
-#[derive(Default)]
 pub struct GraphicsMesh {
     variants: HashMap<Effects, Pipeline>,
+    /// Vertices, lights, materials: resident while the scene is unchanged.
+    inputs: [Resident; 3],
+}
+
+impl Default for GraphicsMesh {
+    fn default() -> GraphicsMesh {
+        let sb = vk::BufferUsageFlags::STORAGE_BUFFER;
+        GraphicsMesh {
+            variants: HashMap::new(),
+            inputs: [
+                Resident::new("mesh vertex buffer", vk::BufferUsageFlags::VERTEX_BUFFER),
+                Resident::new("mesh lights", sb),
+                Resident::new("mesh materials", sb),
+            ],
+        }
+    }
 }
 
 impl GraphicsMesh {
     pub fn destroy(self, gpu: &Gpu) {
+        for r in self.inputs {
+            r.destroy(gpu);
+        }
         for (_, p) in self.variants {
             p.destroy(gpu);
         }
@@ -87,21 +106,16 @@ impl GraphicsMesh {
         Ok(&self.variants[&effects])
     }
 
-    /// Renders the job's geometry-stage triangles with its variant.
-    pub fn render(&mut self, job: MeshJob) -> GpuResult<Frame> {
+    /// Draws the job's geometry-stage triangles with its variant.
+    pub fn render(&mut self, cx: &mut Context, job: &MeshJob) -> GpuResult<Vec<PassTime>> {
+        let gpu = cx.gpu;
         let MeshJob {
-            gpu,
-            compiler,
-            submitter,
-            timer,
-            target,
             scene,
             triangles,
             effects,
             ids,
-        } = job;
-        self.variant(gpu, compiler, effects)?;
-        let pipe = &self.variants[&effects];
+        } = *job;
+        self.variant(gpu, cx.compiler, effects)?;
         let verts = vertices(triangles);
         let (push, viewport) = viewport_push(
             gpu,
@@ -111,62 +125,47 @@ impl GraphicsMesh {
         )?;
         let lights = pack::lights(scene);
         let materials = pack::materials(scene);
-        let sb = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let mut buffers = Vec::new();
-        let result = (|| {
-            buffers.push(Buffer::with_data(
+        let [vbuf, lbuf, mbuf] = &mut self.inputs;
+        cx.hold(vbuf, bytemuck::cast_slice(&verts))?;
+        cx.hold(lbuf, &lights)?;
+        cx.hold(mbuf, bytemuck::cast_slice(&materials))?;
+        let pipe = &self.variants[&effects];
+        let target = cx.target;
+        let pool = DescriptorPool::new(gpu, 1)?;
+        let r = (|| {
+            let set = pool.set(
                 gpu,
-                "mesh vertex buffer",
-                bytemuck::cast_slice(&verts),
-                vk::BufferUsageFlags::VERTEX_BUFFER,
-            )?);
-            buffers.push(Buffer::with_data(gpu, "mesh lights", &lights, sb)?);
-            buffers.push(Buffer::with_data(
-                gpu,
-                "mesh materials",
-                bytemuck::cast_slice(&materials),
-                sb,
-            )?);
-            let pool = DescriptorPool::new(gpu, 1)?;
-            let r = (|| {
-                let set = pool.set(
-                    gpu,
-                    pipe.set_layout,
-                    &[Resource::Buffer(&buffers[1]), Resource::Buffer(&buffers[2])],
-                )?;
-                let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-                submitter.run(gpu, |cmd| {
-                    timer.reset(gpu, cmd);
-                    timer.mark(gpu, cmd, "start")?;
-                    let whole = [0, 0, scene.width, scene.height];
-                    begin_rendering(gpu, cmd, target, scene.background, viewport, whole, true);
-                    pipe.bind(gpu, cmd, Some(set));
-                    pipe.push(gpu, cmd, stages, &push);
-                    // SAFETY: recording inside the rendering begun above; the
-                    // draw reads exactly the vertices in the bound buffer.
-                    unsafe {
-                        gpu.device
-                            .cmd_bind_vertex_buffers(cmd, 0, &[buffers[0].raw], &[0]);
-                        gpu.device.cmd_draw(cmd, verts.len() as u32, 1, 0, 0);
-                        gpu.device.cmd_end_rendering(cmd);
-                    }
-                    timer.mark(gpu, cmd, "draw")?;
-                    target.record_readback(gpu, cmd, Access::COLOR_ATTACHMENT);
-                    if ids {
-                        target.record_id_readback(gpu, cmd, Access::COLOR_ATTACHMENT);
-                    }
-                    timer.mark(gpu, cmd, "readback")?;
-                    Ok(())
+                pipe.set_layout,
+                &[
+                    Resource::Buffer(lbuf.buffer()),
+                    Resource::Buffer(mbuf.buffer()),
+                ],
+            )?;
+            let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+            cx.submit(|cmd, timer| {
+                timer.reset(gpu, cmd);
+                timer.mark(gpu, cmd, "start")?;
+                let whole = [0, 0, scene.width, scene.height];
+                begin_rendering(gpu, cmd, target, scene.background, viewport, whole, true);
+                pipe.bind(gpu, cmd, Some(set));
+                pipe.push(gpu, cmd, stages, &push);
+                // SAFETY: recording inside the rendering begun above; the
+                // draw reads exactly the vertices in the bound buffer.
+                unsafe {
+                    gpu.device
+                        .cmd_bind_vertex_buffers(cmd, 0, &[vbuf.buffer().raw], &[0]);
+                    gpu.device.cmd_draw(cmd, verts.len() as u32, 1, 0, 0);
+                    gpu.device.cmd_end_rendering(cmd);
+                }
+                timer.mark(gpu, cmd, "draw")?;
+                Ok(TargetUse {
+                    color: Access::COLOR_ATTACHMENT,
+                    ids: ids.then_some(Access::COLOR_ATTACHMENT),
                 })
-            })();
-            pool.destroy(gpu);
-            r
+            })
         })();
-        for b in buffers {
-            b.destroy(gpu);
-        }
-        result?;
-        let passes: Vec<PassTime> = timer.passes(gpu)?;
-        Ok(Frame::new(target.read_image(), passes))
+        pool.destroy(gpu);
+        r?;
+        cx.timer.passes(gpu)
     }
 }

@@ -8,27 +8,6 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::geom::stage::ScreenTriangle;
-use crate::gpu::commands::{Submitter, Timer};
-use crate::gpu::shader::ShaderCompiler;
-use crate::gpu::target::Target;
-use crate::gpu::Gpu;
-use crate::scene::space::Scene3D;
-use crate::shade::Effects;
-
-/// Everything one 3D frame on a GPU path needs: the device and its
-/// submission state, the target, and what to draw with which variant.
-pub struct MeshJob<'a> {
-    pub gpu: &'a Gpu,
-    pub compiler: &'a mut ShaderCompiler,
-    pub submitter: &'a mut Submitter,
-    pub timer: &'a mut Timer,
-    pub target: &'a Target,
-    pub scene: &'a Scene3D,
-    pub triangles: &'a [ScreenTriangle],
-    pub effects: Effects,
-    /// Write and read back each pixel's visible triangle (the target's ids).
-    pub ids: bool,
-}
 
 /// Mirrors `MeshVertex` in `shaders/include/mesh_vertex.glsl`.
 #[repr(C)]

@@ -1,8 +1,9 @@
-//! Raster strategies behind one interface.
+//! Raster strategies behind one seam ([`strategy`]).
 //!
 //! `cpu` is the plain-Rust oracle; `compute` rasterizes with compute shaders
-//! and integer arithmetic; `graphics` uses the Vulkan graphics pipeline. All
-//! three take the same `Scene2D` and must produce the same pixels.
+//! and integer arithmetic; `graphics` uses the Vulkan graphics pipeline.
+//! Every strategy takes the same scene and must produce the same pixels;
+//! [`strategy::BUILTIN`] lists them.
 
 pub mod completion;
 pub mod compute;
@@ -11,29 +12,9 @@ pub mod cpu;
 pub mod graphics;
 pub mod graphics_mesh;
 pub mod mesh;
+pub mod strategy;
 
 use image::RgbaImage;
-
-/// Which strategy draws a scene.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RasterKind {
-    Compute,
-    Graphics,
-    Cpu,
-}
-
-impl RasterKind {
-    pub const ALL: [RasterKind; 3] = [RasterKind::Compute, RasterKind::Graphics, RasterKind::Cpu];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            RasterKind::Compute => "compute",
-            RasterKind::Graphics => "graphics",
-            RasterKind::Cpu => "cpu",
-        }
-    }
-}
 
 /// Time spent in one named pass, in milliseconds.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]

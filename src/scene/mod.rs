@@ -111,6 +111,22 @@ pub struct Scene2D {
 }
 
 impl Scene2D {
+    /// The scene with every line drawn by `algorithm` (itself when None).
+    pub fn with_lines_as(&self, algorithm: Option<LineAlgorithm>) -> std::borrow::Cow<'_, Scene2D> {
+        match algorithm {
+            None => std::borrow::Cow::Borrowed(self),
+            Some(algorithm) => {
+                let mut s = self.clone();
+                for shape in &mut s.shapes {
+                    if let Shape::Line(l) = shape {
+                        l.algorithm = algorithm;
+                    }
+                }
+                std::borrow::Cow::Owned(s)
+            }
+        }
+    }
+
     /// The drawable rectangle, [x0, y0, x1, y1), cut to the target.
     pub fn clip_rect(&self) -> [u32; 4] {
         let [x0, y0, x1, y1] = self.clip.unwrap_or([0, 0, self.width, self.height]);

@@ -7,7 +7,7 @@ use std::sync::{Mutex, MutexGuard, OnceLock};
 
 use image::RgbaImage;
 use trazo::compare::{differing_pixels, write_failure_images};
-use trazo::raster::RasterKind;
+use trazo::raster::strategy::{Job, Runs};
 use trazo::render::Renderer;
 use trazo::scene::{LineAlgorithm, Scene2D, Shape};
 
@@ -43,13 +43,13 @@ pub fn gpu() -> Gpu {
 impl Gpu {
     pub fn render(
         &mut self,
-        kind: RasterKind,
+        kind: &str,
         scene: &Scene2D,
         lines_as: Option<LineAlgorithm>,
     ) -> RgbaImage {
         self.guard
             .render(kind, scene, lines_as)
-            .unwrap_or_else(|e| panic!("{} render failed: {e}", kind.name()))
+            .unwrap_or_else(|e| panic!("{} render failed: {e}", kind))
             .image
     }
 
@@ -61,13 +61,42 @@ impl Gpu {
     /// A 3D render; panics on error.
     pub fn render_mesh(
         &mut self,
-        kind: RasterKind,
+        kind: &str,
         scene: &trazo::scene::space::Scene3D,
         variant: trazo::render::Variant,
     ) -> trazo::render::MeshFrame {
         self.guard
             .render_mesh(kind, scene, variant)
-            .unwrap_or_else(|e| panic!("{} 3D render failed: {e}", kind.name()))
+            .unwrap_or_else(|e| panic!("{} 3D render failed: {e}", kind))
+    }
+
+    /// Every registered strategy (the oracle included), in registry order.
+    pub fn strategies(&self) -> Vec<&'static str> {
+        self.guard.strategies().iter().map(|s| s.name).collect()
+    }
+
+    /// Every registered strategy that runs on the device, in registry order.
+    pub fn device_strategies(&self) -> Vec<&'static str> {
+        self.guard
+            .strategies()
+            .iter()
+            .filter(|s| s.runs == Runs::Device)
+            .map(|s| s.name)
+            .collect()
+    }
+
+    /// The device strategies that draw `scene` (the others refuse it).
+    pub fn strategies_drawing(&self, scene: &Scene2D) -> Vec<&'static str> {
+        let job = Job::Flat {
+            scene,
+            lines_as: None,
+        };
+        self.guard
+            .strategies()
+            .iter()
+            .filter(|s| s.runs == Runs::Device && s.draws.refuses(&job).is_none())
+            .map(|s| s.name)
+            .collect()
     }
 
     pub fn max_dimension(&self) -> u32 {
@@ -159,29 +188,25 @@ pub fn assert_same_or_explain(
 }
 
 /// Renders shapes laid out one per `tile`-sized square (origin given with
-/// each) with the cpu and each of `kinds`; on a difference, names every
-/// shape whose tile differs, with its differing pixels.
-pub fn check_tiled(
-    name: &str,
-    width: u32,
-    tile: i32,
-    shapes: &[(Shape, [i32; 2])],
-    kinds: &[RasterKind],
-) {
+/// each) with the cpu and every registered device strategy that draws
+/// them; on a difference, names every shape whose tile differs, with its
+/// differing pixels.
+pub fn check_tiled(name: &str, width: u32, tile: i32, shapes: &[(Shape, [i32; 2])]) {
     let scene = scene(
         width,
         width,
         shapes.iter().map(|(s, _)| s.clone()).collect(),
     );
     let mut g = gpu();
-    let cpu = g.render(RasterKind::Cpu, &scene, None);
-    let others: Vec<_> = kinds
-        .iter()
-        .map(|&k| (k, g.render(k, &scene, None)))
+    let cpu = g.render("cpu", &scene, None);
+    let others: Vec<_> = g
+        .strategies_drawing(&scene)
+        .into_iter()
+        .map(|k| (k, g.render(k, &scene, None)))
         .collect();
     drop(g);
     for (kind, other) in &others {
-        assert_same_or_explain(name, ("cpu", &cpu), (kind.name(), other), |diff| {
+        assert_same_or_explain(name, ("cpu", &cpu), (kind, other), |diff| {
             let mut report = Vec::new();
             for (shape, o) in shapes {
                 let hits: Vec<_> = diff
@@ -200,27 +225,22 @@ pub fn check_tiled(
     }
 }
 
-/// Renders with all three paths and asserts compute == graphics == cpu.
-/// Lines with other algorithms are compared with graphics as Bresenham.
+/// Renders with every registered strategy and asserts every pair equal
+/// (`compare::compare_flat`: a strategy with Bresenham lines only is
+/// compared with the others drawing every line as Bresenham).
 pub fn assert_all_paths_agree(name: &str, scene: &Scene2D) {
     let mut g = gpu();
-    let compute = g.render(RasterKind::Compute, scene, None);
-    let cpu = g.render(RasterKind::Cpu, scene, None);
-    assert_same(name, ("compute", &compute), ("cpu", &cpu));
-    let graphics = g.render(RasterKind::Graphics, scene, None);
-    let other_lines = scene
-        .shapes
-        .iter()
-        .any(|s| matches!(s, Shape::Line(l) if l.algorithm != LineAlgorithm::Bresenham));
-    let (compute_b, cpu_b) = if other_lines {
-        let b = Some(LineAlgorithm::Bresenham);
-        (
-            g.render(RasterKind::Compute, scene, b),
-            g.render(RasterKind::Cpu, scene, b),
-        )
-    } else {
-        (compute, cpu)
-    };
-    assert_same(name, ("graphics", &graphics), ("cpu", &cpu_b));
-    assert_same(name, ("compute", &compute_b), ("graphics", &graphics));
+    let c = trazo::compare::compare_flat(g.inner(), scene)
+        .unwrap_or_else(|e| panic!("{name}: compare failed: {e}"));
+    drop(g);
+    assert!(
+        c.skipped.is_empty(),
+        "{name}: strategies left out: {:?}",
+        c.skipped
+    );
+    for p in &c.pairs {
+        let fa = c.frame(&p.a).expect("compared frame");
+        let fb = c.frame(&p.b).expect("compared frame");
+        assert_same(name, (&p.a, &fa.image), (&p.b, &fb.image));
+    }
 }

@@ -13,8 +13,48 @@ pub mod polygon;
 pub use line::line_pixels;
 pub use polygon::polygon_spans;
 
+use std::time::Instant;
+
+use crate::gpu::{Gpu, GpuResult};
+use crate::raster::strategy::{
+    Context, Drawn, Draws, Job, RasterStrategy, Registration, Runs, StrategyInfo,
+};
 use crate::scene::{Scene2D, Shape};
 use image::{Rgba, RgbaImage};
+
+/// The oracle, in the registry like every other strategy; it needs no
+/// device and ignores the context.
+pub const REGISTRATION: Registration = Registration {
+    info: StrategyInfo {
+        name: "cpu",
+        about: "the CPU oracle: plain single-threaded Rust, f64 lighting; what every device strategy is checked against",
+        draws: Draws::EVERYTHING,
+        runs: Runs::Oracle,
+    },
+    make: |_| Ok(Box::new(Oracle)),
+};
+
+struct Oracle;
+
+impl RasterStrategy for Oracle {
+    fn draw(&mut self, _cx: &mut Context<'_>, job: &Job<'_>) -> GpuResult<Drawn> {
+        let start = Instant::now();
+        let (image, visible) = match job {
+            Job::Flat { scene, lines_as } => (render(&scene.with_lines_as(*lines_as)), None),
+            Job::Mesh(m) => {
+                let (image, visible) = mesh::render(m.scene, m.triangles);
+                (image, Some(visible))
+            }
+        };
+        Ok(Drawn::Host {
+            image,
+            ms: start.elapsed().as_secs_f64() * 1e3,
+            visible,
+        })
+    }
+
+    fn destroy(self: Box<Self>, _gpu: &Gpu) {}
+}
 
 /// Calls `out(x, y, index)` for every pixel of the target shape `index`
 /// covers, shapes in scene order, clipped to the scene's clip rectangle.

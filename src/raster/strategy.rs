@@ -1,0 +1,256 @@
+//! The one seam every raster strategy plugs into.
+//!
+//! A strategy is a [`RasterStrategy`] plus a [`StrategyInfo`] saying what it
+//! is called and what it draws. [`BUILTIN`] lists the strategies trazo ships;
+//! `Renderer`, `compare`, the CLI, the benches and the tests all iterate it
+//! (and whatever a library user adds with `Renderer::register`), so a new
+//! strategy is one module plus one line there. Nothing matches on names.
+//!
+//! A GPU strategy draws into the context's target inside the one submission
+//! it makes with [`Context::submit`], which adds the readback only when an
+//! image is wanted. Data it keeps on the device across frames lives in
+//! [`crate::gpu::resident::Resident`] buffers, so an unchanged scene is not
+//! uploaded again.
+
+use ash::vk;
+use image::RgbaImage;
+
+use crate::geom::stage::ScreenTriangle;
+use crate::gpu::commands::{Submitter, Timer};
+use crate::gpu::resident::{Resident, Uploads};
+use crate::gpu::shader::ShaderCompiler;
+use crate::gpu::sync::Access;
+use crate::gpu::target::Target;
+use crate::gpu::{Gpu, GpuResult};
+use crate::raster::PassTime;
+use crate::scene::space::Scene3D;
+use crate::scene::{LineAlgorithm, Scene2D, Shape};
+use crate::shade::Effects;
+
+/// Which line algorithms a strategy draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Lines {
+    None,
+    /// Bresenham only (the pipeline's line rasterization): scenes are
+    /// compared with it after every line is redrawn as Bresenham.
+    BresenhamOnly,
+    /// Every `LineAlgorithm`.
+    All,
+}
+
+/// The primitives a strategy draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Draws {
+    pub lines: Lines,
+    /// 2D polygons (triangles included).
+    pub polygons: bool,
+    /// 3D meshes (the geometry stage's screen triangles).
+    pub meshes: bool,
+}
+
+impl Draws {
+    pub const EVERYTHING: Draws = Draws {
+        lines: Lines::All,
+        polygons: true,
+        meshes: true,
+    };
+
+    /// Why this strategy cannot draw `job`, if it cannot.
+    pub fn refuses(&self, job: &Job) -> Option<String> {
+        match job {
+            Job::Flat { scene, lines_as } => {
+                let lines = scene
+                    .shapes
+                    .iter()
+                    .filter(|s| matches!(s, Shape::Line(_)))
+                    .count();
+                let polygons = scene.shapes.len() - lines;
+                let non_bresenham = scene.shapes.iter().any(|s| match s {
+                    Shape::Line(l) => lines_as.unwrap_or(l.algorithm) != LineAlgorithm::Bresenham,
+                    Shape::Polygon(_) => false,
+                });
+                if lines > 0 && self.lines == Lines::None {
+                    Some(format!("draws no lines (the scene has {lines})"))
+                } else if non_bresenham && self.lines == Lines::BresenhamOnly {
+                    Some("draws Bresenham lines only".into())
+                } else if polygons > 0 && !self.polygons {
+                    Some(format!("draws no polygons (the scene has {polygons})"))
+                } else {
+                    None
+                }
+            }
+            Job::Mesh(_) if !self.meshes => Some("draws no 3D meshes".into()),
+            Job::Mesh(_) => None,
+        }
+    }
+
+    pub fn describe(&self) -> String {
+        let mut parts = Vec::new();
+        match self.lines {
+            Lines::All => parts.push("lines (every algorithm)"),
+            Lines::BresenhamOnly => parts.push("lines (bresenham)"),
+            Lines::None => {}
+        }
+        if self.polygons {
+            parts.push("polygons");
+        }
+        if self.meshes {
+            parts.push("3D meshes");
+        }
+        parts.join(", ")
+    }
+}
+
+/// Where a strategy runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Runs {
+    /// On the Vulkan device.
+    Device,
+    /// On the host: the CPU oracle every device strategy is checked against.
+    Oracle,
+}
+
+/// What a strategy is, independent of any device.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct StrategyInfo {
+    /// Its `--raster` name.
+    pub name: &'static str,
+    /// One line for `trazo info` and `--help`.
+    pub about: &'static str,
+    pub draws: Draws,
+    pub runs: Runs,
+}
+
+/// A strategy as shipped: its info and how to make it on a device.
+pub struct Registration {
+    pub info: StrategyInfo,
+    pub make: fn(&Gpu) -> GpuResult<Box<dyn RasterStrategy>>,
+}
+
+/// Every strategy trazo ships, in the order `compare` lists them. The
+/// pipeline comes first among device strategies: the others are timed
+/// against it.
+pub const BUILTIN: &[Registration] = &[
+    crate::raster::graphics::REGISTRATION,
+    crate::raster::compute::REGISTRATION,
+    crate::raster::cpu::REGISTRATION,
+];
+
+/// The built-in strategy called `name`.
+pub fn builtin(name: &str) -> Option<&'static Registration> {
+    BUILTIN.iter().find(|r| r.info.name == name)
+}
+
+/// The names of the built-in strategies, in registry order.
+pub fn builtin_names() -> Vec<&'static str> {
+    BUILTIN.iter().map(|r| r.info.name).collect()
+}
+
+/// A 3D frame: the geometry stage's triangles, lit by `effects`.
+pub struct MeshJob<'a> {
+    pub scene: &'a Scene3D,
+    pub triangles: &'a [ScreenTriangle],
+    pub effects: Effects,
+    /// Write each pixel's visible triangle into the target's id image.
+    pub ids: bool,
+}
+
+/// What one frame draws.
+pub enum Job<'a> {
+    /// A 2D scene; `lines_as` redraws every line with one algorithm.
+    Flat {
+        scene: &'a Scene2D,
+        lines_as: Option<LineAlgorithm>,
+    },
+    Mesh(MeshJob<'a>),
+}
+
+impl Job<'_> {
+    pub fn size(&self) -> (u32, u32) {
+        match self {
+            Job::Flat { scene, .. } => (scene.width, scene.height),
+            Job::Mesh(m) => (m.scene.width, m.scene.height),
+        }
+    }
+}
+
+/// What a strategy made of one frame.
+pub enum Drawn {
+    /// Drawn into the context's target; the times of its GPU passes.
+    Target(Vec<PassTime>),
+    /// Drawn on the host (the oracle): the image, its wall-clock time and,
+    /// for 3D frames, each pixel's visible triangle.
+    Host {
+        image: RgbaImage,
+        ms: f64,
+        visible: Option<Vec<u32>>,
+    },
+}
+
+/// A way to rasterize. Implementations keep their pipelines, and whatever
+/// device data they hold across frames, until `destroy`.
+pub trait RasterStrategy: Send {
+    /// Draws one frame. A device strategy submits its work once through
+    /// [`Context::submit`].
+    fn draw(&mut self, cx: &mut Context<'_>, job: &Job<'_>) -> GpuResult<Drawn>;
+
+    /// Only to test truncation detection: see
+    /// `Renderer::set_compute_limits_for_tests`.
+    #[doc(hidden)]
+    fn set_limits_for_tests(&mut self, _loop_budget: u64, _sentinel_passes: u32) {}
+
+    /// Destroys every Vulkan object it made; the device is idle.
+    fn destroy(self: Box<Self>, gpu: &Gpu);
+}
+
+/// What a strategy may use for one frame: the device, the renderer's
+/// submission and timing state, the target, and the upload path.
+pub struct Context<'a> {
+    pub gpu: &'a Gpu,
+    pub compiler: &'a mut ShaderCompiler,
+    pub submitter: &'a mut Submitter,
+    pub timer: &'a mut Timer,
+    pub target: &'a Target,
+    pub uploads: &'a mut Uploads,
+    /// Copy the colour image (and, for meshes with `ids`, the id image)
+    /// back to the host after the frame.
+    pub readback: bool,
+}
+
+/// How the target's images were last used when a recording ends.
+#[derive(Clone, Copy, Debug)]
+pub struct TargetUse {
+    pub color: Access,
+    /// The id image, when the frame wrote it.
+    pub ids: Option<Access>,
+}
+
+impl Context<'_> {
+    /// Makes `resident` hold `bytes`, uploading only when they changed.
+    pub fn hold(&mut self, resident: &mut Resident, bytes: &[u8]) -> GpuResult<()> {
+        resident.hold(self.gpu, self.submitter, self.uploads, bytes)
+    }
+
+    /// Records the frame with `record` (which resets the timer, marks its
+    /// passes and says how it left the target), adds the readback when the
+    /// context asks for one, submits, and waits.
+    pub fn submit(
+        &mut self,
+        record: impl FnOnce(vk::CommandBuffer, &mut Timer) -> GpuResult<TargetUse>,
+    ) -> GpuResult<()> {
+        let (gpu, target, readback, timer) =
+            (self.gpu, self.target, self.readback, &mut *self.timer);
+        self.submitter.run(gpu, |cmd| {
+            let used = record(cmd, timer)?;
+            if readback {
+                target.record_readback(gpu, cmd, used.color);
+                if let Some(ids) = used.ids {
+                    target.record_id_readback(gpu, cmd, ids);
+                }
+            }
+            Ok(())
+        })
+    }
+}
