@@ -33,14 +33,36 @@ fn temp(name: &str, text: &str) -> PathBuf {
 }
 
 /// The (a, b) names of every pair in `compare --json` output.
+/// The compared pairs, each ordered by name (compare lists them in
+/// registry order, which this should not depend on).
 fn pair_names(v: &serde_json::Value) -> Vec<(String, String)> {
     let name = |p: &serde_json::Value, k: &str| p[k].as_str().unwrap().to_string();
     v["pairs"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|p| (name(p, "a"), name(p, "b")))
+        .map(|p| {
+            let (a, b) = (name(p, "a"), name(p, "b"));
+            if a <= b {
+                (a, b)
+            } else {
+                (b, a)
+            }
+        })
         .collect()
+}
+
+/// The JSON of the pair of `a` and `b`, in either order.
+fn pair<'v>(v: &'v serde_json::Value, a: &str, b: &str) -> &'v serde_json::Value {
+    v["pairs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| {
+            let (x, y) = (p["a"].as_str().unwrap(), p["b"].as_str().unwrap());
+            (x, y) == (a, b) || (x, y) == (b, a)
+        })
+        .unwrap_or_else(|| panic!("no pair {a} vs {b}: {v}"))
 }
 
 /// Asserts a bad-input failure: exit 2, one line naming file and field.
@@ -426,13 +448,13 @@ fn a_wireframe_compare_reports_its_edges_and_what_graphics_cannot_draw() {
         "{pairs:?}"
     );
     assert!(
-        pairs.contains(&("graphics".into(), "cpu-bresenham".into())),
+        pairs.contains(&("cpu-bresenham".into(), "graphics".into())),
         "{pairs:?}"
     );
     let (code, stdout, _) = trazo(&["compare", path.to_str().unwrap()]);
     assert_eq!(code, 0);
     assert!(
-        stdout.contains("compared between compute and cpu only"),
+        stdout.contains("compared among the strategies that draw them"),
         "{stdout}"
     );
     assert!(stdout.contains(&format!("{edges} edges drawn")), "{stdout}");
@@ -501,11 +523,7 @@ fn without_fma_on_the_host_both_paths_still_pick_the_same_triangles() {
         let (code, stdout, err) = trazo_env(&["compare", path.to_str().unwrap(), "--json"], &env);
         assert_eq!(code, 0, "{caps}: {stdout} {err}");
         let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
-        let pair = &v["pairs"][0];
-        assert_eq!(
-            (pair["a"].as_str(), pair["b"].as_str()),
-            (Some("compute"), Some("graphics"))
-        );
-        assert_eq!(pair["figures"]["visibility_mismatch"], 0, "{caps}: {v}");
+        let p = pair(&v, "compute", "graphics");
+        assert_eq!(p["figures"]["visibility_mismatch"], 0, "{caps}: {v}");
     }
 }
