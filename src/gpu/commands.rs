@@ -8,6 +8,7 @@ use ash::vk;
 
 use super::context::Gpu;
 use super::error::{GpuError, GpuResult, VkContext};
+use super::sync::{barrier, memory_barrier, Access};
 use crate::raster::PassTime;
 
 /// A command pool plus the timeline semaphore that tracks its submissions.
@@ -177,8 +178,9 @@ impl Timer {
         };
     }
 
-    /// Writes a timestamp after all prior work; `label` names the pass that
-    /// ends here (the first mark's label is ignored).
+    /// Writes a timestamp after all prior work, behind an execution barrier
+    /// (except the first); `label` names the pass that ends here (the first
+    /// mark's label is ignored). Call outside render passes.
     pub fn mark(
         &mut self,
         gpu: &Gpu,
@@ -193,6 +195,16 @@ impl Timer {
             )));
         }
         self.labels.push(label);
+        if index > 0 {
+            // Every earlier pass ends before this stamp and every later one
+            // starts after it, so each pass's time is its own.
+            let all = Access {
+                stage: vk::PipelineStageFlags2::ALL_COMMANDS,
+                access: vk::AccessFlags2::NONE,
+                layout: vk::ImageLayout::UNDEFINED,
+            };
+            barrier(&gpu.device, cmd, &[memory_barrier(all, all)], &[]);
+        }
         // SAFETY: recording state; `index` was reset in this command buffer.
         unsafe {
             gpu.device.cmd_write_timestamp2(
