@@ -11,7 +11,8 @@
 //!
 //! ```no_run
 //! use trazo::render::{Renderer, Variant};
-//! use trazo::scene::file::{load_any, AnyScene, Limits};
+//! use trazo::scene::load::{load_any, AnyScene};
+//! use trazo::scene::source::Limits;
 //!
 //! # fn main() -> anyhow::Result<()> {
 //! let mut renderer = Renderer::new()?;

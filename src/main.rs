@@ -15,8 +15,9 @@ use trazo::gpu::GpuError;
 use trazo::raster::strategy::{self, Runs};
 use trazo::raster::Frame;
 use trazo::render::{MeshFrame, Renderer, Variant};
-use trazo::scene::file::{self, AnyScene, Limits, SceneError};
 use trazo::scene::file3d;
+use trazo::scene::load::{load_any, AnyScene};
+use trazo::scene::source::{Limits, SceneError};
 use trazo::scene::space::Scene3D;
 use trazo::scene::Scene2D;
 
@@ -149,7 +150,7 @@ fn limits(renderer: Option<&Renderer>) -> Limits {
 
 fn load(path: Option<&Path>, limits: &Limits) -> Result<AnyScene, Failure> {
     Ok(match path {
-        Some(p) => file::load_any(p, limits)?,
+        Some(p) => load_any(p, limits)?,
         None => AnyScene::Space(Box::new(file3d::default_scene(limits)?)),
     })
 }

@@ -33,8 +33,12 @@ fn a_device_used_by_every_path_is_destroyed_without_leaks() {
         ..scene.clone()
     };
     r.render("compute", &small, None).unwrap();
-    r.render("graphics", &small, Some(trazo::scene::LineAlgorithm::Bresenham))
-        .unwrap();
+    r.render(
+        "graphics",
+        &small,
+        Some(trazo::scene::LineAlgorithm::Bresenham),
+    )
+    .unwrap();
     drop(r);
     assert_eq!(
         counter.count(),

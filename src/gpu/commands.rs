@@ -9,7 +9,6 @@ use ash::vk;
 use super::context::Gpu;
 use super::error::{GpuError, GpuResult, VkContext};
 use super::sync::{barrier, memory_barrier, Access};
-use crate::raster::PassTime;
 
 /// A command pool plus the timeline semaphore that tracks its submissions.
 pub struct Submitter {
@@ -112,6 +111,13 @@ impl Submitter {
             gpu.device.destroy_command_pool(self.pool, None);
         }
     }
+}
+
+/// Time spent in one named pass, in milliseconds.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PassTime {
+    pub pass: String,
+    pub ms: f64,
 }
 
 /// Timestamp queries around named passes of one command buffer.

@@ -16,12 +16,7 @@ pub mod strategy;
 
 use image::RgbaImage;
 
-/// Time spent in one named pass, in milliseconds.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct PassTime {
-    pub pass: String,
-    pub ms: f64,
-}
+pub use crate::gpu::commands::PassTime;
 
 /// A rendered image plus how long it took.
 #[derive(Clone, Debug)]

@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 use glam::{DMat4, DVec2, DVec3};
 use serde::Deserialize;
 
-use super::file::{read_text, show, target_size, toml_error, Limits, SceneError};
 use super::mesh::{self, Mesh};
+use super::source::{read_text, show, target_size, toml_error, Limits, SceneError};
 use super::space::{
     Culling, Light, LightKind, Material, Object, Scene3D, ShadingModel, SpecularForm, Viewport,
 };
@@ -953,7 +953,7 @@ mod tests {
     /// is one line naming the file.
     #[test]
     fn no_panics_on_garbage() {
-        for text in super::super::file::garbled(DEFAULT_SCENE, 11, 1500) {
+        for text in super::super::source::garbled(DEFAULT_SCENE, 11, 1500) {
             if let Err(e) = parse(&text, "fuzz.toml", Path::new("."), &LIMITS) {
                 let m = e.to_string();
                 assert!(!m.contains('\n') && m.starts_with("fuzz.toml: "), "{m}");

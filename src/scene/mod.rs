@@ -6,7 +6,9 @@
 
 pub mod file;
 pub mod file3d;
+pub mod load;
 pub mod mesh;
+pub mod source;
 pub mod space;
 
 /// An 8-bit sRGB-less colour; alpha is always opaque.
