@@ -33,6 +33,7 @@
 //! # }
 //! ```
 
+pub mod bench;
 pub mod compare;
 pub mod constants;
 pub mod geom;

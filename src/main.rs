@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use std::sync::Arc;
 
 use clap::{Parser, Subcommand};
+use trazo::bench;
 use trazo::compare::{compare_flat, compare_mesh, write_failure_images, Skipped};
 use trazo::gpu::context::MessageCounter;
 use trazo::gpu::GpuError;
@@ -60,6 +61,25 @@ enum Command {
         #[arg(long)]
         diff_dir: Option<PathBuf>,
     },
+    /// Time every registered strategy: `bench strategies --out DIR` runs
+    /// the area x count sweep (CSV, Markdown, SVG plots); `bench
+    /// SCENE.toml` gives per-strategy medians for one scene.
+    Bench {
+        /// `strategies`, or a scene file.
+        what: PathBuf,
+        /// Sweep: the folder for sweep.csv, sweep.md and the plots.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Timed frames per strategy after warm-up (the median is reported).
+        #[arg(long, default_value_t = 11, value_parser = clap::value_parser!(u32).range(1..=1000))]
+        runs: u32,
+        /// One scene: print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Sweep: a small plan (a smoke test, not figures to quote).
+        #[arg(long)]
+        quick: bool,
+    },
     /// Print the device, the driver, the limits that matter and the
     /// registered strategies.
     Info,
@@ -108,6 +128,20 @@ fn main() -> ExitCode {
             json,
             diff_dir,
         } => compare(&scene, json, diff_dir.as_deref(), &mut counter),
+        Command::Bench {
+            what,
+            out,
+            runs,
+            json,
+            quick,
+        } => bench(
+            &what,
+            out.as_deref(),
+            runs as usize,
+            json,
+            quick,
+            &mut counter,
+        ),
         Command::Info => info(),
     };
     let messages = counter.map_or(0, |c: Arc<MessageCounter>| c.count());
@@ -437,6 +471,118 @@ fn compare_3d(
         println!("  {}", if ok { "PASS" } else { "FAIL" });
     }
     Ok(u8::from(!ok))
+}
+
+/// A progress bar on a terminal; nothing otherwise.
+fn progress_bar(len: u64) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if std::io::stderr().is_terminal() {
+        let bar = indicatif::ProgressBar::new(len);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    }
+}
+
+fn bench(
+    what: &Path,
+    out: Option<&Path>,
+    runs: usize,
+    json: bool,
+    quick: bool,
+    counter: &mut Option<Arc<MessageCounter>>,
+) -> Result<u8, Failure> {
+    let mut renderer = Renderer::new()?;
+    *counter = Some(renderer.gpu().message_counter());
+    let info = &renderer.gpu().info;
+    let device = format!("{} ({} {})", info.name, info.driver_name, info.driver_info);
+    if what == Path::new("strategies") {
+        let Some(dir) = out else {
+            return Err(Failure::Input(
+                "bench strategies: --out DIR is required (where sweep.csv, sweep.md and the plots go)".into(),
+            ));
+        };
+        let mut plan = if quick {
+            bench::SweepPlan::quick()
+        } else {
+            bench::SweepPlan::standard()
+        };
+        plan.runs = runs;
+        let bar = progress_bar(plan.cases().len() as u64);
+        let rows = bench::sweep(&mut renderer, &plan, |done, _, what| {
+            bar.set_position(done as u64);
+            bar.set_message(what.to_string());
+        })
+        .map_err(|e| in_scene(None, e))?;
+        bar.finish_and_clear();
+        let md = bench::report::write_all(dir, &rows).map_err(|e| Failure::Io(e.to_string()))?;
+        println!("{md}");
+        println!(
+            "wrote {}/sweep.csv, sweep.md, sweep-2d.svg, sweep-3d.svg ({} measurements on {device})",
+            dir.display(),
+            rows.len()
+        );
+        return Ok(0);
+    }
+    let limits = limits(Some(&renderer));
+    let scene = load(Some(what), &limits)?;
+    let bar = progress_bar(renderer.strategies().len() as u64);
+    let workload = match &scene {
+        AnyScene::Flat(s) => bench::Workload::Flat(s),
+        AnyScene::Space(s) => bench::Workload::Space(s),
+    };
+    let t = bench::time_scene(&mut renderer, workload, runs, |name| {
+        bar.inc(1);
+        bar.set_message(name.to_string());
+    })
+    .map_err(|e| in_scene(Some(what), e))?;
+    bar.finish_and_clear();
+    if json {
+        let value = serde_json::json!({
+            "scene": what.display().to_string(),
+            "device": device,
+            "runs": runs,
+            "warm_up": bench::WARM_UP,
+            "geometry_ms": t.geometry_ms,
+            "timings": t.timings,
+            "skipped": t.skipped,
+        });
+        println!("{value}");
+    } else {
+        println!(
+            "{} on {device}: medians of {runs} frames after {} warm-up frames, no readback",
+            what.display(),
+            bench::WARM_UP
+        );
+        if let Some(g) = t.geometry_ms {
+            println!(
+                "  {:<16} {g:>10.3} ms  (host geometry stage, wall clock)",
+                "geometry"
+            );
+        }
+        let base = t
+            .timings
+            .iter()
+            .find(|m| m.strategy == bench::report::BASELINE)
+            .map(|m| m.median_ms);
+        for m in &t.timings {
+            let ratio = base.map_or(String::new(), |b| {
+                format!("  {:.2}x {}", m.median_ms / b, bench::report::BASELINE)
+            });
+            println!(
+                "  {:<16} {:>10.3} ms  [{:.3} .. {:.3}] ({}){ratio}",
+                m.strategy, m.median_ms, m.min_ms, m.max_ms, m.clock
+            );
+        }
+        for (name, why) in &t.skipped {
+            println!("  {name:<16} skipped: {why}");
+        }
+    }
+    Ok(0)
 }
 
 fn info() -> Result<u8, Failure> {

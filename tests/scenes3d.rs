@@ -652,7 +652,8 @@ fn wireframe_edges_behind_the_eye_are_clipped_before_the_divide() {
     let lines = stage::wireframe(&s, trazo::scene::LineAlgorithm::Bresenham);
     assert!(lines.shapes.len() > 100);
     let cpu = render("cpu", &s);
-    for kind in gpu().device_strategies() {
+    let kinds = gpu().device_strategies();
+    for kind in kinds {
         assert_same(
             &format!("wireframe-clipping-{kind}-cpu"),
             (kind, &render(kind, &s)),
