@@ -126,21 +126,32 @@ fn wireframes_compare_line_pixels_and_other_algorithms_without_graphics() {
             .iter()
             .map(|p| (p.a.as_str(), p.b.as_str()))
             .collect();
-        let (cg, gc) = if bresenham {
-            ("compute", "cpu")
-        } else {
-            ("compute-bresenham", "cpu-bresenham")
-        };
-        assert_eq!(
-            names,
-            [
-                (cg, "graphics"),
-                ("compute", "cpu"),
-                ("graphics", gc),
-                ("compute", "compute-all"),
-                ("graphics", "graphics-all")
-            ]
-        );
+        // Every pair of strategies once, the pipeline (Bresenham lines only)
+        // against the others' Bresenham frames; each device strategy
+        // against its all-effects variant.
+        let all = g.inner().strategies();
+        let mut expected = Vec::new();
+        for (i, a) in all.iter().enumerate() {
+            for b in &all[i + 1..] {
+                let side = |x: &trazo::raster::strategy::StrategyInfo,
+                            y: &trazo::raster::strategy::StrategyInfo| {
+                    if !bresenham && y.name == "graphics" {
+                        format!("{}-bresenham", x.name)
+                    } else {
+                        x.name.to_string()
+                    }
+                };
+                expected.push((side(a, b), side(b, a)));
+            }
+        }
+        for a in all.iter().filter(|a| a.runs == trazo::raster::strategy::Runs::Device) {
+            expected.push((a.name.to_string(), format!("{}-all", a.name)));
+        }
+        let names: Vec<(String, String)> = names
+            .iter()
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect();
+        assert_eq!(names, expected);
         for p in &c.pairs {
             assert_eq!(p.rule, trazo::compare::Rule::Exact);
             assert!(
