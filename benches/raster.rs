@@ -156,7 +156,7 @@ fn summary() {
         let mut times = vec![Vec::with_capacity(RUNS); cases.len()];
         for run in 0..=RUNS {
             for (i, (_, kind, scene, lines_as)) in cases.iter().enumerate() {
-                let ms = r.render(*kind, scene, *lines_as).expect("render").total_ms;
+                let ms = r.render(kind, scene, *lines_as).expect("render").total_ms;
                 if run > 0 {
                     times[i].push(ms); // run 0 warms up
                 }

@@ -144,7 +144,10 @@ fn wireframes_compare_line_pixels_and_other_algorithms_without_graphics() {
                 expected.push((side(a, b), side(b, a)));
             }
         }
-        for a in all.iter().filter(|a| a.runs == trazo::raster::strategy::Runs::Device) {
+        for a in all
+            .iter()
+            .filter(|a| a.runs == trazo::raster::strategy::Runs::Device)
+        {
             expected.push((a.name.to_string(), format!("{}-all", a.name)));
         }
         let names: Vec<(String, String)> = names

@@ -1,7 +1,7 @@
 //! Command recording, submission and GPU timing.
 //!
-//! Work is recorded into a one-time command buffer and submitted with a
-//! timeline semaphore signal; waiting on that value is the only way the host
+//! Work is recorded into one command buffer, reset and reused for every
+//! submission, and submitted with a timeline semaphore signal; waiting on that value is the only way the host
 //! learns the GPU is done. Passes are timed with timestamp queries.
 
 use ash::vk;
@@ -10,9 +10,13 @@ use super::context::Gpu;
 use super::error::{GpuError, GpuResult, VkContext};
 use super::sync::{barrier, memory_barrier, Access};
 
-/// A command pool plus the timeline semaphore that tracks its submissions.
+/// A command pool, its one reusable command buffer, and the timeline
+/// semaphore that tracks its submissions.
 pub struct Submitter {
     pool: vk::CommandPool,
+    /// Allocated on first use, then reset and re-recorded for every
+    /// submission (each is waited for before the next).
+    cmd: Option<vk::CommandBuffer>,
     timeline: vk::Semaphore,
     value: u64,
 }
@@ -41,6 +45,7 @@ impl Submitter {
             };
         Ok(Submitter {
             pool,
+            cmd: None,
             timeline,
             value: 0,
         })
@@ -54,16 +59,27 @@ impl Submitter {
         record: impl FnOnce(vk::CommandBuffer) -> GpuResult<()>,
     ) -> GpuResult<()> {
         let d = &gpu.device;
-        let alloc = vk::CommandBufferAllocateInfo::default()
-            .command_pool(self.pool)
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(1);
-        // SAFETY: the pool belongs to this device and is used by one thread.
-        let cmd = unsafe { d.allocate_command_buffers(&alloc) }.vk("vkAllocateCommandBuffers")?[0];
-        let result = self.record_submit_wait(gpu, cmd, record);
-        // SAFETY: after the wait (or a failed submit) the buffer is not in use.
-        unsafe { d.free_command_buffers(self.pool, &[cmd]) };
-        result
+        let cmd = match self.cmd {
+            Some(cmd) => {
+                // SAFETY: the last submission was waited for (or never
+                // reached the queue), so nothing from this pool is pending.
+                unsafe { d.reset_command_pool(self.pool, vk::CommandPoolResetFlags::empty()) }
+                    .vk("vkResetCommandPool")?;
+                cmd
+            }
+            None => {
+                let alloc = vk::CommandBufferAllocateInfo::default()
+                    .command_pool(self.pool)
+                    .level(vk::CommandBufferLevel::PRIMARY)
+                    .command_buffer_count(1);
+                // SAFETY: the pool belongs to this device and is used by one thread.
+                let cmd = unsafe { d.allocate_command_buffers(&alloc) }
+                    .vk("vkAllocateCommandBuffers")?[0];
+                self.cmd = Some(cmd);
+                cmd
+            }
+        };
+        self.record_submit_wait(gpu, cmd, record)
     }
 
     fn record_submit_wait(
@@ -75,7 +91,7 @@ impl Submitter {
         let d = &gpu.device;
         let begin = vk::CommandBufferBeginInfo::default()
             .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        // SAFETY: a freshly allocated command buffer.
+        // SAFETY: a command buffer in the initial state (new or reset).
         unsafe { d.begin_command_buffer(cmd, &begin) }.vk("vkBeginCommandBuffer")?;
         record(cmd)?;
         // SAFETY: recording state.

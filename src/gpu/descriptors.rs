@@ -1,8 +1,8 @@
 //! Descriptor sets for storage buffers and storage images.
 //!
-//! Each render allocates its sets from a pool made for that render and
-//! destroys the pool afterwards: the scenes are small, and this keeps
-//! lifetimes obvious.
+//! A strategy keeps one [`FramePool`] and allocates each frame's sets from
+//! it; the pool is reset (not recreated) at the start of the next frame and
+//! only replaced when a frame needs more sets than it holds.
 
 use ash::vk;
 
@@ -138,5 +138,48 @@ impl DescriptorPool {
     pub fn destroy(self, gpu: &Gpu) {
         // SAFETY: the submission using these sets has completed.
         unsafe { gpu.device.destroy_descriptor_pool(self.raw, None) };
+    }
+}
+
+/// A descriptor pool kept across frames.
+#[derive(Default)]
+pub struct FramePool {
+    pool: Option<(DescriptorPool, u32)>,
+}
+
+impl FramePool {
+    /// The pool, emptied, with room for `max_sets`: the previous frame's
+    /// sets are freed (its submission has completed).
+    pub fn begin(&mut self, gpu: &Gpu, max_sets: u32) -> GpuResult<&DescriptorPool> {
+        let max_sets = max_sets.max(1);
+        match &self.pool {
+            Some((pool, capacity)) if *capacity >= max_sets => {
+                // SAFETY: no pending submission uses the pool's sets.
+                unsafe {
+                    gpu.device
+                        .reset_descriptor_pool(pool.raw, vk::DescriptorPoolResetFlags::empty())
+                }
+                .vk("vkResetDescriptorPool")?;
+            }
+            _ => {
+                if let Some((old, _)) = self.pool.take() {
+                    old.destroy(gpu);
+                }
+                let capacity = max_sets.next_power_of_two();
+                self.pool = Some((DescriptorPool::new(gpu, capacity)?, capacity));
+            }
+        }
+        Ok(&self.pool.as_ref().expect("made above").0)
+    }
+
+    /// The pool `begin` made ready for this frame.
+    pub fn current(&self) -> &DescriptorPool {
+        &self.pool.as_ref().expect("FramePool::begin comes first").0
+    }
+
+    pub fn destroy(self, gpu: &Gpu) {
+        if let Some((pool, _)) = self.pool {
+            pool.destroy(gpu);
+        }
     }
 }

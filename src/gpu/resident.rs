@@ -91,17 +91,21 @@ impl Resident {
         }
         self.held = None;
         let len = (bytes.len() as u64).max(4);
-        if self.buffer.as_ref().is_none_or(|b| b.size < len) {
+        let range = u64::from(gpu.info.max_storage_buffer_range);
+        if self
+            .buffer
+            .as_ref()
+            .is_none_or(|b| too_small_or_unbindable(b, len, range))
+        {
             if let Some(old) = self.buffer.take() {
                 old.destroy(gpu);
             }
             // Grown to a power of two, but never past one storage-buffer
             // binding unless the bytes themselves are larger.
-            let range = u64::from(gpu.info.max_storage_buffer_range).max(len);
             self.buffer = Some(Buffer::new(
                 gpu,
                 self.name,
-                len.next_power_of_two().min(range),
+                len.next_power_of_two().min(range.max(len)),
                 self.usage,
                 MemoryLocation::GpuOnly,
             )?);
@@ -138,6 +142,13 @@ impl Resident {
             b.destroy(gpu);
         }
     }
+}
+
+/// Whether `b` must be replaced to hold `len` bytes: too small, or grown
+/// past one storage-buffer binding (`range`) by an earlier, larger scene
+/// while `len` itself would fit one. (A binding covers the whole buffer.)
+fn too_small_or_unbindable(b: &Buffer, len: u64, range: u64) -> bool {
+    b.size < len || (b.size > range && len <= range)
 }
 
 /// Records a whole-range copy and makes it visible to every later use.
@@ -177,7 +188,12 @@ impl Scratch {
     /// At least `size` bytes; the device must be idle when it grows (every
     /// submission is waited for today). The contents are undefined.
     pub fn ensure(&mut self, gpu: &Gpu, size: u64) -> GpuResult<&Buffer> {
-        if self.buffer.as_ref().is_none_or(|b| b.size < size) {
+        let range = u64::from(gpu.info.max_storage_buffer_range);
+        if self
+            .buffer
+            .as_ref()
+            .is_none_or(|b| too_small_or_unbindable(b, size, range))
+        {
             if let Some(old) = self.buffer.take() {
                 old.destroy(gpu);
             }

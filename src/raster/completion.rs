@@ -47,6 +47,27 @@ impl Completion {
         Ok(Completion { buffer, passes })
     }
 
+    /// The counters in `slot`, made on first use and zeroed afterwards, so
+    /// a strategy keeps one buffer across frames (the previous frame's
+    /// submission has completed).
+    pub(crate) fn reuse<'a>(
+        slot: &'a mut Option<Completion>,
+        gpu: &Gpu,
+        passes: &'static [&'static str],
+        sentinel_passes: u32,
+    ) -> GpuResult<&'a Completion> {
+        match slot {
+            Some(c) => {
+                let words: &mut [u32] =
+                    bytemuck::cast_slice_mut(&mut c.buffer.mapped_mut()[..4 * (1 + passes.len())]);
+                words.fill(0);
+                words[0] = sentinel_passes;
+            }
+            None => *slot = Some(Completion::new(gpu, passes, sentinel_passes)?),
+        }
+        Ok(slot.as_ref().expect("made above"))
+    }
+
     pub(crate) fn resource(&self) -> Resource<'_> {
         Resource::Buffer(&self.buffer)
     }

@@ -17,7 +17,7 @@ use super::strategy::{
 };
 use super::PassTime;
 use crate::constants::{BAND_ROWS, FILL_CHUNK, FIXED_ONE, LOOP_BUDGET, WORKGROUP_SIZE};
-use crate::gpu::descriptors::{DescriptorPool, Resource};
+use crate::gpu::descriptors::{FramePool, Resource};
 use crate::gpu::pipeline::{self, Pipeline};
 use crate::gpu::resident::{Resident, Scratch};
 use crate::gpu::shader::spirv;
@@ -263,6 +263,8 @@ pub struct ComputeRaster {
     /// The flattened scene, resident while it is unchanged.
     inputs: [Resident; 5],
     ids: Scratch,
+    completion: Option<Completion>,
+    pool: FramePool,
     /// Loop iterations one invocation may run (LOOP_BUDGET; other values
     /// only to test that truncation is detected).
     pub(crate) loop_budget: u64,
@@ -313,6 +315,8 @@ impl ComputeRaster {
                 Resident::new("compute colours", sb),
             ],
             ids: Scratch::new("compute id buffer", sb | vk::BufferUsageFlags::TRANSFER_DST),
+            completion: None,
+            pool: FramePool::default(),
             loop_budget: LOOP_BUDGET,
             sentinel_passes: SENTINEL_PASSES,
         })
@@ -323,6 +327,10 @@ impl ComputeRaster {
             r.destroy(gpu);
         }
         self.ids.destroy(gpu);
+        if let Some(c) = self.completion {
+            c.destroy(gpu);
+        }
+        self.pool.destroy(gpu);
         self.lines.destroy(gpu);
         self.polygons.destroy(gpu);
         self.resolve.destroy(gpu);
@@ -351,15 +359,14 @@ impl ComputeRaster {
         let rows = slice_rows(gpu, scene.width, scene.height, 4);
         self.ids
             .ensure(gpu, u64::from(rows) * u64::from(scene.width) * 4)?;
-        let completion = Completion::new(gpu, &["lines", "polygons"], self.sentinel_passes)?;
-        let result = (|| {
-            let pool = DescriptorPool::new(gpu, 3)?;
-            let r = self.record_and_run(cx, scene, &batches, &completion, &pool);
-            pool.destroy(gpu);
-            r
-        })();
-        completion.destroy(gpu);
-        result
+        Completion::reuse(
+            &mut self.completion,
+            gpu,
+            &["lines", "polygons"],
+            self.sentinel_passes,
+        )?;
+        self.pool.begin(gpu, 3)?;
+        self.record_and_run(cx, scene, &batches)
     }
 
     fn record_and_run(
@@ -367,10 +374,10 @@ impl ComputeRaster {
         cx: &mut Context,
         scene: &Scene2D,
         batches: &Batches,
-        completion: &Completion,
-        pool: &DescriptorPool,
     ) -> GpuResult<Vec<PassTime>> {
         let gpu = cx.gpu;
+        let completion = self.completion.as_ref().expect("made by render");
+        let pool = self.pool.current();
         let target = cx.target;
         let [lines, polygons, points, items, colors] = self.inputs.each_ref().map(Resident::buffer);
         let ids = self.ids.buffer();

@@ -30,7 +30,7 @@ use crate::constants::{
 use crate::geom::depth::host_fuses;
 use crate::geom::stage::ScreenTriangle;
 use crate::gpu::buffer::Buffer;
-use crate::gpu::descriptors::{DescriptorPool, Resource};
+use crate::gpu::descriptors::{DescriptorPool, FramePool, Resource};
 use crate::gpu::pipeline::{self, Pipeline};
 use crate::gpu::resident::{Resident, Scratch};
 use crate::gpu::shader::{spirv, ShaderCompiler};
@@ -54,6 +54,8 @@ pub struct ComputeMesh {
     shared: [Resident; 2],
     vis: Scratch,
     per_batch: Vec<BatchBuffers>,
+    completion: Option<Completion>,
+    pool: FramePool,
     /// Passes of the completion sentinel (SENTINEL_PASSES; others only to
     /// test that truncation is detected).
     pub(crate) sentinel_passes: u32,
@@ -214,6 +216,8 @@ impl ComputeMesh {
                 usage | vk::BufferUsageFlags::TRANSFER_DST,
             ),
             per_batch: Vec::new(),
+            completion: None,
+            pool: FramePool::default(),
             sentinel_passes: SENTINEL_PASSES,
         })
     }
@@ -226,6 +230,10 @@ impl ComputeMesh {
         for b in self.per_batch {
             b.destroy(gpu);
         }
+        if let Some(c) = self.completion {
+            c.destroy(gpu);
+        }
+        self.pool.destroy(gpu);
         if let Some(r) = self.raster {
             r.destroy(gpu);
         }
@@ -268,32 +276,31 @@ impl ComputeMesh {
         for (bb, b) in self.per_batch.iter_mut().zip(&batches) {
             bb.hold(cx, b)?;
         }
-        let completion = Completion::new(gpu, &["visibility"], self.sentinel_passes)?;
-        let result = (|| {
-            let pool = DescriptorPool::new(gpu, 3 * batches.len().max(1) as u32)?;
-            let r = record_and_run(
-                cx,
-                raster,
-                variant,
-                Run {
-                    ids,
-                    scene,
-                    batches: &batches,
-                    shared: [
-                        self.shared[0].buffer(),
-                        self.shared[1].buffer(),
-                        self.vis.buffer(),
-                    ],
-                    per_batch: &self.per_batch[..batches.len()],
-                    completion: &completion,
-                    pool: &pool,
-                },
-            );
-            pool.destroy(gpu);
-            r
-        })();
-        completion.destroy(gpu);
-        result
+        let completion = Completion::reuse(
+            &mut self.completion,
+            gpu,
+            &["visibility"],
+            self.sentinel_passes,
+        )?;
+        let pool = self.pool.begin(gpu, 3 * batches.len() as u32)?;
+        record_and_run(
+            cx,
+            raster,
+            variant,
+            Run {
+                ids,
+                scene,
+                batches: &batches,
+                shared: [
+                    self.shared[0].buffer(),
+                    self.shared[1].buffer(),
+                    self.vis.buffer(),
+                ],
+                per_batch: &self.per_batch[..batches.len()],
+                completion,
+                pool,
+            },
+        )
     }
 }
 

@@ -16,7 +16,7 @@ use super::graphics::{begin_rendering, viewport_push, Push};
 use super::mesh::{vertices, GpuVertex};
 use super::strategy::{Context, MeshJob, TargetUse};
 use super::PassTime;
-use crate::gpu::descriptors::{DescriptorPool, Resource};
+use crate::gpu::descriptors::{FramePool, Resource};
 use crate::gpu::pipeline::{self, GraphicsDesc, Pipeline, StencilMode};
 use crate::gpu::resident::Resident;
 use crate::gpu::shader::ShaderCompiler;
@@ -49,6 +49,7 @@ pub struct GraphicsMesh {
     variants: HashMap<Effects, Pipeline>,
     /// Vertices, lights, materials: resident while the scene is unchanged.
     inputs: [Resident; 3],
+    pool: FramePool,
 }
 
 impl Default for GraphicsMesh {
@@ -61,6 +62,7 @@ impl Default for GraphicsMesh {
                 Resident::new("mesh lights", sb),
                 Resident::new("mesh materials", sb),
             ],
+            pool: FramePool::default(),
         }
     }
 }
@@ -70,6 +72,7 @@ impl GraphicsMesh {
         for r in self.inputs {
             r.destroy(gpu);
         }
+        self.pool.destroy(gpu);
         for (_, p) in self.variants {
             p.destroy(gpu);
         }
@@ -131,8 +134,8 @@ impl GraphicsMesh {
         cx.hold(mbuf, bytemuck::cast_slice(&materials))?;
         let pipe = &self.variants[&effects];
         let target = cx.target;
-        let pool = DescriptorPool::new(gpu, 1)?;
-        let r = (|| {
+        let pool = self.pool.begin(gpu, 1)?;
+        {
             let set = pool.set(
                 gpu,
                 pipe.set_layout,
@@ -162,10 +165,8 @@ impl GraphicsMesh {
                     color: Access::COLOR_ATTACHMENT,
                     ids: ids.then_some(Access::COLOR_ATTACHMENT),
                 })
-            })
-        })();
-        pool.destroy(gpu);
-        r?;
+            })?;
+        }
         cx.timer.passes(gpu)
     }
 }
