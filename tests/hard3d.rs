@@ -17,6 +17,7 @@ use trazo::compare::{mesh_figures, write_failure_images};
 use trazo::constants::NO_TRIANGLE;
 use trazo::geom::stage;
 use trazo::raster::cpu::mesh::visibility;
+use trazo::raster::strategy::Runs;
 use trazo::render::{MeshFrame, Variant};
 use trazo::scene::file::Limits;
 use trazo::scene::file3d;
@@ -44,6 +45,9 @@ struct Renders {
     cpu: MeshFrame,
 }
 
+/// Renders on compute, graphics and cpu for the test's own checks; every
+/// other registered device strategy that draws meshes must pick the very
+/// same triangle as the pipeline at every pixel.
 fn render_all(name: &str, s: &Scene3D) -> Renders {
     let mut g = gpu();
     let r = Renders {
@@ -58,6 +62,32 @@ fn render_all(name: &str, s: &Scene3D) -> Renders {
             name,
             ("compute", &r.compute.frame.image),
             ("graphics", &r.graphics.frame.image),
+        );
+    }
+    let others: Vec<&'static str> = g
+        .inner()
+        .strategies()
+        .iter()
+        .filter(|i| i.runs == Runs::Device && i.draws.meshes)
+        .map(|i| i.name)
+        .filter(|n| !["compute", "graphics"].contains(n))
+        .collect();
+    for other in others {
+        let f = g.render_mesh(other, s, Variant::Specialised);
+        let bad = visibility_mismatch(&f, &r.graphics);
+        if !bad.is_empty() {
+            let _ = write_failure_images(
+                &failure_dir(),
+                &format!("{name}-{other}"),
+                (other, &f.frame.image),
+                ("graphics", &r.graphics.frame.image),
+            );
+        }
+        assert!(
+            bad.is_empty(),
+            "{name}: {other} and graphics see different triangles at {} pixels (first {:?})",
+            bad.len(),
+            &bad[..bad.len().min(8)]
         );
     }
     r
