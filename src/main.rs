@@ -13,14 +13,14 @@ use trazo::bench;
 use trazo::compare::{compare_flat, compare_mesh, write_failure_images, Skipped};
 use trazo::gpu::context::MessageCounter;
 use trazo::gpu::GpuError;
-use trazo::raster::strategy::{self, Runs};
+use trazo::raster::strategy::{self, Lines, Runs};
 use trazo::raster::Frame;
 use trazo::render::{MeshFrame, Renderer, Variant};
 use trazo::scene::file3d;
 use trazo::scene::load::{load_any, AnyScene};
 use trazo::scene::source::{Limits, SceneError};
 use trazo::scene::space::Scene3D;
-use trazo::scene::Scene2D;
+use trazo::scene::{LineAlgorithm, Scene2D, Shape};
 
 #[derive(Parser)]
 #[command(
@@ -228,14 +228,36 @@ fn render(
         eprintln!("trazo: note: --all-effects only applies to 3D scenes; this one is 2D");
     }
     let (frame, size) = match &scene {
-        AnyScene::Flat(s) => (
-            match renderer.as_mut() {
-                Some(r) => r.render(raster, s, None).map_err(|e| in_scene(path, e))?,
-                None => trazo::render::cpu_frame(s, None),
-            },
-            (s.width, s.height),
-        ),
+        AnyScene::Flat(s) => {
+            let lines_as = bresenham_only(info.draws.lines, s, raster);
+            (
+                match renderer.as_mut() {
+                    Some(r) => r
+                        .render(raster, s, lines_as)
+                        .map_err(|e| in_scene(path, e))?,
+                    None => trazo::render::cpu_frame(s, lines_as),
+                },
+                (s.width, s.height),
+            )
+        }
         AnyScene::Space(s) => {
+            let redrawn;
+            let s = match s.wireframe {
+                Some(a)
+                    if a != LineAlgorithm::Bresenham
+                        && info.draws.lines == Lines::BresenhamOnly =>
+                {
+                    eprintln!(
+                        "trazo: note: {raster} draws Bresenham lines only; the wireframe's {} edges are drawn as bresenham",
+                        a.name()
+                    );
+                    let mut b = (**s).clone();
+                    b.wireframe = Some(LineAlgorithm::Bresenham);
+                    redrawn = b;
+                    &redrawn
+                }
+                _ => &**s,
+            };
             let m = match renderer.as_mut() {
                 Some(r) => r
                     .render_mesh(raster, s, variant)
@@ -263,6 +285,33 @@ fn render(
         raster
     );
     Ok(0)
+}
+
+/// For a strategy with Bresenham lines only: draw every line as Bresenham,
+/// saying so, when the scene has lines of another algorithm.
+fn bresenham_only(lines: Lines, scene: &Scene2D, raster: &str) -> Option<LineAlgorithm> {
+    if lines != Lines::BresenhamOnly {
+        return None;
+    }
+    let mut others: Vec<&str> = scene
+        .shapes
+        .iter()
+        .filter_map(|s| match s {
+            Shape::Line(l) if l.algorithm != LineAlgorithm::Bresenham => Some(l.algorithm.name()),
+            _ => None,
+        })
+        .collect();
+    if others.is_empty() {
+        return None;
+    }
+    let n = others.len();
+    others.sort();
+    others.dedup();
+    eprintln!(
+        "trazo: note: {raster} draws Bresenham lines only; {n} lines drawn with {} are drawn as bresenham",
+        others.join(", ")
+    );
+    Some(LineAlgorithm::Bresenham)
 }
 
 fn print_mesh_stats(m: &MeshFrame, runs: Runs) {

@@ -527,3 +527,26 @@ fn without_fma_on_the_host_both_paths_still_pick_the_same_triangles() {
         assert_eq!(p["figures"]["visibility_mismatch"], 0, "{caps}: {v}");
     }
 }
+
+#[test]
+fn rendering_other_lines_with_the_pipeline_says_they_are_drawn_as_bresenham() {
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/shapes.toml");
+    let out = std::env::temp_dir().join("trazo-cli-shapes-graphics.png");
+    let (code, stdout, err) = trazo(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--raster",
+        "graphics",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout} {err}");
+    assert!(
+        err.contains("graphics draws Bresenham lines only") && err.contains("dda"),
+        "{err}"
+    );
+    // An unknown strategy is refused by the argument parser, listing the names.
+    let (code, _, err) = trazo(&["render", "--raster", "no-such", "-o", out.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("compute") && err.contains("graphics"), "{err}");
+}
