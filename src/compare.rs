@@ -393,6 +393,58 @@ fn rule_for(a: &StrategyInfo, b: &StrategyInfo) -> Rule {
     }
 }
 
+/// Every pair of `drawn` strategies in registry order, as the names of the
+/// frames to compare: with `as_bresenham`, a strategy that draws every
+/// line algorithm is compared with a Bresenham-only one through its
+/// `NAME-bresenham` frame.
+fn every_pair(
+    drawn: &[StrategyInfo],
+    as_bresenham: bool,
+) -> Vec<(String, String, &StrategyInfo, &StrategyInfo)> {
+    let side = |x: &StrategyInfo, y: &StrategyInfo| {
+        if as_bresenham && x.draws.lines == Lines::All && y.draws.lines == Lines::BresenhamOnly {
+            format!("{}-bresenham", x.name)
+        } else {
+            x.name.to_string()
+        }
+    };
+    let mut out = Vec::new();
+    for (i, x) in drawn.iter().enumerate() {
+        for y in &drawn[i + 1..] {
+            out.push((side(x, y), side(y, x), x, y));
+        }
+    }
+    out
+}
+
+/// Runs `frame` once on every device strategy (the oracle needs no
+/// warm-up): the strategies that drew, and those that cannot draw the
+/// scene, with the reason. Any other error is returned.
+fn warm_up(
+    renderer: &mut Renderer,
+    mut frame: impl FnMut(&mut Renderer, &StrategyInfo) -> GpuResult<()>,
+) -> GpuResult<(Vec<StrategyInfo>, Vec<Skipped>)> {
+    let mut drawn = Vec::new();
+    let mut skipped = Vec::new();
+    for info in renderer.strategies() {
+        let warm = match info.runs {
+            Runs::Device => frame(renderer, &info),
+            Runs::Oracle => Ok(()),
+        };
+        match warm {
+            Ok(()) => drawn.push(info),
+            Err(e) => match cannot_draw(&e) {
+                Some(reason) => skipped.push(Skipped {
+                    strategy: info.name,
+                    reason,
+                }),
+                None => return Err(e),
+            },
+        }
+    }
+    Ok((drawn, skipped))
+}
+
 /// Whether an error means "this strategy cannot draw this scene" rather
 /// than a failure.
 fn cannot_draw(e: &GpuError) -> Option<String> {
@@ -431,7 +483,6 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
     let as_bresenham = wireframe
         .as_ref()
         .is_some_and(|w| w.graphics_compared_as_bresenham);
-    let strategies = renderer.strategies();
     // A Bresenham-only strategy draws a wireframe's edges as Bresenham.
     let own_scene = |info: &StrategyInfo| {
         if as_bresenham && info.draws.lines == Lines::BresenhamOnly {
@@ -440,28 +491,12 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
             &scene
         }
     };
-    let mut skipped = Vec::new();
-    let mut drawn = Vec::new();
     // The driver compiles pipelines on first use; keep that out of the times.
-    for info in &strategies {
-        let warm = match info.runs {
-            Runs::Device => renderer
-                .render_mesh(info.name, own_scene(info), Variant::Specialised)
-                .and_then(|_| renderer.render_mesh(info.name, own_scene(info), Variant::AllEffects))
-                .map(|_| ()),
-            Runs::Oracle => Ok(()),
-        };
-        match warm {
-            Ok(_) => drawn.push(*info),
-            Err(e) => match cannot_draw(&e) {
-                Some(reason) => skipped.push(Skipped {
-                    strategy: info.name,
-                    reason,
-                }),
-                None => return Err(e),
-            },
-        }
-    }
+    let (drawn, skipped) = warm_up(renderer, |r, info| {
+        r.render_mesh(info.name, own_scene(info), Variant::Specialised)?;
+        r.render_mesh(info.name, own_scene(info), Variant::AllEffects)?;
+        Ok(())
+    })?;
     let some_bresenham_only = drawn.iter().any(|i| i.draws.lines == Lines::BresenhamOnly);
     let mut frames = Vec::new();
     for info in &drawn {
@@ -490,21 +525,8 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
     let is_wireframe = wireframe.is_some();
     let lit = |rule| if is_wireframe { Rule::Exact } else { rule };
     let mut pairs: Vec<(String, String, Rule)> = Vec::new();
-    for (i, a) in drawn.iter().enumerate() {
-        for b in &drawn[i + 1..] {
-            // The frame of `x` that `y` is compared with.
-            let side = |x: &StrategyInfo, y: &StrategyInfo| {
-                let redrawn = as_bresenham
-                    && x.draws.lines == Lines::All
-                    && y.draws.lines == Lines::BresenhamOnly;
-                if redrawn {
-                    format!("{}-bresenham", x.name)
-                } else {
-                    x.name.to_string()
-                }
-            };
-            pairs.push((side(a, b), side(b, a), lit(rule_for(a, b))));
-        }
+    for (a, b, x, y) in every_pair(&drawn, as_bresenham) {
+        pairs.push((a, b, lit(rule_for(x, y))));
     }
     for info in drawn.iter().filter(|i| i.runs == Runs::Device) {
         pairs.push((
@@ -579,16 +601,7 @@ impl FlatComparison {
 /// that draws Bresenham lines only is compared with the others drawing
 /// every line as Bresenham.
 pub fn compare_flat(renderer: &mut Renderer, scene: &Scene2D) -> GpuResult<FlatComparison> {
-    let mut other_lines: Vec<&'static str> = scene
-        .shapes
-        .iter()
-        .filter_map(|s| match s {
-            Shape::Line(l) if l.algorithm != LineAlgorithm::Bresenham => Some(l.algorithm.name()),
-            _ => None,
-        })
-        .collect();
-    other_lines.sort();
-    other_lines.dedup();
+    let (other_lines, _) = scene.non_bresenham_lines();
     let as_bresenham = !other_lines.is_empty();
     let b = Some(LineAlgorithm::Bresenham);
     let lines_as = |info: &StrategyInfo| {
@@ -598,26 +611,9 @@ pub fn compare_flat(renderer: &mut Renderer, scene: &Scene2D) -> GpuResult<FlatC
             None
         }
     };
-    let mut skipped = Vec::new();
-    let mut drawn = Vec::new();
-    for info in renderer.strategies() {
-        let warm = match info.runs {
-            Runs::Device => renderer
-                .render(info.name, scene, lines_as(&info))
-                .map(|_| ()),
-            Runs::Oracle => Ok(()),
-        };
-        match warm {
-            Ok(()) => drawn.push(info),
-            Err(e) => match cannot_draw(&e) {
-                Some(reason) => skipped.push(Skipped {
-                    strategy: info.name,
-                    reason,
-                }),
-                None => return Err(e),
-            },
-        }
-    }
+    let (drawn, skipped) = warm_up(renderer, |r, info| {
+        r.render(info.name, scene, lines_as(info)).map(|_| ())
+    })?;
     let some_bresenham_only = drawn.iter().any(|i| i.draws.lines == Lines::BresenhamOnly);
     let mut frames = Vec::new();
     for info in &drawn {
@@ -638,29 +634,16 @@ pub fn compare_flat(renderer: &mut Renderer, scene: &Scene2D) -> GpuResult<FlatC
         skipped,
         other_lines,
     };
-    for (i, x) in drawn.iter().enumerate() {
-        for y in &drawn[i + 1..] {
-            let side = |x: &StrategyInfo, y: &StrategyInfo| {
-                if as_bresenham
-                    && x.draws.lines == Lines::All
-                    && y.draws.lines == Lines::BresenhamOnly
-                {
-                    format!("{}-bresenham", x.name)
-                } else {
-                    x.name.to_string()
-                }
-            };
-            let (a, b) = (side(x, y), side(y, x));
-            let n = match (c.frame(&a), c.frame(&b)) {
-                (Some(fa), Some(fb)) => differing_pixels(&fa.image, &fb.image).len(),
-                _ => continue,
-            };
-            c.pairs.push(FlatPair {
-                a,
-                b,
-                differing_pixels: n,
-            });
-        }
+    for (a, b, _, _) in every_pair(&drawn, as_bresenham) {
+        let n = match (c.frame(&a), c.frame(&b)) {
+            (Some(fa), Some(fb)) => differing_pixels(&fa.image, &fb.image).len(),
+            _ => continue,
+        };
+        c.pairs.push(FlatPair {
+            a,
+            b,
+            differing_pixels: n,
+        });
     }
     Ok(c)
 }

@@ -20,7 +20,7 @@ use trazo::scene::file3d;
 use trazo::scene::load::{load_any, AnyScene};
 use trazo::scene::source::{Limits, SceneError};
 use trazo::scene::space::Scene3D;
-use trazo::scene::{LineAlgorithm, Scene2D, Shape};
+use trazo::scene::{LineAlgorithm, Scene2D};
 
 #[derive(Parser)]
 #[command(
@@ -293,20 +293,10 @@ fn bresenham_only(lines: Lines, scene: &Scene2D, raster: &str) -> Option<LineAlg
     if lines != Lines::BresenhamOnly {
         return None;
     }
-    let mut others: Vec<&str> = scene
-        .shapes
-        .iter()
-        .filter_map(|s| match s {
-            Shape::Line(l) if l.algorithm != LineAlgorithm::Bresenham => Some(l.algorithm.name()),
-            _ => None,
-        })
-        .collect();
+    let (others, n) = scene.non_bresenham_lines();
     if others.is_empty() {
         return None;
     }
-    let n = others.len();
-    others.sort();
-    others.dedup();
     eprintln!(
         "trazo: note: {raster} draws Bresenham lines only; {n} lines drawn with {} are drawn as bresenham",
         others.join(", ")

@@ -113,6 +113,25 @@ pub struct Scene2D {
 }
 
 impl Scene2D {
+    /// The line algorithms other than Bresenham that the scene's lines use,
+    /// sorted, and how many lines use them.
+    pub fn non_bresenham_lines(&self) -> (Vec<&'static str>, usize) {
+        let mut names: Vec<&'static str> = self
+            .shapes
+            .iter()
+            .filter_map(|s| match s {
+                Shape::Line(l) if l.algorithm != LineAlgorithm::Bresenham => {
+                    Some(l.algorithm.name())
+                }
+                _ => None,
+            })
+            .collect();
+        let n = names.len();
+        names.sort();
+        names.dedup();
+        (names, n)
+    }
+
     /// The scene with every line drawn by `algorithm` (itself when None).
     pub fn with_lines_as(&self, algorithm: Option<LineAlgorithm>) -> std::borrow::Cow<'_, Scene2D> {
         match algorithm {
