@@ -24,6 +24,25 @@ pub const LOOP_BUDGET: u64 = 60_000;
 /// Most edge crossings one scanline of one polygon may have in the compute
 /// fill; polygons are limited to this many points so it cannot overflow.
 pub const MAX_POLYGON_POINTS: u32 = 256;
+/// Side in pixels of a binned-strategy tile: its fine pass runs one
+/// workgroup of BIN_TILE x BIN_TILE invocations, one per pixel.
+pub const BIN_TILE: u32 = 8;
+/// Tiles one invocation of the binned strategy's first scan pass sums; a
+/// 16384-pixel-square target (2^22 tiles) has 1024 such blocks, which the
+/// second scan pass walks in one invocation.
+pub const BIN_SCAN_BLOCK: u32 = 4096;
+/// Most tiles one binning work item (a primitive's bounding box, or a band
+/// of its rows) walks, far below lavapipe's loop limit.
+pub const BIN_ITEM_TILES: u32 = 16384;
+/// The binned strategy's grid buffer (`bin_common.glsl`): words
+/// 0..BIN_GRID_RUN_WORDS are one binning run's (its fine dispatch and the
+/// sizes that made it) and are cleared before each run; the frame's
+/// totals follow: fine work items dispatched, and runs whose lists
+/// outgrew the entry buffer (never, as the host sizes it).
+pub const BIN_GRID_RUN_WORDS: u32 = 8;
+pub const BIN_GRID_FINE_ITEMS: u32 = 8;
+pub const BIN_GRID_OVERFLOW: u32 = 9;
+pub const BIN_GRID_WORDS: u32 = 10;
 /// Line algorithm codes, as stored in the compute path's line buffer.
 pub const ALGO_BRESENHAM: u32 = 0;
 pub const ALGO_BRESENHAM_CLASSIC: u32 = 1;
@@ -61,13 +80,20 @@ pub const NO_TRIANGLE: u32 = u32::MAX;
 
 /// The `#define` block for GLSL: one line per constant above.
 pub fn glsl_header() -> String {
-    let items: [(&str, i64); 24] = [
+    let items: [(&str, i64); 31] = [
         ("SUBPIXEL_BITS", SUBPIXEL_BITS as i64),
         ("FIXED_ONE", FIXED_ONE as i64),
         ("WORKGROUP_SIZE", WORKGROUP_SIZE as i64),
         ("BAND_ROWS", BAND_ROWS as i64),
         ("FILL_CHUNK", FILL_CHUNK as i64),
         ("MAX_POLYGON_POINTS", MAX_POLYGON_POINTS as i64),
+        ("BIN_TILE", BIN_TILE as i64),
+        ("BIN_SCAN_BLOCK", BIN_SCAN_BLOCK as i64),
+        ("BIN_ITEM_TILES", BIN_ITEM_TILES as i64),
+        ("BIN_GRID_RUN_WORDS", BIN_GRID_RUN_WORDS as i64),
+        ("BIN_GRID_FINE_ITEMS", BIN_GRID_FINE_ITEMS as i64),
+        ("BIN_GRID_OVERFLOW", BIN_GRID_OVERFLOW as i64),
+        ("BIN_GRID_WORDS", BIN_GRID_WORDS as i64),
         ("ALGO_BRESENHAM", ALGO_BRESENHAM as i64),
         ("ALGO_BRESENHAM_CLASSIC", ALGO_BRESENHAM_CLASSIC as i64),
         ("ALGO_BRESENHAM_FLOAT", ALGO_BRESENHAM_FLOAT as i64),

@@ -19,12 +19,7 @@
 #define SCAN_MAX_POINTS MAX_POLYGON_POINTS
 #endif
 
-struct GpuPolygon {
-    uint first_point;
-    uint point_count;
-    uint rule;
-    uint id;
-};
+#include "polygon.glsl"
 
 layout(std430, set = 0, binding = 0) readonly buffer Polygons {
     GpuPolygon polys[];

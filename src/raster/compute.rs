@@ -23,16 +23,16 @@ use crate::gpu::resident::{Resident, Scratch};
 use crate::gpu::shader::spirv;
 use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
 use crate::gpu::{Gpu, GpuError, GpuResult};
-use crate::scene::{LineAlgorithm, Scene2D, Shape};
+use crate::scene::{Line, LineAlgorithm, Scene2D, Shape};
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct GpuLine {
-    from: [i32; 2],
-    to: [i32; 2],
-    algorithm: u32,
-    id: u32,
-    pad: [u32; 2],
+pub(super) struct GpuLine {
+    pub from: [i32; 2],
+    pub to: [i32; 2],
+    pub algorithm: u32,
+    pub id: u32,
+    pub pad: [u32; 2],
 }
 const _: () = assert!(std::mem::size_of::<GpuLine>() == 32);
 
@@ -76,7 +76,7 @@ struct Batches {
     colors: Vec<u32>,
 }
 
-fn pack([r, g, b]: [u8; 3]) -> u32 {
+pub(super) fn pack([r, g, b]: [u8; 3]) -> u32 {
     u32::from_le_bytes([r, g, b, 255])
 }
 
@@ -171,7 +171,7 @@ pub(super) fn push_items(
 }
 
 /// Columns a polygon can cover (its bounding box), cut to the target.
-fn covered_columns(points: &[[i32; 2]], width: u32) -> std::ops::Range<u32> {
+pub(super) fn covered_columns(points: &[[i32; 2]], width: u32) -> std::ops::Range<u32> {
     let one = FIXED_ONE;
     let x_min = points
         .iter()
@@ -189,6 +189,30 @@ fn covered_columns(points: &[[i32; 2]], width: u32) -> std::ops::Range<u32> {
     let first = x_min.clamp(0, width as i32) as u32;
     let end = x_max.clamp(0, width as i32) as u32;
     first..end.max(first)
+}
+
+/// Shape `index`, a line, as the line pass reads it; an error if it is too
+/// long for one invocation within `budget` loop iterations.
+pub(super) fn gpu_line(
+    index: usize,
+    line: &Line,
+    lines_as: Option<LineAlgorithm>,
+    budget: u64,
+) -> GpuResult<GpuLine> {
+    let cost = line_iterations(line.from, line.to);
+    if cost > budget {
+        return Err(GpuError::Limit(format!(
+            "shape {index}, a line from {:?} to {:?}, is too long for the compute path: up to {cost} loop iterations in one invocation, more than the {budget} it may run (lavapipe cuts loops after 65535)",
+            line.from, line.to
+        )));
+    }
+    Ok(GpuLine {
+        from: line.from,
+        to: line.to,
+        algorithm: lines_as.unwrap_or(line.algorithm).code(),
+        id: index as u32 + 1,
+        pad: [0; 2],
+    })
 }
 
 fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>, budget: u64) -> GpuResult<Batches> {
@@ -213,21 +237,8 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>, budget: u64) -> Gpu
         let id = index as u32 + 1;
         match shape {
             Shape::Line(line) => {
-                let cost = line_iterations(line.from, line.to);
-                if cost > budget {
-                    return Err(GpuError::Limit(format!(
-                        "shape {index}, a line from {:?} to {:?}, is too long for the compute path: up to {cost} loop iterations in one invocation, more than the {budget} it may run (lavapipe cuts loops after 65535)",
-                        line.from, line.to
-                    )));
-                }
                 b.colors.push(pack(line.color));
-                b.lines.push(GpuLine {
-                    from: line.from,
-                    to: line.to,
-                    algorithm: lines_as.unwrap_or(line.algorithm).code(),
-                    id,
-                    pad: [0; 2],
-                });
+                b.lines.push(gpu_line(index, line, lines_as, budget)?);
             }
             Shape::Polygon(poly) => {
                 b.colors.push(pack(poly.color));

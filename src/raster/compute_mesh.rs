@@ -40,9 +40,9 @@ use crate::scene::space::{Scene3D, ShadingModel};
 use crate::shade::{pack, Effects};
 
 /// The two lighting pipelines of one variant.
-struct Variant {
-    light: Pipeline,
-    shade: Pipeline,
+pub(super) struct Variant {
+    pub(super) light: Pipeline,
+    pub(super) shade: Pipeline,
 }
 
 pub struct ComputeMesh {
@@ -185,7 +185,7 @@ impl BatchBuffers {
     }
 }
 
-fn pack_rgba(c: [u8; 4]) -> u32 {
+pub(super) fn pack_rgba(c: [u8; 4]) -> u32 {
     u32::from_le_bytes(c)
 }
 
@@ -305,7 +305,7 @@ impl ComputeMesh {
 }
 
 /// Compiles and builds the lighting pipelines of one variant.
-fn make_variant(gpu: &Gpu, compiler: &mut ShaderCompiler, effects: Effects) -> GpuResult<Variant> {
+pub(super) fn make_variant(gpu: &Gpu, compiler: &mut ShaderCompiler, effects: Effects) -> GpuResult<Variant> {
     let sb = vk::DescriptorType::STORAGE_BUFFER;
     let push = std::mem::size_of::<Push>() as u32;
     let light_spv = effects.spirv(compiler, "light_vertices.comp")?;

@@ -5,6 +5,7 @@
 //! Every strategy takes the same scene and must produce the same pixels;
 //! [`strategy::BUILTIN`] lists them.
 
+pub mod binned;
 pub mod completion;
 pub mod compute;
 pub mod compute_mesh;

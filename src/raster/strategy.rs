@@ -135,6 +135,7 @@ pub struct Registration {
 pub const BUILTIN: &[Registration] = &[
     crate::raster::graphics::REGISTRATION,
     crate::raster::compute::REGISTRATION,
+    crate::raster::binned::REGISTRATION,
     crate::raster::cpu::REGISTRATION,
 ];
 
