@@ -444,49 +444,39 @@ impl Binned {
         let bin_push = std::mem::size_of::<BinPush>() as u32;
         let push = std::mem::size_of::<Push>() as u32;
         let mesh = gpu.info.shader_buffer_int64_atomics && gpu.info.shader_float64;
+        let lines_bindings = [sb, sb, sb];
+        let resolve_bindings = [sb, sb, vk::DescriptorType::STORAGE_IMAGE];
         let mut specs: Vec<(&str, &[vk::DescriptorType], u32)> = vec![
             ("bin_count.comp", &bin, bin_push),
             ("bin_scan_blocks.comp", &bin, bin_push),
             ("bin_scan_top.comp", &bin, bin_push),
             ("bin_scatter.comp", &bin, bin_push),
             ("bin_fine.comp", &bin, bin_push),
-            ("raster_lines.comp", &[sb, sb, sb], push),
-            (
-                "resolve.comp",
-                &[sb, sb, vk::DescriptorType::STORAGE_IMAGE],
-                push,
-            ),
+            ("raster_lines.comp", &lines_bindings, push),
+            ("resolve.comp", &resolve_bindings, push),
         ];
         if mesh {
             specs.push(("bin_fine_mesh.comp", &bin, bin_push));
         }
-        let mut made = pipelines(gpu, &specs)?.into_iter();
-        let mut next = || made.next().expect("one pipeline per spec");
-        let (count, scan_blocks, scan_top, scatter, fine, lines, resolve) =
-            (next(), next(), next(), next(), next(), next(), next());
-        let fine_mesh = mesh.then(&mut next);
-        let all = |gpu: &Gpu| {
-            for p in [count, scan_blocks, scan_top, scatter, fine, lines, resolve] {
-                p.destroy(gpu);
-            }
-            if let Some(p) = fine_mesh {
-                p.destroy(gpu);
-            }
-        };
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let grid = match Buffer::new(
+        let grid = Buffer::new(
             gpu,
             "binned grid",
             u64::from(BIN_GRID_WORDS) * 4,
             usage | vk::BufferUsageFlags::INDIRECT_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
-        ) {
-            Ok(g) => g,
+        )?;
+        let mut made = match pipelines(gpu, &specs) {
+            Ok(p) => p.into_iter(),
             Err(e) => {
-                all(gpu);
+                grid.destroy(gpu);
                 return Err(e);
             }
         };
+        let mut next = || made.next().expect("one pipeline per spec");
+        let (count, scan_blocks, scan_top, scatter, fine, lines, resolve) =
+            (next(), next(), next(), next(), next(), next(), next());
+        let fine_mesh = mesh.then(next);
         Ok(Binned {
             count,
             scan_blocks,
