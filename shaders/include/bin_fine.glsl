@@ -36,7 +36,12 @@ layout(std430, set = 0, binding = 10) buffer Ids {
 void main() {
     uint w = gl_WorkGroupID.x + gl_WorkGroupID.y * grid[GRID_X];
     uint runs = max(pc.interleave, 1u);
-    uint i = (w % runs) * grid[GRID_STRIDE] + w / runs;
+    uint stride = grid[GRID_STRIDE];
+    // the grid's last row may run past the runs
+    if (w >= runs * stride) {
+        return;
+    }
+    uint i = (w % runs) * stride + w / runs;
     uint tiles = slice_tiles();
     if (i >= tiles * grid[GRID_CHUNKS]) {
         return;
