@@ -36,8 +36,8 @@ use gpu_allocator::MemoryLocation;
 
 use super::completion::{Completion, SENTINEL_PASSES};
 use super::compute::{
-    covered_columns, covered_rows, dispatch_1d, gpu_line, merge_by_pass, pack, slice_rows,
-    GpuLine, GpuPolygon, Push,
+    covered_columns, covered_rows, dispatch_1d, gpu_line, merge_by_pass, pack, slice_rows, GpuLine,
+    GpuPolygon, Push,
 };
 use super::compute_mesh::{make_variant, pack_rgba, Variant};
 use super::mesh::{push_vertices, GpuVertex};
@@ -495,7 +495,10 @@ impl Binned {
                 Resident::new("binned materials", usage),
             ],
             tiles: Tiles::new(),
-            ids: Scratch::new("binned id buffer", usage | vk::BufferUsageFlags::TRANSFER_DST),
+            ids: Scratch::new(
+                "binned id buffer",
+                usage | vk::BufferUsageFlags::TRANSFER_DST,
+            ),
             vis: Scratch::new(
                 "binned visibility buffer",
                 usage | vk::BufferUsageFlags::TRANSFER_DST,
@@ -612,13 +615,7 @@ impl Binned {
         unsafe {
             d.cmd_fill_buffer(cmd, t.counts.buffer().raw, 0, vk::WHOLE_SIZE, 0);
             d.cmd_fill_buffer(cmd, t.cursor.buffer().raw, 0, vk::WHOLE_SIZE, 0);
-            d.cmd_fill_buffer(
-                cmd,
-                self.grid.raw,
-                0,
-                u64::from(BIN_GRID_RUN_WORDS) * 4,
-                0,
-            );
+            d.cmd_fill_buffer(cmd, self.grid.raw, 0, u64::from(BIN_GRID_RUN_WORDS) * 4, 0);
         }
         barrier(d, cmd, &[memory_barrier(TRANSFER, COMPUTE)], &[]);
         let max_groups = gpu.info.max_compute_work_group_count[0];
@@ -656,7 +653,12 @@ impl Binned {
         // SAFETY: recording state; bin_scan_top wrote the grid's first three
         // words, made visible to the indirect read by the barrier above.
         unsafe { d.cmd_dispatch_indirect(cmd, self.grid.raw, 0) };
-        barrier(d, cmd, &[memory_barrier(INDIRECT, COMPUTE_OR_TRANSFER)], &[]);
+        barrier(
+            d,
+            cmd,
+            &[memory_barrier(INDIRECT, COMPUTE_OR_TRANSFER)],
+            &[],
+        );
         timer.mark(gpu, cmd, "fine")?;
         Ok(())
     }
@@ -1047,12 +1049,7 @@ impl Binned {
         cx.submit(|cmd, timer| {
             timer.reset(gpu, cmd);
             timer.mark(gpu, cmd, "start")?;
-            record_frame_start(
-                gpu,
-                cmd,
-                &self.grid,
-                &[target.color.raw, target.ids.raw],
-            );
+            record_frame_start(gpu, cmd, &self.grid, &[target.color.raw, target.ids.raw]);
             if per_vertex {
                 for (b, &(_, light, _)) in m.batches.iter().zip(&sets) {
                     let n = b.vertices.len() as u32;
@@ -1094,7 +1091,9 @@ impl Binned {
                 // also writes the background.
                 for (b, &(_, _, shade)) in m.batches.iter().zip(&sets) {
                     variant.shade.bind(gpu, cmd, Some(shade));
-                    variant.shade.push(gpu, cmd, stage, &shade_push(0, row0, rows, b));
+                    variant
+                        .shade
+                        .push(gpu, cmd, stage, &shade_push(0, row0, rows, b));
                     // SAFETY: recording state; bound compute pipeline and set.
                     unsafe { d.cmd_dispatch(cmd, w.div_ceil(8), rows.div_ceil(8), 1) };
                 }

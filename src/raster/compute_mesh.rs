@@ -305,7 +305,11 @@ impl ComputeMesh {
 }
 
 /// Compiles and builds the lighting pipelines of one variant.
-pub(super) fn make_variant(gpu: &Gpu, compiler: &mut ShaderCompiler, effects: Effects) -> GpuResult<Variant> {
+pub(super) fn make_variant(
+    gpu: &Gpu,
+    compiler: &mut ShaderCompiler,
+    effects: Effects,
+) -> GpuResult<Variant> {
     let sb = vk::DescriptorType::STORAGE_BUFFER;
     let push = std::mem::size_of::<Push>() as u32;
     let light_spv = effects.spirv(compiler, "light_vertices.comp")?;
