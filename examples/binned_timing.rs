@@ -70,7 +70,9 @@ fn time(r: &mut Renderer, name: &str, scene: &Scene2D, runs: usize) -> (f64, Vec
     for _ in 0..2 {
         r.time(name, &job).expect("warm-up");
     }
-    let frames: Vec<_> = (0..runs).map(|_| r.time(name, &job).expect("frame")).collect();
+    let frames: Vec<_> = (0..runs)
+        .map(|_| r.time(name, &job).expect("frame"))
+        .collect();
     let total = median(
         frames
             .iter()
@@ -109,10 +111,15 @@ fn main() {
     )
     .expect("register");
     let info = &r.gpu().info;
-    println!("device: {}; {SIZE}x{SIZE}; medians of {runs} frames", info.name);
+    println!(
+        "device: {}; {SIZE}x{SIZE}; medians of {runs} frames",
+        info.name
+    );
     println!("| triangles | area px² | graphics ms | compute ms | binned ms | cpu ms | binned/graphics | binned passes |");
     println!("|---|---|---|---|---|---|---|---|");
-    let areas = [0.5, 2.0, 8.0, 32.0, 100.0, 316.0, 1000.0, 3162.0, 10_000.0, 100_000.0];
+    let areas = [
+        0.5, 2.0, 8.0, 32.0, 100.0, 316.0, 1000.0, 3162.0, 10_000.0, 100_000.0,
+    ];
     for n in [20_000usize, 2_000, 200] {
         for &area in &areas {
             // keep each case's coverage to what lavapipe draws in seconds
@@ -137,7 +144,9 @@ fn main() {
     }
     println!();
     println!("Load balance: every triangle in the top quarter of the target");
-    println!("| triangles | area px² | binned ms | binned-contiguous ms | fine | fine contiguous |");
+    println!(
+        "| triangles | area px² | binned ms | binned-contiguous ms | fine | fine contiguous |"
+    );
     println!("|---|---|---|---|---|---|");
     for (n, area) in [(20_000usize, 8.0), (2_000, 100.0), (200, 1000.0)] {
         let s = triangles(n, area, 0.0..f64::from(SIZE) / 4.0, 99);

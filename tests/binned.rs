@@ -81,11 +81,7 @@ fn primitives_spanning_many_tiles_and_the_whole_target() {
         ),
         // a thin diagonal sliver across every tile row
         poly(
-            vec![
-                [3 * F + 10, 1 * F],
-                [297 * F, 199 * F],
-                [297 * F + 90, 199 * F],
-            ],
+            vec![[3 * F + 10, F], [297 * F, 199 * F], [297 * F + 90, 199 * F]],
             FillRule::NonZero,
             2,
         ),
@@ -112,7 +108,7 @@ fn primitives_spanning_many_tiles_and_the_whole_target() {
 /// 8x8 tile at (8, 8), each a different colour.
 fn one_tile(n: usize, seed: u64) -> Scene2D {
     let mut rng = Pcg64::seed_from_u64(seed);
-    let mut pt = |rng: &mut Pcg64| {
+    let pt = |rng: &mut Pcg64| {
         [
             rng.random_range(8 * F..16 * F),
             rng.random_range(8 * F..16 * F),
