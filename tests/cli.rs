@@ -4,6 +4,8 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+use trazo::raster::strategy::{Runs, BUILTIN};
+
 fn trazo(args: &[&str]) -> (i32, String, String) {
     trazo_env(args, &[])
 }
@@ -202,8 +204,15 @@ fn default_render_and_compare_every_example() {
         let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
         let pairs = v["pairs"].as_array().unwrap();
         if v.get("variant").is_some() {
-            // 3D: five pairs, each within its bounds, coverage identical.
-            assert_eq!(pairs.len(), 5);
+            // 3D: every pair of strategies and each device strategy against
+            // its all-effects variant, each within its bounds, coverage
+            // identical.
+            let n = BUILTIN.len();
+            let devices = BUILTIN
+                .iter()
+                .filter(|r| r.info.runs == Runs::Device)
+                .count();
+            assert_eq!(pairs.len(), n * (n - 1) / 2 + devices);
             assert_eq!(v["pass"], true, "{}: {stdout}", scene.display());
             assert!(v["drawn"].as_u64().unwrap() > 0, "{}: {v}", scene.display());
             assert_eq!(v["skipped"].as_array().map(Vec::len), Some(0));
@@ -217,12 +226,13 @@ fn default_render_and_compare_every_example() {
                 assert!(p["rule"].is_string(), "{p}");
             }
         } else {
-            assert_eq!(pairs.len(), 3);
+            let n = BUILTIN.len();
+            assert_eq!(pairs.len(), n * (n - 1) / 2);
             for p in pairs {
                 assert_eq!(p["differing_pixels"], 0, "{}: {p}", scene.display());
             }
         }
-        for k in ["compute", "graphics", "cpu"] {
+        for k in BUILTIN.iter().map(|r| r.info.name) {
             assert!(
                 v["timings_ms"][k].as_f64().is_some(),
                 "{}: timing {k}",
@@ -407,13 +417,16 @@ fn compare_leaves_out_a_strategy_that_cannot_draw_the_scene() {
         .as_str()
         .unwrap()
         .contains("16384"));
+    // Every pair of the others, exact; none with graphics.
     let pairs = v["pairs"].as_array().unwrap();
-    assert_eq!(pairs.len(), 1, "{v}");
-    assert_eq!(
-        (pairs[0]["a"].as_str(), pairs[0]["b"].as_str()),
-        (Some("compute"), Some("cpu"))
-    );
-    assert_eq!(pairs[0]["differing_pixels"], 0);
+    let others = BUILTIN.len() - 1;
+    assert_eq!(pairs.len(), others * (others - 1) / 2, "{v}");
+    assert!(pair_names(&v).contains(&("compute".into(), "cpu".into())));
+    for p in pairs {
+        assert_ne!(p["a"], "graphics", "{v}");
+        assert_ne!(p["b"], "graphics", "{v}");
+        assert_eq!(p["differing_pixels"], 0, "{v}");
+    }
     assert!(v["timings_ms"]["graphics"].is_null());
 }
 

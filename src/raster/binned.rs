@@ -992,7 +992,8 @@ impl Binned {
         let vis = self.vis.buffer();
         let variant = &self.variants[&m.effects];
         let fine = self.fine_mesh.as_ref().expect("checked by render_mesh");
-        let [_, _, lights, materials] = self.shared.each_ref().map(Resident::buffer);
+        // Only the 3D entries are held for a mesh frame.
+        let (lights, materials) = (self.shared[2].buffer(), self.shared[3].buffer());
         let mut sets = Vec::with_capacity(m.batches.len());
         for (i, bb) in self.batches[..m.batches.len()].iter().enumerate() {
             let bin = self.bin_set(gpu, pool, i, completion, vis)?;
