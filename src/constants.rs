@@ -21,6 +21,15 @@ pub const FILL_CHUNK: u32 = 4096;
 /// run in total (`LP_MAX_TGSI_LOOP_ITERATIONS`), so work items are sized on
 /// the host to stay below this, with a margin. Host-side only.
 pub const LOOP_BUDGET: u64 = 60_000;
+/// Pixels per span of the `spans` line strategy: a long line is cut into
+/// spans of this many steps that run in parallel, each from its own start
+/// state (src/raster/line_spans.rs).
+pub const LINE_SPAN: u32 = 32;
+/// Strata of the `spans` pass's workgroup order: physical workgroup g runs
+/// logical workgroup (g % LINE_STRIDE) * rows + g / LINE_STRIDE, so each
+/// contiguous block of workgroups that lavapipe hands one thread samples
+/// the whole (sorted) span list evenly.
+pub const LINE_STRIDE: u32 = 16;
 /// Most edge crossings one scanline of one polygon may have in the compute
 /// fill; polygons are limited to this many points so it cannot overflow.
 pub const MAX_POLYGON_POINTS: u32 = 256;
@@ -80,7 +89,7 @@ pub const NO_TRIANGLE: u32 = u32::MAX;
 
 /// The `#define` block for GLSL: one line per constant above.
 pub fn glsl_header() -> String {
-    let items: [(&str, i64); 31] = [
+    let items: [(&str, i64); 33] = [
         ("SUBPIXEL_BITS", SUBPIXEL_BITS as i64),
         ("FIXED_ONE", FIXED_ONE as i64),
         ("WORKGROUP_SIZE", WORKGROUP_SIZE as i64),
@@ -94,6 +103,8 @@ pub fn glsl_header() -> String {
         ("BIN_GRID_FINE_ITEMS", BIN_GRID_FINE_ITEMS as i64),
         ("BIN_GRID_OVERFLOW", BIN_GRID_OVERFLOW as i64),
         ("BIN_GRID_WORDS", BIN_GRID_WORDS as i64),
+        ("LINE_SPAN", LINE_SPAN as i64),
+        ("LINE_STRIDE", LINE_STRIDE as i64),
         ("ALGO_BRESENHAM", ALGO_BRESENHAM as i64),
         ("ALGO_BRESENHAM_CLASSIC", ALGO_BRESENHAM_CLASSIC as i64),
         ("ALGO_BRESENHAM_FLOAT", ALGO_BRESENHAM_FLOAT as i64),

@@ -146,7 +146,7 @@ pub(super) fn line_iterations(from: [i32; 2], to: [i32; 2]) -> u64 {
 }
 
 /// Set-up loop passes of lavapipe's walk (two small loops over its planes).
-const LINE_SET_UP_ITERATIONS: u64 = 16;
+pub(super) const LINE_SET_UP_ITERATIONS: u64 = 16;
 
 /// The work items of polygon `index`: (polygon, first row, end row, first
 /// column) for every band of `band` rows and FILL_CHUNK columns of its

@@ -136,6 +136,7 @@ pub const BUILTIN: &[Registration] = &[
     crate::raster::graphics::REGISTRATION,
     crate::raster::compute::REGISTRATION,
     crate::raster::binned::REGISTRATION,
+    crate::raster::line_spans::REGISTRATION,
     crate::raster::cpu::REGISTRATION,
 ];
 
