@@ -1,0 +1,113 @@
+//! Times the line strategies on issue 8's line scene: N random lines of up
+//! to 300 px (uniform direction, length uniform in 0..=300, start uniform
+//! in the target) on 1024x1024, once with the four algorithms mixed and
+//! once all Bresenham. Each strategy draws the scene on resident data with
+//! `Renderer::time` (GPU timestamps, no readback; wall clock for the cpu
+//! oracle): WARM frames of warm-up, then the median of RUNS frames, total
+//! and per pass. The pipeline has Bresenham lines only, so on the mixed
+//! scene it draws every line as Bresenham (the issue's figure did too).
+//!
+//! Usage: cargo run --release --example lines_bench [-- N RUNS STRATEGY...]
+//! (defaults: 100000 lines, 11 runs, spans compute graphics cpu)
+
+use std::collections::BTreeMap;
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use trazo::raster::strategy::Job;
+use trazo::render::Renderer;
+use trazo::scene::{Line, LineAlgorithm, Scene2D, Shape};
+
+const SIZE: u32 = 1024;
+const WARM: usize = 2;
+
+fn random_lines(n: usize, mixed: bool, seed: u64) -> Scene2D {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let shapes = (0..n)
+        .map(|i| {
+            let from = [
+                rng.random_range(0..SIZE as i32),
+                rng.random_range(0..SIZE as i32),
+            ];
+            let angle = rng.random_range(0.0..std::f64::consts::TAU);
+            let length = rng.random_range(0.0..=300.0f64);
+            let to = [
+                from[0] + (length * angle.cos()).round() as i32,
+                from[1] + (length * angle.sin()).round() as i32,
+            ];
+            let algorithm = if mixed {
+                LineAlgorithm::ALL[i % 4]
+            } else {
+                LineAlgorithm::Bresenham
+            };
+            let c = (i as u32).wrapping_mul(2_654_435_761);
+            Shape::Line(Line {
+                from,
+                to,
+                algorithm,
+                color: [(c >> 24) as u8 | 1, (c >> 16) as u8, (c >> 8) as u8],
+            })
+        })
+        .collect();
+    Scene2D {
+        width: SIZE,
+        height: SIZE,
+        background: [0, 0, 0],
+        shapes,
+        clip: None,
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let n: usize = args.first().map_or(Ok(100_000), |a| a.parse())?;
+    let runs: usize = args.get(1).map_or(Ok(11), |a| a.parse())?;
+    let names: Vec<String> = if args.len() > 2 {
+        args[2..].to_vec()
+    } else {
+        ["spans", "compute", "graphics", "cpu"]
+            .map(String::from)
+            .to_vec()
+    };
+    let mut renderer = Renderer::new()?;
+    println!("device: {}", renderer.gpu().info.name);
+    for mixed in [true, false] {
+        let scene = random_lines(n, mixed, 8);
+        let label = if mixed { "mixed" } else { "bresenham" };
+        println!("\n{n} lines, {label}, {SIZE}x{SIZE}, median of {runs} frames after {WARM}:");
+        for name in &names {
+            let lines_as = (mixed && name == "graphics").then_some(LineAlgorithm::Bresenham);
+            let job = Job::Flat {
+                scene: &scene,
+                lines_as,
+            };
+            let mut totals = Vec::new();
+            let mut passes: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+            for frame in 0..WARM + runs {
+                let times = renderer.time(name, &job)?;
+                if frame < WARM {
+                    continue;
+                }
+                totals.push(times.iter().map(|p| p.ms).sum());
+                for p in times {
+                    passes.entry(p.pass).or_default().push(p.ms);
+                }
+            }
+            let detail: Vec<String> = passes
+                .into_iter()
+                .map(|(pass, v)| format!("{pass} {:.1}", median(v)))
+                .collect();
+            println!(
+                "  {name:<10} {:>8.1} ms   ({})",
+                median(totals),
+                detail.join(", ")
+            );
+        }
+    }
+    Ok(())
+}
