@@ -4,7 +4,7 @@
 //! once all Bresenham. Each strategy draws the scene on resident data with
 //! `Renderer::time` (GPU timestamps, no readback; wall clock for the cpu
 //! oracle): WARM frames of warm-up, then the median of RUNS frames, total
-//! and per pass. The pipeline has Bresenham lines only, so on the mixed
+//! and per pass, the strategies' frames alternating. The pipeline has Bresenham lines only, so on the mixed
 //! scene it draws every line as Bresenham (the figure did too).
 //!
 //! Usage: cargo run --release --example lines_bench [-- N RUNS STRATEGY...]
@@ -80,33 +80,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let scene = random_lines(n, mixed, 8);
         let label = if mixed { "mixed" } else { "bresenham" };
         println!("\n{n} lines, {label}, {SIZE}x{SIZE}, median of {runs} frames after {WARM}:");
-        for name in &names {
-            let lines_as = (mixed && name == "graphics").then_some(LineAlgorithm::Bresenham);
-            let job = Job::Flat {
+        // Frames of the strategies alternate, so a machine shared with
+        // other work slows them alike and the ratios stay meaningful.
+        let jobs: Vec<Job> = names
+            .iter()
+            .map(|name| Job::Flat {
                 scene: &scene,
-                lines_as,
-            };
-            let mut totals = Vec::new();
-            let mut passes: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-            for frame in 0..WARM + runs {
-                let times = renderer.time(name, &job)?;
+                lines_as: (mixed && name == "graphics").then_some(LineAlgorithm::Bresenham),
+            })
+            .collect();
+        let mut totals = vec![Vec::new(); names.len()];
+        let mut passes = vec![BTreeMap::<String, Vec<f64>>::new(); names.len()];
+        for frame in 0..WARM + runs {
+            for (k, (name, job)) in names.iter().zip(&jobs).enumerate() {
+                let times = renderer.time(name, job)?;
                 if frame < WARM {
                     continue;
                 }
-                totals.push(times.iter().map(|p| p.ms).sum());
+                totals[k].push(times.iter().map(|p| p.ms).sum());
                 for p in times {
-                    passes.entry(p.pass).or_default().push(p.ms);
+                    passes[k].entry(p.pass).or_default().push(p.ms);
                 }
             }
-            let detail: Vec<String> = passes
+        }
+        let base = names.iter().position(|n| n == "graphics");
+        let base_ms = base.map(|b| median(totals[b].clone()));
+        for (k, name) in names.iter().enumerate() {
+            let ms = median(totals[k].clone());
+            let detail: Vec<String> = std::mem::take(&mut passes[k])
                 .into_iter()
                 .map(|(pass, v)| format!("{pass} {:.1}", median(v)))
                 .collect();
-            println!(
-                "  {name:<10} {:>8.1} ms   ({})",
-                median(totals),
-                detail.join(", ")
-            );
+            let ratio = base_ms.map_or(String::new(), |b| format!("{:.2}x pipeline", ms / b));
+            println!("  {name:<10} {ms:>8.1} ms  {ratio:>14}   ({})", detail.join(", "));
         }
     }
     Ok(())

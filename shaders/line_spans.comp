@@ -92,7 +92,17 @@ void main() {
     if (k < s.plots) {
         s = line_at(line, item.y, s, k);
         s.plots = min(s.plots, LINE_SPAN);
-        line_steps(s);
+        // a loop per algorithm: the host sorts spans by algorithm, so a
+        // vector runs one of them and merely enters the others
+        if (s.algorithm == ALGO_BRESENHAM) {
+            line_steps_as(s, ALGO_BRESENHAM);
+        } else if (s.algorithm == ALGO_BRESENHAM_CLASSIC) {
+            line_steps_as(s, ALGO_BRESENHAM_CLASSIC);
+        } else if (s.algorithm == ALGO_BRESENHAM_FLOAT) {
+            line_steps_as(s, ALGO_BRESENHAM_FLOAT);
+        } else {
+            line_steps_as(s, ALGO_DDA);
+        }
     }
     record_completion();
 }

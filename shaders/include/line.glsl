@@ -125,8 +125,11 @@ void line_step_f32(inout LineState s) {
 // minor moves, which the host bounds (see line_iterations in compute.rs).
 // Plots s.plots pixels from the state's current step; the first is
 // plotted where the state stands (a walk state must be on its pixel).
-void line_steps(LineState s) {
-    bool walk = s.algorithm == ALGO_BRESENHAM;
+// `algorithm` is s.algorithm; a caller that passes a constant gets a loop
+// for that algorithm alone once inlined (llvmpipe runs both sides of every
+// branch under a lane mask, but skips a loop no lane enters).
+void line_steps_as(LineState s, uint algorithm) {
+    bool walk = algorithm == ALGO_BRESENHAM;
     int phase = 2; // walk: 0 may move up, 1 only down, 2 plot now (first pixel)
     for (;;) {
         if (s.plots <= 0) {
@@ -154,7 +157,7 @@ void line_steps(LineState s) {
             }
         }
         int minor = s.q;
-        if (s.algorithm == ALGO_DDA) {
+        if (algorithm == ALGO_DDA) {
             precise float fe = s.fe;
             precise float centre = fe + 0.5;
             minor = int(floor(centre));
@@ -166,7 +169,7 @@ void line_steps(LineState s) {
             s.e0 += s.dmaj0;
             s.e2 += s.dmaj2;
             phase = 0;
-        } else if (s.algorithm == ALGO_BRESENHAM_CLASSIC) {
+        } else if (algorithm == ALGO_BRESENHAM_CLASSIC) {
             s.e0 += s.dmaj0;
             if (s.e0 >= 0l) {
                 s.q += s.smin;
@@ -176,6 +179,10 @@ void line_steps(LineState s) {
             line_step_f32(s);
         }
     }
+}
+
+void line_steps(LineState s) {
+    line_steps_as(s, s.algorithm);
 }
 
 void draw_line(ivec2 from, ivec2 to, uint algorithm) {
