@@ -50,7 +50,9 @@ uint g_id;
 void line_pixel(int x, int y) {
     // Clip, never wrap: negative coordinates fail the unsigned compare.
     int i = slice_index(x, y);
-    if (i >= 0 && in_clip(x, y)) {
+    // Most pixels already hold a later line's id: a plain load then
+    // spares the (compare-and-swap) atomic.
+    if (i >= 0 && in_clip(x, y) && ids[i] < g_id) {
         atomicMax(ids[i], g_id);
     }
 }

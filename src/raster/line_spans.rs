@@ -497,6 +497,7 @@ impl LineSpans {
                 self.spans.bind(gpu, cmd, Some(span_set));
                 self.spans.push(gpu, cmd, stage, &push(span_count, row0));
                 dispatch_1d(gpu, cmd, interleaved_groups(span_count), max_groups);
+                barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
                 timer.mark(gpu, cmd, "spans")?;
                 self.polygons.bind(gpu, cmd, Some(poly_set));
                 self.polygons.push(gpu, cmd, stage, &push(item_count, row0));
