@@ -112,7 +112,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .map(|(pass, v)| format!("{pass} {:.1}", median(v)))
                 .collect();
             let ratio = base_ms.map_or(String::new(), |b| format!("{:.2}x pipeline", ms / b));
-            println!("  {name:<10} {ms:>8.1} ms  {ratio:>14}   ({})", detail.join(", "));
+            println!(
+                "  {name:<10} {ms:>8.1} ms  {ratio:>14}   ({})",
+                detail.join(", ")
+            );
         }
     }
     Ok(())
