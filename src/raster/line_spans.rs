@@ -211,7 +211,7 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>, budget: u64) -> Gpu
                     let last = (((j + 1) * span).min(steps as usize) - 1) as i64;
                     let a = i64::from(line.from[major]) + smaj * first;
                     let z = i64::from(line.from[major]) + smaj * last;
-                    if a.max(z) + 1 < lo || a.min(z) - 1 >= hi {
+                    if a.max(z) + 1 < lo || a.min(z) > hi {
                         continue;
                     }
                     b.spans.push([line_index, j as u32]);
