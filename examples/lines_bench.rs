@@ -1,7 +1,8 @@
 //! Times the line strategies on issue 8's line scene: N random lines of up
 //! to 300 px (uniform direction, length uniform in 0..=300, start uniform
 //! in the target) on 1024x1024, once with the four algorithms mixed and
-//! once all Bresenham. Each strategy draws the scene on resident data with
+//! once all Bresenham (and a third scene of long and short lines, for load
+//! balance). Each strategy draws the scene on resident data with
 //! `Renderer::time` (GPU timestamps, no readback; wall clock for the cpu
 //! oracle): WARM frames of warm-up, then the median of RUNS frames, total
 //! and per pass, the strategies' frames alternating. The pipeline has Bresenham lines only, so on the mixed
@@ -21,7 +22,18 @@ use trazo::scene::{Line, LineAlgorithm, Scene2D, Shape};
 const SIZE: u32 = 1024;
 const WARM: usize = 2;
 
-fn random_lines(n: usize, mixed: bool, seed: u64) -> Scene2D {
+/// The scenes: mixed algorithms, all Bresenham, and (to show load balance)
+/// Bresenham lines of which every eleventh is 320 px long and the others
+/// 2 px, so long and short lines bring about as many spans each.
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    Mixed,
+    Bresenham,
+    LongAndShort,
+}
+
+fn random_lines(n: usize, kind: Kind, seed: u64) -> Scene2D {
+    let mixed = kind == Kind::Mixed;
     let mut rng = Pcg64::seed_from_u64(seed);
     let shapes = (0..n)
         .map(|i| {
@@ -30,7 +42,11 @@ fn random_lines(n: usize, mixed: bool, seed: u64) -> Scene2D {
                 rng.random_range(0..SIZE as i32),
             ];
             let angle = rng.random_range(0.0..std::f64::consts::TAU);
-            let length = rng.random_range(0.0..=300.0f64);
+            let length = match kind {
+                Kind::LongAndShort if i % 11 == 0 => 320.0,
+                Kind::LongAndShort => 2.0,
+                _ => rng.random_range(0.0..=300.0f64),
+            };
             let to = [
                 from[0] + (length * angle.cos()).round() as i32,
                 from[1] + (length * angle.sin()).round() as i32,
@@ -76,9 +92,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let mut renderer = Renderer::new()?;
     println!("device: {}", renderer.gpu().info.name);
-    for mixed in [true, false] {
-        let scene = random_lines(n, mixed, 8);
-        let label = if mixed { "mixed" } else { "bresenham" };
+    for (kind, label) in [
+        (Kind::Mixed, "mixed"),
+        (Kind::Bresenham, "bresenham"),
+        (
+            Kind::LongAndShort,
+            "bresenham, 1/11 of 320 px, the rest 2 px",
+        ),
+    ] {
+        let scene = random_lines(n, kind, 8);
+        let mixed = kind == Kind::Mixed;
         println!("\n{n} lines, {label}, {SIZE}x{SIZE}, median of {runs} frames after {WARM}:");
         // Frames of the strategies alternate, so a machine shared with
         // other work slows them alike and the ratios stay meaningful.

@@ -497,6 +497,8 @@ impl LineSpans {
                 self.spans.bind(gpu, cmd, Some(span_set));
                 self.spans.push(gpu, cmd, stage, &push(span_count, row0));
                 dispatch_1d(gpu, cmd, interleaved_groups(span_count), max_groups);
+                // Not needed for the pixels (the polygon pass also only
+                // takes atomicMax); it ends the span pass before its mark.
                 barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
                 timer.mark(gpu, cmd, "spans")?;
                 self.polygons.bind(gpu, cmd, Some(poly_set));
