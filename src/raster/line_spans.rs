@@ -537,7 +537,7 @@ impl LineSpans {
 pub const REGISTRATION: Registration = Registration {
     info: StrategyInfo {
         name: "spans",
-        about: "compute lines cut into spans of 32 steps that threads share (each resumed exactly: closed form for the Bresenhams, stored f32 state for DDA/float), sorted by cost and interleaved across threads; polygons and 3D as compute",
+        about: "compute lines cut into short spans (LINE_SPAN steps) that threads share (each resumed exactly: closed form for the Bresenhams, stored f32 state for DDA/float), sorted by cost and interleaved across threads; polygons and 3D as compute",
         draws: Draws {
             lines: Lines::All,
             polygons: true,
@@ -585,6 +585,35 @@ impl RasterStrategy for SpansStrategy {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn no_line_plots_more_steps_than_its_spans_hold() {
+        use crate::raster::cpu::line::line_pixels;
+        let mut ends = Vec::new();
+        for origin in [[0, 0], [7, -3], [4095, 17], [-8192, 8000]] {
+            for dy in -40..=40 {
+                for dx in -40..=40 {
+                    ends.push((origin, [origin[0] + dx, origin[1] + dy]));
+                }
+            }
+        }
+        ends.push(([-8192, 0], [24576, 7]));
+        ends.push(([24576, 3], [-8192, -8192]));
+        for (from, to) in ends {
+            for algorithm in LineAlgorithm::ALL {
+                let line = Line {
+                    from,
+                    to,
+                    algorithm,
+                    color: [0; 3],
+                };
+                let mut n = 0u32;
+                line_pixels(&line, &mut |_, _| n += 1);
+                let cap = step_capacity(&line, algorithm);
+                assert!(n <= cap, "{algorithm:?} {from:?} -> {to:?}: {n} > {cap}");
+            }
+        }
+    }
 
     #[test]
     fn counting_order_is_stable_and_sorted() {
