@@ -19,22 +19,11 @@
 #define SCAN_MAX_POINTS MAX_POLYGON_POINTS
 #endif
 
-#include "polygon.glsl"
-
-layout(std430, set = 0, binding = 0) readonly buffer Polygons {
-    GpuPolygon polys[];
-};
-// Vertices in fixed point (1/FIXED_ONE pixel), y down.
-layout(std430, set = 0, binding = 1) readonly buffer Points {
-    ivec2 points[];
-};
 // x: polygon index; rows y..z (already clipped to the target); columns
 // w..w + FILL_CHUNK. Items are sized on the host so that no invocation runs
 // more loop iterations than lavapipe allows (see LOOP_BUDGET in
 // src/constants.rs).
-layout(std430, set = 0, binding = 2) readonly buffer Items {
-    uvec4 items[];
-};
+#include "polygon_inputs.glsl"
 
 // Defined by the including shader.
 void fill(uint row, int x0, int x1, uint id);

@@ -6,12 +6,16 @@
 //! resolve pass then maps ids to colours in the target. Lines run one
 //! invocation each; polygons one invocation per band of `BAND_ROWS`
 //! scanlines, which sets its edges up once and steps them incrementally.
+//! The same frame, given a [`Routing`], also draws the triangles it picks
+//! with the per-triangle pass (`per_triangle`): that is how the
+//! `per-triangle` and `hybrid` strategies reuse every other pass here.
 
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
 use super::completion::{Completion, SENTINEL_PASSES};
 use super::compute_mesh::ComputeMesh;
+use super::per_triangle::{order_tiles, push_tiles, tile_shape, Routing};
 use super::strategy::{
     Context, Drawn, Draws, Job, RasterStrategy, Registration, Runs, StrategyInfo, TargetUse,
 };
@@ -73,6 +77,8 @@ struct Batches {
     polygons: Vec<GpuPolygon>,
     points: Vec<[i32; 2]>,
     items: Vec<[u32; 4]>,
+    /// Work items of the per-triangle pass (`per_triangle::push_tiles`).
+    tiles: Vec<[u32; 4]>,
     colors: Vec<u32>,
 }
 
@@ -215,7 +221,12 @@ pub(super) fn gpu_line(
     })
 }
 
-fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>, budget: u64) -> GpuResult<Batches> {
+fn flatten(
+    scene: &Scene2D,
+    lines_as: Option<LineAlgorithm>,
+    budget: u64,
+    routing: &Routing,
+) -> GpuResult<Batches> {
     let max_points = scene
         .shapes
         .iter()
@@ -231,8 +242,11 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>, budget: u64) -> Gpu
         polygons: Vec::new(),
         points: Vec::new(),
         items: Vec::new(),
+        tiles: Vec::new(),
         colors: vec![pack(scene.background)],
     };
+    let clip = scene.clip_rect();
+    let tile = tile_shape(budget);
     for (index, shape) in scene.shapes.iter().enumerate() {
         let id = index as u32 + 1;
         match shape {
@@ -253,6 +267,10 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>, budget: u64) -> Gpu
                     id,
                 });
                 b.points.extend_from_slice(&poly.points);
+                if routing.per_triangle(&poly.points) {
+                    push_tiles(&mut b.tiles, polygon, &poly.points, clip, tile);
+                    continue;
+                }
                 push_items(
                     &mut b.items,
                     polygon,
@@ -264,15 +282,19 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>, budget: u64) -> Gpu
             }
         }
     }
+    order_tiles(&mut b.tiles, routing.order);
     Ok(b)
 }
 
 pub struct ComputeRaster {
     lines: Pipeline,
     polygons: Pipeline,
+    /// The per-triangle pass, when the routing sends triangles there.
+    triangles: Option<Pipeline>,
     resolve: Pipeline,
+    routing: Routing,
     /// The flattened scene, resident while it is unchanged.
-    inputs: [Resident; 5],
+    inputs: [Resident; 6],
     ids: Scratch,
     completion: Option<Completion>,
     pool: FramePool,
@@ -284,7 +306,7 @@ pub struct ComputeRaster {
 }
 
 impl ComputeRaster {
-    pub fn new(gpu: &Gpu) -> GpuResult<ComputeRaster> {
+    pub fn new(gpu: &Gpu, routing: Routing) -> GpuResult<ComputeRaster> {
         let sb = vk::DescriptorType::STORAGE_BUFFER;
         let push = std::mem::size_of::<Push>() as u32;
         let lines = pipeline::compute(gpu, &spirv("raster_lines.comp")?, &[sb, sb, sb], push)?;
@@ -313,17 +335,35 @@ impl ComputeRaster {
                 return Err(e);
             }
         };
+        let triangles = if routing.uses_triangle_pass() {
+            match spirv("raster_triangles.comp")
+                .and_then(|code| pipeline::compute(gpu, &code, &[sb, sb, sb, sb, sb], push))
+            {
+                Ok(p) => Some(p),
+                Err(e) => {
+                    lines.destroy(gpu);
+                    polygons.destroy(gpu);
+                    resolve.destroy(gpu);
+                    return Err(e);
+                }
+            }
+        } else {
+            None
+        };
         let sb = vk::BufferUsageFlags::STORAGE_BUFFER;
         Ok(ComputeRaster {
             lines,
             polygons,
+            triangles,
             resolve,
+            routing,
             inputs: [
                 Resident::new("compute lines", sb),
                 Resident::new("compute polygons", sb),
                 Resident::new("compute points", sb),
                 Resident::new("compute band items", sb),
                 Resident::new("compute colours", sb),
+                Resident::new("compute triangle tiles", sb),
             ],
             ids: Scratch::new("compute id buffer", sb | vk::BufferUsageFlags::TRANSFER_DST),
             completion: None,
@@ -344,6 +384,9 @@ impl ComputeRaster {
         self.pool.destroy(gpu);
         self.lines.destroy(gpu);
         self.polygons.destroy(gpu);
+        if let Some(t) = self.triangles {
+            t.destroy(gpu);
+        }
         self.resolve.destroy(gpu);
     }
 
@@ -357,13 +400,14 @@ impl ComputeRaster {
         lines_as: Option<LineAlgorithm>,
     ) -> GpuResult<Vec<PassTime>> {
         let gpu = cx.gpu;
-        let batches = flatten(scene, lines_as, self.loop_budget)?;
+        let batches = flatten(scene, lines_as, self.loop_budget, &self.routing)?;
         for (resident, bytes) in self.inputs.iter_mut().zip([
             bytemuck::cast_slice::<_, u8>(&batches.lines),
             bytemuck::cast_slice(&batches.polygons),
             bytemuck::cast_slice(&batches.points),
             bytemuck::cast_slice(&batches.items),
             bytemuck::cast_slice(&batches.colors),
+            bytemuck::cast_slice(&batches.tiles),
         ]) {
             cx.hold(resident, bytes)?;
         }
@@ -373,10 +417,10 @@ impl ComputeRaster {
         Completion::reuse(
             &mut self.completion,
             gpu,
-            &["lines", "polygons"],
+            &["lines", "polygons", "triangles"],
             self.sentinel_passes,
         )?;
-        self.pool.begin(gpu, 3)?;
+        self.pool.begin(gpu, 4)?;
         self.record_and_run(cx, scene, &batches)
     }
 
@@ -390,7 +434,8 @@ impl ComputeRaster {
         let completion = self.completion.as_ref().expect("made by render");
         let pool = self.pool.current();
         let target = cx.target;
-        let [lines, polygons, points, items, colors] = self.inputs.each_ref().map(Resident::buffer);
+        let [lines, polygons, points, items, colors, tiles] =
+            self.inputs.each_ref().map(Resident::buffer);
         let ids = self.ids.buffer();
         let line_set = pool.set(
             gpu,
@@ -412,6 +457,20 @@ impl ComputeRaster {
                 completion.resource(),
             ],
         )?;
+        let tri_set = match &self.triangles {
+            Some(t) => Some(pool.set(
+                gpu,
+                t.set_layout,
+                &[
+                    Resource::Buffer(polygons),
+                    Resource::Buffer(points),
+                    Resource::Buffer(tiles),
+                    Resource::Buffer(ids),
+                    completion.resource(),
+                ],
+            )?),
+            None => None,
+        };
         let resolve_set = pool.set(
             gpu,
             self.resolve.set_layout,
@@ -423,8 +482,8 @@ impl ComputeRaster {
         )?;
         let (w, h) = (scene.width, scene.height);
         let rows = slice_rows(gpu, w, h, 4);
-        // start, four passes per slice, readback
-        cx.timer.ensure_capacity(gpu, 2 + 4 * h.div_ceil(rows))?;
+        // start, five passes per slice, readback
+        cx.timer.ensure_capacity(gpu, 2 + 5 * h.div_ceil(rows))?;
         let d = &gpu.device;
         let stage = vk::ShaderStageFlags::COMPUTE;
         let transfer = Access {
@@ -469,6 +528,11 @@ impl ComputeRaster {
                 unsafe { d.cmd_fill_buffer(cmd, ids.raw, 0, vk::WHOLE_SIZE, 0) };
                 barrier(d, cmd, &[memory_barrier(transfer, compute)], &[]);
                 timer.mark(gpu, cmd, "clear")?;
+                let tri_pass = self
+                    .triangles
+                    .as_ref()
+                    .zip(tri_set)
+                    .map(|(p, set)| (p, set, batches.tiles.len() as u32, "triangles"));
                 for (pipe, set, count, label) in [
                     (&self.lines, line_set, batches.lines.len() as u32, "lines"),
                     (
@@ -477,7 +541,10 @@ impl ComputeRaster {
                         batches.items.len() as u32,
                         "polygons",
                     ),
-                ] {
+                ]
+                .into_iter()
+                .chain(tri_pass)
+                {
                     pipe.bind(gpu, cmd, Some(set));
                     pipe.push(gpu, cmd, stage, &push(count));
                     dispatch_1d(gpu, cmd, count.div_ceil(WORKGROUP_SIZE), max_groups[0]);
@@ -504,6 +571,7 @@ impl ComputeRaster {
         completion.check(&[
             slices * batches.lines.len() as u64,
             slices * batches.items.len() as u64,
+            slices * batches.tiles.len() as u64,
         ])?;
         Ok(merge_by_pass(cx.timer.passes(gpu)?))
     }
@@ -550,17 +618,22 @@ pub const REGISTRATION: Registration = Registration {
         draws: Draws::EVERYTHING,
         runs: Runs::Device,
     },
-    make: |gpu| {
-        let flat = ComputeRaster::new(gpu)?;
-        match ComputeMesh::new(gpu) {
-            Ok(mesh) => Ok(Box::new(ComputeStrategy { flat, mesh })),
-            Err(e) => {
-                flat.destroy(gpu);
-                Err(e)
-            }
-        }
-    },
+    make: |gpu| with_routing(gpu, Routing::SCANLINE),
 };
+
+/// The compute strategy whose triangles `routing` splits between the
+/// scanline and the per-triangle passes (`per-triangle` and `hybrid` are
+/// this with their routings).
+pub fn with_routing(gpu: &Gpu, routing: Routing) -> GpuResult<Box<dyn RasterStrategy>> {
+    let flat = ComputeRaster::new(gpu, routing)?;
+    match ComputeMesh::new(gpu, routing) {
+        Ok(mesh) => Ok(Box::new(ComputeStrategy { flat, mesh })),
+        Err(e) => {
+            flat.destroy(gpu);
+            Err(e)
+        }
+    }
+}
 
 struct ComputeStrategy {
     flat: ComputeRaster,

@@ -12,6 +12,9 @@
 //!
 //! Triangles go in batches whose buffers each fit one storage-buffer
 //! binding (maxStorageBufferRange), so any number of triangles draws.
+//! A [`Routing`] sends some of them to the per-triangle visibility pass
+//! (`raster_mesh_triangles.comp`, see `per_triangle`) instead: same
+//! buffers, same depth, same keys, so only the coverage loop differs.
 
 use std::collections::HashMap;
 
@@ -22,6 +25,7 @@ use super::compute::{
     dispatch_1d, merge_by_pass, push_items, rows_per_item, slice_rows, GpuPolygon, Push,
 };
 use super::mesh::{push_vertices, GpuVertex};
+use super::per_triangle::{order_tiles, push_tiles, tile_shape, Routing};
 use super::strategy::{Context, MeshJob, TargetUse};
 use super::PassTime;
 use crate::constants::{
@@ -49,6 +53,10 @@ pub struct ComputeMesh {
     /// None on a device without 64-bit buffer atomics or f64: 3D scenes then fail
     /// on this path with an error, while everything else still works.
     raster: Option<Pipeline>,
+    /// The per-triangle visibility pass, when the routing uses it (and the
+    /// device can run `raster`).
+    triangles: Option<Pipeline>,
+    routing: Routing,
     variants: HashMap<Effects, Variant>,
     /// Lights, materials; the visibility buffer.
     shared: [Resident; 2],
@@ -70,6 +78,8 @@ struct Batch {
     polygons: Vec<GpuPolygon>,
     points: Vec<[i32; 2]>,
     items: Vec<[u32; 4]>,
+    /// Work items of the per-triangle pass.
+    tiles: Vec<[u32; 4]>,
     planes: Vec<[f32; 4]>,
     vertices: Vec<GpuVertex>,
 }
@@ -85,8 +95,15 @@ impl Batch {
 const VERTEX_BYTES: u64 = 3 * std::mem::size_of::<GpuVertex>() as u64;
 const ITEM_BYTES: u64 = 16;
 
-fn batches(triangles: &[ScreenTriangle], width: u32, height: u32, range: u64) -> Vec<Batch> {
+fn batches(
+    triangles: &[ScreenTriangle],
+    width: u32,
+    height: u32,
+    range: u64,
+    routing: &Routing,
+) -> Vec<Batch> {
     let band = rows_per_item(3, LOOP_BUDGET);
+    let tile = tile_shape(LOOP_BUDGET);
     let max_triangles = (range / VERTEX_BYTES).max(1);
     let max_items = (range / ITEM_BYTES).max(1) as usize;
     let mut out: Vec<Batch> = Vec::new();
@@ -94,9 +111,15 @@ fn batches(triangles: &[ScreenTriangle], width: u32, height: u32, range: u64) ->
     for (index, t) in triangles.iter().enumerate() {
         let pts = t.v.map(|v| v.fixed);
         scratch.clear();
-        push_items(&mut scratch, 0, &pts, band, width, height);
+        let per_triangle = routing.per_triangle(&pts);
+        if per_triangle {
+            push_tiles(&mut scratch, 0, &pts, [0, 0, width, height], tile);
+        } else {
+            push_items(&mut scratch, 0, &pts, band, width, height);
+        }
         let fits = out.last().is_some_and(|b| {
-            u64::from(b.count()) < max_triangles && b.items.len() + scratch.len() <= max_items
+            u64::from(b.count()) < max_triangles
+                && b.items.len().max(b.tiles.len()) + scratch.len() <= max_items
         });
         if !fits {
             out.push(Batch {
@@ -104,6 +127,7 @@ fn batches(triangles: &[ScreenTriangle], width: u32, height: u32, range: u64) ->
                 polygons: Vec::new(),
                 points: Vec::new(),
                 items: Vec::new(),
+                tiles: Vec::new(),
                 planes: Vec::new(),
                 vertices: Vec::new(),
             });
@@ -118,9 +142,16 @@ fn batches(triangles: &[ScreenTriangle], width: u32, height: u32, range: u64) ->
         });
         b.points.extend_from_slice(&pts);
         b.planes.push([t.plane.dzdx, t.plane.dzdy, t.plane.a0, 0.0]);
-        b.items
-            .extend(scratch.iter().map(|&[_, y0, y1, x]| [local, y0, y1, x]));
+        let to = if per_triangle {
+            &mut b.tiles
+        } else {
+            &mut b.items
+        };
+        to.extend(scratch.iter().map(|&[_, a, b, c]| [local, a, b, c]));
         push_vertices(&mut b.vertices, t);
+    }
+    for b in &mut out {
+        order_tiles(&mut b.tiles, routing.order);
     }
     if out.is_empty() {
         // No triangles: one empty batch still shades the background.
@@ -129,6 +160,7 @@ fn batches(triangles: &[ScreenTriangle], width: u32, height: u32, range: u64) ->
             polygons: Vec::new(),
             points: Vec::new(),
             items: Vec::new(),
+            tiles: Vec::new(),
             planes: Vec::new(),
             vertices: Vec::new(),
         });
@@ -142,6 +174,7 @@ struct BatchBuffers {
     polygons: Resident,
     points: Resident,
     items: Resident,
+    tiles: Resident,
     planes: Resident,
     vertices: Resident,
     colors: Scratch,
@@ -154,6 +187,7 @@ impl BatchBuffers {
             polygons: Resident::new("mesh polygons", usage),
             points: Resident::new("mesh points", usage),
             items: Resident::new("mesh items", usage),
+            tiles: Resident::new("mesh triangle tiles", usage),
             planes: Resident::new("mesh depth planes", usage),
             vertices: Resident::new("mesh vertices", usage),
             colors: Scratch::new("mesh vertex colours", usage),
@@ -164,6 +198,7 @@ impl BatchBuffers {
         cx.hold(&mut self.polygons, bytemuck::cast_slice(&b.polygons))?;
         cx.hold(&mut self.points, bytemuck::cast_slice(&b.points))?;
         cx.hold(&mut self.items, bytemuck::cast_slice(&b.items))?;
+        cx.hold(&mut self.tiles, bytemuck::cast_slice(&b.tiles))?;
         cx.hold(&mut self.planes, bytemuck::cast_slice(&b.planes))?;
         cx.hold(&mut self.vertices, bytemuck::cast_slice(&b.vertices))?;
         self.colors
@@ -176,6 +211,7 @@ impl BatchBuffers {
             self.polygons,
             self.points,
             self.items,
+            self.tiles,
             self.planes,
             self.vertices,
         ] {
@@ -190,22 +226,41 @@ pub(super) fn pack_rgba(c: [u8; 4]) -> u32 {
 }
 
 impl ComputeMesh {
-    pub fn new(gpu: &Gpu) -> GpuResult<ComputeMesh> {
+    pub fn new(gpu: &Gpu, routing: Routing) -> GpuResult<ComputeMesh> {
         let sb = vk::DescriptorType::STORAGE_BUFFER;
         let push = std::mem::size_of::<Push>() as u32;
-        let raster = if gpu.info.shader_buffer_int64_atomics && gpu.info.shader_float64 {
+        let capable = gpu.info.shader_buffer_int64_atomics && gpu.info.shader_float64;
+        let bindings = [sb, sb, sb, sb, sb, sb];
+        let raster = if capable {
             Some(pipeline::compute(
                 gpu,
                 &spirv("raster_mesh.comp")?,
-                &[sb, sb, sb, sb, sb, sb],
+                &bindings,
                 push,
             )?)
+        } else {
+            None
+        };
+        let triangles = if capable && routing.uses_triangle_pass() {
+            match spirv("raster_mesh_triangles.comp")
+                .and_then(|code| pipeline::compute(gpu, &code, &bindings, push))
+            {
+                Ok(p) => Some(p),
+                Err(e) => {
+                    if let Some(r) = raster {
+                        r.destroy(gpu);
+                    }
+                    return Err(e);
+                }
+            }
         } else {
             None
         };
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
         Ok(ComputeMesh {
             raster,
+            triangles,
+            routing,
             variants: HashMap::new(),
             shared: [
                 Resident::new("mesh lights", usage),
@@ -237,6 +292,9 @@ impl ComputeMesh {
         if let Some(r) = self.raster {
             r.destroy(gpu);
         }
+        if let Some(t) = self.triangles {
+            t.destroy(gpu);
+        }
         for (_, v) in self.variants {
             v.light.destroy(gpu);
             v.shade.destroy(gpu);
@@ -262,7 +320,7 @@ impl ComputeMesh {
         }
         let variant = &self.variants[&effects];
         let range = u64::from(gpu.info.max_storage_buffer_range);
-        let batches = batches(triangles, scene.width, scene.height, range);
+        let batches = batches(triangles, scene.width, scene.height, range, &self.routing);
         let lights = pack::lights(scene);
         let materials = pack::materials(scene);
         cx.hold(&mut self.shared[0], &lights)?;
@@ -279,13 +337,13 @@ impl ComputeMesh {
         let completion = Completion::reuse(
             &mut self.completion,
             gpu,
-            &["visibility"],
+            &["visibility", "triangles"],
             self.sentinel_passes,
         )?;
-        let pool = self.pool.begin(gpu, 3 * batches.len() as u32)?;
+        let pool = self.pool.begin(gpu, 4 * batches.len() as u32)?;
         record_and_run(
             cx,
-            raster,
+            (raster, self.triangles.as_ref()),
             variant,
             Run {
                 ids,
@@ -351,16 +409,20 @@ struct Run<'a> {
     pool: &'a DescriptorPool,
 }
 
-/// The descriptor sets of one batch: raster, per-vertex light, shade.
+/// The descriptor sets of one batch: raster (scanline and per-triangle),
+/// per-vertex light, shade.
 struct BatchSets {
     raster: vk::DescriptorSet,
+    triangles: Option<vk::DescriptorSet>,
     light: vk::DescriptorSet,
     shade: vk::DescriptorSet,
 }
 
+/// The visibility passes: the scanline one and, when the routing uses it,
+/// the per-triangle one.
 fn record_and_run(
     cx: &mut Context,
-    raster: &Pipeline,
+    (raster, triangles): (&Pipeline, Option<&Pipeline>),
     variant: &Variant,
     run: Run,
 ) -> GpuResult<Vec<PassTime>> {
@@ -378,7 +440,23 @@ fn record_and_run(
     let [lights, materials, vis] = shared;
     let mut sets = Vec::with_capacity(per_batch.len());
     for bb in per_batch {
+        let triangles = match triangles {
+            Some(t) => Some(pool.set(
+                gpu,
+                t.set_layout,
+                &[
+                    Resource::Buffer(bb.polygons.buffer()),
+                    Resource::Buffer(bb.points.buffer()),
+                    Resource::Buffer(bb.tiles.buffer()),
+                    Resource::Buffer(vis),
+                    Resource::Buffer(bb.planes.buffer()),
+                    completion.resource(),
+                ],
+            )?),
+            None => None,
+        };
         sets.push(BatchSets {
+            triangles,
             raster: pool.set(
                 gpu,
                 raster.set_layout,
@@ -491,6 +569,12 @@ fn record_and_run(
                 raster.bind(gpu, cmd, Some(set.raster));
                 raster.push(gpu, cmd, stage, &push(n, row0, Some(b)));
                 dispatch_1d(gpu, cmd, n.div_ceil(WORKGROUP_SIZE), max_groups);
+                if let Some((t, tset)) = triangles.zip(set.triangles) {
+                    let n = b.tiles.len() as u32;
+                    t.bind(gpu, cmd, Some(tset));
+                    t.push(gpu, cmd, stage, &push(n, row0, Some(b)));
+                    dispatch_1d(gpu, cmd, n.div_ceil(WORKGROUP_SIZE), max_groups);
+                }
                 // Atomics of one batch need no ordering against the next.
             }
             timer.mark(gpu, cmd, "visibility")?;
@@ -518,6 +602,8 @@ fn record_and_run(
     })?;
     // Every slice runs every batch's items.
     let items: u64 = batches.iter().map(|b| b.items.len() as u64).sum();
-    completion.check(&[u64::from(h.div_ceil(rows)) * items])?;
+    let tiles: u64 = batches.iter().map(|b| b.tiles.len() as u64).sum();
+    let slices = u64::from(h.div_ceil(rows));
+    completion.check(&[slices * items, slices * tiles])?;
     Ok(merge_by_pass(cx.timer.passes(gpu)?))
 }

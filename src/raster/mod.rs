@@ -14,6 +14,7 @@ pub mod graphics;
 pub mod graphics_mesh;
 pub mod line_spans;
 pub mod mesh;
+pub mod per_triangle;
 pub mod strategy;
 
 use image::RgbaImage;

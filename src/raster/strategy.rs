@@ -137,6 +137,7 @@ pub const BUILTIN: &[Registration] = &[
     crate::raster::compute::REGISTRATION,
     crate::raster::binned::REGISTRATION,
     crate::raster::line_spans::REGISTRATION,
+    crate::raster::per_triangle::REGISTRATION,
     crate::raster::cpu::REGISTRATION,
 ];
 
