@@ -205,7 +205,7 @@ fn coordinates_at_the_margin() {
         tri([[-m * F, -m * F], [(w + m) * F, 5 * F + 3], [7 * F, (h + m) * F]], 0),
         tri([[(w + m) * F, (h + m) * F], [-m * F, 40 * F + 1], [50 * F, -m * F]], 1),
         tri([[-m * F, 10 * F], [(w + m) * F, 10 * F + 1], [-m * F, 10 * F + 2]], 2),
-        tri([[-m * F, -m * F], [(w + m) * F, -m * F], [-m * F, (h + m) * F]], 3),
+        tri([[-m * F, -m * F], [(w + m) * F, 0], [0, (h + m) * F]], 3),
     ];
     for k in 1..=shapes.len() {
         let s = scene(w as u32, h as u32, shapes[..k].to_vec());

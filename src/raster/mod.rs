@@ -12,6 +12,7 @@ pub mod compute_mesh;
 pub mod cpu;
 pub mod graphics;
 pub mod graphics_mesh;
+pub mod hybrid;
 pub mod line_spans;
 pub mod mesh;
 pub mod per_triangle;

@@ -138,6 +138,7 @@ pub const BUILTIN: &[Registration] = &[
     crate::raster::binned::REGISTRATION,
     crate::raster::line_spans::REGISTRATION,
     crate::raster::per_triangle::REGISTRATION,
+    crate::raster::hybrid::REGISTRATION,
     crate::raster::cpu::REGISTRATION,
 ];
 
