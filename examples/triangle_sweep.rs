@@ -92,7 +92,9 @@ fn main() -> anyhow::Result<()> {
     }
     println!(" per-triangle / compute |");
     let full = f64::from(size * size);
-    let mut areas: Vec<f64> = (0..=12).map(|k| 0.5 * 4f64.powf(f64::from(k) / 2.0)).collect();
+    let mut areas: Vec<f64> = (0..=12)
+        .map(|k| 0.5 * 4f64.powf(f64::from(k) / 2.0))
+        .collect();
     areas.retain(|&a| a < full);
     areas.push(full);
     let counts = |area: f64| (400_000.0 / area).round().clamp(20.0, 20_000.0) as usize;
@@ -154,11 +156,25 @@ fn main() -> anyhow::Result<()> {
         )?;
     }
     let order_names: Vec<&str> = orders.iter().map(|o| o.0).collect();
-    println!("\nwork order of the per-triangle pass (medians of {frames}, ms; ratio to scene order)");
+    println!(
+        "\nwork order of the per-triangle pass (medians of {frames}, ms; ratio to scene order)"
+    );
     for (label, small, small_area, large, large_area) in [
         ("20000 x 2 px² then 40 x 2000 px²", 20_000, 2.0, 40, 2000.0),
-        ("20000 x 8 px² then 200 x 1000 px²", 20_000, 8.0, 200, 1000.0),
-        ("5000 x 32 px² then 20 x 20000 px²", 5_000, 32.0, 20, 20_000.0),
+        (
+            "20000 x 8 px² then 200 x 1000 px²",
+            20_000,
+            8.0,
+            200,
+            1000.0,
+        ),
+        (
+            "5000 x 32 px² then 20 x 20000 px²",
+            5_000,
+            32.0,
+            20,
+            20_000.0,
+        ),
     ] {
         let s = concat(
             flat_triangles(small, small_area, size, size, 1),

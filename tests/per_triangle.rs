@@ -201,10 +201,31 @@ fn coordinates_at_the_margin() {
     // functions of 2^24 fixed-point units squared (int64 in the shader).
     let (w, h) = (96i32, 64i32);
     let m = COORD_MARGIN;
-    let shapes = vec![
-        tri([[-m * F, -m * F], [(w + m) * F, 5 * F + 3], [7 * F, (h + m) * F]], 0),
-        tri([[(w + m) * F, (h + m) * F], [-m * F, 40 * F + 1], [50 * F, -m * F]], 1),
-        tri([[-m * F, 10 * F], [(w + m) * F, 10 * F + 1], [-m * F, 10 * F + 2]], 2),
+    let shapes = [
+        tri(
+            [
+                [-m * F, -m * F],
+                [(w + m) * F, 5 * F + 3],
+                [7 * F, (h + m) * F],
+            ],
+            0,
+        ),
+        tri(
+            [
+                [(w + m) * F, (h + m) * F],
+                [-m * F, 40 * F + 1],
+                [50 * F, -m * F],
+            ],
+            1,
+        ),
+        tri(
+            [
+                [-m * F, 10 * F],
+                [(w + m) * F, 10 * F + 1],
+                [-m * F, 10 * F + 2],
+            ],
+            2,
+        ),
         tri([[-m * F, -m * F], [(w + m) * F, 0], [0, (h + m) * F]], 3),
     ];
     for k in 1..=shapes.len() {
@@ -270,7 +291,9 @@ material = "green"
 mesh = { type = "box", size = [3.0, 0.0001, 3.0] }
 transforms = [{ rotate_y = 90 }, { rotate = 23, axis = [1.0, 2.0, 3.0], through = [0.1, 0.2, 0.3] }]
 "#;
-    let limits = Limits { max_dimension: 4096 };
+    let limits = Limits {
+        max_dimension: 4096,
+    };
     file3d::parse(text, "ties.toml", Path::new("."), &limits).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -296,7 +319,11 @@ fn depth_ties_go_to_the_lower_triangle_as_on_the_pipeline() {
         let f = g.render_mesh(strategy, &s, Variant::Specialised);
         assert_eq!(f.visible.as_ref().unwrap(), want, "{strategy}: visible ids");
         // the same visible triangles through the same shade pass
-        assert_same("ties", ("compute", &compute.frame.image), (strategy, &f.frame.image));
+        assert_same(
+            "ties",
+            ("compute", &compute.frame.image),
+            (strategy, &f.frame.image),
+        );
     }
 }
 

@@ -214,7 +214,11 @@ mod tests {
     #[test]
     fn tiles_cover_the_bounding_box_once_within_the_rect() {
         // a triangle from (0.5, 0.5) to (100.5, 70.5): centres 0..100, 0..70
-        let p = [[F / 2, F / 2], [100 * F + F / 2, F / 2], [F / 2, 70 * F + F / 2]];
+        let p = [
+            [F / 2, F / 2],
+            [100 * F + F / 2, F / 2],
+            [F / 2, 70 * F + F / 2],
+        ];
         let mut tiles = Vec::new();
         push_tiles(&mut tiles, 7, &p, [0, 0, 90, 200], (32, 64));
         let mut seen = vec![0u8; 90 * 70];
