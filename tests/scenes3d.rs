@@ -99,7 +99,12 @@ fn every_example_agrees_on_every_path() {
             }
         }
         assert!(c.skipped.is_empty(), "{name}: {:?}", c.skipped);
-        assert_eq!(c.pairs.len(), 5, "{name}");
+        // every pair, and each device strategy against its all-effects
+        // variant
+        let all = g.strategies();
+        let n = all.len();
+        let device = g.device_strategies().len();
+        assert_eq!(c.pairs.len(), n * (n - 1) / 2 + device, "{name}");
         // Something is drawn in every example (line pixels for wireframes).
         let drawn = c.covered("compute");
         assert!(drawn > 500, "{name}: only {drawn} pixels covered");
