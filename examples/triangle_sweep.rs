@@ -12,6 +12,7 @@
 //! `Order`.
 //!
 //!     cargo run --release --example triangle_sweep [-- --frames 11 --size 512]
+//!         [--max-area A] [--skip-3d] [--skip-order] [--min]
 
 use trazo::bench::workload::{flat_triangles, grid_mesh};
 use trazo::geom::stage;
@@ -57,7 +58,13 @@ fn medians(r: &mut Renderer, names: &[&str], job: &Job, frames: u32) -> Vec<f64>
         .into_iter()
         .map(|mut t| {
             t.sort_by(f64::total_cmp);
-            t[t.len() / 2]
+            // --min: the fastest frame instead, the least disturbed by
+            // other load on a shared machine
+            if std::env::args().any(|a| a == "--min") {
+                t[0]
+            } else {
+                t[t.len() / 2]
+            }
         })
         .collect()
 }
@@ -97,6 +104,10 @@ fn main() -> anyhow::Result<()> {
         .collect();
     areas.retain(|&a| a < full);
     areas.push(full);
+    // --max-area A: only the sizes up to A px²; --skip-3d, --skip-order
+    let max_area = f64::from(arg("--max-area", u32::MAX));
+    areas.retain(|&a| a <= max_area);
+    let flag = |f: &str| std::env::args().any(|a| a == f);
     let counts = |area: f64| (400_000.0 / area).round().clamp(20.0, 20_000.0) as usize;
     for area in &areas {
         let count = counts(*area);
@@ -108,25 +119,30 @@ fn main() -> anyhow::Result<()> {
         let m = medians(&mut r, &names, &job, frames);
         print_row(&names, *area, count, &m);
     }
-    println!("\n3D grids (Gouraud), the same columns");
-    let mesh_names: Vec<&str> = r
-        .strategies()
-        .iter()
-        .filter(|s| s.draws.meshes)
-        .map(|s| s.name)
-        .collect();
-    for area in &areas {
-        let count = counts(*area);
-        let scene = grid_mesh(count, *area, size, size)?;
-        let g = stage::run(&scene);
-        let job = Job::Mesh(MeshJob {
-            scene: &scene,
-            triangles: &g.triangles,
-            effects: Variant::Specialised.effects(&scene),
-            ids: false,
-        });
-        let m = medians(&mut r, &mesh_names, &job, frames);
-        print_row(&mesh_names, *area, g.triangles.len(), &m);
+    if !flag("--skip-3d") {
+        println!("\n3D grids (Gouraud), the same columns");
+        let mesh_names: Vec<&str> = r
+            .strategies()
+            .iter()
+            .filter(|s| s.draws.meshes)
+            .map(|s| s.name)
+            .collect();
+        for area in &areas {
+            let count = counts(*area);
+            let scene = grid_mesh(count, *area, size, size)?;
+            let g = stage::run(&scene);
+            let job = Job::Mesh(MeshJob {
+                scene: &scene,
+                triangles: &g.triangles,
+                effects: Variant::Specialised.effects(&scene),
+                ids: false,
+            });
+            let m = medians(&mut r, &mesh_names, &job, frames);
+            print_row(&mesh_names, *area, g.triangles.len(), &m);
+        }
+    }
+    if flag("--skip-order") {
+        return Ok(());
     }
 
     // Load balance: the per-triangle pass alone (every triangle routed

@@ -20,6 +20,7 @@ layout(std430, set = 0, binding = 4) readonly buffer Planes {
 };
 #include "compute_push.glsl"
 #define COMPLETION_BINDING 5
+#define COMPLETION_SUBGROUP
 #define COMPLETION_SLOT 1
 #include "completion.glsl"
 #include "triangle_tile.glsl"

@@ -13,6 +13,7 @@ layout(std430, set = 0, binding = 3) buffer Ids {
 };
 #include "compute_push.glsl"
 #define COMPLETION_BINDING 4
+#define COMPLETION_SUBGROUP
 #define COMPLETION_SLOT 2
 #include "completion.glsl"
 #include "triangle_tile.glsl"

@@ -18,13 +18,29 @@ layout(std430, set = 0, binding = COMPLETION_BINDING) buffer Completion {
     uint finished[];      // per pass: work items that completed
 } completion;
 
+#ifdef COMPLETION_SUBGROUP
+// An includer that defines COMPLETION_SUBGROUP counts once per subgroup
+// (subgroupAdd, then one atomic from one lane) instead of once per
+// invocation: llvmpipe runs a buffer atomic lane by lane, and every pass
+// adds to the same word.
+#extension GL_KHR_shader_subgroup_basic : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
+#endif
+
 // Counts this invocation's work item as finished if no loop was cut.
 void record_completion() {
     uint passes = completion.sentinel_passes;
     uint k = 0u;
     for (; k < passes; k++) {
     }
+#ifdef COMPLETION_SUBGROUP
+    uint finished = subgroupAdd(k == passes ? 1u : 0u);
+    if (subgroupElect() && finished > 0u) {
+        atomicAdd(completion.finished[COMPLETION_SLOT], finished);
+    }
+#else
     if (k == passes) {
         atomicAdd(completion.finished[COMPLETION_SLOT], 1u);
     }
+#endif
 }
