@@ -12,7 +12,7 @@
 //! `Order`.
 //!
 //!     cargo run --release --example triangle_sweep [-- --frames 11 --size 512]
-//!         [--max-area A] [--skip-3d] [--skip-order] [--min]
+//!         [--min-area A] [--max-area A] [--skip-3d] [--skip-order] [--min]
 
 use trazo::bench::workload::{flat_triangles, grid_mesh};
 use trazo::geom::stage;
@@ -104,9 +104,10 @@ fn main() -> anyhow::Result<()> {
         .collect();
     areas.retain(|&a| a < full);
     areas.push(full);
-    // --max-area A: only the sizes up to A px²; --skip-3d, --skip-order
+    // --min-area, --max-area: only the sizes between; --skip-3d, --skip-order
     let max_area = f64::from(arg("--max-area", u32::MAX));
-    areas.retain(|&a| a <= max_area);
+    let min_area = f64::from(arg("--min-area", 0));
+    areas.retain(|&a| a <= max_area && a >= min_area);
     let flag = |f: &str| std::env::args().any(|a| a == f);
     let counts = |area: f64| (400_000.0 / area).round().clamp(20.0, 20_000.0) as usize;
     for area in &areas {
@@ -191,6 +192,7 @@ fn main() -> anyhow::Result<()> {
             20,
             20_000.0,
         ),
+        ("20000 x 1 px² then 4 x full screen", 20_000, 1.0, 4, full),
     ] {
         let s = concat(
             flat_triangles(small, small_area, size, size, 1),

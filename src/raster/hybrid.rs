@@ -14,9 +14,9 @@ use super::per_triangle::{Order, Routing};
 use super::strategy::{Draws, Registration, Runs, StrategyInfo};
 
 /// Triangles of less screen area than this (px²) go to the per-triangle
-/// pass, the others to the scanline pass. PLACEHOLDER: to be set from the
-/// sweep.
-pub const SMALL_BELOW_PX2: f64 = 64.0;
+/// pass, the others to the scanline pass: where the two cost the same on
+/// lavapipe in the sweep of the module docs, in 2D and in 3D.
+pub const SMALL_BELOW_PX2: f64 = 512.0;
 
 /// The hybrid routing.
 pub const ROUTING: Routing = Routing {
