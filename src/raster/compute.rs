@@ -15,7 +15,7 @@ use bytemuck::{Pod, Zeroable};
 
 use super::completion::{Completion, SENTINEL_PASSES};
 use super::compute_mesh::ComputeMesh;
-use super::per_triangle::{order_tiles, push_tiles, tile_shape, Routing};
+use super::per_triangle::{check_target, order_tiles, push_tiles, tile_shape, Routing};
 use super::strategy::{
     Context, Drawn, Draws, Job, RasterStrategy, Registration, Runs, StrategyInfo, TargetUse,
 };
@@ -400,6 +400,9 @@ impl ComputeRaster {
         lines_as: Option<LineAlgorithm>,
     ) -> GpuResult<Vec<PassTime>> {
         let gpu = cx.gpu;
+        if self.routing.uses_triangle_pass() {
+            check_target(scene.width, scene.height)?;
+        }
         let batches = flatten(scene, lines_as, self.loop_budget, &self.routing)?;
         for (resident, bytes) in self.inputs.iter_mut().zip([
             bytemuck::cast_slice::<_, u8>(&batches.lines),

@@ -25,7 +25,7 @@ use super::compute::{
     dispatch_1d, merge_by_pass, push_items, rows_per_item, slice_rows, GpuPolygon, Push,
 };
 use super::mesh::{push_vertices, GpuVertex};
-use super::per_triangle::{order_tiles, push_tiles, tile_shape, Routing};
+use super::per_triangle::{check_target, order_tiles, push_tiles, tile_shape, Routing};
 use super::strategy::{Context, MeshJob, TargetUse};
 use super::PassTime;
 use crate::constants::{
@@ -320,6 +320,9 @@ impl ComputeMesh {
         }
         let variant = &self.variants[&effects];
         let range = u64::from(gpu.info.max_storage_buffer_range);
+        if self.routing.uses_triangle_pass() {
+            check_target(scene.width, scene.height)?;
+        }
         let batches = batches(triangles, scene.width, scene.height, range, &self.routing);
         let lights = pack::lights(scene);
         let materials = pack::materials(scene);

@@ -26,6 +26,7 @@ use super::completion::SENTINEL_PASSES;
 use super::compute::covered_rows;
 use super::strategy::{Draws, Registration, Runs, StrategyInfo};
 use crate::constants::{LOOP_BUDGET, WORKGROUP_SIZE};
+use crate::gpu::{GpuError, GpuResult};
 
 /// How the per-triangle work items are ordered in their dispatch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -110,6 +111,18 @@ pub(super) fn tile_shape(budget: u64) -> (u32, u32) {
     (rows, 2 * rows)
 }
 const _: () = assert!((32 + 1) * (64 + 2) + 3 <= LOOP_BUDGET);
+
+/// Tile items hold pixel coordinates in 16 bits: fine for every target a
+/// Vulkan device makes (maxImageDimension2D is 16384 on lavapipe, 32768 at
+/// most elsewhere), refused beyond.
+pub(super) fn check_target(width: u32, height: u32) -> GpuResult<()> {
+    if width.max(height) >= 1 << 16 {
+        return Err(GpuError::Limit(format!(
+            "the per-triangle pass packs pixel coordinates in 16 bits; a {width}x{height} target is too large"
+        )));
+    }
+    Ok(())
+}
 
 /// Appends the work items of triangle `index` (polygon index in its pass)
 /// with points `p`: its bounding box's pixel centres, cut to `rect`
