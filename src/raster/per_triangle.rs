@@ -21,6 +21,11 @@
 //! which also spreads it over lavapipe's threads. How the items are ordered
 //! is [`Order`]: lavapipe gives each of its threads one contiguous block of
 //! a dispatch's workgroups, and a vector costs as much as its largest lane.
+//! `Balanced` is the default on that reasoning; on the 2-core machine this
+//! was measured on, shared with other work (load average 3-8), the orders
+//! did not differ beyond the noise: balanced / scene order 0.59-1.27 over
+//! five runs of four mixes (`examples/triangle_sweep.rs`), with no
+//! consistent sign.
 
 use super::completion::SENTINEL_PASSES;
 use super::compute::covered_rows;
