@@ -34,6 +34,7 @@ use super::compute::{
     LINE_SET_UP_ITERATIONS,
 };
 use super::compute_mesh::ComputeMesh;
+use super::per_triangle::Routing;
 use super::strategy::{
     Context, Drawn, Draws, Job, Lines, RasterStrategy, Registration, Runs, StrategyInfo, TargetUse,
 };
@@ -547,7 +548,7 @@ pub const REGISTRATION: Registration = Registration {
     },
     make: |gpu| {
         let flat = LineSpans::new(gpu)?;
-        match ComputeMesh::new(gpu) {
+        match ComputeMesh::new(gpu, Routing::SCANLINE) {
             Ok(mesh) => Ok(Box::new(SpansStrategy { flat, mesh })),
             Err(e) => {
                 flat.destroy(gpu);
