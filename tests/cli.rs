@@ -563,3 +563,69 @@ fn rendering_other_lines_with_the_pipeline_says_they_are_drawn_as_bresenham() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("compute") && err.contains("graphics"), "{err}");
 }
+
+#[test]
+fn bench_writes_the_sweep_and_times_one_scene() {
+    let dir = std::env::temp_dir().join("trazo-cli-bench");
+    let _ = std::fs::remove_dir_all(&dir);
+    let (code, stdout, err) = trazo(&[
+        "bench",
+        "strategies",
+        "--quick",
+        "--runs",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout} {err}");
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(
+        header.starts_with("device,driver,dim,count,area_px,strategy"),
+        "{header}"
+    );
+    let rows: Vec<&str> = lines.collect();
+    // Every registered strategy on every quick case, each row naming the device.
+    for name in BUILTIN.iter().map(|r| r.info.name) {
+        assert!(
+            rows.iter().any(|r| r.contains(&format!(",{name},"))),
+            "{name}: {csv}"
+        );
+    }
+    assert!(rows.iter().all(|r| r.starts_with("llvmpipe")), "{csv}");
+    let md = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
+    assert!(
+        md.contains("time / graphics") && md.contains("| triangles |"),
+        "{md}"
+    );
+    for plot in ["sweep-2d.svg", "sweep-3d.svg"] {
+        let svg = std::fs::read_to_string(dir.join(plot)).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("per-triangle"),
+            "{plot}"
+        );
+    }
+    // Not a terminal: no progress bar on stderr.
+    assert!(!err.contains('█') && !err.contains('░'), "{err}");
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/polygons.toml");
+    let (code, stdout, err) = trazo(&["bench", scene.to_str().unwrap(), "--runs", "2", "--json"]);
+    assert_eq!(code, 0, "{stdout} {err}");
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
+    let timings = v["timings"].as_array().unwrap();
+    assert_eq!(timings.len(), BUILTIN.len(), "{v}");
+    for t in timings {
+        assert_eq!(t["frames"], 2, "{t}");
+        assert!(t["median_ms"].as_f64().unwrap() >= 0.0, "{t}");
+    }
+    // --out is required for the sweep; a missing scene is one line naming it.
+    let (code, _, err) = trazo(&["bench", "strategies"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--out"), "{err}");
+    let (code, _, err) = trazo(&["bench", "no-such-scene.toml"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("no-such-scene.toml") && err.lines().count() == 1,
+        "{err}"
+    );
+}
