@@ -86,10 +86,34 @@ pub const FLAG_WRITE_IDS: u32 = 2;
 /// Marks "no triangle" in the per-pixel id outputs of every path (GLSL:
 /// `0xffffffffu`, the visibility buffer's cleared low word).
 pub const NO_TRIANGLE: u32 = u32::MAX;
+/// Culling codes of the GPU geometry stage (`scene::space::Culling`).
+pub const CULL_NONE: u32 = 0;
+pub const CULL_CAMERA: u32 = 1;
+pub const CULL_SCREEN: u32 = 2;
+/// Viewer codes of the GPU geometry stage (`geom::camera::Viewer`): a
+/// centre of projection, or a direction toward the viewer.
+pub const VIEWER_POINT: u32 = 0;
+pub const VIEWER_DIRECTION: u32 = 1;
+/// Most vertices a triangle has after homogeneous clipping: three, plus one
+/// per plane (six view-volume planes and the w guard plane).
+pub const CLIP_MAX_VERTICES: u32 = 10;
+/// Reals (f64, or f32 in the f32 variant) per object of the GPU geometry
+/// stage: the object -> camera-relative matrix (16, by columns), then the
+/// normal matrix (9, by columns).
+pub const GEOMETRY_OBJECT_REALS: u32 = 25;
+/// Reals of the GPU geometry stage's scene parameters: clip_from_relative
+/// (16, by columns), the viewer (4: xyz, 0), the viewport (4: x, y, width,
+/// height), W_MIN.
+pub const GEOMETRY_PARAM_REALS: u32 = 25;
+/// Error bits of the GPU geometry stage: a clipped polygon outgrew
+/// CLIP_MAX_VERTICES (rounding broke its convexity), or the emit pass
+/// output another number of triangles than the count pass counted.
+pub const GEOMETRY_ERROR_CLIP: u32 = 1;
+pub const GEOMETRY_ERROR_RECOUNT: u32 = 2;
 
 /// The `#define` block for GLSL: one line per constant above.
 pub fn glsl_header() -> String {
-    let items: [(&str, i64); 33] = [
+    let items: &[(&str, i64)] = &[
         ("SUBPIXEL_BITS", SUBPIXEL_BITS as i64),
         ("FIXED_ONE", FIXED_ONE as i64),
         ("WORKGROUP_SIZE", WORKGROUP_SIZE as i64),
@@ -123,6 +147,16 @@ pub fn glsl_header() -> String {
         ("MATERIALS_BINDING", MATERIALS_BINDING as i64),
         ("DEPTH_FLAG_FUSED", DEPTH_FLAG_FUSED as i64),
         ("FLAG_WRITE_IDS", FLAG_WRITE_IDS as i64),
+        ("CULL_NONE", CULL_NONE as i64),
+        ("CULL_CAMERA", CULL_CAMERA as i64),
+        ("CULL_SCREEN", CULL_SCREEN as i64),
+        ("VIEWER_POINT", VIEWER_POINT as i64),
+        ("VIEWER_DIRECTION", VIEWER_DIRECTION as i64),
+        ("CLIP_MAX_VERTICES", CLIP_MAX_VERTICES as i64),
+        ("GEOMETRY_OBJECT_REALS", GEOMETRY_OBJECT_REALS as i64),
+        ("GEOMETRY_PARAM_REALS", GEOMETRY_PARAM_REALS as i64),
+        ("GEOMETRY_ERROR_CLIP", GEOMETRY_ERROR_CLIP as i64),
+        ("GEOMETRY_ERROR_RECOUNT", GEOMETRY_ERROR_RECOUNT as i64),
     ];
     let mut s = String::from("// Generated from src/constants.rs; do not edit.\n");
     for (name, value) in items {

@@ -10,6 +10,7 @@ pub mod completion;
 pub mod compute;
 pub mod compute_mesh;
 pub mod cpu;
+pub mod geometry;
 pub mod graphics;
 pub mod graphics_mesh;
 pub mod hybrid;

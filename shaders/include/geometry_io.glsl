@@ -1,0 +1,121 @@
+// Interface of the GPU geometry stage's three passes (geometry_count,
+// geometry_scan, geometry_emit): push constants, the one descriptor set
+// they share, and the precision switch. The Rust twins are in
+// src/raster/geometry.rs.
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+
+#ifdef GEOMETRY_F32
+#define real float
+#define real2 vec2
+#define real3 vec3
+#define real4 vec4
+#else
+#define real double
+#define real2 dvec2
+#define real3 dvec3
+#define real4 dvec4
+#endif
+
+layout(local_size_x = WORKGROUP_SIZE) in;
+
+// The Rust twin is `GeometryPush` in src/raster/geometry.rs (32 bytes).
+layout(push_constant) uniform GeometryPush {
+    uint triangle_count; // input mesh triangles, all objects
+    uint capacity;       // output triangles the buffers hold
+    uint viewer_kind;    // VIEWER_POINT or VIEWER_DIRECTION
+    uint culling;        // CULL_NONE, CULL_CAMERA or CULL_SCREEN
+    uint shading;        // SHADING_FLAT, SHADING_GOURAUD or SHADING_PHONG
+    uint block_count;    // workgroups of the count and emit passes
+    uint pad0;
+    uint pad1;
+} pc;
+
+// clip_from_relative, viewer, viewport, W_MIN (GEOMETRY_PARAM_REALS).
+layout(std430, set = 0, binding = 0) readonly buffer Params {
+    real params[];
+};
+// Per object: relative_from(transform), normal matrix (GEOMETRY_OBJECT_REALS).
+layout(std430, set = 0, binding = 1) readonly buffer ObjectReals {
+    real object_reals[];
+};
+// The Rust twin is `GpuObject` (32 bytes).
+struct Object {
+    uint position_base;   // first of the object's positions
+    uint normal_base;     // first of its normals
+    uint normal_count;    // how many (an index past them: face normal)
+    uint material_base;   // first of its scene-material table
+    uint material_count;
+    uint material;        // scene material past the table
+    uint mirrored;        // 1 when det(matrix) < 0
+    uint pad;
+};
+layout(std430, set = 0, binding = 2) readonly buffer Objects {
+    Object objects[];
+};
+// The Rust twin is `GpuInTriangle` (32 bytes): object-local indices.
+struct InTriangle {
+    uint p0, p1, p2;
+    uint n0, n1, n2;
+    uint material;  // the mesh's own material index
+    uint object;
+};
+layout(std430, set = 0, binding = 3) readonly buffer Triangles {
+    InTriangle triangles[];
+};
+layout(std430, set = 0, binding = 4) readonly buffer Positions {
+    real positions[]; // xyz per vertex
+};
+layout(std430, set = 0, binding = 5) readonly buffer Normals {
+    real normals[];
+};
+layout(std430, set = 0, binding = 6) readonly buffer Materials {
+    uint materials[];
+};
+// Output triangles of each input triangle (count pass), read back by emit.
+layout(std430, set = 0, binding = 7) buffer Counts {
+    uint counts[];
+};
+// Per workgroup: its triangles' output count (count pass), then the
+// exclusive prefix over the workgroups (scan pass).
+layout(std430, set = 0, binding = 8) buffer Blocks {
+    uint blocks[];
+};
+// The Rust twin is `GpuGeometryHeader` (64 bytes). The first four words
+// are a VkDrawIndirectCommand for the graphics path.
+layout(std430, set = 0, binding = 9) buffer Header {
+    uint vertex_count;
+    uint instance_count;
+    uint first_vertex;
+    uint first_instance;
+    uint total;       // triangles out, even past the capacity
+    uint written;     // min(total, capacity)
+    uint header_pad0;
+    uint header_pad1;
+    // GeometryStats: input, degenerate, culled, outside, clipped,
+    // vanished, output; then the error bits.
+    uint stats[8];
+} header;
+
+#include "mesh_vertex.glsl"
+layout(std430, set = 0, binding = 10) writeonly buffer Vertices {
+    MeshVertex vertices[];
+};
+// dzdx, dzdy, a0, 0: what the compute strategies bind.
+layout(std430, set = 0, binding = 11) writeonly buffer Planes {
+    vec4 planes[];
+};
+// dzdx_terms, dzdy_terms (DepthPlane's error-bound inputs).
+layout(std430, set = 0, binding = 12) writeonly buffer PlaneTerms {
+    vec2 plane_terms[];
+};
+
+#define STAT_INPUT 0
+#define STAT_DEGENERATE 1
+#define STAT_CULLED 2
+#define STAT_OUTSIDE 3
+#define STAT_CLIPPED 4
+#define STAT_VANISHED 5
+#define STAT_OUTPUT 6
+// Error bits (GEOMETRY_ERROR_*); the host fails the stage on any.
+#define STAT_ERROR 7
+

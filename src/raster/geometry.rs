@@ -1,0 +1,751 @@
+//! The geometry stage on the GPU: `geom::stage::run` as three compute passes.
+//!
+//! Design note: the stage lives here, beside the strategies, rather than in
+//! `geom/`, because its output is the raster input itself: the `GpuVertex`
+//! soup (`mesh.rs`) both GPU paths read, lavapipe's depth planes, and a
+//! `VkDrawIndirectCommand` the graphics path draws with, all left in device
+//! buffers. `geom/` stays pure Rust, and the CPU stage there stays the
+//! oracle this one is tested against.
+//!
+//! One invocation runs one input triangle through the whole stage in f64
+//! with `precise` operations in glam's operand order
+//! (`shaders/include/geometry.glsl`), so every output bit equals the CPU
+//! stage's; the tests check it on every example and on random meshes. A
+//! triangle may leave as 0 to 8 triangles (clipping, culling, vanishing)
+//! and ties go to the earlier one, so the output must keep the CPU order:
+//! pass 1 counts each triangle's outputs (and sums the stats), pass 2 scans
+//! the per-workgroup sums into output slots, and pass 3 runs the stage again
+//! and writes each triangle's outputs at its slot. Recomputing costs one more
+//! transform of the survivors but needs no 8-slot scratch per input triangle
+//! (1.6 GB for a million).
+//!
+//! [`Precision::F32`] compiles the same shaders with every real in f32 (an
+//! accuracy knob: its output differs; [`snap_moves`] measures by how much).
+//! The f64 stage needs `shaderFloat64`; without it [`GpuGeometry::new`]
+//! fails with `GpuError::MissingFeature` and callers keep the CPU stage.
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use glam::{DMat3, DMat4};
+use gpu_allocator::MemoryLocation;
+
+use super::compute::dispatch_1d;
+use super::mesh::GpuVertex;
+use super::PassTime;
+use crate::constants::{
+    CULL_CAMERA, CULL_NONE, CULL_SCREEN, GEOMETRY_ERROR_CLIP, GEOMETRY_ERROR_RECOUNT,
+    GEOMETRY_OBJECT_REALS, GEOMETRY_PARAM_REALS, LOOP_BUDGET, SHADING_FLAT, SHADING_GOURAUD,
+    SHADING_PHONG, VIEWER_DIRECTION, VIEWER_POINT, WORKGROUP_SIZE,
+};
+use crate::geom::camera::Viewer;
+use crate::geom::clip::W_MIN;
+use crate::geom::stage::GeometryStats;
+use crate::geom::transform::normal_matrix;
+use crate::gpu::buffer::Buffer;
+use crate::gpu::commands::{Submitter, Timer};
+use crate::gpu::descriptors::{DescriptorPool, Resource};
+use crate::gpu::pipeline::{self, Pipeline};
+use crate::gpu::shader::{spirv, ShaderCompiler};
+use crate::gpu::sync::{barrier, memory_barrier, Access};
+use crate::gpu::{Gpu, GpuError, GpuResult};
+use crate::scene::space::{Culling, Scene3D, ShadingModel};
+
+/// The arithmetic of the stage's reals.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Precision {
+    /// f64, bit-identical to the CPU stage (needs `shaderFloat64`).
+    F64,
+    /// f32 throughout: the accuracy knob.
+    F32,
+}
+
+/// Mirrors `GeometryPush` in `shaders/include/geometry_io.glsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+struct GeometryPush {
+    triangle_count: u32,
+    capacity: u32,
+    viewer_kind: u32,
+    culling: u32,
+    shading: u32,
+    block_count: u32,
+    pad: [u32; 2],
+}
+const _: () = assert!(std::mem::size_of::<GeometryPush>() == 32);
+
+/// Mirrors `Object` in `geometry_io.glsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+struct GpuObject {
+    position_base: u32,
+    normal_base: u32,
+    normal_count: u32,
+    material_base: u32,
+    material_count: u32,
+    material: u32,
+    mirrored: u32,
+    pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuObject>() == 32);
+
+/// Mirrors `InTriangle` in `geometry_io.glsl`: object-local indices.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+struct GpuInTriangle {
+    positions: [u32; 3],
+    normals: [u32; 3],
+    material: u32,
+    object: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuInTriangle>() == 32);
+
+/// Mirrors the `Header` buffer in `geometry_io.glsl`; its first 16 bytes
+/// are a `VkDrawIndirectCommand`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq, Eq)]
+pub struct GpuGeometryHeader {
+    /// vertexCount, instanceCount, firstVertex, firstInstance.
+    pub draw: [u32; 4],
+    /// Triangles out, also past the capacity.
+    pub total: u32,
+    /// Triangles written: min(total, capacity).
+    pub written: u32,
+    pad: [u32; 2],
+    /// input, degenerate, culled, outside, clipped, vanished, output, then
+    /// the error bits (`GEOMETRY_ERROR_*`).
+    pub stats: [u32; 8],
+}
+const _: () = assert!(std::mem::size_of::<GpuGeometryHeader>() == 64);
+
+/// Byte offset of the `VkDrawIndirectCommand` in [`GeometryBuffers::header`].
+pub const DRAW_INDIRECT_OFFSET: u64 = 0;
+
+impl GpuGeometryHeader {
+    pub fn stats(&self) -> GeometryStats {
+        let s = self.stats.map(|v| v as usize);
+        GeometryStats {
+            input: s[0],
+            degenerate: s[1],
+            culled: s[2],
+            outside: s[3],
+            clipped: s[4],
+            vanished: s[5],
+            output: s[6],
+        }
+    }
+}
+
+/// Bindings of the one descriptor set all three passes share.
+const BINDINGS: usize = 13;
+/// Bytes of one output triangle's vertices.
+const TRIANGLE_BYTES: u64 = 3 * std::mem::size_of::<GpuVertex>() as u64;
+
+/// The three pipelines of one precision.
+pub struct GpuGeometry {
+    count: Pipeline,
+    scan: Pipeline,
+    emit: Pipeline,
+    pub precision: Precision,
+}
+
+impl GpuGeometry {
+    /// Builds the passes; `Precision::F64` needs `shaderFloat64`.
+    pub fn new(
+        gpu: &Gpu,
+        compiler: &mut ShaderCompiler,
+        precision: Precision,
+    ) -> GpuResult<GpuGeometry> {
+        if precision == Precision::F64 && !gpu.info.shader_float64 {
+            return Err(GpuError::MissingFeature {
+                device: gpu.info.name.clone(),
+                what: "shaderFloat64, which the GPU geometry stage needs to match the CPU stage bit for bit (use the CPU stage)".into(),
+            });
+        }
+        let defines: &[(&str, Option<&str>)] = match precision {
+            Precision::F64 => &[],
+            Precision::F32 => &[("GEOMETRY_F32", None)],
+        };
+        let sb = [vk::DescriptorType::STORAGE_BUFFER; BINDINGS];
+        let push = std::mem::size_of::<GeometryPush>() as u32;
+        let mut make = |name: &str| -> GpuResult<Pipeline> {
+            let words = match precision {
+                Precision::F64 => spirv(name)?,
+                Precision::F32 => compiler.compile(name, defines)?.to_vec(),
+            };
+            pipeline::compute(gpu, &words, &sb, push)
+        };
+        let count = make("geometry_count.comp")?;
+        let scan = match make("geometry_scan.comp") {
+            Ok(p) => p,
+            Err(e) => {
+                count.destroy(gpu);
+                return Err(e);
+            }
+        };
+        let emit = match make("geometry_emit.comp") {
+            Ok(p) => p,
+            Err(e) => {
+                count.destroy(gpu);
+                scan.destroy(gpu);
+                return Err(e);
+            }
+        };
+        Ok(GpuGeometry {
+            count,
+            scan,
+            emit,
+            precision,
+        })
+    }
+
+    pub fn destroy(self, gpu: &Gpu) {
+        self.emit.destroy(gpu);
+        self.scan.destroy(gpu);
+        self.count.destroy(gpu);
+    }
+
+    /// Uploads `scene`'s meshes and allocates outputs for `capacity`
+    /// triangles (None: as many as the scene has input triangles, within
+    /// one storage-buffer binding).
+    pub fn prepare(
+        &self,
+        gpu: &Gpu,
+        scene: &Scene3D,
+        capacity: Option<u32>,
+    ) -> GpuResult<GeometryBuffers> {
+        let inputs = pack(scene, self.precision);
+        let n = inputs.triangles.len();
+        let triangle_count = u32::try_from(n)
+            .map_err(|_| GpuError::Limit(format!("{n} triangles exceed the GPU geometry stage")))?;
+        let block_count = triangle_count.div_ceil(WORKGROUP_SIZE).max(1);
+        // The scan's invocations each loop twice over their chunk of blocks.
+        if 2 * u64::from(block_count.div_ceil(WORKGROUP_SIZE)) > LOOP_BUDGET {
+            return Err(GpuError::Limit(format!(
+                "{n} triangles are more than the GPU geometry stage's scan can sum within lavapipe's loop limit"
+            )));
+        }
+        let max_fit = max_capacity(gpu);
+        let capacity = capacity.unwrap_or(triangle_count).clamp(1, max_fit.max(1));
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let out_usage = usage | vk::BufferUsageFlags::TRANSFER_SRC;
+        let mut made: Vec<Buffer> = Vec::with_capacity(BINDINGS);
+        let result = (|| {
+            for (name, bytes) in [
+                ("geometry params", inputs.params.as_slice()),
+                ("geometry object reals", inputs.object_reals.as_slice()),
+                ("geometry objects", bytemuck::cast_slice(&inputs.objects)),
+                (
+                    "geometry triangles",
+                    bytemuck::cast_slice(&inputs.triangles),
+                ),
+                ("geometry positions", inputs.positions.as_slice()),
+                ("geometry normals", inputs.normals.as_slice()),
+                (
+                    "geometry materials",
+                    bytemuck::cast_slice(&inputs.materials),
+                ),
+            ] {
+                made.push(Buffer::with_data(gpu, name, bytes, usage)?);
+            }
+            let cap = u64::from(capacity);
+            for (name, size, extra) in [
+                (
+                    "geometry counts",
+                    4 * u64::from(triangle_count),
+                    vk::BufferUsageFlags::empty(),
+                ),
+                (
+                    "geometry blocks",
+                    4 * u64::from(block_count),
+                    vk::BufferUsageFlags::empty(),
+                ),
+                (
+                    "geometry header",
+                    std::mem::size_of::<GpuGeometryHeader>() as u64,
+                    vk::BufferUsageFlags::TRANSFER_DST | vk::BufferUsageFlags::INDIRECT_BUFFER,
+                ),
+                (
+                    "geometry vertices",
+                    cap * TRIANGLE_BYTES,
+                    vk::BufferUsageFlags::VERTEX_BUFFER,
+                ),
+                (
+                    "geometry depth planes",
+                    cap * 16,
+                    vk::BufferUsageFlags::empty(),
+                ),
+                (
+                    "geometry plane terms",
+                    cap * 8,
+                    vk::BufferUsageFlags::empty(),
+                ),
+            ] {
+                made.push(Buffer::new(
+                    gpu,
+                    name,
+                    size,
+                    out_usage | extra,
+                    MemoryLocation::GpuOnly,
+                )?);
+            }
+            let pool = DescriptorPool::new(gpu, 2)?;
+            let resources: Vec<Resource> = made.iter().map(Resource::Buffer).collect();
+            match pool.set(gpu, self.count.set_layout, &resources) {
+                Ok(set) => Ok((pool, set)),
+                Err(e) => {
+                    pool.destroy(gpu);
+                    Err(e)
+                }
+            }
+        })();
+        let (pool, set) = match result {
+            Ok(v) => v,
+            Err(e) => {
+                for b in made {
+                    b.destroy(gpu);
+                }
+                return Err(e);
+            }
+        };
+        let push = GeometryPush {
+            triangle_count,
+            capacity,
+            viewer_kind: inputs.viewer_kind,
+            culling: match scene.culling {
+                Culling::None => CULL_NONE,
+                Culling::Camera => CULL_CAMERA,
+                Culling::Screen => CULL_SCREEN,
+            },
+            shading: match scene.shading {
+                ShadingModel::Flat => SHADING_FLAT,
+                ShadingModel::Gouraud => SHADING_GOURAUD,
+                ShadingModel::Phong => SHADING_PHONG,
+            },
+            block_count,
+            pad: [0; 2],
+        };
+        Ok(GeometryBuffers {
+            buffers: made,
+            pool,
+            set,
+            push,
+        })
+    }
+
+    /// Records the three passes into `cmd`, timestamps after each when a
+    /// timer is given ("geometry count", "geometry scan", "geometry emit"),
+    /// and a barrier that makes the outputs visible to vertex input,
+    /// indirect draws, compute shaders and transfers.
+    pub fn record(
+        &self,
+        gpu: &Gpu,
+        cmd: vk::CommandBuffer,
+        buffers: &GeometryBuffers,
+        mut timer: Option<&mut Timer>,
+    ) -> GpuResult<()> {
+        let d = &gpu.device;
+        let stage = vk::ShaderStageFlags::COMPUTE;
+        let push = &buffers.push;
+        let max_groups = gpu.info.max_compute_work_group_count[0];
+        let compute = Access::COMPUTE_RW;
+        let header = buffers.header();
+        // SAFETY: recording state; the header is a transfer destination.
+        unsafe { d.cmd_fill_buffer(cmd, header.raw, 0, vk::WHOLE_SIZE, 0) };
+        barrier(
+            d,
+            cmd,
+            &[memory_barrier(Access::TRANSFER_WRITE, compute)],
+            &[],
+        );
+        self.count.bind(gpu, cmd, Some(buffers.set));
+        self.count.push(gpu, cmd, stage, push);
+        dispatch_1d(gpu, cmd, push.block_count, max_groups);
+        if let Some(t) = timer.as_deref_mut() {
+            t.mark(gpu, cmd, "geometry count")?;
+        }
+        barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+        self.scan.bind(gpu, cmd, Some(buffers.set));
+        self.scan.push(gpu, cmd, stage, push);
+        // SAFETY: recording state; bound compute pipeline and set.
+        unsafe { d.cmd_dispatch(cmd, 1, 1, 1) };
+        if let Some(t) = timer.as_deref_mut() {
+            t.mark(gpu, cmd, "geometry scan")?;
+        }
+        barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+        self.emit.bind(gpu, cmd, Some(buffers.set));
+        self.emit.push(gpu, cmd, stage, push);
+        dispatch_1d(gpu, cmd, push.block_count, max_groups);
+        if let Some(t) = timer {
+            t.mark(gpu, cmd, "geometry emit")?;
+        }
+        barrier(d, cmd, &[memory_barrier(compute, CONSUMERS)], &[]);
+        Ok(())
+    }
+}
+
+/// Everything that reads the stage's output.
+const CONSUMERS: Access = Access {
+    stage: vk::PipelineStageFlags2::from_raw(
+        vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT.as_raw()
+            | vk::PipelineStageFlags2::DRAW_INDIRECT.as_raw()
+            | vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw()
+            | vk::PipelineStageFlags2::ALL_TRANSFER.as_raw(),
+    ),
+    access: vk::AccessFlags2::from_raw(
+        vk::AccessFlags2::VERTEX_ATTRIBUTE_READ.as_raw()
+            | vk::AccessFlags2::INDIRECT_COMMAND_READ.as_raw()
+            | vk::AccessFlags2::SHADER_STORAGE_READ.as_raw()
+            | vk::AccessFlags2::TRANSFER_READ.as_raw(),
+    ),
+    layout: vk::ImageLayout::UNDEFINED,
+};
+
+/// The most output triangles one storage-buffer binding of vertices holds.
+pub fn max_capacity(gpu: &Gpu) -> u32 {
+    (u64::from(gpu.info.max_storage_buffer_range) / TRIANGLE_BYTES).min(u64::from(u32::MAX)) as u32
+}
+
+/// One scene's inputs and outputs on the device, and the descriptor set.
+pub struct GeometryBuffers {
+    /// In binding order (see `geometry_io.glsl`).
+    buffers: Vec<Buffer>,
+    pool: DescriptorPool,
+    set: vk::DescriptorSet,
+    push: GeometryPush,
+}
+
+impl GeometryBuffers {
+    /// Output triangles the buffers hold.
+    pub fn capacity(&self) -> u32 {
+        self.push.capacity
+    }
+
+    /// Input mesh triangles.
+    pub fn input_triangles(&self) -> u32 {
+        self.push.triangle_count
+    }
+
+    /// Per input triangle: how many triangles it output.
+    pub fn counts(&self) -> &Buffer {
+        &self.buffers[7]
+    }
+
+    /// `GpuGeometryHeader`: the indirect draw command, totals and stats.
+    pub fn header(&self) -> &Buffer {
+        &self.buffers[9]
+    }
+
+    /// The `GpuVertex` soup, three per triangle, in the CPU stage's order.
+    pub fn vertices(&self) -> &Buffer {
+        &self.buffers[10]
+    }
+
+    /// Per triangle, lavapipe's depth plane (dzdx, dzdy, a0, 0).
+    pub fn planes(&self) -> &Buffer {
+        &self.buffers[11]
+    }
+
+    /// Per triangle, the plane's (dzdx_terms, dzdy_terms).
+    pub fn plane_terms(&self) -> &Buffer {
+        &self.buffers[12]
+    }
+
+    pub fn destroy(self, gpu: &Gpu) {
+        self.pool.destroy(gpu);
+        for b in self.buffers {
+            b.destroy(gpu);
+        }
+    }
+
+    /// Copies the outputs back (a submission of its own; waits for it).
+    pub fn read(&self, gpu: &Gpu, submitter: &mut Submitter) -> GpuResult<GpuGeometryOutput> {
+        let sources = [
+            self.header(),
+            self.counts(),
+            self.vertices(),
+            self.planes(),
+            self.plane_terms(),
+        ];
+        let mut staging: Vec<Buffer> = Vec::new();
+        let result = (|| {
+            for s in sources {
+                staging.push(Buffer::new(
+                    gpu,
+                    &format!("{} readback", s.name),
+                    s.size,
+                    vk::BufferUsageFlags::TRANSFER_DST,
+                    MemoryLocation::GpuToCpu,
+                )?);
+            }
+            submitter.run(gpu, |cmd| {
+                for (s, t) in sources.iter().zip(&staging) {
+                    let region = [vk::BufferCopy {
+                        src_offset: 0,
+                        dst_offset: 0,
+                        size: s.size,
+                    }];
+                    // SAFETY: recording state; both buffers are live and
+                    // `size` fits both.
+                    unsafe { gpu.device.cmd_copy_buffer(cmd, s.raw, t.raw, &region) };
+                }
+                barrier(
+                    &gpu.device,
+                    cmd,
+                    &[memory_barrier(Access::TRANSFER_WRITE, Access::HOST_READ)],
+                    &[],
+                );
+                Ok(())
+            })?;
+            let header: GpuGeometryHeader =
+                bytemuck::pod_read_unaligned(&staging[0].mapped()[..64]);
+            let n = header.written as usize;
+            let counts = self.push.triangle_count as usize;
+            Ok(GpuGeometryOutput {
+                header,
+                counts: bytemuck::pod_collect_to_vec(&staging[1].mapped()[..4 * counts]),
+                vertices: bytemuck::pod_collect_to_vec(
+                    &staging[2].mapped()[..n * TRIANGLE_BYTES as usize],
+                ),
+                planes: bytemuck::pod_collect_to_vec(&staging[3].mapped()[..16 * n]),
+                plane_terms: bytemuck::pod_collect_to_vec(&staging[4].mapped()[..8 * n]),
+            })
+        })();
+        for b in staging {
+            b.destroy(gpu);
+        }
+        result
+    }
+}
+
+/// The stage's outputs, read back.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GpuGeometryOutput {
+    pub header: GpuGeometryHeader,
+    /// Output triangles of each input triangle.
+    pub counts: Vec<u32>,
+    pub vertices: Vec<GpuVertex>,
+    /// dzdx, dzdy, a0, 0.
+    pub planes: Vec<[f32; 4]>,
+    /// dzdx_terms, dzdy_terms.
+    pub plane_terms: Vec<[f32; 2]>,
+}
+
+impl GpuGeometryOutput {
+    pub fn stats(&self) -> GeometryStats {
+        self.header.stats()
+    }
+
+    /// Err when the GPU reported an error bit.
+    fn check(&self) -> GpuResult<()> {
+        let bits = self.header.stats[7];
+        if bits & GEOMETRY_ERROR_CLIP != 0 {
+            return Err(GpuError::Limit(
+                "GPU geometry stage: a clipped polygon had more vertices than a convex one can"
+                    .into(),
+            ));
+        }
+        if bits & GEOMETRY_ERROR_RECOUNT != 0 {
+            return Err(GpuError::Limit(
+                "GPU geometry stage: the emit pass disagreed with the count pass".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Runs the stage on `scene` and reads the result back: one submission
+/// (timed), then one for the readback. When the output outgrows the
+/// capacity the buffers grow and it runs again; past one storage-buffer
+/// binding it fails with `GpuError::Limit`.
+pub fn run_and_read(
+    gpu: &Gpu,
+    stage: &GpuGeometry,
+    submitter: &mut Submitter,
+    timer: &mut Timer,
+    scene: &Scene3D,
+) -> GpuResult<(GpuGeometryOutput, Vec<PassTime>)> {
+    let mut capacity = None;
+    loop {
+        let buffers = stage.prepare(gpu, scene, capacity)?;
+        let result = run_once(gpu, stage, submitter, timer, &buffers);
+        buffers.destroy(gpu);
+        let (out, passes) = result?;
+        out.check()?;
+        if out.header.total <= out.header.written {
+            return Ok((out, passes));
+        }
+        let needed = out.header.total;
+        if needed > max_capacity(gpu) {
+            return Err(GpuError::Limit(format!(
+                "the GPU geometry stage output {needed} triangles, more than one storage-buffer binding holds ({})",
+                max_capacity(gpu)
+            )));
+        }
+        capacity = Some(needed);
+    }
+}
+
+fn run_once(
+    gpu: &Gpu,
+    stage: &GpuGeometry,
+    submitter: &mut Submitter,
+    timer: &mut Timer,
+    buffers: &GeometryBuffers,
+) -> GpuResult<(GpuGeometryOutput, Vec<PassTime>)> {
+    timer.ensure_capacity(gpu, 4)?;
+    submitter.run(gpu, |cmd| {
+        timer.reset(gpu, cmd);
+        timer.mark(gpu, cmd, "start")?;
+        stage.record(gpu, cmd, buffers, Some(timer))
+    })?;
+    let passes = timer.passes(gpu)?;
+    Ok((buffers.read(gpu, submitter)?, passes))
+}
+
+/// How far the f32 variant's snapped vertices stray from the f64 (CPU) ones.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct SnapReport {
+    /// Input triangles whose output count is the same in both.
+    pub compared_triangles: usize,
+    /// Input triangles whose output count differs (culled, clipped or
+    /// vanished differently).
+    pub changed_triangles: usize,
+    /// Output vertices compared (of the triangles with equal counts).
+    pub vertices: usize,
+    /// Of those, vertices whose snapped position differs.
+    pub moved: usize,
+    /// The largest move of one coordinate, in 1/256 pixel.
+    pub max_move: u32,
+}
+
+/// Compares two runs of the stage (e.g. f32 against f64) vertex by vertex,
+/// input triangle by input triangle.
+pub fn snap_moves(reference: &GpuGeometryOutput, other: &GpuGeometryOutput) -> SnapReport {
+    let mut r = SnapReport::default();
+    let (mut a, mut b) = (0usize, 0usize);
+    for (&ca, &cb) in reference.counts.iter().zip(&other.counts) {
+        let (ca, cb) = (ca as usize, cb as usize);
+        if ca == cb {
+            r.compared_triangles += 1;
+            for k in 0..3 * ca {
+                let (Some(va), Some(vb)) = (
+                    reference.vertices.get(3 * a + k),
+                    other.vertices.get(3 * b + k),
+                ) else {
+                    break;
+                };
+                r.vertices += 1;
+                let dx = (va.pos[0] - vb.pos[0]).abs();
+                let dy = (va.pos[1] - vb.pos[1]).abs();
+                if dx != 0.0 || dy != 0.0 {
+                    r.moved += 1;
+                    r.max_move = r.max_move.max(dx.max(dy) as u32);
+                }
+            }
+        } else {
+            r.changed_triangles += 1;
+        }
+        a += ca;
+        b += cb;
+    }
+    r
+}
+
+/// The stage's inputs, flattened: reals as raw f64 or f32 bytes.
+struct Inputs {
+    params: Vec<u8>,
+    object_reals: Vec<u8>,
+    objects: Vec<GpuObject>,
+    triangles: Vec<GpuInTriangle>,
+    positions: Vec<u8>,
+    normals: Vec<u8>,
+    materials: Vec<u32>,
+    viewer_kind: u32,
+}
+
+/// Appends reals in the stage's precision.
+fn push_reals(out: &mut Vec<u8>, values: &[f64], precision: Precision) {
+    for &v in values {
+        match precision {
+            Precision::F64 => out.extend_from_slice(&v.to_le_bytes()),
+            Precision::F32 => out.extend_from_slice(&(v as f32).to_le_bytes()),
+        }
+    }
+}
+
+fn pack(scene: &Scene3D, precision: Precision) -> Inputs {
+    let camera = &scene.camera;
+    let mut params = Vec::new();
+    push_reals(
+        &mut params,
+        &camera.clip_from_relative().to_cols_array(),
+        precision,
+    );
+    let (viewer_kind, viewer) = match camera.relative_viewer {
+        Viewer::Point(p) => (VIEWER_POINT, p),
+        Viewer::Direction(d) => (VIEWER_DIRECTION, d),
+    };
+    push_reals(&mut params, &[viewer.x, viewer.y, viewer.z, 0.0], precision);
+    let vp = scene.viewport;
+    push_reals(
+        &mut params,
+        &[vp.x, vp.y, vp.width, vp.height, W_MIN],
+        precision,
+    );
+    let real = match precision {
+        Precision::F64 => 8,
+        Precision::F32 => 4,
+    };
+    debug_assert_eq!(params.len(), GEOMETRY_PARAM_REALS as usize * real);
+    let mut inputs = Inputs {
+        params,
+        object_reals: Vec::new(),
+        objects: Vec::new(),
+        triangles: Vec::with_capacity(scene.objects.iter().map(|o| o.mesh.triangles.len()).sum()),
+        positions: Vec::new(),
+        normals: Vec::new(),
+        materials: Vec::new(),
+        viewer_kind,
+    };
+    for (index, object) in scene.objects.iter().enumerate() {
+        let m: DMat4 = camera.relative_from(&object.transform);
+        let normals = normal_matrix(&m).unwrap_or(DMat3::ZERO);
+        push_reals(&mut inputs.object_reals, &m.to_cols_array(), precision);
+        push_reals(
+            &mut inputs.object_reals,
+            &normals.to_cols_array(),
+            precision,
+        );
+        let mesh = &object.mesh;
+        inputs.objects.push(GpuObject {
+            position_base: (inputs.positions.len() / (3 * real)) as u32,
+            normal_base: (inputs.normals.len() / (3 * real)) as u32,
+            normal_count: mesh.normals.len() as u32,
+            material_base: inputs.materials.len() as u32,
+            material_count: object.materials.len() as u32,
+            material: object.material,
+            mirrored: u32::from(m.determinant() < 0.0),
+            pad: 0,
+        });
+        inputs.materials.extend_from_slice(&object.materials);
+        for p in &mesh.positions {
+            push_reals(&mut inputs.positions, &p.to_array(), precision);
+        }
+        for n in &mesh.normals {
+            push_reals(&mut inputs.normals, &n.to_array(), precision);
+        }
+        inputs
+            .triangles
+            .extend(mesh.triangles.iter().map(|t| GpuInTriangle {
+                positions: t.positions,
+                normals: t.normals,
+                material: t.material,
+                object: index as u32,
+            }));
+    }
+    debug_assert_eq!(
+        inputs.object_reals.len(),
+        scene.objects.len() * GEOMETRY_OBJECT_REALS as usize * real
+    );
+    inputs
+}

@@ -1,0 +1,384 @@
+//! The GPU geometry stage against the CPU stage, bit for bit: the vertex
+//! soup, the depth planes and their terms, the stats and the order, on
+//! every example 3D scene and on random meshes that clip against all six
+//! planes, cross the eye plane, cull either way, mirror, degenerate and
+//! shade flat, Gouraud and Phong. Also the f32 knob's report.
+
+mod common;
+
+use std::path::Path;
+
+use common::gpu;
+use glam::{DMat4, DVec3};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use trazo::geom::camera::{CameraSpec, LookAt, Projection, Window};
+use trazo::geom::clip::plane_distances;
+use trazo::geom::stage;
+use trazo::gpu::commands::{Submitter, Timer};
+use trazo::gpu::shader::ShaderCompiler;
+use trazo::gpu::Gpu;
+use trazo::raster::geometry::{
+    run_and_read, snap_moves, GpuGeometry, GpuGeometryOutput, Precision,
+};
+use trazo::raster::mesh::{vertices, GpuVertex};
+use trazo::scene::file::Limits;
+use trazo::scene::file3d;
+use trazo::scene::mesh::{Mesh, MeshTriangle};
+use trazo::scene::space::{
+    Culling, Material, Object, Scene3D, ShadingModel, SpecularForm, Viewport,
+};
+
+const LIMITS: Limits = Limits {
+    max_dimension: 4096,
+};
+
+/// The pipelines and submission state of one test.
+struct Stage<'a> {
+    gpu: &'a Gpu,
+    submitter: Submitter,
+    timer: Timer,
+    geometry: GpuGeometry,
+}
+
+impl<'a> Stage<'a> {
+    fn new(gpu: &'a Gpu, precision: Precision) -> Stage<'a> {
+        let mut compiler = ShaderCompiler::new().unwrap();
+        Stage {
+            gpu,
+            submitter: Submitter::new(gpu).unwrap(),
+            timer: Timer::new(gpu, 8).unwrap(),
+            geometry: GpuGeometry::new(gpu, &mut compiler, precision).unwrap(),
+        }
+    }
+
+    fn run(&mut self, scene: &Scene3D) -> GpuGeometryOutput {
+        run_and_read(
+            self.gpu,
+            &self.geometry,
+            &mut self.submitter,
+            &mut self.timer,
+            scene,
+        )
+        .unwrap_or_else(|e| panic!("GPU geometry stage: {e}"))
+        .0
+    }
+
+    fn destroy(self) {
+        self.geometry.destroy(self.gpu);
+        self.timer.destroy(self.gpu);
+        self.submitter.destroy(self.gpu);
+    }
+}
+
+fn bits(v: &GpuVertex) -> [u32; 16] {
+    bytemuck::cast(*v)
+}
+
+/// Asserts the GPU output is the CPU stage's, bit for bit, in order.
+fn assert_same_as_cpu(name: &str, scene: &Scene3D, out: &GpuGeometryOutput) -> stage::Geometry {
+    let cpu = stage::run(scene);
+    assert_eq!(out.stats(), cpu.stats, "{name}: stats");
+    assert_eq!(
+        out.header.total as usize,
+        cpu.triangles.len(),
+        "{name}: total"
+    );
+    assert_eq!(
+        out.header.draw,
+        [3 * out.header.total, 1, 0, 0],
+        "{name}: draw"
+    );
+    assert_eq!(out.header.stats[7], 0, "{name}: error bits");
+    let soup = vertices(&cpu.triangles);
+    assert_eq!(out.vertices.len(), soup.len(), "{name}: vertex count");
+    for (t, tri) in cpu.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (g, c) = (&out.vertices[3 * t + k], &soup[3 * t + k]);
+            assert!(
+                bits(g) == bits(c),
+                "{name}: triangle {t} vertex {k}:\n  gpu {g:?}\n  cpu {c:?}"
+            );
+        }
+        let p = tri.plane;
+        let plane = [p.dzdx, p.dzdy, p.a0, 0.0].map(f32::to_bits);
+        let terms = [p.dzdx_terms, p.dzdy_terms].map(f32::to_bits);
+        assert_eq!(
+            out.planes[t].map(f32::to_bits),
+            plane,
+            "{name}: triangle {t} plane"
+        );
+        assert_eq!(
+            out.plane_terms[t].map(f32::to_bits),
+            terms,
+            "{name}: triangle {t} plane terms"
+        );
+    }
+    cpu
+}
+
+fn assets() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets")
+}
+
+/// Every 3D example in assets/.
+fn examples() -> Vec<(String, Scene3D)> {
+    let mut names: Vec<_> = std::fs::read_dir(assets())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    names.sort();
+    let mut out = Vec::new();
+    for path in names {
+        let text = std::fs::read_to_string(&path).unwrap();
+        if file3d::is_3d(&text) {
+            let scene = file3d::load(&path, &LIMITS).unwrap_or_else(|e| panic!("{e}"));
+            out.push((
+                path.file_stem().unwrap().to_string_lossy().into_owned(),
+                scene,
+            ));
+        }
+    }
+    assert!(
+        out.len() >= 6,
+        "expected the 3D examples, found {}",
+        out.len()
+    );
+    out
+}
+
+#[test]
+fn examples_match_the_cpu_stage_bit_for_bit() {
+    let mut g = gpu();
+    let mut stage = Stage::new(g.inner().gpu(), Precision::F64);
+    for (name, scene) in examples() {
+        for culling in [Culling::None, Culling::Camera, Culling::Screen] {
+            for shading in [
+                ShadingModel::Flat,
+                ShadingModel::Gouraud,
+                ShadingModel::Phong,
+            ] {
+                let scene = Scene3D {
+                    culling,
+                    shading,
+                    ..scene.clone()
+                };
+                let out = stage.run(&scene);
+                let label = format!("{name} {culling:?} {shading:?}");
+                let cpu = assert_same_as_cpu(&label, &scene, &out);
+                assert!(cpu.stats.output > 0, "{label}: draws nothing");
+            }
+        }
+    }
+    stage.destroy();
+}
+
+fn r3(rng: &mut Pcg64, s: f64) -> DVec3 {
+    DVec3::new(
+        rng.random_range(-s..s),
+        rng.random_range(-s..s),
+        rng.random_range(-s..s),
+    )
+}
+
+/// A random mesh around the origin: big triangles that cross the view
+/// volume's planes (and the eye's plane), small ones that may vanish on
+/// the pixel grid, degenerate ones, and normals that are random, zero or
+/// missing (an index past the normals).
+fn random_mesh(rng: &mut Pcg64, triangles: usize) -> Mesh {
+    let mut positions = Vec::new();
+    let mut normals = Vec::new();
+    let mut tris = Vec::new();
+    for _ in 0..triangles {
+        let base = positions.len() as u32;
+        let kind = rng.random_range(0..10);
+        let centre = r3(rng, 6.0);
+        let size = match kind {
+            0..=3 => 12.0, // crosses planes, often the eye's
+            4..=7 => 1.0,
+            _ => 0.004, // may vanish
+        };
+        let a = centre + r3(rng, size);
+        let b = centre + r3(rng, size);
+        let c = match kind {
+            9 => a + (b - a) * 0.25, // collinear: degenerate
+            _ => centre + r3(rng, size),
+        };
+        positions.extend([a, b, c]);
+        let p = if kind == 8 {
+            [base, base, base + 1] // duplicate vertex: degenerate
+        } else {
+            [base, base + 1, base + 2]
+        };
+        let nbase = normals.len() as u32;
+        for _ in 0..3 {
+            normals.push(if rng.random_bool(0.1) {
+                DVec3::ZERO
+            } else {
+                r3(rng, 1.0)
+            });
+        }
+        let mut n = [nbase, nbase + 1, nbase + 2];
+        if rng.random_bool(0.05) {
+            n[1] = u32::MAX; // missing: the face normal
+        }
+        tris.push(MeshTriangle {
+            positions: p,
+            normals: n,
+            material: rng.random_range(0..3),
+        });
+    }
+    Mesh {
+        positions,
+        normals,
+        triangles: tris,
+    }
+}
+
+fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Scene3D {
+    let projection = if rng.random_bool(0.7) {
+        Projection::Perspective
+    } else {
+        Projection::Parallel
+    };
+    let half = if projection == Projection::Perspective {
+        rng.random_range(0.3..1.0)
+    } else {
+        rng.random_range(3.0..8.0)
+    };
+    let camera = CameraSpec::LookAt(LookAt {
+        eye: DVec3::new(0.0, 0.0, 9.0) + r3(rng, 2.0),
+        center: r3(rng, 1.0),
+        up: DVec3::Y + r3(rng, 0.3),
+        window: Window {
+            umin: -half,
+            vmin: -half * 0.75,
+            umax: half * rng.random_range(0.8..1.2),
+            vmax: half * 0.75,
+        },
+        near: rng.random_range(0.5..2.0),
+        far: rng.random_range(10.0..20.0),
+        projection,
+    })
+    .build()
+    .unwrap();
+    let (width, height) = (160, 120);
+    let mut objects = Vec::new();
+    for k in 0..3 {
+        // A mirrored object, a scaled and rotated one, and one far from the
+        // world origin (the camera-relative matrices keep it small).
+        let transform = match k {
+            0 => DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0)),
+            1 => {
+                DMat4::from_axis_angle(r3(rng, 1.0).normalize(), rng.random_range(0.0..6.0))
+                    * DMat4::from_scale(DVec3::new(1.5, 0.7, 1.1))
+            }
+            _ => DMat4::from_translation(DVec3::new(0.3, -0.2, 0.1)),
+        };
+        objects.push(Object {
+            name: format!("random {k}"),
+            mesh: random_mesh(rng, 300),
+            transform,
+            materials: vec![1, 2],
+            material: 0,
+        });
+    }
+    let material = Material {
+        ka: DVec3::splat(0.1),
+        kd: DVec3::splat(0.7),
+        ks: DVec3::splat(0.2),
+        ns: 10.0,
+    };
+    Scene3D {
+        width,
+        height,
+        background: [0, 0, 0, 255],
+        camera,
+        viewport: Viewport {
+            x: rng.random_range(-10.0..10.0),
+            y: rng.random_range(-10.0..10.0),
+            width: f64::from(width) + rng.random_range(-20.0..20.0),
+            height: f64::from(height) + rng.random_range(-20.0..20.0),
+        },
+        shading,
+        specular: SpecularForm::Blinn,
+        culling,
+        wireframe: None,
+        ambient: DVec3::splat(0.2),
+        lights: Vec::new(),
+        materials: vec![material.clone(), material.clone(), material],
+        objects,
+    }
+}
+
+/// Per clip plane (w+x, w-x, w+y, w-y, z, w-z, then w itself): how many
+/// mesh triangles have vertices on both sides of it.
+fn crossings(scene: &Scene3D) -> [usize; 7] {
+    let clip = scene.camera.clip_from_relative();
+    let mut out = [0; 7];
+    for object in &scene.objects {
+        let m = scene.camera.relative_from(&object.transform);
+        for t in &object.mesh.triangles {
+            let d = t.positions.map(|i| {
+                let c = clip
+                    * m.transform_point3(object.mesh.positions[i as usize])
+                        .extend(1.0);
+                let mut d = plane_distances(c);
+                d[6] = c.w;
+                d
+            });
+            for (k, n) in out.iter_mut().enumerate() {
+                let below = d.iter().any(|d| d[k] < 0.0);
+                let above = d.iter().any(|d| d[k] > 0.0);
+                *n += usize::from(below && above);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn random_meshes_match_the_cpu_stage_bit_for_bit() {
+    let mut g = gpu();
+    let mut stage = Stage::new(g.inner().gpu(), Precision::F64);
+    let mut rng = Pcg64::seed_from_u64(0x6765_6f6d);
+    let mut total = stage::GeometryStats::default();
+    let mut planes_crossed = [0usize; 7];
+    for round in 0..12 {
+        let culling = [Culling::None, Culling::Camera, Culling::Screen][round % 3];
+        let shading = [
+            ShadingModel::Flat,
+            ShadingModel::Gouraud,
+            ShadingModel::Phong,
+        ][round / 3 % 3];
+        let scene = random_scene(&mut rng, culling, shading);
+        let out = stage.run(&scene);
+        let cpu = assert_same_as_cpu(&format!("random {round}"), &scene, &out);
+        let s = cpu.stats;
+        total.degenerate += s.degenerate;
+        total.culled += s.culled;
+        total.outside += s.outside;
+        total.clipped += s.clipped;
+        total.vanished += s.vanished;
+        total.output += s.output;
+        for (k, n) in crossings(&scene).iter().enumerate() {
+            planes_crossed[k] += n;
+        }
+    }
+    stage.destroy();
+    // The random scenes exercise every branch of the stage.
+    assert!(total.degenerate > 0, "{total:?}");
+    assert!(total.culled > 0, "{total:?}");
+    assert!(total.outside > 0, "{total:?}");
+    assert!(total.clipped > 100, "{total:?}");
+    assert!(total.vanished > 0, "{total:?}");
+    assert!(total.output > 1000, "{total:?}");
+    // Every view-volume plane is crossed, w = 0 (the eye's plane) too.
+    assert!(
+        planes_crossed[..6].iter().all(|&n| n > 10),
+        "{planes_crossed:?}"
+    );
+    assert!(planes_crossed[6] > 10, "{planes_crossed:?}");
+    eprintln!("random meshes: {total:?}; triangles crossing each clip plane {planes_crossed:?}");
+}
