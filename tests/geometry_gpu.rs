@@ -382,3 +382,58 @@ fn random_meshes_match_the_cpu_stage_bit_for_bit() {
     assert!(planes_crossed[6] > 10, "{planes_crossed:?}");
     eprintln!("random meshes: {total:?}; triangles crossing each clip plane {planes_crossed:?}");
 }
+
+#[test]
+fn the_f32_knob_reports_how_far_snapped_vertices_move() {
+    let mut g = gpu();
+    let device = g.inner().gpu();
+    let mut exact = Stage::new(device, Precision::F64);
+    let mut knob = Stage::new(device, Precision::F32);
+    let mut rng = Pcg64::seed_from_u64(32);
+    let mut scenes = examples();
+    for k in 0..3 {
+        let culling = [Culling::None, Culling::Camera, Culling::Screen][k];
+        scenes.push((
+            format!("random {k}"),
+            random_scene(&mut rng, culling, ShadingModel::Phong),
+        ));
+    }
+    let mut moved = 0;
+    for (name, scene) in &scenes {
+        let reference = exact.run(scene);
+        let other = knob.run(scene);
+        // Against itself nothing moves.
+        let same = snap_moves(&reference, &reference);
+        assert_eq!(
+            (same.moved, same.max_move, same.changed_triangles),
+            (0, 0, 0)
+        );
+        assert_eq!(same.vertices, reference.vertices.len());
+        let r = snap_moves(&reference, &other);
+        // The report accounts for every input triangle, and for every vertex
+        // of the triangles whose counts agree.
+        let input = reference.counts.len();
+        assert_eq!(r.compared_triangles + r.changed_triangles, input, "{name}");
+        let agreeing: usize = reference
+            .counts
+            .iter()
+            .zip(&other.counts)
+            .filter(|(a, b)| a == b)
+            .map(|(&a, _)| 3 * a as usize)
+            .sum();
+        assert_eq!(r.vertices, agreeing, "{name}");
+        assert!(
+            r.moved <= r.vertices && (r.moved == 0) == (r.max_move == 0),
+            "{name}: {r:?}"
+        );
+        eprintln!(
+            "f32 knob, {name}: {} of {} snapped vertices moved, at most {} / 256 px; {} of {input} triangles changed their output count",
+            r.moved, r.vertices, r.max_move, r.changed_triangles
+        );
+        moved += r.moved;
+    }
+    // f32 is not f64: some vertex somewhere lands on another grid point.
+    assert!(moved > 0);
+    exact.destroy();
+    knob.destroy();
+}

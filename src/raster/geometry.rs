@@ -749,3 +749,50 @@ fn pack(scene: &Scene3D, precision: Precision) -> Inputs {
     );
     inputs
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn output(counts: &[u32], xs: &[f32]) -> GpuGeometryOutput {
+        GpuGeometryOutput {
+            header: GpuGeometryHeader::default(),
+            counts: counts.to_vec(),
+            vertices: xs
+                .iter()
+                .map(|&x| GpuVertex {
+                    pos: [x, 2.0 * x, 0.5, 1.0],
+                    world: [0.0; 4],
+                    normal: [0.0; 4],
+                    face: [0.0; 4],
+                })
+                .collect(),
+            planes: Vec::new(),
+            plane_terms: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn snap_moves_pairs_vertices_by_input_triangle() {
+        // Triangle 0 outputs one triangle in both; triangle 1 two in the
+        // reference but one in the other (skipped, yet its vertices still
+        // advance both cursors); triangle 2 one in both, two vertices moved
+        // (by 3 in x, 6 in y, and by 1, 2).
+        let a = output(
+            &[1, 2, 1],
+            &[0., 1., 2., 10., 11., 12., 13., 14., 15., 20., 21., 22.],
+        );
+        let b = output(&[1, 1, 1], &[0., 1., 2., 10., 11., 12., 23., 21., 23.]);
+        let r = snap_moves(&a, &b);
+        assert_eq!(
+            r,
+            SnapReport {
+                compared_triangles: 2,
+                changed_triangles: 1,
+                vertices: 6,
+                moved: 2,
+                max_move: 6,
+            }
+        );
+    }
+}
