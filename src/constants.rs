@@ -97,14 +97,14 @@ pub const VIEWER_DIRECTION: u32 = 1;
 /// Most vertices a triangle has after homogeneous clipping: three, plus one
 /// per plane (six view-volume planes and the w guard plane).
 pub const CLIP_MAX_VERTICES: u32 = 10;
-/// Reals (f64, or f32 in the f32 variant) per object of the GPU geometry
-/// stage: the object -> camera-relative matrix (16, by columns), then the
-/// normal matrix (9, by columns).
-pub const GEOMETRY_OBJECT_REALS: u32 = 25;
-/// Reals of the GPU geometry stage's scene parameters: clip_from_relative
-/// (16, by columns), the viewer (4: xyz, 0), the viewport (4: x, y, width,
-/// height), W_MIN.
-pub const GEOMETRY_PARAM_REALS: u32 = 25;
+/// 4-vectors of reals (f64, or f32 in the f32 variant) per object of the
+/// GPU geometry stage: the object -> camera-relative matrix (4 columns),
+/// then the normal matrix (3 columns, each (x, y, z, 0)).
+pub const GEOMETRY_OBJECT_VEC4S: u32 = 7;
+/// 4-vectors of reals of the GPU geometry stage's scene parameters:
+/// clip_from_relative (4 columns), the viewer (x, y, z, 0), the viewport
+/// (x, y, width, height), (W_MIN, 0, 0, 0).
+pub const GEOMETRY_PARAM_VEC4S: u32 = 7;
 /// Error bits of the GPU geometry stage: a clipped polygon outgrew
 /// CLIP_MAX_VERTICES (rounding broke its convexity), or the emit pass
 /// output another number of triangles than the count pass counted.
@@ -153,8 +153,8 @@ pub fn glsl_header() -> String {
         ("VIEWER_POINT", VIEWER_POINT as i64),
         ("VIEWER_DIRECTION", VIEWER_DIRECTION as i64),
         ("CLIP_MAX_VERTICES", CLIP_MAX_VERTICES as i64),
-        ("GEOMETRY_OBJECT_REALS", GEOMETRY_OBJECT_REALS as i64),
-        ("GEOMETRY_PARAM_REALS", GEOMETRY_PARAM_REALS as i64),
+        ("GEOMETRY_OBJECT_VEC4S", GEOMETRY_OBJECT_VEC4S as i64),
+        ("GEOMETRY_PARAM_VEC4S", GEOMETRY_PARAM_VEC4S as i64),
         ("GEOMETRY_ERROR_CLIP", GEOMETRY_ERROR_CLIP as i64),
         ("GEOMETRY_ERROR_RECOUNT", GEOMETRY_ERROR_RECOUNT as i64),
     ];

@@ -12,50 +12,48 @@
 // real in f32 instead of f64; its results differ from the CPU stage).
 #include "geometry_io.glsl"
 
-real3 load3(uint which, uint index) {
-    uint i = 3u * index;
-    if (which == 0u) {
-        return real3(positions[i], positions[i + 1u], positions[i + 2u]);
-    }
-    return real3(normals[i], normals[i + 1u], normals[i + 2u]);
-}
 
-real4 column(uint base, uint c) {
-    uint i = base + 4u * c;
-    return real4(object_reals[i], object_reals[i + 1u], object_reals[i + 2u], object_reals[i + 3u]);
+// An object's matrix (columns) and normal matrix, loaded once.
+struct ObjectMatrices {
+    real4 m[4];
+    real3 n[3];
+};
+
+ObjectMatrices object_matrices(uint object) {
+    uint base = object * uint(GEOMETRY_OBJECT_VEC4S);
+    ObjectMatrices o;
+    for (uint c = 0u; c < 4u; c++) {
+        o.m[c] = object_reals[base + c];
+    }
+    for (uint c = 0u; c < 3u; c++) {
+        o.n[c] = object_reals[base + 4u + c].xyz;
+    }
+    return o;
 }
 
 // glam's DMat4::transform_point3.
-real3 transform_point(uint base, real3 p) {
-    precise real4 res = column(base, 0u) * p.x;
-    res = column(base, 1u) * p.y + res;
-    res = column(base, 2u) * p.z + res;
-    res = column(base, 3u) + res;
+real3 transform_point(ObjectMatrices o, real3 p) {
+    precise real4 res = o.m[0] * p.x;
+    res = o.m[1] * p.y + res;
+    res = o.m[2] * p.z + res;
+    res = o.m[3] + res;
     return res.xyz;
 }
 
-// glam's DMat3 * DVec3 (the normal matrix, after the 16 matrix reals).
-real3 transform_normal(uint base, real3 n) {
-    uint i = base + 16u;
-    real3 c0 = real3(object_reals[i], object_reals[i + 1u], object_reals[i + 2u]);
-    real3 c1 = real3(object_reals[i + 3u], object_reals[i + 4u], object_reals[i + 5u]);
-    real3 c2 = real3(object_reals[i + 6u], object_reals[i + 7u], object_reals[i + 8u]);
-    precise real3 res = c0 * n.x;
-    res = res + c1 * n.y;
-    res = res + c2 * n.z;
+// glam's DMat3 * DVec3 (the normal matrix).
+real3 transform_normal(ObjectMatrices o, real3 n) {
+    precise real3 res = o.n[0] * n.x;
+    res = res + o.n[1] * n.y;
+    res = res + o.n[2] * n.z;
     return res;
 }
 
 // glam's DMat4 * DVec4 with w = 1 (clip_from_relative, from params).
-real4 to_clip(real3 p) {
-    real4 c0 = real4(params[0], params[1], params[2], params[3]);
-    real4 c1 = real4(params[4], params[5], params[6], params[7]);
-    real4 c2 = real4(params[8], params[9], params[10], params[11]);
-    real4 c3 = real4(params[12], params[13], params[14], params[15]);
-    precise real4 res = c0 * p.x;
-    res = res + c1 * p.y;
-    res = res + c2 * p.z;
-    res = res + c3 * real(1.0);
+real4 to_clip(real4 clip[4], real3 p) {
+    precise real4 res = clip[0] * p.x;
+    res = res + clip[1] * p.y;
+    res = res + clip[2] * p.z;
+    res = res + clip[3] * real(1.0);
     return res;
 }
 
@@ -98,7 +96,7 @@ real plane_distance(real4 p, uint plane) {
     case 3u: d = p.w - p.y; break;
     case 4u: d = p.z; break;
     case 5u: d = p.w - p.z; break;
-    default: d = p.w - params[24]; break;
+    default: d = p.w - params[6].x; break;
     }
     return d;
 }
@@ -112,7 +110,7 @@ real4 onto_plane(real4 p, uint plane) {
     case 3u: p.y = p.w; break;
     case 4u: p.z = real(0.0); break;
     case 5u: p.z = p.w; break;
-    default: p.w = params[24]; break;
+    default: p.w = params[6].x; break;
     }
     return p;
 }
@@ -240,20 +238,22 @@ uint clip_polygon(uint n) {
     return m;
 }
 
-// Screen position of each clipped vertex: unsnapped (for screen culling)
-// and snapped, its depth and 1/w.
-real2 screen_fb[CLIP_MAX_VERTICES];
-ivec2 screen_fixed[CLIP_MAX_VERTICES];
-float screen_depth[CLIP_MAX_VERTICES];
-float screen_inv_w[CLIP_MAX_VERTICES];
+// A clipped vertex on the screen: unsnapped framebuffer position (for
+// screen culling), snapped position, depth and 1/w.
+struct Screen {
+    real2 fb;
+    ivec2 snapped;
+    float depth;
+    float inv_w;
+};
 
 // stage::to_screen (with viewport_map).
-void to_screen(uint k) {
-    real4 c = poly_clip[k];
+Screen to_screen(real4 c) {
     precise real inv_w = real(1.0) / c.w;
     precise real nx = c.x * inv_w;
     precise real ny = c.y * inv_w;
-    real vx = params[20], vy = params[21], vw = params[22], vh = params[23];
+    real4 vp = params[5];
+    real vx = vp.x, vy = vp.y, vw = vp.z, vh = vp.w;
     precise real fx = vx + ((nx + real(1.0)) * real(0.5)) * vw;
     precise real fy = vy + ((real(1.0) - ny) * real(0.5)) * vh;
     precise real z = c.z * inv_w;
@@ -264,48 +264,45 @@ void to_screen(uint k) {
     if (z > real(1.0)) {
         z = real(1.0);
     }
-    screen_fb[k] = real2(fx, fy);
-    screen_fixed[k] = ivec2(snap_fixed(fx), snap_fixed(fy));
-    screen_depth[k] = float(z);
-    screen_inv_w[k] = float(inv_w);
+    Screen s;
+    s.fb = real2(fx, fy);
+    s.snapped = ivec2(snap_fixed(fx), snap_fixed(fy));
+    s.depth = float(z);
+    s.inv_w = float(inv_w);
+    return s;
 }
 
 // cull::signed_area2 < 0 on the unsnapped positions.
-bool front_on_screen(uint a, uint b, uint c) {
-    precise real2 d1 = screen_fb[b] - screen_fb[a];
-    precise real2 d2 = screen_fb[c] - screen_fb[a];
+bool front_on_screen(Screen a, Screen b, Screen c) {
+    precise real2 d1 = b.fb - a.fb;
+    precise real2 d2 = c.fb - a.fb;
     precise real area = d1.x * d2.y - d1.y * d2.x;
     return area < real(0.0);
 }
 
-// DepthPlane::lavapipe's zero-area test, in integers.
-bool has_area(uint a, uint b, uint c) {
-    i64vec2 f0 = i64vec2(screen_fixed[a]);
-    i64vec2 f1 = i64vec2(screen_fixed[b]);
-    i64vec2 f2 = i64vec2(screen_fixed[c]);
-    int64_t area = (f0.x - f1.x) * (f2.y - f0.y) - (f2.x - f0.x) * (f0.y - f1.y);
-    return area != 0l;
+// Twice the fixed-point area, exactly (DepthPlane::lavapipe's test).
+int64_t fixed_area(Screen a, Screen b, Screen c) {
+    i64vec2 f0 = i64vec2(a.snapped);
+    i64vec2 f1 = i64vec2(b.snapped);
+    i64vec2 f2 = i64vec2(c.snapped);
+    return (f0.x - f1.x) * (f2.y - f0.y) - (f2.x - f0.x) * (f0.y - f1.y);
 }
 
 #if GEOMETRY_EMIT
 // DepthPlane::lavapipe in separately rounded f32 operations: writes the
 // plane (dzdx, dzdy, a0, 0) and its terms (dzdx_terms, dzdy_terms).
-void depth_plane(uint a, uint b, uint c, out vec4 plane, out vec2 terms) {
-    i64vec2 f0 = i64vec2(screen_fixed[a]);
-    i64vec2 f1 = i64vec2(screen_fixed[b]);
-    i64vec2 f2 = i64vec2(screen_fixed[c]);
-    int64_t area = (f0.x - f1.x) * (f2.y - f0.y) - (f2.x - f0.x) * (f0.y - f1.y);
+void depth_plane(Screen a, Screen b, Screen c, int64_t area, out vec4 plane, out vec2 terms) {
     // Area < 0: vertices 1 and 2 swap, as llvmpipe orders them.
-    uint k1 = area > 0l ? b : c;
-    uint k2 = area > 0l ? c : b;
+    Screen s1 = area > 0l ? b : c;
+    Screen s2 = area > 0l ? c : b;
     float one = float(FIXED_ONE);
-    precise float x0 = float(screen_fixed[a].x) / one;
-    precise float y0 = float(screen_fixed[a].y) / one;
-    precise float x1 = float(screen_fixed[k1].x) / one;
-    precise float y1 = float(screen_fixed[k1].y) / one;
-    precise float x2 = float(screen_fixed[k2].x) / one;
-    precise float y2 = float(screen_fixed[k2].y) / one;
-    float z0 = screen_depth[a], z1 = screen_depth[k1], z2 = screen_depth[k2];
+    precise float x0 = float(a.snapped.x) / one;
+    precise float y0 = float(a.snapped.y) / one;
+    precise float x1 = float(s1.snapped.x) / one;
+    precise float y1 = float(s1.snapped.y) / one;
+    precise float x2 = float(s2.snapped.x) / one;
+    precise float y2 = float(s2.snapped.y) / one;
+    float z0 = a.depth, z1 = s1.depth, z2 = s2.depth;
     precise float e = (x0 - x1) * (y2 - y0);
     precise float f = (y0 - y1) * (x2 - x0);
     precise float ooa = 1.0 / (e - f);
@@ -321,9 +318,9 @@ void depth_plane(uint a, uint b, uint c, out vec4 plane, out vec2 terms) {
     precise float t4 = dz01 * dx20o;
     precise float dzdx = t1 - t2;
     precise float dzdy = t3 - t4;
-    precise float pc_ = 0.5;
-    precise float ax = dzdx * (x0 - pc_);
-    precise float ay = dzdy * (y0 - pc_);
+    precise float half_px = 0.5;
+    precise float ax = dzdx * (x0 - half_px);
+    precise float ay = dzdy * (y0 - half_px);
     precise float a0 = z0 - (ax + ay);
     precise float tx = abs(t1) + abs(t2);
     precise float ty = abs(t3) + abs(t4);
@@ -331,141 +328,182 @@ void depth_plane(uint a, uint b, uint c, out vec4 plane, out vec2 terms) {
     terms = vec2(tx, ty);
 }
 
-MeshVertex out_vertex(uint k, vec3 face, uint material) {
+MeshVertex out_vertex(Screen s, real3 world, real3 normal, vec3 face, uint material) {
     MeshVertex v;
-    v.pos = vec4(float(screen_fixed[k].x), float(screen_fixed[k].y), screen_depth[k], screen_inv_w[k]);
-    v.world = vec4(vec3(poly_world[k]), uintBitsToFloat(material));
-    v.normal = vec4(vec3(poly_normal[k]), 0.0);
+    v.pos = vec4(float(s.snapped.x), float(s.snapped.y), s.depth, s.inv_w);
+    v.world = vec4(vec3(world), uintBitsToFloat(material));
+    v.normal = vec4(vec3(normal), 0.0);
     v.face = vec4(face, 0.0);
     return v;
 }
 #endif
 
-shared uint group_stats[8];
-shared uint group_counts[WORKGROUP_SIZE];
+// This invocation's GeometryStats counts (the count pass sums them).
+uint stats[7] = uint[7](0u, 0u, 0u, 0u, 0u, 0u, 0u);
+
+void count_stat(uint stat) {
+    stats[stat] += 1u;
+}
+
+// One fan triangle: 1 when it survives screen culling and snapping (and,
+// with GEOMETRY_EMIT, is written to slot `at` if that is within capacity).
+uint fan_triangle(Screen a, Screen b, Screen c, real3 wa, real3 wb, real3 wc,
+                  real3 na, real3 nb, real3 nc, vec3 face, uint material, uint at) {
+    if (pc.culling == CULL_SCREEN && !front_on_screen(a, b, c)) {
+        count_stat(STAT_CULLED);
+        return 0u;
+    }
+    int64_t area = fixed_area(a, b, c);
+    if (area == 0l) {
+        count_stat(STAT_VANISHED);
+        return 0u;
+    }
+#if GEOMETRY_EMIT
+    if (at < pc.capacity) {
+        vec4 plane;
+        vec2 terms;
+        depth_plane(a, b, c, area, plane, terms);
+        vertices[3u * at] = out_vertex(a, wa, na, face, material);
+        vertices[3u * at + 1u] = out_vertex(b, wb, nb, face, material);
+        vertices[3u * at + 2u] = out_vertex(c, wc, nc, face, material);
+        planes[at] = plane;
+        plane_terms[at] = terms;
+    }
+#endif
+    return 1u;
+}
+
+// Whether clip_polygon leaves p as it is: finite and inside every plane.
+bool inside_all(real4 p) {
+    if (!finite4(p)) {
+        return false;
+    }
+    for (uint plane = 0u; plane < 7u; plane++) {
+        if (!(plane_distance(p, plane) >= real(0.0))) {
+            return false;
+        }
+    }
+    return true;
+}
+
+Screen fan_screen[CLIP_MAX_VERTICES];
 
 // Runs the stage on triangle `tri`: the number of triangles it outputs.
-// With GEOMETRY_EMIT they are written from slot `slot` on; otherwise the
-// stats are counted into group_stats.
+// With GEOMETRY_EMIT they are written from slot `slot` on; the stats
+// are counted into `stats`.
 uint run_triangle(uint tri, uint slot) {
-    InTriangle t = triangles[tri];
-    Object o = objects[t.object];
-    uint base = t.object * uint(GEOMETRY_OBJECT_REALS);
-    bool mirrored = o.mirrored != 0u;
+    uvec4 t0 = triangles[2u * tri];
+    uvec4 t1 = triangles[2u * tri + 1u];
+    uint object = t1.w;
+    uvec4 o0 = objects[2u * object];
+    uvec4 o1 = objects[2u * object + 1u];
+    bool mirrored = o1.z != 0u;
     // stage::world_triangle: a mirrored object's winding turns round.
-    uint pi1 = mirrored ? t.p2 : t.p1;
-    uint pi2 = mirrored ? t.p1 : t.p2;
-    uint ni1 = mirrored ? t.n2 : t.n1;
-    uint ni2 = mirrored ? t.n1 : t.n2;
-    real3 p0 = transform_point(base, load3(0u, o.position_base + t.p0));
-    real3 p1 = transform_point(base, load3(0u, o.position_base + pi1));
-    real3 p2 = transform_point(base, load3(0u, o.position_base + pi2));
+    uint pi1 = mirrored ? t0.z : t0.y;
+    uint pi2 = mirrored ? t0.y : t0.z;
+    uint ni1 = mirrored ? t1.y : t1.x;
+    uint ni2 = mirrored ? t1.x : t1.y;
+    ObjectMatrices om = object_matrices(object);
+    real3 p0 = transform_point(om, positions[o0.x + t0.x].xyz);
+    real3 p1 = transform_point(om, positions[o0.x + pi1].xyz);
+    real3 p2 = transform_point(om, positions[o0.x + pi2].xyz);
     precise real3 e1 = p1 - p0;
     precise real3 e2 = p2 - p0;
     real3 cr = cross3(e1, e2);
     real len = length3(cr);
     if (isnan(len) || len <= real(0.0) || isinf(len)) {
-#if !GEOMETRY_EMIT
-        atomicAdd(group_stats[STAT_DEGENERATE], 1u);
-#endif
+        count_stat(STAT_DEGENERATE);
         return 0u;
     }
     precise real3 face = cr / len;
     if (pc.culling == CULL_CAMERA) {
         // cull::faces_viewer: N.V > 0 with V = eye - a or the direction.
-        real3 viewer = real3(params[16], params[17], params[18]);
+        real3 viewer = params[4].xyz;
         precise real3 v = viewer - p0;
         if (pc.viewer_kind == VIEWER_DIRECTION) {
             v = viewer;
         }
         if (!(dot3(cr, v) > real(0.0))) {
-#if !GEOMETRY_EMIT
-            atomicAdd(group_stats[STAT_CULLED], 1u);
-#endif
+            count_stat(STAT_CULLED);
             return 0u;
         }
     }
-    poly_world[0] = p0;
-    poly_world[1] = p1;
-    poly_world[2] = p2;
+    real3 w0 = p0, w1 = p1, w2 = p2;
+    real3 n0 = real3(0.0), n1 = real3(0.0), n2 = real3(0.0);
 #if GEOMETRY_EMIT
     if (pc.shading == SHADING_FLAT) {
         precise real3 s = p0 + p1;
         s = s + p2;
         precise real3 centre = s / real(3.0);
-        for (uint k = 0u; k < 3u; k++) {
-            poly_world[k] = centre;
-            poly_normal[k] = face;
-        }
+        w0 = centre;
+        w1 = centre;
+        w2 = centre;
+        n0 = face;
+        n1 = face;
+        n2 = face;
     } else {
-        uint ni[3] = uint[3](t.n0, ni1, ni2);
+        uint ni[3] = uint[3](t0.w, ni1, ni2);
+        real3 n[3];
         for (uint k = 0u; k < 3u; k++) {
             real3 raw = real3(0.0);
-            if (ni[k] < o.normal_count) {
-                raw = transform_normal(base, load3(1u, o.normal_base + ni[k]));
+            if (ni[k] < o0.z) {
+                raw = transform_normal(om, normals[o0.y + ni[k]].xyz);
             }
             real l = length3(raw);
             precise real3 unit = raw / l;
-            poly_normal[k] = (l > real(0.0) && !isinf(l)) ? unit : face;
+            n[k] = (l > real(0.0) && !isinf(l)) ? unit : face;
         }
-    }
-#else
-    for (uint k = 0u; k < 3u; k++) {
-        poly_normal[k] = real3(0.0);
+        n0 = n[0];
+        n1 = n[1];
+        n2 = n[2];
     }
 #endif
-    poly_clip[0] = to_clip(p0);
-    poly_clip[1] = to_clip(p1);
-    poly_clip[2] = to_clip(p2);
-    real4 in0 = poly_clip[0], in1 = poly_clip[1], in2 = poly_clip[2];
+    real4 clip[4];
+    for (uint c = 0u; c < 4u; c++) {
+        clip[c] = params[c];
+    }
+    real4 c0 = to_clip(clip, p0), c1 = to_clip(clip, p1), c2 = to_clip(clip, p2);
+    uint material = o1.y;
+    if (t1.z < o1.x) {
+        material = materials[o0.w + t1.z];
+    }
+    vec3 f32face = vec3(face);
+    if (inside_all(c0) && inside_all(c1) && inside_all(c2)) {
+        // Nothing to clip: clip_polygon only merges equal positions, which
+        // leaves fewer than three.
+        if (c0 == c1 || c1 == c2 || c0 == c2) {
+            count_stat(STAT_OUTSIDE);
+            return 0u;
+        }
+        return fan_triangle(to_screen(c0), to_screen(c1), to_screen(c2), w0, w1, w2,
+                            n0, n1, n2, f32face, material, slot);
+    }
+    poly_clip[0] = c0;
+    poly_clip[1] = c1;
+    poly_clip[2] = c2;
+    poly_world[0] = w0;
+    poly_world[1] = w1;
+    poly_world[2] = w2;
+    poly_normal[0] = n0;
+    poly_normal[1] = n1;
+    poly_normal[2] = n2;
     uint n = clip_polygon(3u);
     if (n < 3u) {
-#if !GEOMETRY_EMIT
-        atomicAdd(group_stats[STAT_OUTSIDE], 1u);
-#endif
+        count_stat(STAT_OUTSIDE);
         return 0u;
     }
-#if !GEOMETRY_EMIT
-    if (n != 3u || poly_clip[0] != in0 || poly_clip[1] != in1 || poly_clip[2] != in2) {
-        atomicAdd(group_stats[STAT_CLIPPED], 1u);
-    }
-#endif
-    uint material = o.material;
-    if (t.material < o.material_count) {
-        material = materials[o.material_base + t.material];
+    if (n != 3u || poly_clip[0] != c0 || poly_clip[1] != c1 || poly_clip[2] != c2) {
+        count_stat(STAT_CLIPPED);
     }
     for (uint k = 0u; k < n; k++) {
-        to_screen(k);
+        fan_screen[k] = to_screen(poly_clip[k]);
     }
     uint out_count = 0u;
     for (uint k = 1u; k + 1u < n; k++) {
-        if (pc.culling == CULL_SCREEN && !front_on_screen(0u, k, k + 1u)) {
-#if !GEOMETRY_EMIT
-            atomicAdd(group_stats[STAT_CULLED], 1u);
-#endif
-            continue;
-        }
-        if (!has_area(0u, k, k + 1u)) {
-#if !GEOMETRY_EMIT
-            atomicAdd(group_stats[STAT_VANISHED], 1u);
-#endif
-            continue;
-        }
-#if GEOMETRY_EMIT
-        uint at = slot + out_count;
-        if (at < pc.capacity) {
-            vec4 plane;
-            vec2 terms;
-            depth_plane(0u, k, k + 1u, plane, terms);
-            vec3 f32face = vec3(face);
-            vertices[3u * at] = out_vertex(0u, f32face, material);
-            vertices[3u * at + 1u] = out_vertex(k, f32face, material);
-            vertices[3u * at + 2u] = out_vertex(k + 1u, f32face, material);
-            planes[at] = plane;
-            plane_terms[at] = terms;
-        }
-#endif
-        out_count++;
+        out_count += fan_triangle(fan_screen[0], fan_screen[k], fan_screen[k + 1u],
+                                  poly_world[0], poly_world[k], poly_world[k + 1u],
+                                  poly_normal[0], poly_normal[k], poly_normal[k + 1u],
+                                  f32face, material, slot + out_count);
     }
     return out_count;
 }

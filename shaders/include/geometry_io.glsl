@@ -30,43 +30,39 @@ layout(push_constant) uniform GeometryPush {
     uint pad1;
 } pc;
 
-// clip_from_relative, viewer, viewport, W_MIN (GEOMETRY_PARAM_REALS).
+// Everything is read as 4-vectors: lavapipe loads a storage buffer lane by
+// lane, so one wide load costs about what a scalar one does.
+
+// clip_from_relative (columns 0-3), the viewer (xyz, 0), the viewport
+// (x, y, width, height), then (W_MIN, 0, 0, 0): GEOMETRY_PARAM_VEC4S.
 layout(std430, set = 0, binding = 0) readonly buffer Params {
-    real params[];
+    real4 params[];
 };
-// Per object: relative_from(transform), normal matrix (GEOMETRY_OBJECT_REALS).
+// Per object (GEOMETRY_OBJECT_VEC4S): relative_from(transform) (columns),
+// then the normal matrix (columns, (xyz, 0)).
 layout(std430, set = 0, binding = 1) readonly buffer ObjectReals {
-    real object_reals[];
+    real4 object_reals[];
 };
-// The Rust twin is `GpuObject` (32 bytes).
-struct Object {
-    uint position_base;   // first of the object's positions
-    uint normal_base;     // first of its normals
-    uint normal_count;    // how many (an index past them: face normal)
-    uint material_base;   // first of its scene-material table
-    uint material_count;
-    uint material;        // scene material past the table
-    uint mirrored;        // 1 when det(matrix) < 0
-    uint pad;
-};
+// Per object, two words (the Rust twin is `GpuObject`, 32 bytes):
+// (position_base, normal_base, normal_count, material_base), the first of
+// the object's positions and normals, how many normals it has (an index
+// past them means the face normal), and its material table; then
+// (material_count, material, mirrored, 0): the table's length, the scene
+// material past it, 1 when det(matrix) < 0.
 layout(std430, set = 0, binding = 2) readonly buffer Objects {
-    Object objects[];
+    uvec4 objects[];
 };
-// The Rust twin is `GpuInTriangle` (32 bytes): object-local indices.
-struct InTriangle {
-    uint p0, p1, p2;
-    uint n0, n1, n2;
-    uint material;  // the mesh's own material index
-    uint object;
-};
+// Per triangle, two words (the Rust twin is `GpuInTriangle`, 32 bytes):
+// object-local (p0, p1, p2, n0), (n1, n2, mesh material, object).
 layout(std430, set = 0, binding = 3) readonly buffer Triangles {
-    InTriangle triangles[];
+    uvec4 triangles[];
 };
+// (x, y, z, 0) per mesh vertex and normal.
 layout(std430, set = 0, binding = 4) readonly buffer Positions {
-    real positions[]; // xyz per vertex
+    real4 positions[];
 };
 layout(std430, set = 0, binding = 5) readonly buffer Normals {
-    real normals[];
+    real4 normals[];
 };
 layout(std430, set = 0, binding = 6) readonly buffer Materials {
     uint materials[];

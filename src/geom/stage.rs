@@ -15,6 +15,7 @@
 //! f32 is small however far from the world origin the scene lies.
 
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
+use rayon::prelude::*;
 
 use super::depth::DepthPlane;
 
@@ -22,7 +23,7 @@ use super::clip::{clip_polygon, clip_segment_depth, cohen_sutherland, ClipVertex
 use super::cull::{faces_viewer, front_facing_on_screen};
 use super::transform::normal_matrix;
 use crate::scene::mesh::{Mesh, MeshTriangle};
-use crate::scene::space::{Culling, Scene3D, ShadingModel};
+use crate::scene::space::{Culling, Object, Scene3D, ShadingModel};
 use crate::scene::{snap, Line, LineAlgorithm, Scene2D, Shape, COORD_MARGIN};
 
 /// One vertex after the geometry stage.
@@ -79,82 +80,138 @@ pub struct Geometry {
 /// World position and normal, carried through clipping.
 type Attr = (DVec3, DVec3);
 
+/// Mesh triangles per rayon task: enough to amortise a task, few enough
+/// that two cores share even a small mesh.
+const CHUNK: usize = 2048;
+
 /// Runs the stage for a filled (non-wireframe) render.
+///
+/// Chunks of each object's triangles run in parallel (rayon); their
+/// outputs are concatenated in order, so the result is the same as one
+/// thread's, triangle order included.
 pub fn run(scene: &Scene3D) -> Geometry {
     let mut out = Geometry::default();
-    let clip_from_world = scene.camera.clip_from_relative();
-    let viewer = scene.camera.relative_viewer;
     for object in &scene.objects {
         let m = scene.camera.relative_from(&object.transform);
-        let mirrored = m.determinant() < 0.0;
-        let normals = normal_matrix(&m).unwrap_or(DMat3::ZERO);
-        let mesh = &object.mesh;
-        for tri in &mesh.triangles {
-            out.stats.input += 1;
-            let Some((p, order, face)) = world_triangle(&m, mirrored, mesh, tri) else {
-                out.stats.degenerate += 1;
-                continue;
-            };
-            if scene.culling == Culling::Camera && !faces_viewer(p, &viewer) {
-                out.stats.culled += 1;
-                continue;
-            }
-            let attrs: [Attr; 3] = match scene.shading {
-                ShadingModel::Flat => {
-                    let c = (p[0] + p[1] + p[2]) / 3.0;
-                    [(c, face); 3]
+        let job = ObjectJob {
+            scene,
+            object,
+            m,
+            mirrored: m.determinant() < 0.0,
+            normals: normal_matrix(&m).unwrap_or(DMat3::ZERO),
+            clip_from_world: scene.camera.clip_from_relative(),
+        };
+        let parts: Vec<Geometry> = object
+            .mesh
+            .triangles
+            .par_chunks(CHUNK)
+            .map(|chunk| {
+                let mut part = Geometry::default();
+                for tri in chunk {
+                    job.triangle(tri, &mut part);
                 }
-                _ => {
-                    let n = order.map(|k| {
-                        let raw = mesh
-                            .normals
-                            .get(tri.normals[k] as usize)
-                            .map(|&n| normals * n)
-                            .unwrap_or(DVec3::ZERO);
-                        let l = raw.length();
-                        if l > 0.0 && l.is_finite() {
-                            raw / l
-                        } else {
-                            face // zero-length or missing normal
-                        }
-                    });
-                    [(p[0], n[0]), (p[1], n[1]), (p[2], n[2])]
-                }
-            };
-            let poly: Vec<ClipVertex<Attr>> = (0..3)
-                .map(|k| ClipVertex {
-                    clip: clip_from_world * p[k].extend(1.0),
-                    attr: attrs[k],
-                })
-                .collect();
-            let clipped = clip_polygon(&poly);
-            if clipped.len() < 3 {
-                out.stats.outside += 1;
-                continue;
-            }
-            if clipped.len() != 3 || clipped.iter().zip(&poly).any(|(a, b)| a.clip != b.clip) {
-                out.stats.clipped += 1;
-            }
-            let material = object.material_of(tri.material);
-            let screen: Vec<(DVec2, ScreenVertex)> =
-                clipped.iter().map(|v| to_screen(scene, v)).collect();
-            for k in 1..screen.len() - 1 {
-                let fan = [&screen[0], &screen[k], &screen[k + 1]];
-                if scene.culling == Culling::Screen
-                    && !front_facing_on_screen([fan[0].0, fan[1].0, fan[2].0])
-                {
-                    out.stats.culled += 1;
-                    continue;
-                }
-                match triangle([fan[0].1, fan[1].1, fan[2].1], face, material) {
-                    Some(t) => out.triangles.push(t),
-                    None => out.stats.vanished += 1,
-                }
-            }
+                part
+            })
+            .collect();
+        out.triangles
+            .reserve(parts.iter().map(|p| p.triangles.len()).sum());
+        for part in parts {
+            out.triangles.extend_from_slice(&part.triangles);
+            out.stats.add(&part.stats);
         }
     }
     out.stats.output = out.triangles.len();
     out
+}
+
+impl GeometryStats {
+    /// Adds another part's counts (`output` is set at the end).
+    fn add(&mut self, other: &GeometryStats) {
+        self.input += other.input;
+        self.degenerate += other.degenerate;
+        self.culled += other.culled;
+        self.outside += other.outside;
+        self.clipped += other.clipped;
+        self.vanished += other.vanished;
+    }
+}
+
+/// What every triangle of one object shares.
+struct ObjectJob<'a> {
+    scene: &'a Scene3D,
+    object: &'a Object,
+    /// Object -> camera-relative world.
+    m: DMat4,
+    mirrored: bool,
+    normals: DMat3,
+    clip_from_world: DMat4,
+}
+
+impl ObjectJob<'_> {
+    /// Runs one mesh triangle through the stage into `out`.
+    fn triangle(&self, tri: &MeshTriangle, out: &mut Geometry) {
+        let scene = self.scene;
+        let mesh = &self.object.mesh;
+        out.stats.input += 1;
+        let Some((p, order, face)) = world_triangle(&self.m, self.mirrored, mesh, tri) else {
+            out.stats.degenerate += 1;
+            return;
+        };
+        if scene.culling == Culling::Camera && !faces_viewer(p, &scene.camera.relative_viewer) {
+            out.stats.culled += 1;
+            return;
+        }
+        let attrs: [Attr; 3] = match scene.shading {
+            ShadingModel::Flat => {
+                let c = (p[0] + p[1] + p[2]) / 3.0;
+                [(c, face); 3]
+            }
+            _ => {
+                let n = order.map(|k| {
+                    let raw = mesh
+                        .normals
+                        .get(tri.normals[k] as usize)
+                        .map(|&n| self.normals * n)
+                        .unwrap_or(DVec3::ZERO);
+                    let l = raw.length();
+                    if l > 0.0 && l.is_finite() {
+                        raw / l
+                    } else {
+                        face // zero-length or missing normal
+                    }
+                });
+                [(p[0], n[0]), (p[1], n[1]), (p[2], n[2])]
+            }
+        };
+        let poly: [ClipVertex<Attr>; 3] = std::array::from_fn(|k| ClipVertex {
+            clip: self.clip_from_world * p[k].extend(1.0),
+            attr: attrs[k],
+        });
+        let clipped = clip_polygon(&poly);
+        if clipped.len() < 3 {
+            out.stats.outside += 1;
+            return;
+        }
+        if clipped.len() != 3 || clipped.iter().zip(&poly).any(|(a, b)| a.clip != b.clip) {
+            out.stats.clipped += 1;
+        }
+        let material = self.object.material_of(tri.material);
+        let screen: Vec<(DVec2, ScreenVertex)> =
+            clipped.iter().map(|v| to_screen(scene, v)).collect();
+        for k in 1..screen.len() - 1 {
+            let fan = [&screen[0], &screen[k], &screen[k + 1]];
+            if scene.culling == Culling::Screen
+                && !front_facing_on_screen([fan[0].0, fan[1].0, fan[2].0])
+            {
+                out.stats.culled += 1;
+                continue;
+            }
+            match triangle([fan[0].1, fan[1].1, fan[2].1], face, material) {
+                Some(t) => out.triangles.push(t),
+                None => out.stats.vanished += 1,
+            }
+        }
+    }
 }
 
 /// A mesh triangle in world space, wound so that its normal faces out (a

@@ -34,7 +34,7 @@ use super::mesh::GpuVertex;
 use super::PassTime;
 use crate::constants::{
     CULL_CAMERA, CULL_NONE, CULL_SCREEN, GEOMETRY_ERROR_CLIP, GEOMETRY_ERROR_RECOUNT,
-    GEOMETRY_OBJECT_REALS, GEOMETRY_PARAM_REALS, LOOP_BUDGET, SHADING_FLAT, SHADING_GOURAUD,
+    GEOMETRY_OBJECT_VEC4S, GEOMETRY_PARAM_VEC4S, LOOP_BUDGET, SHADING_FLAT, SHADING_GOURAUD,
     SHADING_PHONG, VIEWER_DIRECTION, VIEWER_POINT, WORKGROUP_SIZE,
 };
 use crate::geom::camera::Viewer;
@@ -696,7 +696,7 @@ fn pack(scene: &Scene3D, precision: Precision) -> Inputs {
         Precision::F64 => 8,
         Precision::F32 => 4,
     };
-    debug_assert_eq!(params.len(), GEOMETRY_PARAM_REALS as usize * real);
+    debug_assert_eq!(params.len(), GEOMETRY_PARAM_VEC4S as usize * 4 * real);
     let mut inputs = Inputs {
         params,
         object_reals: Vec::new(),
@@ -718,8 +718,8 @@ fn pack(scene: &Scene3D, precision: Precision) -> Inputs {
         );
         let mesh = &object.mesh;
         inputs.objects.push(GpuObject {
-            position_base: (inputs.positions.len() / (3 * real)) as u32,
-            normal_base: (inputs.normals.len() / (3 * real)) as u32,
+            position_base: (inputs.positions.len() / (4 * real)) as u32,
+            normal_base: (inputs.normals.len() / (4 * real)) as u32,
             normal_count: mesh.normals.len() as u32,
             material_base: inputs.materials.len() as u32,
             material_count: object.materials.len() as u32,
@@ -729,10 +729,10 @@ fn pack(scene: &Scene3D, precision: Precision) -> Inputs {
         });
         inputs.materials.extend_from_slice(&object.materials);
         for p in &mesh.positions {
-            push_reals(&mut inputs.positions, &p.to_array(), precision);
+            push_reals(&mut inputs.positions, &p.extend(0.0).to_array(), precision);
         }
         for n in &mesh.normals {
-            push_reals(&mut inputs.normals, &n.to_array(), precision);
+            push_reals(&mut inputs.normals, &n.extend(0.0).to_array(), precision);
         }
         inputs
             .triangles
@@ -745,7 +745,7 @@ fn pack(scene: &Scene3D, precision: Precision) -> Inputs {
     }
     debug_assert_eq!(
         inputs.object_reals.len(),
-        scene.objects.len() * GEOMETRY_OBJECT_REALS as usize * real
+        scene.objects.len() * GEOMETRY_OBJECT_VEC4S as usize * 4 * real
     );
     inputs
 }
