@@ -52,7 +52,9 @@ fn main() {
     if std::env::args().any(|a| a == "--list") {
         return; // `cargo test --benches` asks for the list
     }
-    let limits = Limits { max_dimension: 4096 };
+    let limits = Limits {
+        max_dimension: 4096,
+    };
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
     let scene = file3d::parse(SCENE, "sphere.toml", &dir, &limits).expect("scene");
     let cpu_ms = |threads: Option<usize>| {
@@ -72,13 +74,20 @@ fn main() {
             }
             stats = Some(g.stats);
         }
-        (median(times), stats.expect("ran"), pool.current_num_threads())
+        (
+            median(times),
+            stats.expect("ran"),
+            pool.current_num_threads(),
+        )
     };
     let (one, stats, _) = cpu_ms(Some(1));
     let (many, _, threads) = cpu_ms(None);
     println!("scene: {stats:?}");
     println!("cpu stage, 1 thread:        {one:8.1} ms (median of {RUNS})");
-    println!("cpu stage, {threads} threads:       {many:8.1} ms ({:.2}x of 1 thread)", many / one);
+    println!(
+        "cpu stage, {threads} threads:       {many:8.1} ms ({:.2}x of 1 thread)",
+        many / one
+    );
 
     let gpu = Gpu::new().expect("gpu");
     let mut compiler = ShaderCompiler::new().expect("shaderc");

@@ -22,12 +22,13 @@ struct ObjectMatrices {
 ObjectMatrices object_matrices(uint object) {
     uint base = object * uint(GEOMETRY_OBJECT_VEC4S);
     ObjectMatrices o;
-    for (uint c = 0u; c < 4u; c++) {
-        o.m[c] = object_reals[base + c];
-    }
-    for (uint c = 0u; c < 3u; c++) {
-        o.n[c] = object_reals[base + 4u + c].xyz;
-    }
+    o.m[0] = object_reals[base];
+    o.m[1] = object_reals[base + 1u];
+    o.m[2] = object_reals[base + 2u];
+    o.m[3] = object_reals[base + 3u];
+    o.n[0] = object_reals[base + 4u].xyz;
+    o.n[1] = object_reals[base + 5u].xyz;
+    o.n[2] = object_reals[base + 6u].xyz;
     return o;
 }
 

@@ -687,16 +687,13 @@ fn pack(scene: &Scene3D, precision: Precision) -> Inputs {
     };
     push_reals(&mut params, &[viewer.x, viewer.y, viewer.z, 0.0], precision);
     let vp = scene.viewport;
-    push_reals(
-        &mut params,
-        &[vp.x, vp.y, vp.width, vp.height, W_MIN],
-        precision,
-    );
+    push_reals(&mut params, &[vp.x, vp.y, vp.width, vp.height], precision);
+    push_reals(&mut params, &[W_MIN, 0.0, 0.0, 0.0], precision);
     let real = match precision {
         Precision::F64 => 8,
         Precision::F32 => 4,
     };
-    debug_assert_eq!(params.len(), GEOMETRY_PARAM_VEC4S as usize * 4 * real);
+    assert_eq!(params.len(), GEOMETRY_PARAM_VEC4S as usize * 4 * real);
     let mut inputs = Inputs {
         params,
         object_reals: Vec::new(),
@@ -711,11 +708,13 @@ fn pack(scene: &Scene3D, precision: Precision) -> Inputs {
         let m: DMat4 = camera.relative_from(&object.transform);
         let normals = normal_matrix(&m).unwrap_or(DMat3::ZERO);
         push_reals(&mut inputs.object_reals, &m.to_cols_array(), precision);
-        push_reals(
-            &mut inputs.object_reals,
-            &normals.to_cols_array(),
-            precision,
-        );
+        for c in normals.to_cols_array_2d() {
+            push_reals(
+                &mut inputs.object_reals,
+                &[c[0], c[1], c[2], 0.0],
+                precision,
+            );
+        }
         let mesh = &object.mesh;
         inputs.objects.push(GpuObject {
             position_base: (inputs.positions.len() / (4 * real)) as u32,
@@ -743,7 +742,7 @@ fn pack(scene: &Scene3D, precision: Precision) -> Inputs {
                 object: index as u32,
             }));
     }
-    debug_assert_eq!(
+    assert_eq!(
         inputs.object_reals.len(),
         scene.objects.len() * GEOMETRY_OBJECT_VEC4S as usize * 4 * real
     );
