@@ -48,6 +48,13 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+struct Gpus {
+    gpu: Gpu,
+    submitter: Submitter,
+    timer: Timer,
+    stages: Vec<GpuGeometry>,
+}
+
 fn main() {
     if std::env::args().any(|a| a == "--list") {
         return; // `cargo test --benches` asks for the list
@@ -57,86 +64,93 @@ fn main() {
     };
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
     let scene = file3d::parse(SCENE, "sphere.toml", &dir, &limits).expect("scene");
-    let cpu_ms = |threads: Option<usize>| {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(n) = threads {
-            b = b.num_threads(n);
-        }
-        let pool = b.build().expect("pool");
-        let mut times = Vec::new();
-        let mut stats = None;
-        for run in 0..=RUNS {
-            let t = Instant::now();
-            let g = pool.install(|| stage::run(&scene));
-            let ms = t.elapsed().as_secs_f64() * 1e3;
-            if run > 0 {
-                times.push(ms);
-            }
-            stats = Some(g.stats);
-        }
-        (
-            median(times),
-            stats.expect("ran"),
-            pool.current_num_threads(),
-        )
-    };
-    let (one, stats, _) = cpu_ms(Some(1));
-    let (many, _, threads) = cpu_ms(None);
-    println!("scene: {stats:?}");
-    println!("cpu stage, 1 thread:        {one:8.1} ms (median of {RUNS})");
-    println!(
-        "cpu stage, {threads} threads:       {many:8.1} ms ({:.2}x of 1 thread)",
-        many / one
-    );
-
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
+    let all = rayon::ThreadPoolBuilder::new().build().expect("pool");
     let gpu = Gpu::new().expect("gpu");
     let mut compiler = ShaderCompiler::new().expect("shaderc");
-    let mut submitter = Submitter::new(&gpu).expect("submitter");
-    let mut timer = Timer::new(&gpu, 8).expect("timer");
+    let mut g = Gpus {
+        submitter: Submitter::new(&gpu).expect("submitter"),
+        timer: Timer::new(&gpu, 8).expect("timer"),
+        stages: [Precision::F64, Precision::F32]
+            .map(|p| GpuGeometry::new(&gpu, &mut compiler, p).expect("stage"))
+            .into(),
+        gpu,
+    };
+    // Runs interleaved, so that a busy machine slows every variant alike:
+    // cpu on 1 thread, cpu on the pool, gpu f64, gpu f32.
+    let mut times: Vec<Vec<f64>> = vec![Vec::new(); 4];
+    let mut passes: Vec<Vec<Vec<(String, f64)>>> = vec![Vec::new(); 2];
     let mut outputs = Vec::new();
-    for precision in [Precision::F64, Precision::F32] {
-        let stage = GpuGeometry::new(&gpu, &mut compiler, precision).expect("stage");
-        let mut times = Vec::new();
-        let mut passes_by_run = Vec::new();
-        let mut prepare = Vec::new();
-        let mut last = None;
-        for run in 0..=RUNS {
+    let mut stats = None;
+    for run in 0..=RUNS {
+        let mut ms = Vec::new();
+        for pool in [&one, &all] {
             let t = Instant::now();
-            let buffers = stage.prepare(&gpu, &scene, None).expect("prepare");
-            let prep_ms = t.elapsed().as_secs_f64() * 1e3;
-            buffers.destroy(&gpu);
-            let (out, passes) =
-                run_and_read(&gpu, &stage, &mut submitter, &mut timer, &scene).expect("run");
-            if run > 0 {
-                times.push(passes.iter().map(|p| p.ms).sum::<f64>());
-                prepare.push(prep_ms);
-                passes_by_run.push(passes);
-            }
-            last = Some(out);
+            let geometry = pool.install(|| stage::run(&scene));
+            ms.push(t.elapsed().as_secs_f64() * 1e3);
+            stats = Some(geometry.stats);
         }
-        let per_pass: Vec<String> = (0..passes_by_run[0].len())
+        outputs.clear();
+        for (k, stage) in g.stages.iter().enumerate() {
+            let (out, p) = run_and_read(&g.gpu, stage, &mut g.submitter, &mut g.timer, &scene)
+                .expect("gpu stage");
+            ms.push(p.iter().map(|p| p.ms).sum());
+            if run > 0 {
+                passes[k].push(p.into_iter().map(|p| (p.pass, p.ms)).collect());
+            }
+            outputs.push(out);
+        }
+        if run > 0 {
+            for (t, m) in times.iter_mut().zip(ms) {
+                t.push(m);
+            }
+        }
+    }
+    let stats = stats.expect("ran");
+    let med: Vec<f64> = times.iter().map(|t| median(t.clone())).collect();
+    let ratio = |k: usize| median(times[k].iter().zip(&times[0]).map(|(a, b)| a / b).collect());
+    println!("scene: {stats:?}");
+    println!("medians of {RUNS} interleaved runs after a warm-up; ratios are medians of per-run ratios to the 1-thread CPU stage");
+    println!("cpu stage, 1 thread:   {:8.1} ms", med[0]);
+    println!(
+        "cpu stage, {} threads:  {:8.1} ms  ({:.2}x)",
+        all.current_num_threads(),
+        med[1],
+        ratio(1)
+    );
+    for (k, name) in ["f64", "f32"].iter().enumerate() {
+        let per_pass: Vec<String> = (0..passes[k][0].len())
             .map(|i| {
-                let name = &passes_by_run[0][i].pass;
-                let ms = median(passes_by_run.iter().map(|p| p[i].ms).collect());
-                format!("{name} {ms:.1} ms")
+                let ms = median(passes[k].iter().map(|p| p[i].1).collect());
+                format!("{} {ms:.1} ms", passes[k][0][i].0)
             })
             .collect();
-        let total = median(times);
         println!(
-            "gpu stage {precision:?} ({}): {total:8.1} ms ({:.2}x of the 1-thread cpu stage; {}); packing + upload {:.1} ms",
-            gpu.info.name,
-            total / one,
-            per_pass.join(", "),
-            median(prepare)
+            "gpu stage {name} ({}): {:8.1} ms  ({:.2}x; {})",
+            g.gpu.info.name,
+            med[2 + k],
+            ratio(2 + k),
+            per_pass.join(", ")
         );
-        outputs.push(last.expect("ran"));
-        stage.destroy(&gpu);
     }
     let r = snap_moves(&outputs[0], &outputs[1]);
     println!(
         "f32 knob: {} of {} snapped vertices moved (at most {} / 256 px); {} of {} triangles changed their output count",
         r.moved, r.vertices, r.max_move, r.changed_triangles, stats.input
     );
-    timer.destroy(&gpu);
-    submitter.destroy(&gpu);
+    let t = Instant::now();
+    let buffers = g.stages[0].prepare(&g.gpu, &scene, None).expect("prepare");
+    println!(
+        "packing + upload of the f64 inputs (host, once per scene): {:.1} ms",
+        t.elapsed().as_secs_f64() * 1e3
+    );
+    buffers.destroy(&g.gpu);
+    for s in g.stages {
+        s.destroy(&g.gpu);
+    }
+    g.timer.destroy(&g.gpu);
+    g.submitter.destroy(&g.gpu);
 }
