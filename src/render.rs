@@ -12,6 +12,7 @@ use crate::gpu::resident::Uploads;
 use crate::gpu::shader::ShaderCompiler;
 use crate::gpu::target::Target;
 use crate::gpu::{Gpu, GpuError, GpuResult};
+use crate::raster::geometry::{run_on_device, GeometryStage, GpuGeometry, Precision};
 use crate::raster::strategy::{
     Context, Drawn, Job, MeshJob, RasterStrategy, Runs, StrategyInfo, BUILTIN,
 };
@@ -26,6 +27,8 @@ const TIMESTAMPS: u32 = 16;
 
 pub struct Renderer {
     parts: Option<Parts>,
+    /// Where 3D renders run the geometry stage.
+    geometry: GeometryStage,
     /// Whether 3D renders on the GPU paths report `MeshFrame::visible`.
     visibility: bool,
     gpu: Gpu,
@@ -39,6 +42,8 @@ struct Parts {
     strategies: Vec<(StrategyInfo, Box<dyn RasterStrategy>)>,
     compiler: ShaderCompiler,
     target: Option<Target>,
+    /// The GPU geometry stage's pipelines, made by `set_geometry`.
+    gpu_geometry: Option<GpuGeometry>,
 }
 
 /// How much has been copied to the device so far (see `gpu::resident`).
@@ -73,6 +78,9 @@ pub struct MeshFrame {
     /// oracle, from the GPU paths when [`Renderer::report_visibility`] is
     /// on. `compare` checks that every strategy picks the same triangle.
     pub visible: Option<Vec<u32>>,
+    /// Where the geometry stage ran for this frame: `Gpu` only when the
+    /// renderer was set to it and the strategy draws its output.
+    pub geometry: GeometryStage,
 }
 
 impl Renderer {
@@ -105,6 +113,7 @@ impl Renderer {
             strategies: Vec::new(),
             compiler,
             target: None,
+            gpu_geometry: None,
         };
         for r in BUILTIN {
             match (r.make)(&gpu) {
@@ -117,6 +126,7 @@ impl Renderer {
         }
         Ok(Renderer {
             parts: Some(parts),
+            geometry: GeometryStage::Cpu,
             visibility: false,
             gpu,
         })
@@ -287,6 +297,9 @@ impl Parts {
         if let Some(t) = self.target {
             t.destroy(gpu);
         }
+        if let Some(g) = self.gpu_geometry {
+            g.destroy(gpu);
+        }
         for (_, s) in self.strategies.into_iter().rev() {
             s.destroy(gpu);
         }
@@ -313,10 +326,14 @@ impl Renderer {
             let frame = self.render(name, &lines, None)?;
             return Ok(MeshFrame::wireframe(frame, geometry_ms, effects, &lines));
         }
+        if self.geometry == GeometryStage::Gpu && self.takes_device_geometry(name) {
+            return self.render_mesh_on_device_geometry(name, scene, effects, info.runs);
+        }
         let (geometry, geometry_ms) = timed(|| stage::run(scene));
         let job = Job::Mesh(MeshJob {
             scene,
             triangles: &geometry.triangles,
+            device_geometry: None,
             effects,
             ids: self.visibility || info.runs == Runs::Oracle,
         });
@@ -328,6 +345,79 @@ impl Renderer {
             stats: geometry.stats,
             wireframe_lines: None,
             visible,
+            geometry: GeometryStage::Cpu,
+        })
+    }
+}
+
+impl Renderer {
+    /// Where 3D renders run the geometry stage: on the host (the default),
+    /// or as compute passes in f64 whose output is bit-identical to the
+    /// host's and which strategies that take it (the pipeline) draw where
+    /// it lies; the others still get the host's triangles. Fails with
+    /// `GpuError::MissingFeature` on a device without shaderFloat64,
+    /// leaving the stage on the host.
+    pub fn set_geometry(&mut self, stage: GeometryStage) -> GpuResult<()> {
+        let parts = self.parts.as_mut().expect("parts live until drop");
+        if stage == GeometryStage::Gpu && parts.gpu_geometry.is_none() {
+            parts.gpu_geometry = Some(GpuGeometry::new(
+                &self.gpu,
+                &mut parts.compiler,
+                Precision::F64,
+            )?);
+        }
+        self.geometry = stage;
+        Ok(())
+    }
+
+    /// Where 3D renders run the geometry stage (see `set_geometry`).
+    pub fn geometry(&self) -> GeometryStage {
+        self.geometry
+    }
+
+    fn takes_device_geometry(&self, name: &str) -> bool {
+        let parts = self.parts.as_ref().expect("parts live until drop");
+        parts
+            .strategies
+            .iter()
+            .any(|(i, s)| i.name == name && s.takes_device_geometry())
+    }
+
+    /// `render_mesh` with the GPU geometry stage: its passes run in a
+    /// submission of their own (timed, listed first among the frame's
+    /// passes and counted in its total), then the strategy draws their
+    /// output from the device.
+    fn render_mesh_on_device_geometry(
+        &mut self,
+        name: &str,
+        scene: &Scene3D,
+        effects: Effects,
+        runs: Runs,
+    ) -> GpuResult<MeshFrame> {
+        let gpu = &self.gpu;
+        let parts = self.parts.as_mut().expect("parts live until drop");
+        let stage = parts.gpu_geometry.as_ref().expect("made by set_geometry");
+        let (buffers, header, stage_passes) =
+            run_on_device(gpu, stage, &mut parts.submitter, &mut parts.timer, scene)?;
+        let job = Job::Mesh(MeshJob {
+            scene,
+            triangles: &[],
+            device_geometry: Some(&buffers),
+            effects,
+            ids: self.visibility || runs == Runs::Oracle,
+        });
+        let drawn = self.draw(name, &job, true);
+        buffers.destroy(&self.gpu);
+        let (mut frame, visible) = drawn?;
+        frame.total_ms += stage_passes.iter().map(|p| p.ms).sum::<f64>();
+        frame.passes.splice(0..0, stage_passes);
+        Ok(MeshFrame {
+            frame,
+            effects,
+            stats: header.stats(),
+            wireframe_lines: None,
+            visible,
+            geometry: GeometryStage::Gpu,
         })
     }
 }
@@ -351,6 +441,7 @@ pub fn cpu_mesh(scene: &Scene3D, variant: Variant) -> MeshFrame {
         stats: geometry.stats,
         wireframe_lines: None,
         visible: Some(visible),
+        geometry: GeometryStage::Cpu,
     }
 }
 
@@ -373,6 +464,7 @@ impl MeshFrame {
             stats: GeometryStats::default(),
             wireframe_lines: Some(lines.shapes.len()),
             visible: None,
+            geometry: GeometryStage::Cpu,
         }
     }
 }

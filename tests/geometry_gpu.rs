@@ -8,7 +8,7 @@ mod common;
 
 use std::path::Path;
 
-use common::gpu;
+use common::{assert_same, gpu};
 use glam::{DMat4, DVec3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -19,9 +19,10 @@ use trazo::gpu::commands::{Submitter, Timer};
 use trazo::gpu::shader::ShaderCompiler;
 use trazo::gpu::Gpu;
 use trazo::raster::geometry::{
-    run_and_read, snap_moves, GpuGeometry, GpuGeometryOutput, Precision,
+    run_and_read, snap_moves, GeometryStage, GpuGeometry, GpuGeometryOutput, Precision,
 };
 use trazo::raster::mesh::{vertices, GpuVertex};
+use trazo::render::Variant;
 use trazo::scene::file::Limits;
 use trazo::scene::file3d;
 use trazo::scene::mesh::{Mesh, MeshTriangle};
@@ -436,4 +437,49 @@ fn the_f32_knob_reports_how_far_snapped_vertices_move() {
     assert!(moved > 0);
     exact.destroy();
     knob.destroy();
+}
+
+#[test]
+fn the_pipeline_draws_the_gpu_stage_output_as_the_cpu_stage_render() {
+    let mut g = gpu();
+    let mut scenes = examples();
+    let mut rng = Pcg64::seed_from_u64(8);
+    scenes.push((
+        "random".into(),
+        random_scene(&mut rng, Culling::None, ShadingModel::Gouraud),
+    ));
+    for (name, scene) in scenes {
+        if scene.wireframe.is_some() {
+            continue;
+        }
+        g.inner().set_geometry(GeometryStage::Cpu).unwrap();
+        let cpu = g.render_mesh("graphics", &scene, Variant::Specialised);
+        g.inner().set_geometry(GeometryStage::Gpu).unwrap();
+        let on_device = g.render_mesh("graphics", &scene, Variant::Specialised);
+        g.inner().set_geometry(GeometryStage::Cpu).unwrap();
+        assert_eq!(cpu.geometry, GeometryStage::Cpu);
+        assert_eq!(on_device.geometry, GeometryStage::Gpu, "{name}");
+        assert!(
+            on_device
+                .frame
+                .passes
+                .iter()
+                .any(|p| p.pass == "geometry emit"),
+            "{name}: {:?}",
+            on_device.frame.passes
+        );
+        assert_eq!(on_device.stats, cpu.stats, "{name}: stats");
+        assert_same(
+            &format!("geometry-gpu-{name}"),
+            ("cpu-stage", &cpu.frame.image),
+            ("gpu-stage", &on_device.frame.image),
+        );
+        // The same triangle is visible at every pixel: the soup's order is
+        // the CPU stage's.
+        assert!(cpu.visible.is_some());
+        assert!(
+            on_device.visible == cpu.visible,
+            "{name}: visible triangles differ"
+        );
+    }
 }

@@ -145,6 +145,7 @@ pub fn time_scene(
                 Job::Mesh(MeshJob {
                     scene,
                     triangles: &geometry.triangles,
+                    device_geometry: None,
                     effects: Variant::Specialised.effects(scene),
                     ids: false,
                 })

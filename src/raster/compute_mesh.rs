@@ -309,6 +309,7 @@ impl ComputeMesh {
             triangles,
             effects,
             ids,
+            ..
         } = *job;
         let Some(raster) = &self.raster else {
             return Err(GpuError::Limit(

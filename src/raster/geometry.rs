@@ -50,6 +50,19 @@ use crate::gpu::sync::{barrier, memory_barrier, Access};
 use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::scene::space::{Culling, Scene3D, ShadingModel};
 
+/// Where a renderer runs the 3D geometry stage.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GeometryStage {
+    /// `geom::stage::run` on the host (the oracle; every strategy).
+    #[default]
+    Cpu,
+    /// These compute passes, in f64; strategies that take their output
+    /// (`RasterStrategy::takes_device_geometry`) draw it where it lies, the
+    /// others get the CPU stage's triangles, which are bit-identical.
+    Gpu,
+}
+
 /// The arithmetic of the stage's reals.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Precision {
@@ -457,6 +470,17 @@ impl GeometryBuffers {
         }
     }
 
+    /// Copies the header back (a submission of its own; waits for it).
+    pub fn read_header(
+        &self,
+        gpu: &Gpu,
+        submitter: &mut Submitter,
+    ) -> GpuResult<GpuGeometryHeader> {
+        read_back(gpu, submitter, &[self.header()], |staging| {
+            Ok(bytemuck::pod_read_unaligned(&staging[0].mapped()[..64]))
+        })
+    }
+
     /// Copies the outputs back (a submission of its own; waits for it).
     pub fn read(&self, gpu: &Gpu, submitter: &mut Submitter) -> GpuResult<GpuGeometryOutput> {
         let sources = [
@@ -466,36 +490,7 @@ impl GeometryBuffers {
             self.planes(),
             self.plane_terms(),
         ];
-        let mut staging: Vec<Buffer> = Vec::new();
-        let result = (|| {
-            for s in sources {
-                staging.push(Buffer::new(
-                    gpu,
-                    &format!("{} readback", s.name),
-                    s.size,
-                    vk::BufferUsageFlags::TRANSFER_DST,
-                    MemoryLocation::GpuToCpu,
-                )?);
-            }
-            submitter.run(gpu, |cmd| {
-                for (s, t) in sources.iter().zip(&staging) {
-                    let region = [vk::BufferCopy {
-                        src_offset: 0,
-                        dst_offset: 0,
-                        size: s.size,
-                    }];
-                    // SAFETY: recording state; both buffers are live and
-                    // `size` fits both.
-                    unsafe { gpu.device.cmd_copy_buffer(cmd, s.raw, t.raw, &region) };
-                }
-                barrier(
-                    &gpu.device,
-                    cmd,
-                    &[memory_barrier(Access::TRANSFER_WRITE, Access::HOST_READ)],
-                    &[],
-                );
-                Ok(())
-            })?;
+        read_back(gpu, submitter, &sources, |staging| {
             let header: GpuGeometryHeader =
                 bytemuck::pod_read_unaligned(&staging[0].mapped()[..64]);
             let n = header.written as usize;
@@ -509,12 +504,54 @@ impl GeometryBuffers {
                 planes: bytemuck::pod_collect_to_vec(&staging[3].mapped()[..16 * n]),
                 plane_terms: bytemuck::pod_collect_to_vec(&staging[4].mapped()[..8 * n]),
             })
-        })();
-        for b in staging {
-            b.destroy(gpu);
-        }
-        result
+        })
     }
+}
+
+/// Copies `sources` into host-visible buffers, waits, and hands those to
+/// `decode`; they are freed afterwards whatever happens.
+fn read_back<T>(
+    gpu: &Gpu,
+    submitter: &mut Submitter,
+    sources: &[&Buffer],
+    decode: impl FnOnce(&[Buffer]) -> GpuResult<T>,
+) -> GpuResult<T> {
+    let mut staging: Vec<Buffer> = Vec::new();
+    let result = (|| {
+        for s in sources {
+            staging.push(Buffer::new(
+                gpu,
+                &format!("{} readback", s.name),
+                s.size,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?);
+        }
+        submitter.run(gpu, |cmd| {
+            for (s, t) in sources.iter().zip(&staging) {
+                let region = [vk::BufferCopy {
+                    src_offset: 0,
+                    dst_offset: 0,
+                    size: s.size,
+                }];
+                // SAFETY: recording state; both buffers are live and
+                // `size` fits both.
+                unsafe { gpu.device.cmd_copy_buffer(cmd, s.raw, t.raw, &region) };
+            }
+            barrier(
+                &gpu.device,
+                cmd,
+                &[memory_barrier(Access::TRANSFER_WRITE, Access::HOST_READ)],
+                &[],
+            );
+            Ok(())
+        })?;
+        decode(&staging)
+    })();
+    for b in staging {
+        b.destroy(gpu);
+    }
+    result
 }
 
 /// The stage's outputs, read back.
@@ -534,47 +571,47 @@ impl GpuGeometryOutput {
     pub fn stats(&self) -> GeometryStats {
         self.header.stats()
     }
-
-    /// Err when the GPU reported an error bit.
-    fn check(&self) -> GpuResult<()> {
-        let bits = self.header.stats[7];
-        if bits & GEOMETRY_ERROR_CLIP != 0 {
-            return Err(GpuError::Limit(
-                "GPU geometry stage: a clipped polygon had more vertices than a convex one can"
-                    .into(),
-            ));
-        }
-        if bits & GEOMETRY_ERROR_RECOUNT != 0 {
-            return Err(GpuError::Limit(
-                "GPU geometry stage: the emit pass disagreed with the count pass".into(),
-            ));
-        }
-        Ok(())
-    }
 }
 
-/// Runs the stage on `scene` and reads the result back: one submission
-/// (timed), then one for the readback. When the output outgrows the
-/// capacity the buffers grow and it runs again; past one storage-buffer
-/// binding it fails with `GpuError::Limit`.
-pub fn run_and_read(
+/// Runs the stage on `scene` in a submission of its own (timed) and leaves
+/// the output on the device; only the 64-byte header is read back, to see
+/// that every triangle fitted. When the output outgrows the capacity the
+/// buffers grow and it runs again; past one storage-buffer binding it
+/// fails with `GpuError::Limit`, as it does on a GPU error bit.
+pub fn run_on_device(
     gpu: &Gpu,
     stage: &GpuGeometry,
     submitter: &mut Submitter,
     timer: &mut Timer,
     scene: &Scene3D,
-) -> GpuResult<(GpuGeometryOutput, Vec<PassTime>)> {
+) -> GpuResult<(GeometryBuffers, GpuGeometryHeader, Vec<PassTime>)> {
     let mut capacity = None;
     loop {
         let buffers = stage.prepare(gpu, scene, capacity)?;
-        let result = run_once(gpu, stage, submitter, timer, &buffers);
-        buffers.destroy(gpu);
-        let (out, passes) = result?;
-        out.check()?;
-        if out.header.total <= out.header.written {
-            return Ok((out, passes));
+        let result = (|| {
+            timer.ensure_capacity(gpu, 4)?;
+            submitter.run(gpu, |cmd| {
+                timer.reset(gpu, cmd);
+                timer.mark(gpu, cmd, "start")?;
+                stage.record(gpu, cmd, &buffers, Some(timer))
+            })?;
+            let passes = timer.passes(gpu)?;
+            let header = buffers.read_header(gpu, submitter)?;
+            check(&header)?;
+            Ok((header, passes))
+        })();
+        let (header, passes) = match result {
+            Ok(r) => r,
+            Err(e) => {
+                buffers.destroy(gpu);
+                return Err(e);
+            }
+        };
+        if header.total <= header.written {
+            return Ok((buffers, header, passes));
         }
-        let needed = out.header.total;
+        buffers.destroy(gpu);
+        let needed = header.total;
         if needed > max_capacity(gpu) {
             return Err(GpuError::Limit(format!(
                 "the GPU geometry stage output {needed} triangles, more than one storage-buffer binding holds ({})",
@@ -585,21 +622,34 @@ pub fn run_and_read(
     }
 }
 
-fn run_once(
+/// [`run_on_device`], then the whole output read back (for tests).
+pub fn run_and_read(
     gpu: &Gpu,
     stage: &GpuGeometry,
     submitter: &mut Submitter,
     timer: &mut Timer,
-    buffers: &GeometryBuffers,
+    scene: &Scene3D,
 ) -> GpuResult<(GpuGeometryOutput, Vec<PassTime>)> {
-    timer.ensure_capacity(gpu, 4)?;
-    submitter.run(gpu, |cmd| {
-        timer.reset(gpu, cmd);
-        timer.mark(gpu, cmd, "start")?;
-        stage.record(gpu, cmd, buffers, Some(timer))
-    })?;
-    let passes = timer.passes(gpu)?;
-    Ok((buffers.read(gpu, submitter)?, passes))
+    let (buffers, _, passes) = run_on_device(gpu, stage, submitter, timer, scene)?;
+    let out = buffers.read(gpu, submitter);
+    buffers.destroy(gpu);
+    Ok((out?, passes))
+}
+
+/// Err when the GPU reported an error bit.
+fn check(header: &GpuGeometryHeader) -> GpuResult<()> {
+    let bits = header.stats[7];
+    if bits & GEOMETRY_ERROR_CLIP != 0 {
+        return Err(GpuError::Limit(
+            "GPU geometry stage: a clipped polygon had more vertices than a convex one can".into(),
+        ));
+    }
+    if bits & GEOMETRY_ERROR_RECOUNT != 0 {
+        return Err(GpuError::Limit(
+            "GPU geometry stage: the emit pass disagreed with the count pass".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// How far the f32 variant's snapped vertices stray from the f64 (CPU) ones.

@@ -59,6 +59,10 @@ impl RasterStrategy for GraphicsStrategy {
         }))
     }
 
+    fn takes_device_geometry(&self) -> bool {
+        true
+    }
+
     fn destroy(self: Box<Self>, gpu: &Gpu) {
         self.mesh.destroy(gpu);
         self.flat.destroy(gpu);

@@ -12,6 +12,7 @@ use std::collections::HashMap;
 
 use ash::vk;
 
+use super::geometry::DRAW_INDIRECT_OFFSET;
 use super::graphics::{begin_rendering, viewport_push, Push};
 use super::mesh::{vertices, GpuVertex};
 use super::strategy::{Context, MeshJob, TargetUse};
@@ -22,6 +23,7 @@ use crate::gpu::resident::Resident;
 use crate::gpu::shader::ShaderCompiler;
 use crate::gpu::sync::Access;
 use crate::gpu::{Gpu, GpuResult};
+use crate::scene::snap;
 use crate::scene::space::ShadingModel;
 use crate::shade::{pack, Effects};
 
@@ -43,6 +45,14 @@ fn vertex_inputs(effects: Effects) -> usize {
     } else {
         2
     }
+}
+
+/// What the draw reads: a vertex buffer and its vertex count, or the GPU
+/// geometry stage's vertices and the header holding its draw command.
+#[derive(Clone, Copy)]
+enum Draw {
+    Direct(vk::Buffer, u32),
+    Indirect(vk::Buffer, vk::Buffer),
 }
 
 pub struct GraphicsMesh {
@@ -115,21 +125,50 @@ impl GraphicsMesh {
         let MeshJob {
             scene,
             triangles,
+            device_geometry,
             effects,
             ids,
         } = *job;
         self.variant(gpu, cx.compiler, effects)?;
-        let verts = vertices(triangles);
-        let (push, viewport) = viewport_push(
-            gpu,
-            scene.width,
-            scene.height,
-            triangles.iter().flat_map(|t| t.v.iter().map(|v| v.fixed)),
-        )?;
+        let [vbuf, lbuf, mbuf] = &mut self.inputs;
+        // The vertex buffer: the CPU stage's triangles, uploaded while they
+        // change, or the GPU stage's output where it lies, drawn with the
+        // count that stage wrote (vkCmdDrawIndirect).
+        let (push, viewport, draw) = match device_geometry {
+            None => {
+                let verts = vertices(triangles);
+                let (push, viewport) = viewport_push(
+                    gpu,
+                    scene.width,
+                    scene.height,
+                    triangles.iter().flat_map(|t| t.v.iter().map(|v| v.fixed)),
+                )?;
+                cx.hold(vbuf, bytemuck::cast_slice(&verts))?;
+                (
+                    push,
+                    viewport,
+                    Draw::Direct(vbuf.buffer().raw, verts.len() as u32),
+                )
+            }
+            Some(g) => {
+                // Clipped vertices lie in the scene's viewport (a fixed-point
+                // step of rounding aside), so its corners bound them.
+                let vp = scene.viewport;
+                let corners = [
+                    [snap(vp.x) - 2, snap(vp.y) - 2],
+                    [snap(vp.x + vp.width) + 2, snap(vp.y + vp.height) + 2],
+                ];
+                let (push, viewport) =
+                    viewport_push(gpu, scene.width, scene.height, corners.into_iter())?;
+                (
+                    push,
+                    viewport,
+                    Draw::Indirect(g.vertices().raw, g.header().raw),
+                )
+            }
+        };
         let lights = pack::lights(scene);
         let materials = pack::materials(scene);
-        let [vbuf, lbuf, mbuf] = &mut self.inputs;
-        cx.hold(vbuf, bytemuck::cast_slice(&verts))?;
         cx.hold(lbuf, &lights)?;
         cx.hold(mbuf, bytemuck::cast_slice(&materials))?;
         let pipe = &self.variants[&effects];
@@ -153,11 +192,25 @@ impl GraphicsMesh {
                 pipe.bind(gpu, cmd, Some(set));
                 pipe.push(gpu, cmd, stages, &push);
                 // SAFETY: recording inside the rendering begun above; the
-                // draw reads exactly the vertices in the bound buffer.
+                // draw reads exactly the vertices in the bound buffer (the
+                // GPU stage's count never exceeds its buffer's capacity).
                 unsafe {
-                    gpu.device
-                        .cmd_bind_vertex_buffers(cmd, 0, &[vbuf.buffer().raw], &[0]);
-                    gpu.device.cmd_draw(cmd, verts.len() as u32, 1, 0, 0);
+                    match draw {
+                        Draw::Direct(buffer, count) => {
+                            gpu.device.cmd_bind_vertex_buffers(cmd, 0, &[buffer], &[0]);
+                            gpu.device.cmd_draw(cmd, count, 1, 0, 0);
+                        }
+                        Draw::Indirect(buffer, header) => {
+                            gpu.device.cmd_bind_vertex_buffers(cmd, 0, &[buffer], &[0]);
+                            gpu.device.cmd_draw_indirect(
+                                cmd,
+                                header,
+                                DRAW_INDIRECT_OFFSET,
+                                1,
+                                std::mem::size_of::<vk::DrawIndirectCommand>() as u32,
+                            );
+                        }
+                    }
                     gpu.device.cmd_end_rendering(cmd);
                 }
                 timer.mark(gpu, cmd, "draw")?;

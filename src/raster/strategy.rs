@@ -22,6 +22,7 @@ use crate::gpu::shader::ShaderCompiler;
 use crate::gpu::sync::Access;
 use crate::gpu::target::Target;
 use crate::gpu::{Gpu, GpuResult};
+use crate::raster::geometry::GeometryBuffers;
 use crate::raster::PassTime;
 use crate::scene::space::Scene3D;
 use crate::scene::{LineAlgorithm, Scene2D, Shape};
@@ -155,7 +156,11 @@ pub fn builtin_names() -> Vec<&'static str> {
 /// A 3D frame: the geometry stage's triangles, lit by `effects`.
 pub struct MeshJob<'a> {
     pub scene: &'a Scene3D,
+    /// The CPU stage's triangles; empty when `device_geometry` holds them.
     pub triangles: &'a [ScreenTriangle],
+    /// The GPU geometry stage's output, already on the device: given only
+    /// to strategies whose `takes_device_geometry` is true.
+    pub device_geometry: Option<&'a GeometryBuffers>,
     pub effects: Effects,
     /// Write each pixel's visible triangle into the target's id image.
     pub ids: bool,
@@ -204,6 +209,12 @@ pub trait RasterStrategy: Send {
     /// `Renderer::set_compute_limits_for_tests`.
     #[doc(hidden)]
     fn set_limits_for_tests(&mut self, _loop_budget: u64, _sentinel_passes: u32) {}
+
+    /// Whether it draws a `MeshJob` whose triangles are the GPU geometry
+    /// stage's output on the device (`MeshJob::device_geometry`).
+    fn takes_device_geometry(&self) -> bool {
+        false
+    }
 
     /// Destroys every Vulkan object it made; the device is idle.
     fn destroy(self: Box<Self>, gpu: &Gpu);
