@@ -2,7 +2,9 @@
 // output counts of pass 1 into exclusive prefixes (each invocation sums a
 // contiguous chunk, the chunk sums are scanned in shared memory, then each
 // chunk is rewritten), and writes the total and the indirect draw command
-// (three vertices per triangle that fits the capacity) into the header.
+// (three vertices per triangle that fits the capacity) and the emit
+// pass's dispatch (a workgroup per WORKGROUP_SIZE listed triangles) into
+// the header.
 // Each invocation loops twice over ceil(block_count / WORKGROUP_SIZE)
 // blocks; the host keeps that within the loop budget.
 #version 460
@@ -44,5 +46,6 @@ void main() {
         header.instance_count = 1u;
         header.first_vertex = 0u;
         header.first_instance = 0u;
+        header.emit_groups = uvec3((header.emit_count + WORKGROUP_SIZE - 1u) / WORKGROUP_SIZE, 1u, 1u);
     }
 }

@@ -110,6 +110,9 @@ pub const GEOMETRY_PARAM_VEC4S: u32 = 7;
 /// output another number of triangles than the count pass counted.
 pub const GEOMETRY_ERROR_CLIP: u32 = 1;
 pub const GEOMETRY_ERROR_RECOUNT: u32 = 2;
+/// ... or a subgroup did not hold consecutive invocations (the count pass's
+/// prefix sums assume they do).
+pub const GEOMETRY_ERROR_SUBGROUPS: u32 = 4;
 
 /// The `#define` block for GLSL: one line per constant above.
 pub fn glsl_header() -> String {
@@ -157,6 +160,7 @@ pub fn glsl_header() -> String {
         ("GEOMETRY_PARAM_VEC4S", GEOMETRY_PARAM_VEC4S as i64),
         ("GEOMETRY_ERROR_CLIP", GEOMETRY_ERROR_CLIP as i64),
         ("GEOMETRY_ERROR_RECOUNT", GEOMETRY_ERROR_RECOUNT as i64),
+        ("GEOMETRY_ERROR_SUBGROUPS", GEOMETRY_ERROR_SUBGROUPS as i64),
     ];
     let mut s = String::from("// Generated from src/constants.rs; do not edit.\n");
     for (name, value) in items {

@@ -67,7 +67,8 @@ layout(std430, set = 0, binding = 5) readonly buffer Normals {
 layout(std430, set = 0, binding = 6) readonly buffer Materials {
     uint materials[];
 };
-// Output triangles of each input triangle (count pass), read back by emit.
+// Per input triangle: the offset of its first output triangle within its
+// workgroup's, << 4, | how many it outputs (at most 8).
 layout(std430, set = 0, binding = 7) buffer Counts {
     uint counts[];
 };
@@ -76,8 +77,9 @@ layout(std430, set = 0, binding = 7) buffer Counts {
 layout(std430, set = 0, binding = 8) buffer Blocks {
     uint blocks[];
 };
-// The Rust twin is `GpuGeometryHeader` (64 bytes). The first four words
-// are a VkDrawIndirectCommand for the graphics path.
+// The Rust twin is `GpuGeometryHeader` (80 bytes). The first four words
+// are a VkDrawIndirectCommand for the graphics path; `emit_groups` is the
+// VkDispatchIndirectCommand of the emit pass.
 layout(std430, set = 0, binding = 9) buffer Header {
     uint vertex_count;
     uint instance_count;
@@ -85,11 +87,13 @@ layout(std430, set = 0, binding = 9) buffer Header {
     uint first_instance;
     uint total;       // triangles out, even past the capacity
     uint written;     // min(total, capacity)
+    uint emit_count;  // input triangles that output any (emit_list)
     uint header_pad0;
-    uint header_pad1;
     // GeometryStats: input, degenerate, culled, outside, clipped,
     // vanished, output; then the error bits.
     uint stats[8];
+    uvec3 emit_groups;
+    uint header_pad1;
 } header;
 
 #include "mesh_vertex.glsl"
@@ -114,4 +118,8 @@ layout(std430, set = 0, binding = 12) writeonly buffer PlaneTerms {
 #define STAT_OUTPUT 6
 // Error bits (GEOMETRY_ERROR_*); the host fails the stage on any.
 #define STAT_ERROR 7
-
+// The input triangles that output any, in no particular order (each knows
+// its slots from counts[] and blocks[]): what the emit pass runs on.
+layout(std430, set = 0, binding = 13) buffer EmitList {
+    uint emit_list[];
+};

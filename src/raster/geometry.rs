@@ -34,8 +34,8 @@ use super::mesh::GpuVertex;
 use super::PassTime;
 use crate::constants::{
     CULL_CAMERA, CULL_NONE, CULL_SCREEN, GEOMETRY_ERROR_CLIP, GEOMETRY_ERROR_RECOUNT,
-    GEOMETRY_OBJECT_VEC4S, GEOMETRY_PARAM_VEC4S, LOOP_BUDGET, SHADING_FLAT, SHADING_GOURAUD,
-    SHADING_PHONG, VIEWER_DIRECTION, VIEWER_POINT, WORKGROUP_SIZE,
+    GEOMETRY_ERROR_SUBGROUPS, GEOMETRY_OBJECT_VEC4S, GEOMETRY_PARAM_VEC4S, LOOP_BUDGET,
+    SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG, VIEWER_DIRECTION, VIEWER_POINT, WORKGROUP_SIZE,
 };
 use crate::geom::camera::Viewer;
 use crate::geom::clip::W_MIN;
@@ -123,12 +123,20 @@ pub struct GpuGeometryHeader {
     pub total: u32,
     /// Triangles written: min(total, capacity).
     pub written: u32,
-    pad: [u32; 2],
+    /// Input triangles that output any (the emit pass's list).
+    pub emit_count: u32,
+    pad0: u32,
     /// input, degenerate, culled, outside, clipped, vanished, output, then
     /// the error bits (`GEOMETRY_ERROR_*`).
     pub stats: [u32; 8],
+    /// The emit pass's `VkDispatchIndirectCommand`.
+    pub emit_groups: [u32; 3],
+    pad1: u32,
 }
-const _: () = assert!(std::mem::size_of::<GpuGeometryHeader>() == 64);
+const _: () = assert!(std::mem::size_of::<GpuGeometryHeader>() == 80);
+/// Byte offset of the emit pass's `VkDispatchIndirectCommand`.
+const EMIT_DISPATCH_OFFSET: u64 = 64;
+const HEADER_BYTES: usize = std::mem::size_of::<GpuGeometryHeader>();
 
 /// Byte offset of the `VkDrawIndirectCommand` in [`GeometryBuffers::header`].
 pub const DRAW_INDIRECT_OFFSET: u64 = 0;
@@ -149,7 +157,7 @@ impl GpuGeometryHeader {
 }
 
 /// Bindings of the one descriptor set all three passes share.
-const BINDINGS: usize = 13;
+const BINDINGS: usize = 14;
 /// Bytes of one output triangle's vertices.
 const TRIANGLE_BYTES: u64 = 3 * std::mem::size_of::<GpuVertex>() as u64;
 
@@ -237,6 +245,13 @@ impl GpuGeometry {
                 "{n} triangles are more than the GPU geometry stage's scan can sum within lavapipe's loop limit"
             )));
         }
+        // The emit pass is one indirect dispatch, without a base group.
+        let max_groups = gpu.info.max_compute_work_group_count[0];
+        if block_count > max_groups {
+            return Err(GpuError::Limit(format!(
+                "{n} triangles need more than the device's {max_groups} workgroups in one dispatch of the GPU geometry stage"
+            )));
+        }
         let max_fit = max_capacity(gpu);
         let capacity = capacity.unwrap_or(triangle_count).clamp(1, max_fit.max(1));
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
@@ -290,6 +305,11 @@ impl GpuGeometry {
                 (
                     "geometry plane terms",
                     cap * 8,
+                    vk::BufferUsageFlags::empty(),
+                ),
+                (
+                    "geometry emit list",
+                    4 * u64::from(triangle_count),
                     vk::BufferUsageFlags::empty(),
                 ),
             ] {
@@ -384,10 +404,17 @@ impl GpuGeometry {
         if let Some(t) = timer.as_deref_mut() {
             t.mark(gpu, cmd, "geometry scan")?;
         }
-        barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+        barrier(
+            d,
+            cmd,
+            &[memory_barrier(compute, COMPUTE_AND_INDIRECT)],
+            &[],
+        );
         self.emit.bind(gpu, cmd, Some(buffers.set));
         self.emit.push(gpu, cmd, stage, push);
-        dispatch_1d(gpu, cmd, push.block_count, max_groups);
+        // SAFETY: recording state; the header holds the dispatch the scan
+        // wrote, made visible to indirect reads by the barrier above.
+        unsafe { d.cmd_dispatch_indirect(cmd, header.raw, EMIT_DISPATCH_OFFSET) };
         if let Some(t) = timer {
             t.mark(gpu, cmd, "geometry emit")?;
         }
@@ -395,6 +422,20 @@ impl GpuGeometry {
         Ok(())
     }
 }
+
+/// The emit pass: its shader and its indirect dispatch.
+const COMPUTE_AND_INDIRECT: Access = Access {
+    stage: vk::PipelineStageFlags2::from_raw(
+        vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw()
+            | vk::PipelineStageFlags2::DRAW_INDIRECT.as_raw(),
+    ),
+    access: vk::AccessFlags2::from_raw(
+        vk::AccessFlags2::SHADER_STORAGE_READ.as_raw()
+            | vk::AccessFlags2::SHADER_STORAGE_WRITE.as_raw()
+            | vk::AccessFlags2::INDIRECT_COMMAND_READ.as_raw(),
+    ),
+    layout: vk::ImageLayout::UNDEFINED,
+};
 
 /// Everything that reads the stage's output.
 const CONSUMERS: Access = Access {
@@ -477,7 +518,9 @@ impl GeometryBuffers {
         submitter: &mut Submitter,
     ) -> GpuResult<GpuGeometryHeader> {
         read_back(gpu, submitter, &[self.header()], |staging| {
-            Ok(bytemuck::pod_read_unaligned(&staging[0].mapped()[..64]))
+            Ok(bytemuck::pod_read_unaligned(
+                &staging[0].mapped()[..HEADER_BYTES],
+            ))
         })
     }
 
@@ -492,12 +535,15 @@ impl GeometryBuffers {
         ];
         read_back(gpu, submitter, &sources, |staging| {
             let header: GpuGeometryHeader =
-                bytemuck::pod_read_unaligned(&staging[0].mapped()[..64]);
+                bytemuck::pod_read_unaligned(&staging[0].mapped()[..HEADER_BYTES]);
             let n = header.written as usize;
             let counts = self.push.triangle_count as usize;
             Ok(GpuGeometryOutput {
                 header,
-                counts: bytemuck::pod_collect_to_vec(&staging[1].mapped()[..4 * counts]),
+                counts: bytemuck::pod_collect_to_vec::<u8, u32>(&staging[1].mapped()[..4 * counts])
+                    .into_iter()
+                    .map(|c| c & 15)
+                    .collect(),
                 vertices: bytemuck::pod_collect_to_vec(
                     &staging[2].mapped()[..n * TRIANGLE_BYTES as usize],
                 ),
@@ -574,7 +620,7 @@ impl GpuGeometryOutput {
 }
 
 /// Runs the stage on `scene` in a submission of its own (timed) and leaves
-/// the output on the device; only the 64-byte header is read back, to see
+/// the output on the device; only the 80-byte header is read back, to see
 /// that every triangle fitted. When the output outgrows the capacity the
 /// buffers grow and it runs again; past one storage-buffer binding it
 /// fails with `GpuError::Limit`, as it does on a GPU error bit.
@@ -642,6 +688,11 @@ fn check(header: &GpuGeometryHeader) -> GpuResult<()> {
     if bits & GEOMETRY_ERROR_CLIP != 0 {
         return Err(GpuError::Limit(
             "GPU geometry stage: a clipped polygon had more vertices than a convex one can".into(),
+        ));
+    }
+    if bits & GEOMETRY_ERROR_SUBGROUPS != 0 {
+        return Err(GpuError::Limit(
+            "GPU geometry stage: this device's subgroups do not hold consecutive invocations, which its prefix sums assume".into(),
         ));
     }
     if bits & GEOMETRY_ERROR_RECOUNT != 0 {
