@@ -1,20 +1,21 @@
-// GPU geometry stage, pass 3 of 3: runs the stage again on each input
+// GPU geometry stage, pass 6: runs the stage again on each input
 // triangle of emit_list (those that output any; an indirect dispatch of
 // as many) and writes its triangles from its slot: its workgroup's
 // exclusive prefix (the scan's) plus its offset within the workgroup (the
-// count pass's). The output is thus in the CPU stage's order, whatever
+// prefix pass's). The output is thus in the CPU stage's order, whatever
 // order the list is in. A triangle that now outputs another count than
-// pass 1 counted sets an error bit, which the host reports. See
+// the count and clip passes counted sets an error bit, which the host reports. See
 // include/geometry.glsl.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "trazo_constants.glsl"
 #define GEOMETRY_EMIT 1
+#define GEOMETRY_CLIPPER 1
 #include "geometry.glsl"
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
-    if (i >= header.emit_count) {
+    if (i >= header.list_counts[LIST_EMIT]) {
         return;
     }
     uint tri = emit_list[i];

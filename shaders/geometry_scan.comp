@@ -1,5 +1,5 @@
-// GPU geometry stage, pass 2 of 3: one workgroup turns the per-workgroup
-// output counts of pass 1 into exclusive prefixes (each invocation sums a
+// GPU geometry stage, pass 5: one workgroup turns the per-workgroup
+// output counts of the prefix pass into exclusive prefixes (each invocation sums a
 // contiguous chunk, the chunk sums are scanned in shared memory, then each
 // chunk is rewritten), and writes the total and the indirect draw command
 // (three vertices per triangle that fits the capacity) and the emit
@@ -46,6 +46,6 @@ void main() {
         header.instance_count = 1u;
         header.first_vertex = 0u;
         header.first_instance = 0u;
-        header.emit_groups = uvec3((header.emit_count + WORKGROUP_SIZE - 1u) / WORKGROUP_SIZE, 1u, 1u);
+        header.emit_groups = uvec3((header.list_counts[LIST_EMIT] + WORKGROUP_SIZE - 1u) / WORKGROUP_SIZE, 1u, 1u);
     }
 }

@@ -8,8 +8,10 @@
 //   dot: (x * x' + y * y') + z * z';  length: sqrt(dot);  v / s per lane,
 //   cross: (y z' - y' z, z x' - z' x, x y' - x' y).
 // The including shader defines GEOMETRY_EMIT (0: count and classify, 1:
-// write the triangles) and, for the accuracy knob, GEOMETRY_F32 (every
-// real in f32 instead of f64; its results differ from the CPU stage).
+// write the triangles), GEOMETRY_CLIPPER (0: a triangle that crosses a
+// clip plane returns NEEDS_CLIPPER, to be counted by the clip pass; 1:
+// it is clipped) and, for the accuracy knob, GEOMETRY_F32 (every real in
+// f32 instead of f64; its results differ from the CPU stage).
 #include "geometry_io.glsl"
 
 
@@ -339,7 +341,7 @@ MeshVertex out_vertex(Screen s, real3 world, real3 normal, vec3 face, uint mater
 }
 #endif
 
-// This invocation's GeometryStats counts (the count pass sums them).
+// This invocation's GeometryStats counts (the counting passes sum them).
 uint stats[7] = uint[7](0u, 0u, 0u, 0u, 0u, 0u, 0u);
 
 void count_stat(uint stat) {
@@ -388,6 +390,10 @@ bool inside_all(real4 p) {
 }
 
 Screen fan_screen[CLIP_MAX_VERTICES];
+
+// What run_triangle returns, without GEOMETRY_CLIPPER, for a triangle
+// that crosses a clip plane (a count is at most CLIP_MAX_VERTICES - 2).
+#define NEEDS_CLIPPER 15u
 
 // Runs the stage on triangle `tri`: the number of triangles it outputs.
 // With GEOMETRY_EMIT they are written from slot `slot` on; the stats
@@ -479,6 +485,11 @@ uint run_triangle(uint tri, uint slot) {
         return fan_triangle(to_screen(c0), to_screen(c1), to_screen(c2), w0, w1, w2,
                             n0, n1, n2, f32face, material, slot);
     }
+#if !GEOMETRY_CLIPPER
+    // Left to the clip pass: lavapipe runs every branch of a shader for
+    // every SIMD vector, so the rare clipper has a pass of its own.
+    return NEEDS_CLIPPER;
+#endif
     poly_clip[0] = c0;
     poly_clip[1] = c1;
     poly_clip[2] = c2;

@@ -3,6 +3,8 @@
 // they share, and the precision switch. The Rust twins are in
 // src/raster/geometry.rs.
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
+#extension GL_KHR_shader_subgroup_ballot : require
 
 #ifdef GEOMETRY_F32
 #define real float
@@ -72,14 +74,15 @@ layout(std430, set = 0, binding = 6) readonly buffer Materials {
 layout(std430, set = 0, binding = 7) buffer Counts {
     uint counts[];
 };
-// Per workgroup: its triangles' output count (count pass), then the
+// Per workgroup: its triangles' output count (prefix pass), then the
 // exclusive prefix over the workgroups (scan pass).
 layout(std430, set = 0, binding = 8) buffer Blocks {
     uint blocks[];
 };
-// The Rust twin is `GpuGeometryHeader` (80 bytes). The first four words
-// are a VkDrawIndirectCommand for the graphics path; `emit_groups` is the
-// VkDispatchIndirectCommand of the emit pass.
+// The Rust twin is `GpuGeometryHeader` (96 bytes). The first four words
+// are a VkDrawIndirectCommand for the graphics path; `emit_groups` and
+// `clip_groups` are the VkDispatchIndirectCommands of the emit and clip
+// passes.
 layout(std430, set = 0, binding = 9) buffer Header {
     uint vertex_count;
     uint instance_count;
@@ -87,14 +90,19 @@ layout(std430, set = 0, binding = 9) buffer Header {
     uint first_instance;
     uint total;       // triangles out, even past the capacity
     uint written;     // min(total, capacity)
-    uint emit_count;  // input triangles that output any (emit_list)
-    uint header_pad0;
+    // Lengths of emit_list (LIST_EMIT) and clip_list (LIST_CLIP).
+    uint list_counts[2];
     // GeometryStats: input, degenerate, culled, outside, clipped,
     // vanished, output; then the error bits.
     uint stats[8];
     uvec3 emit_groups;
+    uint header_pad0;
+    uvec3 clip_groups;
     uint header_pad1;
 } header;
+
+#define LIST_EMIT 0
+#define LIST_CLIP 1
 
 #include "mesh_vertex.glsl"
 layout(std430, set = 0, binding = 10) writeonly buffer Vertices {
@@ -123,3 +131,28 @@ layout(std430, set = 0, binding = 12) writeonly buffer PlaneTerms {
 layout(std430, set = 0, binding = 13) buffer EmitList {
     uint emit_list[];
 };
+// The input triangles that cross a clip plane (the count pass's
+// NEEDS_CLIPPER), in no particular order: what the clip pass runs on.
+layout(std430, set = 0, binding = 14) buffer ClipList {
+    uint clip_list[];
+};
+
+// Appends `tri` to list LIST_EMIT or LIST_CLIP where `joins`, with one
+// atomic per subgroup; call in uniform control flow.
+void append(uint list, bool joins, uint tri) {
+    uint one = joins ? 1u : 0u;
+    uint rank = subgroupExclusiveAdd(one);
+    uint joining = subgroupAdd(one);
+    uint first = 0u;
+    if (subgroupElect() && joining > 0u) {
+        first = atomicAdd(header.list_counts[list], joining);
+    }
+    first = subgroupBroadcastFirst(first);
+    if (joins) {
+        if (list == LIST_EMIT) {
+            emit_list[first + rank] = tri;
+        } else {
+            clip_list[first + rank] = tri;
+        }
+    }
+}

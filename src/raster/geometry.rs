@@ -123,19 +123,23 @@ pub struct GpuGeometryHeader {
     pub total: u32,
     /// Triangles written: min(total, capacity).
     pub written: u32,
-    /// Input triangles that output any (the emit pass's list).
-    pub emit_count: u32,
-    pad0: u32,
+    /// Lengths of the emit list (input triangles that output any) and of
+    /// the clip list (those that cross a clip plane).
+    pub list_counts: [u32; 2],
     /// input, degenerate, culled, outside, clipped, vanished, output, then
     /// the error bits (`GEOMETRY_ERROR_*`).
     pub stats: [u32; 8],
     /// The emit pass's `VkDispatchIndirectCommand`.
     pub emit_groups: [u32; 3],
+    pad0: u32,
+    /// The clip pass's `VkDispatchIndirectCommand`.
+    pub clip_groups: [u32; 3],
     pad1: u32,
 }
-const _: () = assert!(std::mem::size_of::<GpuGeometryHeader>() == 80);
-/// Byte offset of the emit pass's `VkDispatchIndirectCommand`.
+const _: () = assert!(std::mem::size_of::<GpuGeometryHeader>() == 96);
+/// Byte offsets of the emit and clip passes' `VkDispatchIndirectCommand`s.
 const EMIT_DISPATCH_OFFSET: u64 = 64;
+const CLIP_DISPATCH_OFFSET: u64 = 80;
 const HEADER_BYTES: usize = std::mem::size_of::<GpuGeometryHeader>();
 
 /// Byte offset of the `VkDrawIndirectCommand` in [`GeometryBuffers::header`].
@@ -157,17 +161,26 @@ impl GpuGeometryHeader {
 }
 
 /// Bindings of the one descriptor set all three passes share.
-const BINDINGS: usize = 14;
+const BINDINGS: usize = 15;
 /// Bytes of one output triangle's vertices.
 const TRIANGLE_BYTES: u64 = 3 * std::mem::size_of::<GpuVertex>() as u64;
 
 /// The three pipelines of one precision.
+/// The passes, in the order they run (see `PASSES`).
 pub struct GpuGeometry {
-    count: Pipeline,
-    scan: Pipeline,
-    emit: Pipeline,
+    pipelines: Vec<Pipeline>,
     pub precision: Precision,
 }
+
+/// The shaders of the passes and their timestamp labels, in order.
+const PASSES: [(&str, &str); 6] = [
+    ("geometry_count.comp", "geometry count"),
+    ("geometry_args.comp", "geometry args"),
+    ("geometry_clip.comp", "geometry clip"),
+    ("geometry_prefix.comp", "geometry prefix"),
+    ("geometry_scan.comp", "geometry scan"),
+    ("geometry_emit.comp", "geometry emit"),
+];
 
 impl GpuGeometry {
     /// Builds the passes; `Precision::F64` needs `shaderFloat64`.
@@ -195,34 +208,28 @@ impl GpuGeometry {
             };
             pipeline::compute(gpu, &words, &sb, push)
         };
-        let count = make("geometry_count.comp")?;
-        let scan = match make("geometry_scan.comp") {
-            Ok(p) => p,
-            Err(e) => {
-                count.destroy(gpu);
-                return Err(e);
+        let mut pipelines = Vec::with_capacity(PASSES.len());
+        for (name, _) in PASSES {
+            match make(name) {
+                Ok(p) => pipelines.push(p),
+                Err(e) => {
+                    for p in pipelines.into_iter().rev() {
+                        p.destroy(gpu);
+                    }
+                    return Err(e);
+                }
             }
-        };
-        let emit = match make("geometry_emit.comp") {
-            Ok(p) => p,
-            Err(e) => {
-                count.destroy(gpu);
-                scan.destroy(gpu);
-                return Err(e);
-            }
-        };
+        }
         Ok(GpuGeometry {
-            count,
-            scan,
-            emit,
+            pipelines,
             precision,
         })
     }
 
     pub fn destroy(self, gpu: &Gpu) {
-        self.emit.destroy(gpu);
-        self.scan.destroy(gpu);
-        self.count.destroy(gpu);
+        for p in self.pipelines.into_iter().rev() {
+            p.destroy(gpu);
+        }
     }
 
     /// Uploads `scene`'s meshes and allocates outputs for `capacity`
@@ -312,6 +319,11 @@ impl GpuGeometry {
                     4 * u64::from(triangle_count),
                     vk::BufferUsageFlags::empty(),
                 ),
+                (
+                    "geometry clip list",
+                    4 * u64::from(triangle_count),
+                    vk::BufferUsageFlags::empty(),
+                ),
             ] {
                 made.push(Buffer::new(
                     gpu,
@@ -323,7 +335,7 @@ impl GpuGeometry {
             }
             let pool = DescriptorPool::new(gpu, 2)?;
             let resources: Vec<Resource> = made.iter().map(Resource::Buffer).collect();
-            match pool.set(gpu, self.count.set_layout, &resources) {
+            match pool.set(gpu, self.pipelines[0].set_layout, &resources) {
                 Ok(set) => Ok((pool, set)),
                 Err(e) => {
                     pool.destroy(gpu);
@@ -390,33 +402,35 @@ impl GpuGeometry {
             &[memory_barrier(Access::TRANSFER_WRITE, compute)],
             &[],
         );
-        self.count.bind(gpu, cmd, Some(buffers.set));
-        self.count.push(gpu, cmd, stage, push);
-        dispatch_1d(gpu, cmd, push.block_count, max_groups);
-        if let Some(t) = timer.as_deref_mut() {
-            t.mark(gpu, cmd, "geometry count")?;
-        }
-        barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
-        self.scan.bind(gpu, cmd, Some(buffers.set));
-        self.scan.push(gpu, cmd, stage, push);
-        // SAFETY: recording state; bound compute pipeline and set.
-        unsafe { d.cmd_dispatch(cmd, 1, 1, 1) };
-        if let Some(t) = timer.as_deref_mut() {
-            t.mark(gpu, cmd, "geometry scan")?;
-        }
-        barrier(
-            d,
-            cmd,
-            &[memory_barrier(compute, COMPUTE_AND_INDIRECT)],
-            &[],
-        );
-        self.emit.bind(gpu, cmd, Some(buffers.set));
-        self.emit.push(gpu, cmd, stage, push);
-        // SAFETY: recording state; the header holds the dispatch the scan
-        // wrote, made visible to indirect reads by the barrier above.
-        unsafe { d.cmd_dispatch_indirect(cmd, header.raw, EMIT_DISPATCH_OFFSET) };
-        if let Some(t) = timer {
-            t.mark(gpu, cmd, "geometry emit")?;
+        // The passes share one descriptor set (their layouts are alike).
+        for (k, (p, (_, label))) in self.pipelines.iter().zip(PASSES).enumerate() {
+            if k > 0 {
+                barrier(
+                    d,
+                    cmd,
+                    &[memory_barrier(compute, COMPUTE_AND_INDIRECT)],
+                    &[],
+                );
+            }
+            p.bind(gpu, cmd, Some(buffers.set));
+            p.push(gpu, cmd, stage, push);
+            match label {
+                "geometry count" | "geometry prefix" => {
+                    dispatch_1d(gpu, cmd, push.block_count, max_groups)
+                }
+                // SAFETY: recording state; bound compute pipeline and set.
+                "geometry args" | "geometry scan" => unsafe { d.cmd_dispatch(cmd, 1, 1, 1) },
+                // SAFETY: as above; the header holds the dispatch the args
+                // or scan pass wrote, visible to indirect reads by the
+                // barrier above.
+                "geometry clip" => unsafe {
+                    d.cmd_dispatch_indirect(cmd, header.raw, CLIP_DISPATCH_OFFSET)
+                },
+                _ => unsafe { d.cmd_dispatch_indirect(cmd, header.raw, EMIT_DISPATCH_OFFSET) },
+            }
+            if let Some(t) = timer.as_deref_mut() {
+                t.mark(gpu, cmd, label)?;
+            }
         }
         barrier(d, cmd, &[memory_barrier(compute, CONSUMERS)], &[]);
         Ok(())
@@ -635,7 +649,7 @@ pub fn run_on_device(
     loop {
         let buffers = stage.prepare(gpu, scene, capacity)?;
         let result = (|| {
-            timer.ensure_capacity(gpu, 4)?;
+            timer.ensure_capacity(gpu, 1 + PASSES.len() as u32)?;
             submitter.run(gpu, |cmd| {
                 timer.reset(gpu, cmd);
                 timer.mark(gpu, cmd, "start")?;
