@@ -15,7 +15,7 @@ void main() {
     if (i < header.list_counts[LIST_CLIP]) {
         uint tri = clip_list[i];
         n = run_triangle(tri, 0u);
-        counts[tri] = n;
+        counts[tri] = n | CLIPPED_FLAG;
     }
     // Few triangles clip: one atomic per subgroup and counter.
     for (uint k = 0u; k < uint(STAT_OUTPUT); k++) {

@@ -1,7 +1,8 @@
 // GPU geometry stage, pass 4: per workgroup of input triangles, where each
 // one's output starts within the workgroup's (counts[] becomes
 // offset << 4 | count), the workgroup's total (blocks[], which the scan
-// turns into output slots) and the triangles that output any (emit_list).
+// turns into output slots) and the triangles that output any (emit_list,
+// or emit_clipped_list for those the clip pass counted).
 // Prefixes use subgroup operations, whose order is the local invocation
 // order on the devices this runs on (checked: GEOMETRY_ERROR_SUBGROUPS
 // otherwise).
@@ -16,13 +17,16 @@ shared uint subgroup_counts[WORKGROUP_SIZE];
 void main() {
     uint lid = gl_LocalInvocationID.x;
     uint tri = gl_GlobalInvocationID.x;
-    uint n = tri < pc.triangle_count ? counts[tri] : 0u;
+    uint c = tri < pc.triangle_count ? counts[tri] : 0u;
+    uint n = c & ~CLIPPED_FLAG;
+    bool clipped = c >= CLIPPED_FLAG;
     if (gl_LocalInvocationIndex != gl_SubgroupID * gl_SubgroupSize + gl_SubgroupInvocationID) {
         atomicOr(header.stats[STAT_ERROR], uint(GEOMETRY_ERROR_SUBGROUPS));
     }
     uint before = subgroupExclusiveAdd(n);
     uint in_subgroup = subgroupAdd(n);
-    append(LIST_EMIT, n > 0u, tri);
+    append(LIST_EMIT, n > 0u && !clipped, tri);
+    append(LIST_EMIT_CLIPPED, n > 0u && clipped, tri);
     if (subgroupElect()) {
         subgroup_counts[gl_SubgroupID] = in_subgroup;
     }

@@ -3,8 +3,8 @@
 // contiguous chunk, the chunk sums are scanned in shared memory, then each
 // chunk is rewritten), and writes the total and the indirect draw command
 // (three vertices per triangle that fits the capacity) and the emit
-// pass's dispatch (a workgroup per WORKGROUP_SIZE listed triangles) into
-// the header.
+// passes' dispatches (a workgroup per WORKGROUP_SIZE listed triangles)
+// into the header.
 // Each invocation loops twice over ceil(block_count / WORKGROUP_SIZE)
 // blocks; the host keeps that within the loop budget.
 #version 460
@@ -46,6 +46,9 @@ void main() {
         header.instance_count = 1u;
         header.first_vertex = 0u;
         header.first_instance = 0u;
-        header.emit_groups = uvec3((header.list_counts[LIST_EMIT] + WORKGROUP_SIZE - 1u) / WORKGROUP_SIZE, 1u, 1u);
+        uint g = WORKGROUP_SIZE;
+        header.emit_groups = uvec3((header.list_counts[LIST_EMIT] + g - 1u) / g, 1u, 1u);
+        header.emit_clipped_groups =
+            uvec3((header.list_counts[LIST_EMIT_CLIPPED] + g - 1u) / g, 1u, 1u);
     }
 }

@@ -79,9 +79,9 @@ layout(std430, set = 0, binding = 7) buffer Counts {
 layout(std430, set = 0, binding = 8) buffer Blocks {
     uint blocks[];
 };
-// The Rust twin is `GpuGeometryHeader` (96 bytes). The first four words
-// are a VkDrawIndirectCommand for the graphics path; `emit_groups` and
-// `clip_groups` are the VkDispatchIndirectCommands of the emit and clip
+// The Rust twin is `GpuGeometryHeader` (128 bytes). The first four words
+// are a VkDrawIndirectCommand for the graphics path; the `*_groups` are
+// the VkDispatchIndirectCommands of the emit, clip and clipping emit
 // passes.
 layout(std430, set = 0, binding = 9) buffer Header {
     uint vertex_count;
@@ -90,8 +90,10 @@ layout(std430, set = 0, binding = 9) buffer Header {
     uint first_instance;
     uint total;       // triangles out, even past the capacity
     uint written;     // min(total, capacity)
-    // Lengths of emit_list (LIST_EMIT) and clip_list (LIST_CLIP).
-    uint list_counts[2];
+    uint header_pad2;
+    uint header_pad3;
+    // Lengths of the lists: LIST_EMIT, LIST_CLIP, LIST_EMIT_CLIPPED.
+    uint list_counts[4];
     // GeometryStats: input, degenerate, culled, outside, clipped,
     // vanished, output; then the error bits.
     uint stats[8];
@@ -99,10 +101,16 @@ layout(std430, set = 0, binding = 9) buffer Header {
     uint header_pad0;
     uvec3 clip_groups;
     uint header_pad1;
+    uvec3 emit_clipped_groups;
+    uint header_pad4;
 } header;
 
 #define LIST_EMIT 0
 #define LIST_CLIP 1
+#define LIST_EMIT_CLIPPED 2
+// Set in counts[] by the clip pass: the prefix pass lists the triangle
+// for the clipping emit pass.
+#define CLIPPED_FLAG 0x80000000u
 
 #include "mesh_vertex.glsl"
 layout(std430, set = 0, binding = 10) writeonly buffer Vertices {
@@ -127,9 +135,13 @@ layout(std430, set = 0, binding = 12) writeonly buffer PlaneTerms {
 // Error bits (GEOMETRY_ERROR_*); the host fails the stage on any.
 #define STAT_ERROR 7
 // The input triangles that output any, in no particular order (each knows
-// its slots from counts[] and blocks[]): what the emit pass runs on.
+// its slots from counts[] and blocks[]): what the emit passes run on,
+// those inside every clip plane, then those that crossed one.
 layout(std430, set = 0, binding = 13) buffer EmitList {
     uint emit_list[];
+};
+layout(std430, set = 0, binding = 15) buffer EmitClippedList {
+    uint emit_clipped_list[];
 };
 // The input triangles that cross a clip plane (the count pass's
 // NEEDS_CLIPPER), in no particular order: what the clip pass runs on.
@@ -137,8 +149,8 @@ layout(std430, set = 0, binding = 14) buffer ClipList {
     uint clip_list[];
 };
 
-// Appends `tri` to list LIST_EMIT or LIST_CLIP where `joins`, with one
-// atomic per subgroup; call in uniform control flow.
+// Appends `tri` to list `list` (LIST_*) where `joins`, with one atomic
+// per subgroup; call in uniform control flow.
 void append(uint list, bool joins, uint tri) {
     uint one = joins ? 1u : 0u;
     uint rank = subgroupExclusiveAdd(one);
@@ -151,8 +163,10 @@ void append(uint list, bool joins, uint tri) {
     if (joins) {
         if (list == LIST_EMIT) {
             emit_list[first + rank] = tri;
-        } else {
+        } else if (list == LIST_CLIP) {
             clip_list[first + rank] = tri;
+        } else {
+            emit_clipped_list[first + rank] = tri;
         }
     }
 }

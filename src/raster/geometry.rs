@@ -123,9 +123,11 @@ pub struct GpuGeometryHeader {
     pub total: u32,
     /// Triangles written: min(total, capacity).
     pub written: u32,
-    /// Lengths of the emit list (input triangles that output any) and of
-    /// the clip list (those that cross a clip plane).
-    pub list_counts: [u32; 2],
+    pad2: [u32; 2],
+    /// Lengths of the lists: the triangles inside every clip plane that
+    /// output any, those that cross a clip plane, and those of the latter
+    /// that output any; one unused.
+    pub list_counts: [u32; 4],
     /// input, degenerate, culled, outside, clipped, vanished, output, then
     /// the error bits (`GEOMETRY_ERROR_*`).
     pub stats: [u32; 8],
@@ -135,11 +137,15 @@ pub struct GpuGeometryHeader {
     /// The clip pass's `VkDispatchIndirectCommand`.
     pub clip_groups: [u32; 3],
     pad1: u32,
+    /// The clipping emit pass's `VkDispatchIndirectCommand`.
+    pub emit_clipped_groups: [u32; 3],
+    pad3: u32,
 }
-const _: () = assert!(std::mem::size_of::<GpuGeometryHeader>() == 96);
-/// Byte offsets of the emit and clip passes' `VkDispatchIndirectCommand`s.
-const EMIT_DISPATCH_OFFSET: u64 = 64;
-const CLIP_DISPATCH_OFFSET: u64 = 80;
+const _: () = assert!(std::mem::size_of::<GpuGeometryHeader>() == 128);
+/// Byte offsets of the passes' `VkDispatchIndirectCommand`s.
+const EMIT_DISPATCH_OFFSET: u64 = 80;
+const CLIP_DISPATCH_OFFSET: u64 = 96;
+const EMIT_CLIPPED_DISPATCH_OFFSET: u64 = 112;
 const HEADER_BYTES: usize = std::mem::size_of::<GpuGeometryHeader>();
 
 /// Byte offset of the `VkDrawIndirectCommand` in [`GeometryBuffers::header`].
@@ -161,7 +167,7 @@ impl GpuGeometryHeader {
 }
 
 /// Bindings of the one descriptor set all three passes share.
-const BINDINGS: usize = 15;
+const BINDINGS: usize = 16;
 /// Bytes of one output triangle's vertices.
 const TRIANGLE_BYTES: u64 = 3 * std::mem::size_of::<GpuVertex>() as u64;
 
@@ -173,13 +179,14 @@ pub struct GpuGeometry {
 }
 
 /// The shaders of the passes and their timestamp labels, in order.
-const PASSES: [(&str, &str); 6] = [
+const PASSES: [(&str, &str); 7] = [
     ("geometry_count.comp", "geometry count"),
     ("geometry_args.comp", "geometry args"),
     ("geometry_clip.comp", "geometry clip"),
     ("geometry_prefix.comp", "geometry prefix"),
     ("geometry_scan.comp", "geometry scan"),
     ("geometry_emit.comp", "geometry emit"),
+    ("geometry_emit_clipped.comp", "geometry emit clipped"),
 ];
 
 impl GpuGeometry {
@@ -324,6 +331,11 @@ impl GpuGeometry {
                     4 * u64::from(triangle_count),
                     vk::BufferUsageFlags::empty(),
                 ),
+                (
+                    "geometry emit clipped list",
+                    4 * u64::from(triangle_count),
+                    vk::BufferUsageFlags::empty(),
+                ),
             ] {
                 made.push(Buffer::new(
                     gpu,
@@ -426,7 +438,12 @@ impl GpuGeometry {
                 "geometry clip" => unsafe {
                     d.cmd_dispatch_indirect(cmd, header.raw, CLIP_DISPATCH_OFFSET)
                 },
-                _ => unsafe { d.cmd_dispatch_indirect(cmd, header.raw, EMIT_DISPATCH_OFFSET) },
+                "geometry emit" => unsafe {
+                    d.cmd_dispatch_indirect(cmd, header.raw, EMIT_DISPATCH_OFFSET)
+                },
+                _ => unsafe {
+                    d.cmd_dispatch_indirect(cmd, header.raw, EMIT_CLIPPED_DISPATCH_OFFSET)
+                },
             }
             if let Some(t) = timer.as_deref_mut() {
                 t.mark(gpu, cmd, label)?;
