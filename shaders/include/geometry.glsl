@@ -376,19 +376,6 @@ uint fan_triangle(Screen a, Screen b, Screen c, real3 wa, real3 wb, real3 wc,
     return 1u;
 }
 
-// Whether clip_polygon leaves p as it is: finite and inside every plane.
-bool inside_all(real4 p) {
-    if (!finite4(p)) {
-        return false;
-    }
-    for (uint plane = 0u; plane < 7u; plane++) {
-        if (!(plane_distance(p, plane) >= real(0.0))) {
-            return false;
-        }
-    }
-    return true;
-}
-
 Screen fan_screen[CLIP_MAX_VERTICES];
 
 // What run_triangle returns, without GEOMETRY_CLIPPER, for a triangle
@@ -475,7 +462,30 @@ uint run_triangle(uint tri, uint slot) {
         material = materials[o0.w + t1.z];
     }
     vec3 f32face = vec3(face);
-    if (inside_all(c0) && inside_all(c1) && inside_all(c2)) {
+    // What clip_polygon will do: nothing for non-finite input; nothing
+    // either when the first plane it cuts by has every vertex outside;
+    // otherwise, when no plane cuts, only merge equal positions.
+    if (!finite4(c0) || !finite4(c1) || !finite4(c2)) {
+        count_stat(STAT_OUTSIDE);
+        return 0u;
+    }
+    bool cut = false;
+    bool all_out = false;
+    for (uint plane = 0u; plane < 7u; plane++) {
+        real d0 = plane_distance(c0, plane);
+        real d1 = plane_distance(c1, plane);
+        real d2 = plane_distance(c2, plane);
+        bool all_in = d0 >= real(0.0) && d1 >= real(0.0) && d2 >= real(0.0);
+        if (!cut && !all_in) {
+            cut = true;
+            all_out = d0 < real(0.0) && d1 < real(0.0) && d2 < real(0.0);
+        }
+    }
+    if (cut && all_out) {
+        count_stat(STAT_OUTSIDE);
+        return 0u;
+    }
+    if (!cut) {
         // Nothing to clip: clip_polygon only merges equal positions, which
         // leaves fewer than three.
         if (c0 == c1 || c1 == c2 || c0 == c2) {
