@@ -14,7 +14,7 @@ use trazo::raster::geometry::{run_and_read, snap_moves, GpuGeometry, Precision};
 use trazo::scene::file::Limits;
 use trazo::scene::file3d;
 
-const RUNS: usize = 7;
+const RUNS: usize = 11;
 
 const SCENE: &str = r#"
 width = 1024

@@ -392,3 +392,67 @@ pub fn edge_line(
         color,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::file::Limits;
+    use crate::scene::file3d;
+
+    #[test]
+    fn parallel_chunks_give_the_one_thread_result() {
+        // Several chunks per object, a mirrored object, clipping (the eye
+        // is near the spheres) and screen culling.
+        let text = r#"
+width = 320
+height = 240
+shading = "phong"
+culling = "screen"
+
+[camera]
+type = "look-at"
+projection = "perspective"
+eye = [0.0, 0.3, 1.8]
+center = [0.9, 0.0, 0.0]
+window = [-1.0, -0.75, 1.0, 0.75]
+near = 1.0
+far = 30.0
+
+[materials.m]
+kd = [0.5, 0.5, 0.5]
+
+[[objects]]
+material = "m"
+mesh = { type = "sphere", radius = 1.0, segments = 120, rings = 60 }
+
+[[objects]]
+material = "m"
+mesh = { type = "sphere", radius = 0.5, segments = 80, rings = 40 }
+transforms = [{ scale = [-1.0, 1.0, 1.0] }, { translate = [1.2, 0.0, 0.0] }]
+"#;
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+        let limits = Limits {
+            max_dimension: 4096,
+        };
+        let scene = file3d::parse(text, "test.toml", &dir, &limits).unwrap();
+        assert!(scene.objects[0].mesh.triangles.len() > 4 * CHUNK);
+        let pool = |n| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap()
+        };
+        let one = pool(1).install(|| run(&scene));
+        let four = pool(4).install(|| run(&scene));
+        assert!(
+            one.stats.clipped > 0 && one.stats.culled > 0,
+            "{:?}",
+            one.stats
+        );
+        assert_eq!(one.stats, four.stats);
+        assert!(
+            one.triangles == four.triangles,
+            "the order or a triangle differs"
+        );
+    }
+}

@@ -12,12 +12,23 @@
 //! (`shaders/include/geometry.glsl`), so every output bit equals the CPU
 //! stage's; the tests check it on every example and on random meshes. A
 //! triangle may leave as 0 to 8 triangles (clipping, culling, vanishing)
-//! and ties go to the earlier one, so the output must keep the CPU order:
-//! pass 1 counts each triangle's outputs (and sums the stats), pass 2 scans
-//! the per-workgroup sums into output slots, and pass 3 runs the stage again
-//! and writes each triangle's outputs at its slot. Recomputing costs one more
-//! transform of the survivors but needs no 8-slot scratch per input triangle
+//! and ties go to the earlier one, so the output keeps the CPU order:
+//! each triangle's outputs are counted first, prefix sums give every one a
+//! slot, and the stage runs again to write them there. That costs one more
+//! transform of the survivors but no 8-slot scratch per input triangle
 //! (1.6 GB for a million).
+//!
+//! The passes are shaped by how lavapipe runs a shader: it executes every
+//! branch for every SIMD vector of 8 invocations, masked, so a rare path
+//! costs as much as a common one. Rare work therefore gets passes of its
+//! own, dispatched indirectly over lists: `count` (every triangle, without
+//! the clipper; crossing triangles are listed), `args`, `clip` (the
+//! crossing ones), `prefix` (offsets within each workgroup, block totals,
+//! the lists of triangles that output any), `scan` (block offsets, the
+//! draw command and the emit dispatches), `emit` (listed triangles inside
+//! every plane) and `emit clipped` (listed crossing ones). On the 1M
+//! sphere of `benches/geometry.rs` this took the stage from about 8 times
+//! the single-threaded CPU stage's time to about as long.
 //!
 //! [`Precision::F32`] compiles the same shaders with every real in f32 (an
 //! accuracy knob: its output differs; [`snap_moves`] measures by how much).
