@@ -936,6 +936,7 @@ impl Binned {
             triangles,
             effects,
             ids,
+            ..
         } = *job;
         if self.fine_mesh.is_none() {
             return Err(GpuError::Limit(
