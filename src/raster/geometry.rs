@@ -213,6 +213,12 @@ impl GpuGeometry {
                 what: "shaderFloat64, which the GPU geometry stage needs to match the CPU stage bit for bit (use the CPU stage)".into(),
             });
         }
+        if !subgroup_arithmetic_in_compute(gpu) {
+            return Err(GpuError::MissingFeature {
+                device: gpu.info.name.clone(),
+                what: "subgroup arithmetic and ballot operations in compute shaders, which the GPU geometry stage's prefix sums use".into(),
+            });
+        }
         let defines: &[(&str, Option<&str>)] = match precision {
             Precision::F64 => &[],
             Precision::F32 => &[("GEOMETRY_F32", None)],
@@ -478,6 +484,24 @@ const COMPUTE_AND_INDIRECT: Access = Access {
     ),
     layout: vk::ImageLayout::UNDEFINED,
 };
+
+/// Whether compute shaders may use subgroup arithmetic and ballots.
+fn subgroup_arithmetic_in_compute(gpu: &Gpu) -> bool {
+    let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+    let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut subgroup);
+    // SAFETY: a physical device of this instance; the chain is valid.
+    unsafe {
+        gpu.instance
+            .get_physical_device_properties2(gpu.physical, &mut props)
+    };
+    let ops = vk::SubgroupFeatureFlags::BASIC
+        | vk::SubgroupFeatureFlags::ARITHMETIC
+        | vk::SubgroupFeatureFlags::BALLOT;
+    subgroup
+        .supported_stages
+        .contains(vk::ShaderStageFlags::COMPUTE)
+        && subgroup.supported_operations.contains(ops)
+}
 
 /// Everything that reads the stage's output.
 const CONSUMERS: Access = Access {
