@@ -56,8 +56,10 @@ struct Gpus {
 }
 
 fn main() {
-    if std::env::args().any(|a| a == "--list") {
-        return; // `cargo test --benches` asks for the list
+    if !std::env::args().any(|a| a == "--bench") {
+        // `cargo test --benches` runs this without `--bench`: the million
+        // triangles are for `cargo bench` only.
+        return;
     }
     let limits = Limits {
         max_dimension: 4096,
