@@ -866,8 +866,22 @@ fn pack(scene: &Scene3D, precision: Precision) -> Inputs {
         object_reals: Vec::new(),
         objects: Vec::new(),
         triangles: Vec::with_capacity(scene.objects.iter().map(|o| o.mesh.triangles.len()).sum()),
-        positions: Vec::new(),
-        normals: Vec::new(),
+        positions: Vec::with_capacity(
+            4 * real
+                * scene
+                    .objects
+                    .iter()
+                    .map(|o| o.mesh.positions.len())
+                    .sum::<usize>(),
+        ),
+        normals: Vec::with_capacity(
+            4 * real
+                * scene
+                    .objects
+                    .iter()
+                    .map(|o| o.mesh.normals.len())
+                    .sum::<usize>(),
+        ),
         materials: Vec::new(),
         viewer_kind,
     };
