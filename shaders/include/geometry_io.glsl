@@ -1,7 +1,7 @@
-// Interface of the GPU geometry stage's three passes (geometry_count,
-// geometry_scan, geometry_emit): push constants, the one descriptor set
-// they share, and the precision switch. The Rust twins are in
-// src/raster/geometry.rs.
+// Interface of the GPU geometry stage's passes (geometry_count, _args,
+// _clip, _prefix, _scan, _emit, _emit_clipped): push constants, the one
+// descriptor set they share, the lists they hand on, and the precision
+// switch. The Rust twins are in src/raster/geometry.rs.
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
 #extension GL_KHR_shader_subgroup_ballot : require

@@ -1,4 +1,4 @@
-//! The geometry stage on the GPU: `geom::stage::run` as three compute passes.
+//! The geometry stage on the GPU: `geom::stage::run` as seven compute passes.
 //!
 //! Design note: the stage lives here, beside the strategies, rather than in
 //! `geom/`, because its output is the raster input itself: the `GpuVertex`
@@ -177,13 +177,13 @@ impl GpuGeometryHeader {
     }
 }
 
-/// Bindings of the one descriptor set all three passes share.
+/// Bindings of the one descriptor set all the passes share.
 const BINDINGS: usize = 16;
 /// Bytes of one output triangle's vertices.
 const TRIANGLE_BYTES: u64 = 3 * std::mem::size_of::<GpuVertex>() as u64;
 
-/// The three pipelines of one precision.
-/// The passes, in the order they run (see `PASSES`).
+/// The pipelines of the passes of one precision, in the order they run
+/// (see `PASSES`).
 pub struct GpuGeometry {
     pipelines: Vec<Pipeline>,
     pub precision: Precision,
@@ -406,8 +406,8 @@ impl GpuGeometry {
         })
     }
 
-    /// Records the three passes into `cmd`, timestamps after each when a
-    /// timer is given ("geometry count", "geometry scan", "geometry emit"),
+    /// Records the passes into `cmd`, a timestamp after each when a timer
+    /// is given (labelled as in `PASSES`: "geometry count" and so on),
     /// and a barrier that makes the outputs visible to vertex input,
     /// indirect draws, compute shaders and transfers.
     pub fn record(
@@ -545,7 +545,8 @@ impl GeometryBuffers {
         self.push.triangle_count
     }
 
-    /// Per input triangle: how many triangles it output.
+    /// Per input triangle: the offset of its first output triangle within
+    /// its workgroup's, << 4, | how many it output.
     pub fn counts(&self) -> &Buffer {
         &self.buffers[7]
     }
