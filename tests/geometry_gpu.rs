@@ -483,3 +483,34 @@ fn the_pipeline_draws_the_gpu_stage_output_as_the_cpu_stage_render() {
         );
     }
 }
+
+#[test]
+fn output_past_the_first_capacity_grows_the_buffers() {
+    // One input triangle far larger than the view volume: clipped to a
+    // polygon of many vertices, it leaves as several fan triangles, more
+    // than the first capacity (one per input triangle) holds.
+    let mut g = gpu();
+    let mut stage = Stage::new(g.inner().gpu(), Precision::F64);
+    let mut rng = Pcg64::seed_from_u64(5);
+    let mut scene = random_scene(&mut rng, Culling::None, ShadingModel::Phong);
+    let mesh = Mesh {
+        positions: vec![
+            DVec3::new(-300.0, -200.0, 3.0),
+            DVec3::new(400.0, -150.0, -2.0),
+            DVec3::new(-50.0, 350.0, 1.0),
+        ],
+        normals: Vec::new(),
+        triangles: vec![MeshTriangle {
+            positions: [0, 1, 2],
+            normals: [0, 1, 2],
+            material: 0,
+        }],
+    };
+    scene.objects.truncate(1);
+    scene.objects[0].mesh = mesh;
+    scene.objects[0].transform = DMat4::IDENTITY;
+    let out = stage.run(&scene);
+    assert!(out.header.total > 1, "{:?}", out.header);
+    assert_same_as_cpu("one big triangle", &scene, &out);
+    stage.destroy();
+}
