@@ -135,6 +135,7 @@ fn main() -> anyhow::Result<()> {
             let job = Job::Mesh(MeshJob {
                 scene: &scene,
                 triangles: &g.triangles,
+                device_geometry: None,
                 effects: Variant::Specialised.effects(&scene),
                 ids: false,
             });
