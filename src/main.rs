@@ -13,6 +13,7 @@ use trazo::bench;
 use trazo::compare::{compare_flat, compare_mesh, write_failure_images, Skipped};
 use trazo::gpu::context::MessageCounter;
 use trazo::gpu::GpuError;
+use trazo::raster::geometry::GeometryStage;
 use trazo::raster::strategy::{self, Lines, Runs};
 use trazo::raster::Frame;
 use trazo::render::{MeshFrame, Renderer, Variant};
@@ -51,6 +52,11 @@ enum Command {
         /// the one specialised to the scene.
         #[arg(long)]
         all_effects: bool,
+        /// 3D scenes: run the geometry stage on the host (`cpu`) or as f64
+        /// compute passes (`gpu`, bit-identical; the pipeline draws their
+        /// output directly, other strategies get the host's triangles).
+        #[arg(long, default_value = "cpu", value_parser = ["cpu", "gpu"])]
+        geometry: String,
     },
     /// Render with every registered strategy and compare every pair.
     Compare {
@@ -115,12 +121,16 @@ fn main() -> ExitCode {
             raster,
             stats,
             all_effects,
+            geometry,
         } => render(
             scene.as_deref(),
             &output,
             &raster,
-            stats,
-            all_effects,
+            RenderOptions {
+                stats,
+                all_effects,
+                gpu_geometry: geometry == "gpu",
+            },
             &mut counter,
         ),
         Command::Compare {
@@ -199,14 +209,25 @@ fn in_scene(path: Option<&Path>, e: GpuError) -> Failure {
     }
 }
 
+/// How `render` draws, besides the scene and the strategy.
+struct RenderOptions {
+    stats: bool,
+    all_effects: bool,
+    gpu_geometry: bool,
+}
+
 fn render(
     path: Option<&Path>,
     output: &Path,
     raster: &str,
-    stats: bool,
-    all_effects: bool,
+    options: RenderOptions,
     counter: &mut Option<Arc<MessageCounter>>,
 ) -> Result<u8, Failure> {
+    let RenderOptions {
+        stats,
+        all_effects,
+        gpu_geometry,
+    } = options;
     let info = strategy::builtin(raster)
         .map(|r| r.info)
         .ok_or_else(|| Failure::Input(format!("--raster: no strategy called '{raster}'")))?;
@@ -219,6 +240,17 @@ fn render(
         Some(r)
     };
     let scene = load(path, &limits(renderer.as_ref()))?;
+    if gpu_geometry {
+        match (renderer.as_mut(), &scene) {
+            (Some(r), AnyScene::Space(_)) => r.set_geometry(GeometryStage::Gpu)?,
+            (None, _) => eprintln!(
+                "trazo: note: --geometry gpu needs a device strategy; the cpu oracle runs the host stage"
+            ),
+            (_, AnyScene::Flat(_)) => {
+                eprintln!("trazo: note: --geometry only applies to 3D scenes; this one is 2D")
+            }
+        }
+    }
     let variant = if all_effects {
         Variant::AllEffects
     } else {
@@ -314,8 +346,12 @@ fn print_mesh_stats(m: &MeshFrame, runs: Runs) {
                 println!("shader variant: {}", m.effects.describe());
             }
             let s = m.stats;
+            let stage = match m.geometry {
+                GeometryStage::Cpu => "host",
+                GeometryStage::Gpu => "GPU, f64",
+            };
             println!(
-                "geometry: {} triangles in, {} degenerate, {} culled, {} outside, {} clipped, {} vanished on the pixel grid, {} drawn",
+                "geometry ({stage}): {} triangles in, {} degenerate, {} culled, {} outside, {} clipped, {} vanished on the pixel grid, {} drawn",
                 s.input, s.degenerate, s.culled, s.outside, s.clipped, s.vanished, s.output
             );
         }

@@ -593,7 +593,9 @@ fn bench_writes_the_sweep_and_times_one_scene() {
             "{name}: {csv}"
         );
     }
-    assert!(rows.iter().all(|r| r.starts_with("llvmpipe")), "{csv}");
+    let device = |r: &str| r.split("\",").next().unwrap_or("").to_string();
+    assert!(device(rows[0]).len() > 1, "{csv}");
+    assert!(rows.iter().all(|r| device(r) == device(rows[0])), "{csv}");
     let md = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
     assert!(
         md.contains("time / graphics") && md.contains("| triangles |"),
@@ -628,4 +630,37 @@ fn bench_writes_the_sweep_and_times_one_scene() {
         err.contains("no-such-scene.toml") && err.lines().count() == 1,
         "{err}"
     );
+}
+
+#[test]
+fn the_gpu_geometry_stage_renders_the_same_png_and_says_where_it_ran() {
+    let dir = std::env::temp_dir();
+    let (host, device) = (
+        dir.join("trazo-geom-cpu.png"),
+        dir.join("trazo-geom-gpu.png"),
+    );
+    let (code, stdout, err) = trazo(&[
+        "render",
+        "--raster",
+        "graphics",
+        "--stats",
+        "-o",
+        host.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("geometry (host):"), "{stdout}");
+    let (code, stdout, err) = trazo(&[
+        "render",
+        "--raster",
+        "graphics",
+        "--geometry",
+        "gpu",
+        "--stats",
+        "-o",
+        device.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("geometry (GPU, f64):"), "{stdout}");
+    let (a, b) = (image::open(&host).unwrap(), image::open(&device).unwrap());
+    assert_eq!(a.to_rgba8().as_raw(), b.to_rgba8().as_raw());
 }
