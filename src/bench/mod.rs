@@ -325,7 +325,7 @@ pub fn sweep(
             };
         if let Some(ms) = t.geometry_ms {
             rows.push(row(
-                "geometry (cpu)".into(),
+                report::HOST_GEOMETRY.into(),
                 "wall clock",
                 plan.runs.clamp(1, 5),
                 ms,

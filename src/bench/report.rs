@@ -14,6 +14,9 @@ use super::{Dim, Measurement};
 /// The strategy every ratio is taken against.
 pub const BASELINE: &str = "graphics";
 
+/// The row name of the host geometry stage's time (3D), shown absolute.
+pub const HOST_GEOMETRY: &str = "geometry (cpu)";
+
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
     #[error("{path}: {message}")]
@@ -58,22 +61,30 @@ pub fn markdown(rows: &[Measurement]) -> String {
         if these.is_empty() {
             continue;
         }
+        let host_stage = these.iter().any(|r| r.strategy == HOST_GEOMETRY);
         let names: Vec<String> = strategies(rows)
             .into_iter()
-            .filter(|n| n != BASELINE && these.iter().any(|r| &r.strategy == n))
+            .filter(|n| n != BASELINE && n != HOST_GEOMETRY)
+            .filter(|n| these.iter().any(|r| &r.strategy == n))
             .collect();
+        let frames = these
+            .iter()
+            .find(|r| r.strategy == BASELINE)
+            .map_or(these[0].frames, |r| r.frames);
         let _ = writeln!(
             s,
-            "### {}: time / {BASELINE} (median of {} frames; below 1 is faster)\n",
+            "### {}: time / {BASELINE} (median of {frames} frames; below 1 is faster)\n",
             dim.name(),
-            these[0].frames
         );
         let _ = write!(s, "| triangles | area px² | {BASELINE} ms |");
         for n in &names {
             let _ = write!(s, " {n} |");
         }
+        if host_stage {
+            let _ = write!(s, " {HOST_GEOMETRY} ms |");
+        }
         let _ = write!(s, "\n|---:|---:|---:|");
-        for _ in &names {
+        for _ in names.iter().chain(host_stage.then_some(&String::new())) {
             let _ = write!(s, "---:|");
         }
         s.push('\n');
@@ -105,6 +116,10 @@ pub fn markdown(rows: &[Measurement]) -> String {
                     _ => "-".into(),
                 };
                 let _ = write!(s, " {cell} |");
+            }
+            if host_stage {
+                let ms = find(HOST_GEOMETRY).map_or("-".into(), |r| format!("{:.3}", r.median_ms));
+                let _ = write!(s, " {ms} |");
             }
             s.push('\n');
         }
