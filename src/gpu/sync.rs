@@ -54,6 +54,16 @@ impl Access {
         ),
         layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
     };
+    /// [`Access::TRANSFER_WRITE`] on buffers only (no layout to change).
+    pub const TRANSFER_WRITE_BUFFER: Access = Access {
+        layout: vk::ImageLayout::UNDEFINED,
+        ..Access::TRANSFER_WRITE
+    };
+    /// [`Access::COMPUTE_RW`] on buffers only (no layout to change).
+    pub const COMPUTE_RW_BUFFER: Access = Access {
+        layout: vk::ImageLayout::UNDEFINED,
+        ..Access::COMPUTE_RW
+    };
     pub const HOST_READ: Access = Access {
         stage: vk::PipelineStageFlags2::HOST,
         access: vk::AccessFlags2::HOST_READ,

@@ -39,7 +39,7 @@ use super::compute::{
     covered_columns, covered_rows, dispatch_1d, gpu_line, merge_by_pass, pack, slice_rows, GpuLine,
     GpuPolygon, Push,
 };
-use super::compute_mesh::{make_variant, pack_rgba, Variant};
+use super::compute_mesh::{make_variant, pack_rgba, LightInputs, Variant};
 use super::mesh::{push_vertices, GpuVertex};
 use super::strategy::{
     Context, Drawn, Draws, Job, MeshJob, RasterStrategy, Registration, Runs, StrategyInfo,
@@ -685,14 +685,8 @@ struct Run<'a> {
     fine: &'a Pipeline,
 }
 
-const TRANSFER: Access = Access {
-    layout: vk::ImageLayout::UNDEFINED,
-    ..Access::TRANSFER_WRITE
-};
-const COMPUTE: Access = Access {
-    layout: vk::ImageLayout::UNDEFINED,
-    ..Access::COMPUTE_RW
-};
+const TRANSFER: Access = Access::TRANSFER_WRITE_BUFFER;
+const COMPUTE: Access = Access::COMPUTE_RW_BUFFER;
 /// Compute writes read by an indirect dispatch and by later shaders.
 const INDIRECT: Access = Access {
     stage: vk::PipelineStageFlags2::from_raw(
@@ -998,29 +992,12 @@ impl Binned {
         let mut sets = Vec::with_capacity(m.batches.len());
         for (i, bb) in self.batches[..m.batches.len()].iter().enumerate() {
             let bin = self.bin_set(gpu, pool, i, completion, vis)?;
-            let light = pool.set(
-                gpu,
-                variant.light.set_layout,
-                &[
-                    Resource::Buffer(lights),
-                    Resource::Buffer(materials),
-                    Resource::Buffer(bb.vertices.buffer()),
-                    Resource::Buffer(bb.colors.buffer()),
-                ],
-            )?;
-            let shade = pool.set(
-                gpu,
-                variant.shade.set_layout,
-                &[
-                    Resource::Buffer(lights),
-                    Resource::Buffer(materials),
-                    Resource::Buffer(vis),
-                    Resource::Buffer(bb.vertices.buffer()),
-                    Resource::Buffer(bb.colors.buffer()),
-                    Resource::StorageImage(target.color.view),
-                    Resource::StorageImage(target.ids.view),
-                ],
-            )?;
+            let inputs = LightInputs {
+                shared: [lights, materials, vis],
+                vertices: bb.vertices.buffer(),
+                colors: bb.colors.buffer(),
+            };
+            let (light, shade) = variant.sets(gpu, pool, target, inputs)?;
             sets.push((bin, light, shade));
         }
         let slicing = m.slicing;
@@ -1029,8 +1006,6 @@ impl Binned {
         let runs = slices * m.batches.len() as u32;
         cx.timer.ensure_capacity(gpu, 3 + 2 * slices + 4 * runs)?;
         let d = &gpu.device;
-        let stage = vk::ShaderStageFlags::COMPUTE;
-        let max_groups = gpu.info.max_compute_work_group_count[0];
         let per_vertex = m.scene.shading != ShadingModel::Phong;
         let fused = if host_fuses() { DEPTH_FLAG_FUSED } else { 0 };
         let flags = fused | if m.ids { FLAG_WRITE_IDS } else { 0 };
@@ -1053,12 +1028,14 @@ impl Binned {
             timer.mark(gpu, cmd, "start")?;
             record_frame_start(gpu, cmd, &self.grid, &[target.color.raw, target.ids.raw]);
             if per_vertex {
-                for (b, &(_, light, _)) in m.batches.iter().zip(&sets) {
-                    let n = b.vertices.len() as u32;
-                    variant.light.bind(gpu, cmd, Some(light));
-                    variant.light.push(gpu, cmd, stage, &shade_push(n, 0, h, b));
-                    dispatch_1d(gpu, cmd, n.div_ceil(WORKGROUP_SIZE), max_groups);
-                }
+                let runs = m.batches.iter().zip(&sets);
+                variant.record_light(
+                    gpu,
+                    cmd,
+                    runs.map(|(b, &(_, light, _))| {
+                        (light, shade_push(b.vertices.len() as u32, 0, h, b))
+                    }),
+                );
                 timer.mark(gpu, cmd, "light vertices")?;
             }
             let mut first = true;
@@ -1091,14 +1068,12 @@ impl Binned {
                 }
                 // Each batch shades the pixels its triangles won; the first
                 // also writes the background.
-                for (b, &(_, _, shade)) in m.batches.iter().zip(&sets) {
-                    variant.shade.bind(gpu, cmd, Some(shade));
-                    variant
-                        .shade
-                        .push(gpu, cmd, stage, &shade_push(0, row0, rows, b));
-                    // SAFETY: recording state; bound compute pipeline and set.
-                    unsafe { d.cmd_dispatch(cmd, w.div_ceil(8), rows.div_ceil(8), 1) };
-                }
+                let runs = m.batches.iter().zip(&sets);
+                variant.record_shade(
+                    gpu,
+                    cmd,
+                    runs.map(|(b, &(_, _, shade))| (shade, shade_push(0, row0, rows, b))),
+                );
                 timer.mark(gpu, cmd, "shade")?;
             }
             completion.record_host_read(gpu, cmd);

@@ -489,14 +489,7 @@ impl ComputeRaster {
         cx.timer.ensure_capacity(gpu, 2 + 5 * h.div_ceil(rows))?;
         let d = &gpu.device;
         let stage = vk::ShaderStageFlags::COMPUTE;
-        let transfer = Access {
-            layout: vk::ImageLayout::UNDEFINED,
-            ..Access::TRANSFER_WRITE
-        };
-        let compute = Access {
-            layout: vk::ImageLayout::UNDEFINED,
-            ..Access::COMPUTE_RW
-        };
+        let (transfer, compute) = (Access::TRANSFER_WRITE_BUFFER, Access::COMPUTE_RW_BUFFER);
         let max_groups = gpu.info.max_compute_work_group_count;
         let clip = scene.clip_rect();
         cx.submit(|cmd, timer| {

@@ -39,6 +39,7 @@ use crate::gpu::pipeline::{self, Pipeline};
 use crate::gpu::resident::{Resident, Scratch};
 use crate::gpu::shader::{spirv, ShaderCompiler};
 use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
+use crate::gpu::target::Target;
 use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::shade::{pack, Effects};
@@ -47,6 +48,87 @@ use crate::shade::{pack, Effects};
 pub(super) struct Variant {
     pub(super) light: Pipeline,
     pub(super) shade: Pipeline,
+}
+
+/// What one batch's lighting passes read, besides the variant.
+pub(super) struct LightInputs<'a> {
+    /// Lights, materials, the visibility buffer.
+    pub(super) shared: [&'a Buffer; 3],
+    pub(super) vertices: &'a Buffer,
+    /// The lit vertex colours, written by the light pass.
+    pub(super) colors: &'a Buffer,
+}
+
+impl Variant {
+    /// One batch's light and shade descriptor sets; shared by the binned
+    /// strategy, whose visibility buffer has the same keys.
+    pub(super) fn sets(
+        &self,
+        gpu: &Gpu,
+        pool: &DescriptorPool,
+        target: &Target,
+        inputs: LightInputs,
+    ) -> GpuResult<(vk::DescriptorSet, vk::DescriptorSet)> {
+        let [lights, materials, vis] = inputs.shared;
+        let light = pool.set(
+            gpu,
+            self.light.set_layout,
+            &[
+                Resource::Buffer(lights),
+                Resource::Buffer(materials),
+                Resource::Buffer(inputs.vertices),
+                Resource::Buffer(inputs.colors),
+            ],
+        )?;
+        let shade = pool.set(
+            gpu,
+            self.shade.set_layout,
+            &[
+                Resource::Buffer(lights),
+                Resource::Buffer(materials),
+                Resource::Buffer(vis),
+                Resource::Buffer(inputs.vertices),
+                Resource::Buffer(inputs.colors),
+                Resource::StorageImage(target.color.view),
+                Resource::StorageImage(target.ids.view),
+            ],
+        )?;
+        Ok((light, shade))
+    }
+
+    /// Lights each batch's `push.count` vertices once (flat and Gouraud).
+    pub(super) fn record_light(
+        &self,
+        gpu: &Gpu,
+        cmd: vk::CommandBuffer,
+        runs: impl IntoIterator<Item = (vk::DescriptorSet, Push)>,
+    ) {
+        let max_groups = gpu.info.max_compute_work_group_count[0];
+        for (set, p) in runs {
+            self.light.bind(gpu, cmd, Some(set));
+            self.light.push(gpu, cmd, vk::ShaderStageFlags::COMPUTE, &p);
+            dispatch_1d(gpu, cmd, p.count.div_ceil(WORKGROUP_SIZE), max_groups);
+        }
+    }
+
+    /// Shades one slice: each batch the pixels its triangles won, the
+    /// first also the background.
+    pub(super) fn record_shade(
+        &self,
+        gpu: &Gpu,
+        cmd: vk::CommandBuffer,
+        runs: impl IntoIterator<Item = (vk::DescriptorSet, Push)>,
+    ) {
+        for (set, p) in runs {
+            self.shade.bind(gpu, cmd, Some(set));
+            self.shade.push(gpu, cmd, vk::ShaderStageFlags::COMPUTE, &p);
+            // SAFETY: recording state; bound compute pipeline and set.
+            unsafe {
+                gpu.device
+                    .cmd_dispatch(cmd, p.width.div_ceil(8), p.slice_rows.div_ceil(8), 1)
+            };
+        }
+    }
 }
 
 pub struct ComputeMesh {
@@ -441,9 +523,15 @@ fn record_and_run(
         completion,
         pool,
     } = run;
-    let [lights, materials, vis] = shared;
+    let vis = shared[2];
     let mut sets = Vec::with_capacity(per_batch.len());
     for bb in per_batch {
+        let inputs = LightInputs {
+            shared,
+            vertices: bb.vertices.buffer(),
+            colors: bb.colors.buffer(),
+        };
+        let (light, shade) = variant.sets(gpu, pool, target, inputs)?;
         let triangles = match triangles {
             Some(t) => Some(pool.set(
                 gpu,
@@ -473,29 +561,8 @@ fn record_and_run(
                     completion.resource(),
                 ],
             )?,
-            light: pool.set(
-                gpu,
-                variant.light.set_layout,
-                &[
-                    Resource::Buffer(lights),
-                    Resource::Buffer(materials),
-                    Resource::Buffer(bb.vertices.buffer()),
-                    Resource::Buffer(bb.colors.buffer()),
-                ],
-            )?,
-            shade: pool.set(
-                gpu,
-                variant.shade.set_layout,
-                &[
-                    Resource::Buffer(lights),
-                    Resource::Buffer(materials),
-                    Resource::Buffer(vis),
-                    Resource::Buffer(bb.vertices.buffer()),
-                    Resource::Buffer(bb.colors.buffer()),
-                    Resource::StorageImage(target.color.view),
-                    Resource::StorageImage(target.ids.view),
-                ],
-            )?,
+            light,
+            shade,
         });
     }
     let (w, h) = (scene.width, scene.height);
@@ -503,14 +570,7 @@ fn record_and_run(
     cx.timer.ensure_capacity(gpu, 4 + 3 * h.div_ceil(rows))?;
     let d = &gpu.device;
     let stage = vk::ShaderStageFlags::COMPUTE;
-    let transfer = Access {
-        layout: vk::ImageLayout::UNDEFINED,
-        ..Access::TRANSFER_WRITE
-    };
-    let compute = Access {
-        layout: vk::ImageLayout::UNDEFINED,
-        ..Access::COMPUTE_RW
-    };
+    let (transfer, compute) = (Access::TRANSFER_WRITE_BUFFER, Access::COMPUTE_RW_BUFFER);
     let max_groups = gpu.info.max_compute_work_group_count[0];
     let per_vertex = scene.shading != ShadingModel::Phong;
     let background = pack_rgba(scene.background);
@@ -553,12 +613,12 @@ fn record_and_run(
             pad: 0,
         };
         if per_vertex {
-            for (b, set) in batches.iter().zip(&sets) {
-                let n = b.vertices.len() as u32;
-                variant.light.bind(gpu, cmd, Some(set.light));
-                variant.light.push(gpu, cmd, stage, &push(n, 0, Some(b)));
-                dispatch_1d(gpu, cmd, n.div_ceil(WORKGROUP_SIZE), max_groups);
-            }
+            let runs = batches.iter().zip(&sets);
+            variant.record_light(
+                gpu,
+                cmd,
+                runs.map(|(b, set)| (set.light, push(b.vertices.len() as u32, 0, Some(b)))),
+            );
             timer.mark(gpu, cmd, "light vertices")?;
         }
         let mut row0 = 0;
@@ -585,13 +645,12 @@ fn record_and_run(
             barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
             // Each batch shades the pixels its triangles won; the first also
             // writes the background.
-            for (b, set) in batches.iter().zip(&sets) {
-                let p = push(0, row0, Some(b));
-                variant.shade.bind(gpu, cmd, Some(set.shade));
-                variant.shade.push(gpu, cmd, stage, &p);
-                // SAFETY: recording state; bound compute pipeline and set.
-                unsafe { d.cmd_dispatch(cmd, w.div_ceil(8), p.slice_rows.div_ceil(8), 1) };
-            }
+            let runs = batches.iter().zip(&sets);
+            variant.record_shade(
+                gpu,
+                cmd,
+                runs.map(|(b, set)| (set.shade, push(0, row0, Some(b)))),
+            );
             timer.mark(gpu, cmd, "shade")?;
             row0 += rows;
             if row0 < h {

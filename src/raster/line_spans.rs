@@ -447,14 +447,7 @@ impl LineSpans {
         cx.timer.ensure_capacity(gpu, 3 + 4 * h.div_ceil(rows))?;
         let d = &gpu.device;
         let stage = vk::ShaderStageFlags::COMPUTE;
-        let transfer = Access {
-            layout: vk::ImageLayout::UNDEFINED,
-            ..Access::TRANSFER_WRITE
-        };
-        let compute = Access {
-            layout: vk::ImageLayout::UNDEFINED,
-            ..Access::COMPUTE_RW
-        };
+        let (transfer, compute) = (Access::TRANSFER_WRITE_BUFFER, Access::COMPUTE_RW_BUFFER);
         let max_groups = gpu.info.max_compute_work_group_count[0];
         let clip = scene.clip_rect();
         let push = |count, row0: u32| Push {
