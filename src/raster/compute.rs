@@ -621,9 +621,50 @@ pub const REGISTRATION: Registration = Registration {
 /// scanline and the per-triangle passes (`per-triangle` and `hybrid` are
 /// this with their routings).
 pub fn with_routing(gpu: &Gpu, routing: Routing) -> GpuResult<Box<dyn RasterStrategy>> {
-    let flat = ComputeRaster::new(gpu, routing)?;
+    with_mesh(gpu, ComputeRaster::new(gpu, routing)?, routing)
+}
+
+/// A 2D renderer that pairs with [`ComputeMesh`] for 3D into a strategy.
+pub(super) trait FlatPath: Send {
+    fn render(
+        &mut self,
+        cx: &mut Context,
+        scene: &Scene2D,
+        lines_as: Option<LineAlgorithm>,
+    ) -> GpuResult<Vec<PassTime>>;
+    fn set_limits(&mut self, loop_budget: u64, sentinel_passes: u32);
+    fn destroy(self, gpu: &Gpu);
+}
+
+impl FlatPath for ComputeRaster {
+    fn render(
+        &mut self,
+        cx: &mut Context,
+        scene: &Scene2D,
+        lines_as: Option<LineAlgorithm>,
+    ) -> GpuResult<Vec<PassTime>> {
+        ComputeRaster::render(self, cx, scene, lines_as)
+    }
+
+    fn set_limits(&mut self, loop_budget: u64, sentinel_passes: u32) {
+        self.loop_budget = loop_budget;
+        self.sentinel_passes = sentinel_passes;
+    }
+
+    fn destroy(self, gpu: &Gpu) {
+        ComputeRaster::destroy(self, gpu);
+    }
+}
+
+/// `flat` for 2D jobs and a [`ComputeMesh`] with `routing` for 3D ones;
+/// `flat` is destroyed if the mesh path cannot be made.
+pub(super) fn with_mesh<F: FlatPath + 'static>(
+    gpu: &Gpu,
+    flat: F,
+    routing: Routing,
+) -> GpuResult<Box<dyn RasterStrategy>> {
     match ComputeMesh::new(gpu, routing) {
-        Ok(mesh) => Ok(Box::new(ComputeStrategy { flat, mesh })),
+        Ok(mesh) => Ok(Box::new(WithMesh { flat, mesh })),
         Err(e) => {
             flat.destroy(gpu);
             Err(e)
@@ -631,12 +672,12 @@ pub fn with_routing(gpu: &Gpu, routing: Routing) -> GpuResult<Box<dyn RasterStra
     }
 }
 
-struct ComputeStrategy {
-    flat: ComputeRaster,
+struct WithMesh<F> {
+    flat: F,
     mesh: ComputeMesh,
 }
 
-impl RasterStrategy for ComputeStrategy {
+impl<F: FlatPath> RasterStrategy for WithMesh<F> {
     fn draw(&mut self, cx: &mut Context<'_>, job: &Job<'_>) -> GpuResult<Drawn> {
         Ok(Drawn::Target(match job {
             Job::Flat { scene, lines_as } => self.flat.render(cx, scene, *lines_as)?,
@@ -645,8 +686,7 @@ impl RasterStrategy for ComputeStrategy {
     }
 
     fn set_limits_for_tests(&mut self, loop_budget: u64, sentinel_passes: u32) {
-        self.flat.loop_budget = loop_budget;
-        self.flat.sentinel_passes = sentinel_passes;
+        self.flat.set_limits(loop_budget, sentinel_passes);
         self.mesh.sentinel_passes = sentinel_passes;
     }
 

@@ -30,14 +30,11 @@ use bytemuck::{Pod, Zeroable};
 
 use super::completion::{Completion, SENTINEL_PASSES};
 use super::compute::{
-    dispatch_1d, merge_by_pass, pack, push_items, rows_per_item, slice_rows, GpuPolygon, Push,
-    LINE_SET_UP_ITERATIONS,
+    dispatch_1d, merge_by_pass, pack, push_items, rows_per_item, slice_rows, with_mesh, FlatPath,
+    GpuPolygon, Push, LINE_SET_UP_ITERATIONS,
 };
-use super::compute_mesh::ComputeMesh;
 use super::per_triangle::Routing;
-use super::strategy::{
-    Context, Drawn, Draws, Job, Lines, RasterStrategy, Registration, Runs, StrategyInfo, TargetUse,
-};
+use super::strategy::{Context, Draws, Lines, Registration, Runs, StrategyInfo, TargetUse};
 use super::PassTime;
 use crate::constants::{LINE_SPAN, LINE_STRIDE, LOOP_BUDGET, WORKGROUP_SIZE};
 use crate::gpu::buffer::Buffer;
@@ -539,40 +536,26 @@ pub const REGISTRATION: Registration = Registration {
         },
         runs: Runs::Device,
     },
-    make: |gpu| {
-        let flat = LineSpans::new(gpu)?;
-        match ComputeMesh::new(gpu, Routing::SCANLINE) {
-            Ok(mesh) => Ok(Box::new(SpansStrategy { flat, mesh })),
-            Err(e) => {
-                flat.destroy(gpu);
-                Err(e)
-            }
-        }
-    },
+    make: |gpu| with_mesh(gpu, LineSpans::new(gpu)?, Routing::SCANLINE),
 };
 
-struct SpansStrategy {
-    flat: LineSpans,
-    mesh: ComputeMesh,
-}
-
-impl RasterStrategy for SpansStrategy {
-    fn draw(&mut self, cx: &mut Context<'_>, job: &Job<'_>) -> GpuResult<Drawn> {
-        Ok(Drawn::Target(match job {
-            Job::Flat { scene, lines_as } => self.flat.render(cx, scene, *lines_as)?,
-            Job::Mesh(m) => self.mesh.render(cx, m)?,
-        }))
+impl FlatPath for LineSpans {
+    fn render(
+        &mut self,
+        cx: &mut Context,
+        scene: &Scene2D,
+        lines_as: Option<LineAlgorithm>,
+    ) -> GpuResult<Vec<PassTime>> {
+        LineSpans::render(self, cx, scene, lines_as)
     }
 
-    fn set_limits_for_tests(&mut self, loop_budget: u64, sentinel_passes: u32) {
-        self.flat.loop_budget = loop_budget;
-        self.flat.sentinel_passes = sentinel_passes;
-        self.mesh.sentinel_passes = sentinel_passes;
+    fn set_limits(&mut self, loop_budget: u64, sentinel_passes: u32) {
+        self.loop_budget = loop_budget;
+        self.sentinel_passes = sentinel_passes;
     }
 
-    fn destroy(self: Box<Self>, gpu: &Gpu) {
-        self.mesh.destroy(gpu);
-        self.flat.destroy(gpu);
+    fn destroy(self, gpu: &Gpu) {
+        LineSpans::destroy(self, gpu);
     }
 }
 
