@@ -21,11 +21,15 @@ use super::strategy::{
 };
 use super::PassTime;
 use crate::constants::{BAND_ROWS, FILL_CHUNK, FIXED_ONE, LOOP_BUDGET, WORKGROUP_SIZE};
-use crate::gpu::descriptors::{FramePool, Resource};
+use crate::gpu::buffer::Buffer;
+use crate::gpu::commands::Timer;
+use crate::gpu::descriptors::{DescriptorPool, FramePool, Resource};
+
 use crate::gpu::pipeline::{self, Pipeline};
 use crate::gpu::resident::{Resident, Scratch};
 use crate::gpu::shader::spirv;
 use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
+use crate::gpu::target::Target;
 use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::scene::{Line, LineAlgorithm, Scene2D, Shape};
 
@@ -474,56 +478,26 @@ impl ComputeRaster {
             )?),
             None => None,
         };
-        let resolve_set = pool.set(
-            gpu,
-            self.resolve.set_layout,
-            &[
-                Resource::Buffer(ids),
-                Resource::Buffer(colors),
-                Resource::StorageImage(target.color.view),
-            ],
-        )?;
         let (w, h) = (scene.width, scene.height);
         let rows = slice_rows(gpu, w, h, 4);
+        let frame = IdFrame {
+            ids,
+            resolve: &self.resolve,
+            resolve_set: IdFrame::resolve_set(gpu, pool, &self.resolve, ids, colors, target)?,
+            width: w,
+            height: h,
+            rows,
+            clip: scene.clip_rect(),
+        };
         // start, five passes per slice, readback
         cx.timer.ensure_capacity(gpu, 2 + 5 * h.div_ceil(rows))?;
-        let d = &gpu.device;
         let stage = vk::ShaderStageFlags::COMPUTE;
-        let (transfer, compute) = (Access::TRANSFER_WRITE_BUFFER, Access::COMPUTE_RW_BUFFER);
         let max_groups = gpu.info.max_compute_work_group_count;
-        let clip = scene.clip_rect();
         cx.submit(|cmd, timer| {
             timer.reset(gpu, cmd);
             timer.mark(gpu, cmd, "start")?;
-            barrier(
-                d,
-                cmd,
-                &[],
-                &[image_barrier(
-                    target.color.raw,
-                    vk::ImageAspectFlags::COLOR,
-                    Access::NONE,
-                    Access::COMPUTE_RW,
-                )],
-            );
-            let mut row0 = 0;
-            while row0 < h {
-                let push = |count| Push {
-                    width: w,
-                    height: h,
-                    count,
-                    slice_row0: row0,
-                    slice_rows: rows.min(h - row0),
-                    background: 0,
-                    clip_min: clip[0] | clip[1] << 16,
-                    clip_max: clip[2] | clip[3] << 16,
-                    ..Push::zeroed()
-                };
-                // SAFETY: recording state; `ids` is a transfer destination and
-                // the previous slice's resolve is ordered before by the barrier.
-                unsafe { d.cmd_fill_buffer(cmd, ids.raw, 0, vk::WHOLE_SIZE, 0) };
-                barrier(d, cmd, &[memory_barrier(transfer, compute)], &[]);
-                timer.mark(gpu, cmd, "clear")?;
+            color_to_compute(gpu, cmd, target);
+            frame.record_slices(gpu, cmd, timer, |timer, row0| {
                 let tri_pass = self
                     .triangles
                     .as_ref()
@@ -542,21 +516,12 @@ impl ComputeRaster {
                 .chain(tri_pass)
                 {
                     pipe.bind(gpu, cmd, Some(set));
-                    pipe.push(gpu, cmd, stage, &push(count));
+                    pipe.push(gpu, cmd, stage, &frame.push(count, row0));
                     dispatch_1d(gpu, cmd, count.div_ceil(WORKGROUP_SIZE), max_groups[0]);
                     timer.mark(gpu, cmd, label)?;
                 }
-                barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
-                self.resolve.bind(gpu, cmd, Some(resolve_set));
-                self.resolve.push(gpu, cmd, stage, &push(0));
-                // SAFETY: recording state; bound compute pipeline and set.
-                unsafe { d.cmd_dispatch(cmd, w.div_ceil(8), push(0).slice_rows.div_ceil(8), 1) };
-                timer.mark(gpu, cmd, "resolve")?;
-                row0 += rows;
-                if row0 < h {
-                    barrier(d, cmd, &[memory_barrier(compute, transfer)], &[]);
-                }
-            }
+                Ok(())
+            })?;
             completion.record_host_read(gpu, cmd);
             Ok(TargetUse {
                 color: Access::COMPUTE_RW,
@@ -571,6 +536,105 @@ impl ComputeRaster {
         ])?;
         Ok(merge_by_pass(cx.timer.passes(gpu)?))
     }
+}
+
+/// The skeleton of a 2D id-buffer frame, shared by the strategies that
+/// draw into one: per slice of rows, clear the id buffer, run the
+/// strategy's passes, then resolve each pixel's winning id to its colour.
+pub(super) struct IdFrame<'a> {
+    pub(super) ids: &'a Buffer,
+    pub(super) resolve: &'a Pipeline,
+    pub(super) resolve_set: vk::DescriptorSet,
+    pub(super) width: u32,
+    pub(super) height: u32,
+    /// Rows per slice ([`slice_rows`]).
+    pub(super) rows: u32,
+    /// The scene's clip rectangle: x0, y0, x1, y1.
+    pub(super) clip: [u32; 4],
+}
+
+impl IdFrame<'_> {
+    /// The resolve pass's set: ids, colours by id, the target's colour.
+    pub(super) fn resolve_set(
+        gpu: &Gpu,
+        pool: &DescriptorPool,
+        resolve: &Pipeline,
+        ids: &Buffer,
+        colors: &Buffer,
+        target: &Target,
+    ) -> GpuResult<vk::DescriptorSet> {
+        pool.set(
+            gpu,
+            resolve.set_layout,
+            &[
+                Resource::Buffer(ids),
+                Resource::Buffer(colors),
+                Resource::StorageImage(target.color.view),
+            ],
+        )
+    }
+
+    /// The push constants of a pass over `count` items in the slice from
+    /// `row0`.
+    pub(super) fn push(&self, count: u32, row0: u32) -> Push {
+        let clip = self.clip;
+        Push {
+            width: self.width,
+            height: self.height,
+            count,
+            slice_row0: row0,
+            slice_rows: self.rows.min(self.height - row0),
+            clip_min: clip[0] | clip[1] << 16,
+            clip_max: clip[2] | clip[3] << 16,
+            ..Push::zeroed()
+        }
+    }
+
+    /// Records every slice; `passes(timer, row0)` records the strategy's
+    /// passes of the slice from `row0` between the clear and the resolve.
+    pub(super) fn record_slices(
+        &self,
+        gpu: &Gpu,
+        cmd: vk::CommandBuffer,
+        timer: &mut Timer,
+        mut passes: impl FnMut(&mut Timer, u32) -> GpuResult<()>,
+    ) -> GpuResult<()> {
+        let d = &gpu.device;
+        let (transfer, compute) = (Access::TRANSFER_WRITE_BUFFER, Access::COMPUTE_RW_BUFFER);
+        let mut row0 = 0;
+        while row0 < self.height {
+            // SAFETY: recording state; `ids` is a transfer destination and
+            // the previous slice's resolve is ordered before by the barrier.
+            unsafe { d.cmd_fill_buffer(cmd, self.ids.raw, 0, vk::WHOLE_SIZE, 0) };
+            barrier(d, cmd, &[memory_barrier(transfer, compute)], &[]);
+            timer.mark(gpu, cmd, "clear")?;
+            passes(timer, row0)?;
+            barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+            let push = self.push(0, row0);
+            self.resolve.bind(gpu, cmd, Some(self.resolve_set));
+            self.resolve
+                .push(gpu, cmd, vk::ShaderStageFlags::COMPUTE, &push);
+            // SAFETY: recording state; bound compute pipeline and set.
+            unsafe { d.cmd_dispatch(cmd, self.width.div_ceil(8), push.slice_rows.div_ceil(8), 1) };
+            timer.mark(gpu, cmd, "resolve")?;
+            row0 += self.rows;
+            if row0 < self.height {
+                barrier(d, cmd, &[memory_barrier(compute, transfer)], &[]);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Makes the target's colour writable by compute shaders.
+pub(super) fn color_to_compute(gpu: &Gpu, cmd: vk::CommandBuffer, target: &Target) {
+    let image = image_barrier(
+        target.color.raw,
+        vk::ImageAspectFlags::COLOR,
+        Access::NONE,
+        Access::COMPUTE_RW,
+    );
+    barrier(&gpu.device, cmd, &[], &[image]);
 }
 
 /// Rows of the target one id-buffer slice holds: as many as one storage

@@ -30,8 +30,8 @@ use bytemuck::{Pod, Zeroable};
 
 use super::completion::{Completion, SENTINEL_PASSES};
 use super::compute::{
-    dispatch_1d, merge_by_pass, pack, push_items, rows_per_item, slice_rows, with_mesh, FlatPath,
-    GpuPolygon, Push, LINE_SET_UP_ITERATIONS,
+    color_to_compute, dispatch_1d, merge_by_pass, pack, push_items, rows_per_item, slice_rows,
+    with_mesh, FlatPath, GpuPolygon, IdFrame, Push, LINE_SET_UP_ITERATIONS,
 };
 use super::per_triangle::Routing;
 use super::strategy::{Context, Draws, Lines, Registration, Runs, StrategyInfo, TargetUse};
@@ -42,7 +42,7 @@ use crate::gpu::descriptors::{DescriptorPool, Resource};
 use crate::gpu::pipeline::{self, Pipeline};
 use crate::gpu::resident::{Resident, Scratch};
 use crate::gpu::shader::spirv;
-use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
+use crate::gpu::sync::{barrier, memory_barrier, Access};
 use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::scene::{Line, LineAlgorithm, Scene2D, Shape};
 
@@ -429,62 +429,36 @@ impl LineSpans {
             self.polygons.set_layout,
             &with_completion(&[polygons, points, items, ids], completion),
         )?;
-        let resolve_set = pool.set(
-            gpu,
-            self.resolve.set_layout,
-            &[
-                Resource::Buffer(ids),
-                Resource::Buffer(colors),
-                Resource::StorageImage(target.color.view),
-            ],
-        )?;
         let (w, h) = (scene.width, scene.height);
         let rows = slice_rows(gpu, w, h, 4);
+        let frame = IdFrame {
+            ids,
+            resolve: &self.resolve,
+            resolve_set: IdFrame::resolve_set(gpu, pool, &self.resolve, ids, colors, target)?,
+            width: w,
+            height: h,
+            rows,
+            clip: scene.clip_rect(),
+        };
         // start, set-up, four passes per slice, readback
         cx.timer.ensure_capacity(gpu, 3 + 4 * h.div_ceil(rows))?;
         let d = &gpu.device;
         let stage = vk::ShaderStageFlags::COMPUTE;
-        let (transfer, compute) = (Access::TRANSFER_WRITE_BUFFER, Access::COMPUTE_RW_BUFFER);
+        let compute = Access::COMPUTE_RW_BUFFER;
         let max_groups = gpu.info.max_compute_work_group_count[0];
-        let clip = scene.clip_rect();
-        let push = |count, row0: u32| Push {
-            width: w,
-            height: h,
-            count,
-            slice_row0: row0,
-            slice_rows: rows.min(h - row0),
-            clip_min: clip[0] | clip[1] << 16,
-            clip_max: clip[2] | clip[3] << 16,
-            ..Push::zeroed()
-        };
+        let push = |count, row0| frame.push(count, row0);
         let (line_count, span_count) = (b.lines.len() as u32, b.spans.len() as u32);
         let item_count = b.items.len() as u32;
         cx.submit(|cmd, timer| {
             timer.reset(gpu, cmd);
             timer.mark(gpu, cmd, "start")?;
-            barrier(
-                d,
-                cmd,
-                &[],
-                &[image_barrier(
-                    target.color.raw,
-                    vk::ImageAspectFlags::COLOR,
-                    Access::NONE,
-                    Access::COMPUTE_RW,
-                )],
-            );
+            color_to_compute(gpu, cmd, target);
             self.setup.bind(gpu, cmd, Some(setup_set));
             self.setup.push(gpu, cmd, stage, &push(line_count, 0));
             dispatch_1d(gpu, cmd, interleaved_groups(line_count), max_groups);
             barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
             timer.mark(gpu, cmd, "line set-up")?;
-            let mut row0 = 0;
-            while row0 < h {
-                // SAFETY: recording state; `ids` is a transfer destination and
-                // the previous slice's resolve is ordered before by the barrier.
-                unsafe { d.cmd_fill_buffer(cmd, ids.raw, 0, vk::WHOLE_SIZE, 0) };
-                barrier(d, cmd, &[memory_barrier(transfer, compute)], &[]);
-                timer.mark(gpu, cmd, "clear")?;
+            frame.record_slices(gpu, cmd, timer, |timer, row0| {
                 self.spans.bind(gpu, cmd, Some(span_set));
                 self.spans.push(gpu, cmd, stage, &push(span_count, row0));
                 dispatch_1d(gpu, cmd, interleaved_groups(span_count), max_groups);
@@ -496,18 +470,8 @@ impl LineSpans {
                 self.polygons.push(gpu, cmd, stage, &push(item_count, row0));
                 dispatch_1d(gpu, cmd, item_count.div_ceil(WORKGROUP_SIZE), max_groups);
                 timer.mark(gpu, cmd, "polygons")?;
-                barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
-                self.resolve.bind(gpu, cmd, Some(resolve_set));
-                self.resolve.push(gpu, cmd, stage, &push(0, row0));
-                let slice = push(0, row0).slice_rows;
-                // SAFETY: recording state; bound compute pipeline and set.
-                unsafe { d.cmd_dispatch(cmd, w.div_ceil(8), slice.div_ceil(8), 1) };
-                timer.mark(gpu, cmd, "resolve")?;
-                row0 += rows;
-                if row0 < h {
-                    barrier(d, cmd, &[memory_barrier(compute, transfer)], &[]);
-                }
-            }
+                Ok(())
+            })?;
             completion.record_host_read(gpu, cmd);
             Ok(TargetUse {
                 color: Access::COMPUTE_RW,
