@@ -37,7 +37,7 @@ use gpu_allocator::MemoryLocation;
 use super::completion::{Completion, SENTINEL_PASSES};
 use super::compute::{
     covered_columns, covered_rows, dispatch_1d, gpu_line, merge_by_pass, pack, slice_rows, GpuLine,
-    GpuPolygon, Push,
+    GpuPolygon, IdFrame, Push,
 };
 use super::compute_mesh::{make_variant, pack_rgba, LightInputs, Variant};
 use super::mesh::{push_vertices, GpuVertex};
@@ -834,15 +834,8 @@ impl Binned {
                 completion.resource(),
             ],
         )?;
-        let resolve_set = pool.set(
-            gpu,
-            self.resolve.set_layout,
-            &[
-                Resource::Buffer(ids),
-                Resource::Buffer(self.shared[1].buffer()),
-                Resource::StorageImage(target.color.view),
-            ],
-        )?;
+        let colors = self.shared[1].buffer();
+        let resolve_set = IdFrame::resolve_set(gpu, pool, &self.resolve, ids, colors, target)?;
         let slicing = f.slicing;
         let slices = f.scene.height.div_ceil(slicing.rows);
         let runs = slices * f.batches.len() as u32;
