@@ -9,8 +9,10 @@
 
 mod common;
 
-use common::{assert_all_paths_agree, assert_same, gpu, scene};
-use image::RgbaImage;
+use common::{
+    assert_all_paths_agree, assert_same, color, coplanar_boxes, expect_incomplete, gpu, line,
+    matches_cpu, mesh_scene, polygon, scene,
+};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use trazo::gpu::GpuError;
@@ -18,45 +20,9 @@ use trazo::render::Variant;
 use trazo::scene::file::Limits;
 use trazo::scene::file3d;
 use trazo::scene::space::Scene3D;
-use trazo::scene::{FillRule, Line, LineAlgorithm, Polygon, Scene2D, Shape, COORD_MARGIN};
+use trazo::scene::{FillRule, LineAlgorithm, Scene2D, Shape, COORD_MARGIN};
 
 const F: i32 = 256;
-
-fn color(index: usize) -> [u8; 3] {
-    let c = (index as u32 + 1).wrapping_mul(2_654_435_761);
-    [(c >> 24) as u8 | 1, (c >> 16) as u8, (c >> 8) as u8]
-}
-
-fn poly(points: Vec<[i32; 2]>, rule: FillRule, index: usize) -> Shape {
-    Shape::Polygon(Polygon {
-        points,
-        rule,
-        color: color(index),
-    })
-}
-
-fn line(from: [i32; 2], to: [i32; 2], algorithm: LineAlgorithm, index: usize) -> Shape {
-    Shape::Line(Line {
-        from,
-        to,
-        algorithm,
-        color: color(index),
-    })
-}
-
-/// binned == cpu, exactly; the pixels the oracle drew (not background).
-fn binned_matches_cpu(name: &str, s: &Scene2D) -> usize {
-    let mut g = gpu();
-    let cpu = g.render("cpu", s, None);
-    let binned = g.render("binned", s, None);
-    drop(g);
-    assert_same(name, ("cpu", &cpu), ("binned", &binned));
-    drawn(&cpu, s.background)
-}
-
-fn drawn(image: &RgbaImage, background: [u8; 3]) -> usize {
-    image.pixels().filter(|p| p.0[..3] != background).count()
-}
 
 #[test]
 fn primitives_spanning_many_tiles_and_the_whole_target() {
@@ -106,6 +72,14 @@ fn primitives_spanning_many_tiles_and_the_whole_target() {
 
 /// `n` tiny triangles with vertices at random 1/256 positions inside the
 /// 8x8 tile at (8, 8), each a different colour.
+fn binned_matches_cpu(name: &str, s: &Scene2D) -> usize {
+    matches_cpu("binned", name, s)
+}
+
+fn poly(points: Vec<[i32; 2]>, rule: FillRule, index: usize) -> Shape {
+    polygon(points, rule, index)
+}
+
 fn one_tile(n: usize, seed: u64) -> Scene2D {
     let mut rng = Pcg64::seed_from_u64(seed);
     let pt = |rng: &mut Pcg64| {
@@ -159,18 +133,7 @@ fn a_list_longer_than_the_loop_limit_is_an_error_not_an_image() {
     g.inner()
         .set_compute_limits_for_tests(trazo::constants::LOOP_BUDGET, 2);
     drop(g);
-    match r {
-        Err(GpuError::Incomplete {
-            pass,
-            finished,
-            expected,
-        }) => {
-            assert_eq!(pass, "fine");
-            assert!(finished < expected);
-        }
-        Err(e) => panic!("expected an Incomplete error, got: {e}"),
-        Ok(_) => panic!("a truncated render returned an image"),
-    }
+    expect_incomplete("70000 in one tile", r, "fine");
     binned_matches_cpu("binned-70000-in-one-tile", &s);
 }
 
@@ -378,14 +341,6 @@ fn lines_and_polygons_compose_in_scene_order() {
     );
 }
 
-fn mesh_scene(text: &str) -> Scene3D {
-    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
-    let limits = Limits {
-        max_dimension: 4096,
-    };
-    file3d::parse(text, "test.toml", &assets, &limits).unwrap_or_else(|e| panic!("{e}"))
-}
-
 /// binned and compute give the same image and the same visible triangle at
 /// every pixel.
 fn mesh_matches_compute(name: &str, s: &Scene3D) {
@@ -438,39 +393,19 @@ fn depth_ties_and_z_fights_go_to_the_same_triangle() {
     // Two coplanar squares triangulated differently and tilted (z-fights
     // by f32 rounding), and the same square twice (exact ties, to the
     // lower id).
-    let tilt = "{ rotate = 23, axis = [1.0, 2.0, 3.0], through = [0.1, 0.2, 0.3] }";
     for turn in ["{ rotate_y = 90 }", "{ rotate_y = 0 }"] {
-        let text = format!(
-            r#"
-width = 96
-height = 72
-background = [0, 0, 0, 255]
-shading = "flat"
-[camera]
+        let text = coplanar_boxes(
+            96,
+            72,
+            r#"[camera]
 type = "look-at"
 projection = "perspective"
 eye = [1.3, 2.1, 2.7]
 center = [0.1, 0.0, -0.2]
 window = [-0.6, -0.45, 0.6, 0.45]
 near = 1.0
-far = 9.0
-[[lights]]
-type = "directional"
-direction = [0.3, -1.0, -0.4]
-intensity = [1.0, 1.0, 1.0]
-[materials.red]
-kd = [0.9, 0.1, 0.1]
-[materials.blue]
-kd = [0.1, 0.1, 0.9]
-[[objects]]
-material = "red"
-mesh = {{ type = "box", size = [3.0, 0.0001, 3.0] }}
-transforms = [{tilt}]
-[[objects]]
-material = "blue"
-mesh = {{ type = "box", size = [3.0, 0.0001, 3.0] }}
-transforms = [{turn}, {tilt}]
-"#
+far = 9.0"#,
+            turn,
         );
         let s = mesh_scene(&text);
         mesh_matches_compute(&format!("binned-ties-{turn}"), &s);

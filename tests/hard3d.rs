@@ -11,7 +11,7 @@ mod separated;
 
 use std::path::Path;
 
-use common::{failure_dir, gpu};
+use common::{coplanar_boxes, failure_dir, gpu, mesh_scene};
 use separated::separated;
 use trazo::compare::{mesh_figures, write_failure_images};
 use trazo::constants::NO_TRIANGLE;
@@ -28,8 +28,7 @@ const LIMITS: Limits = Limits {
 };
 
 fn scene(text: &str) -> Scene3D {
-    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
-    file3d::parse(text, "test.toml", &assets, &LIMITS).unwrap_or_else(|e| panic!("{e}"))
+    mesh_scene(text)
 }
 
 /// Pixels whose visible triangle differs between two frames.
@@ -93,42 +92,6 @@ fn render_all(name: &str, s: &Scene3D) -> Renders {
     r
 }
 
-/// Two squares in one plane, the second turned 90 degrees about the
-/// plane's normal so that its diagonal runs the other way, both tilted off
-/// the axes: every covered pixel is a z-fight between triangles of
-/// different shape.
-fn coplanar(camera: &str, turn: &str) -> String {
-    let tilt = "{ rotate = 23, axis = [1.0, 2.0, 3.0], through = [0.1, 0.2, 0.3] }";
-    format!(
-        r#"
-width = 160
-height = 120
-background = [0, 0, 0, 255]
-shading = "flat"
-{camera}
-[[lights]]
-type = "directional"
-direction = [0.3, -1.0, -0.4]
-intensity = [1.0, 1.0, 1.0]
-
-[materials.red]
-kd = [0.9, 0.1, 0.1]
-[materials.blue]
-kd = [0.1, 0.1, 0.9]
-
-[[objects]]
-material = "red"
-mesh = {{ type = "box", size = [3.0, 0.0001, 3.0] }}
-transforms = [{tilt}]
-
-[[objects]]
-material = "blue"
-mesh = {{ type = "box", size = [3.0, 0.0001, 3.0] }}
-transforms = [{turn}, {tilt}]
-"#
-    )
-}
-
 const ORBIT: &str = r#"
 [camera]
 type = "look-at"
@@ -145,9 +108,13 @@ fn covered(f: &MeshFrame) -> usize {
     v.iter().filter(|&&t| t != NO_TRIANGLE).count()
 }
 
+/// Two squares in one plane, the second turned 90 degrees about the
+/// plane's normal so that its diagonal runs the other way, both tilted off
+/// the axes: every covered pixel is a z-fight between triangles of
+/// different shape.
 #[test]
 fn differently_triangulated_coplanar_surfaces_pick_the_same_triangle() {
-    let s = scene(&coplanar(ORBIT, "{ rotate_y = 90 }"));
+    let s = scene(&coplanar_boxes(160, 120, ORBIT, "{ rotate_y = 90 }"));
     let r = render_all("coplanar-quads", &s);
     let covered = covered(&r.graphics);
     // The second square wins where f32 rounding puts it in front: a real
@@ -193,7 +160,7 @@ fn a_coplanar_back_face_z_fights_the_same_way_on_both_paths() {
     // The second surface is a square facing away (culling off): its screen
     // area is negative (lavapipe then sets its plane up from (v0, v2, v1),
     // which the set-up's symmetry makes bit-identical).
-    let text = coplanar(ORBIT, "{ rotate_y = 90 }")
+    let text = coplanar_boxes(160, 120, ORBIT, "{ rotate_y = 90 }")
         .replace(
             "shading = \"flat\"",
             "shading = \"flat\"\nculling = \"none\"",
@@ -228,7 +195,12 @@ fn a_coplanar_back_face_z_fights_the_same_way_on_both_paths() {
 
 #[test]
 fn identical_overlapping_boxes_go_to_the_first_on_every_path() {
-    let s = scene(&coplanar(ORBIT, "{ translate = [0.0, 0.0, 0.0] }"));
+    let s = scene(&coplanar_boxes(
+        160,
+        120,
+        ORBIT,
+        "{ translate = [0.0, 0.0, 0.0] }",
+    ));
     let r = render_all("identical-boxes", &s);
     for (name, f) in [
         ("compute", &r.compute),

@@ -9,36 +9,15 @@
 
 mod common;
 
-use common::{assert_all_paths_agree, assert_same, gpu, scene};
-use image::RgbaImage;
+use common::{assert_all_paths_agree, expect_incomplete, gpu, line, matches_cpu, scene};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use trazo::constants::{LINE_SPAN, LOOP_BUDGET};
-use trazo::gpu::GpuError;
-use trazo::scene::{Line, LineAlgorithm, Scene2D, Shape, COORD_MARGIN};
-
-fn line(from: [i32; 2], to: [i32; 2], algorithm: LineAlgorithm, index: usize) -> Shape {
-    let c = (index as u32 + 1).wrapping_mul(2_654_435_761);
-    Shape::Line(Line {
-        from,
-        to,
-        algorithm,
-        color: [(c >> 24) as u8 | 1, (c >> 16) as u8, (c >> 8) as u8],
-    })
-}
-
-fn drawn(image: &RgbaImage) -> usize {
-    image.pixels().filter(|p| p.0[..3] != [0, 0, 0]).count()
-}
+use trazo::scene::{LineAlgorithm, Scene2D, COORD_MARGIN};
 
 /// spans == cpu, exactly; the number of pixels drawn.
 fn spans_match_cpu(name: &str, s: &Scene2D) -> usize {
-    let mut g = gpu();
-    let cpu = g.render("cpu", s, None);
-    let spans = g.render("spans", s, None);
-    drop(g);
-    assert_same(name, ("cpu", &cpu), ("spans", &spans));
-    drawn(&cpu)
+    matches_cpu("spans", name, s)
 }
 
 /// The eight octants' directions (and the axes and diagonals between them)
@@ -204,18 +183,7 @@ fn truncated_work_is_an_error_not_a_wrong_image() {
     let r = g.inner().render("spans", &s, None);
     g.inner().set_compute_limits_for_tests(LOOP_BUDGET, 2);
     drop(g);
-    match r {
-        Err(GpuError::Incomplete {
-            pass,
-            finished,
-            expected,
-        }) => {
-            assert_eq!(pass, "spans");
-            assert!(finished < expected);
-        }
-        Err(e) => panic!("expected an Incomplete error, got: {e}"),
-        Ok(_) => panic!("a truncated render returned an image"),
-    }
+    expect_incomplete("spans sentinel", r, "spans");
     // and with the real limits the same scene draws
     assert_eq!(spans_match_cpu("spans-sentinel", &s), 63);
 }

@@ -6,50 +6,18 @@
 
 mod common;
 
-use common::{assert_same, gpu, scene};
-use image::RgbaImage;
+use common::{assert_same, drawn, expect_incomplete, gpu, line, matches_cpu, polygon, scene};
 use trazo::gpu::GpuError;
 use trazo::render::Variant;
 use trazo::scene::file::Limits;
-use trazo::scene::{file3d, FillRule, Line, LineAlgorithm, Polygon, Scene2D, Shape, COORD_MARGIN};
+use trazo::scene::{file3d, FillRule, LineAlgorithm, Scene2D, Shape, COORD_MARGIN};
 
 const F: i32 = 256;
-
-fn color(index: usize) -> [u8; 3] {
-    let c = (index as u32 + 1).wrapping_mul(2_654_435_761);
-    [(c >> 24) as u8 | 1, (c >> 16) as u8, (c >> 8) as u8]
-}
-
-fn line(from: [i32; 2], to: [i32; 2], algorithm: LineAlgorithm, index: usize) -> Shape {
-    Shape::Line(Line {
-        from,
-        to,
-        algorithm,
-        color: color(index),
-    })
-}
-
-fn polygon(points: Vec<[i32; 2]>, rule: FillRule, index: usize) -> Shape {
-    Shape::Polygon(Polygon {
-        points,
-        rule,
-        color: color(index),
-    })
-}
-
-fn drawn(image: &RgbaImage) -> usize {
-    image.pixels().filter(|p| p.0[..3] != [0, 0, 0]).count()
-}
 
 /// compute == cpu, exactly; returns the number of pixels drawn, so callers
 /// can check the scene really drew what it was built to draw.
 fn compute_matches_cpu(name: &str, s: &Scene2D) -> usize {
-    let mut g = gpu();
-    let cpu = g.render("cpu", s, None);
-    let compute = g.render("compute", s, None);
-    drop(g);
-    assert_same(name, ("cpu", &cpu), ("compute", &compute));
-    drawn(&cpu)
+    matches_cpu("compute", name, s)
 }
 
 #[test]
@@ -213,7 +181,7 @@ transforms = [{ rotate_x = 25 }, { rotate_z = 4 }]
             ("cpu", &cpu.frame.image),
             ("compute", &compute.frame.image),
         );
-        let n = drawn(&cpu.frame.image);
+        let n = drawn(&cpu.frame.image, [0, 0, 0]);
         assert!(n > 30_000, "{name}: only {n} pixels drawn");
     }
 }
@@ -235,27 +203,11 @@ fn with_limits<T>(
 }
 
 fn assert_incomplete<T>(what: &str, r: Result<T, GpuError>, pass: &str) {
-    match r {
-        Err(e @ GpuError::Incomplete { .. }) => {
-            let GpuError::Incomplete {
-                pass: p,
-                finished,
-                expected,
-            } = &e
-            else {
-                unreachable!()
-            };
-            assert_eq!(*p, pass, "{what}: {e}");
-            assert!(finished < expected, "{what}: {e}");
-            let msg = e.to_string();
-            assert!(
-                msg.contains("loop limit") && !msg.contains('\n'),
-                "{what}: {msg}"
-            );
-        }
-        Err(e) => panic!("{what}: expected an Incomplete error, got: {e}"),
-        Ok(_) => panic!("{what}: a truncated render returned an image"),
-    }
+    let msg = expect_incomplete(what, r, pass).to_string();
+    assert!(
+        msg.contains("loop limit") && !msg.contains('\n'),
+        "{what}: {msg}"
+    );
 }
 
 #[test]

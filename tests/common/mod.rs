@@ -7,9 +7,13 @@ use std::sync::{Mutex, MutexGuard, OnceLock};
 
 use image::RgbaImage;
 use trazo::compare::{differing_pixels, write_failure_images};
+use trazo::gpu::GpuError;
 use trazo::raster::strategy::{Job, Runs};
 use trazo::render::Renderer;
-use trazo::scene::{LineAlgorithm, Scene2D, Shape};
+use trazo::scene::file::Limits;
+use trazo::scene::file3d;
+use trazo::scene::space::Scene3D;
+use trazo::scene::{FillRule, Line, LineAlgorithm, Polygon, Scene2D, Shape};
 
 static RENDERER: OnceLock<Mutex<Renderer>> = OnceLock::new();
 
@@ -125,6 +129,110 @@ pub fn scene(width: u32, height: u32, shapes: Vec<Shape>) -> Scene2D {
         shapes,
         clip: None,
     }
+}
+
+/// A distinct colour per shape index (never black, the background).
+pub fn color(index: usize) -> [u8; 3] {
+    let c = (index as u32 + 1).wrapping_mul(2_654_435_761);
+    [(c >> 24) as u8 | 1, (c >> 16) as u8, (c >> 8) as u8]
+}
+
+pub fn line(from: [i32; 2], to: [i32; 2], algorithm: LineAlgorithm, index: usize) -> Shape {
+    Shape::Line(Line {
+        from,
+        to,
+        algorithm,
+        color: color(index),
+    })
+}
+
+pub fn polygon(points: Vec<[i32; 2]>, rule: FillRule, index: usize) -> Shape {
+    Shape::Polygon(Polygon {
+        points,
+        rule,
+        color: color(index),
+    })
+}
+
+/// Pixels of `image` that are not `background`.
+pub fn drawn(image: &RgbaImage, background: [u8; 3]) -> usize {
+    image.pixels().filter(|p| p.0[..3] != background).count()
+}
+
+/// `strategy` == cpu, exactly; the pixels the oracle drew (not background),
+/// so callers can check the scene really drew what it was built to draw.
+pub fn matches_cpu(strategy: &str, name: &str, s: &Scene2D) -> usize {
+    let mut g = gpu();
+    let cpu = g.render("cpu", s, None);
+    let other = g.render(strategy, s, None);
+    drop(g);
+    assert_same(name, ("cpu", &cpu), (strategy, &other));
+    drawn(&cpu, s.background)
+}
+
+/// Asserts that `r` is the Incomplete error of `pass` with less finished
+/// than expected, and returns the error.
+pub fn expect_incomplete<T>(what: &str, r: Result<T, GpuError>, pass: &str) -> GpuError {
+    match r {
+        Err(e @ GpuError::Incomplete { .. }) => {
+            let GpuError::Incomplete {
+                pass: p,
+                finished,
+                expected,
+            } = &e
+            else {
+                unreachable!()
+            };
+            assert_eq!(*p, pass, "{what}: {e}");
+            assert!(finished < expected, "{what}: {e}");
+            e
+        }
+        Err(e) => panic!("{what}: expected an Incomplete error, got: {e}"),
+        Ok(_) => panic!("{what}: a truncated render returned an image"),
+    }
+}
+
+/// A 3D scene file's text, parsed with `assets/` for its mesh files.
+pub fn mesh_scene(text: &str) -> Scene3D {
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let limits = Limits {
+        max_dimension: 4096,
+    };
+    file3d::parse(text, "test.toml", &assets, &limits).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Two flat boxes on one tilted plane, red and blue, the blue one turned
+/// by `turn` first: where they overlap every pixel is a depth tie.
+pub fn coplanar_boxes(width: u32, height: u32, camera: &str, turn: &str) -> String {
+    let tilt = "{ rotate = 23, axis = [1.0, 2.0, 3.0], through = [0.1, 0.2, 0.3] }";
+    format!(
+        r#"
+width = {width}
+height = {height}
+background = [0, 0, 0, 255]
+shading = "flat"
+{camera}
+[[lights]]
+type = "directional"
+direction = [0.3, -1.0, -0.4]
+intensity = [1.0, 1.0, 1.0]
+
+[materials.red]
+kd = [0.9, 0.1, 0.1]
+[materials.blue]
+kd = [0.1, 0.1, 0.9]
+
+[[objects]]
+material = "red"
+mesh = {{ type = "box", size = [3.0, 0.0001, 3.0] }}
+transforms = [{tilt}]
+
+[[objects]]
+material = "blue"
+mesh = {{ type = "box", size = [3.0, 0.0001, 3.0] }}
+transforms = [{turn}, {tilt}]
+"#
+    )
 }
 
 /// The device the exactness tests are defined on: lavapipe, unless
