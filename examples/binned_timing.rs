@@ -4,11 +4,13 @@
 //! off, registered as "binned-contiguous").
 //!
 //! `cargo run --release --example binned_timing [-- RUNS]`: medians of RUNS
-//! (default 11) frames after two warm-up frames, on resident data, no
-//! readback (`Renderer::time`: GPU timestamps; the oracle by wall clock).
+//! (default 11) frames after two warm-up frames (`trazo::bench::time_job`),
+//! on resident data, no readback (`Renderer::time`: GPU timestamps; the
+//! oracle by wall clock).
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
+use trazo::bench::time_job;
 use trazo::raster::binned::{Binned, REGISTRATION};
 use trazo::raster::strategy::{Job, StrategyInfo};
 use trazo::render::Renderer;
@@ -56,42 +58,14 @@ fn triangles(n: usize, area: f64, rows: std::ops::Range<f64>, seed: u64) -> Scen
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    v[v.len() / 2]
-}
-
 /// Median frame time (ms) of `name` on `scene`, and its passes' medians.
 fn time(r: &mut Renderer, name: &str, scene: &Scene2D, runs: usize) -> (f64, Vec<(String, f64)>) {
     let job = Job::Flat {
         scene,
         lines_as: None,
     };
-    for _ in 0..2 {
-        r.time(name, &job).expect("warm-up");
-    }
-    let frames: Vec<_> = (0..runs)
-        .map(|_| r.time(name, &job).expect("frame"))
-        .collect();
-    let total = median(
-        frames
-            .iter()
-            .map(|f| f.iter().map(|p| p.ms).sum::<f64>())
-            .collect(),
-    );
-    let passes = frames[0]
-        .iter()
-        .map(|p| {
-            let ms = median(
-                frames
-                    .iter()
-                    .map(|f| f.iter().filter(|q| q.pass == p.pass).map(|q| q.ms).sum())
-                    .collect(),
-            );
-            (p.pass.clone(), ms)
-        })
-        .collect();
-    (total, passes)
+    let t = time_job(r, name, &job, runs).expect("timing");
+    (t.median_ms, t.passes)
 }
 
 fn main() {
