@@ -9,7 +9,7 @@ use ash::vk;
 use super::context::Gpu;
 use super::descriptors::set_layout;
 use super::error::{GpuResult, VkContext};
-use super::shader::create_module;
+use super::shader::{create_module, spirv};
 use super::target::{COLOR_FORMAT, DEPTH_FORMAT, ID_FORMAT};
 
 pub struct Pipeline {
@@ -96,6 +96,27 @@ fn destroy_layout(gpu: &Gpu, set_layout: vk::DescriptorSetLayout, layout: vk::Pi
         gpu.device.destroy_pipeline_layout(layout, None);
         gpu.device.destroy_descriptor_set_layout(set_layout, None);
     }
+}
+
+/// The compute pipelines of `specs` (built-in shader name, bindings, push
+/// size), all or none: on an error those already made are destroyed.
+pub fn compute_all(
+    gpu: &Gpu,
+    specs: &[(&str, &[vk::DescriptorType], u32)],
+) -> GpuResult<Vec<Pipeline>> {
+    let mut made = Vec::with_capacity(specs.len());
+    for &(name, bindings, push) in specs {
+        match spirv(name).and_then(|code| compute(gpu, &code, bindings, push)) {
+            Ok(p) => made.push(p),
+            Err(e) => {
+                for p in made {
+                    p.destroy(gpu);
+                }
+                return Err(e);
+            }
+        }
+    }
+    Ok(made)
 }
 
 /// A compute pipeline from SPIR-V. It may be dispatched with a base group

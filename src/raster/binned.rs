@@ -57,7 +57,6 @@ use crate::gpu::buffer::Buffer;
 use crate::gpu::descriptors::{DescriptorPool, Resource};
 use crate::gpu::pipeline::{self, Pipeline};
 use crate::gpu::resident::{Resident, Scratch};
-use crate::gpu::shader::spirv;
 use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
 use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::scene::space::{Scene3D, ShadingModel};
@@ -420,23 +419,6 @@ pub struct Binned {
     pub interleave: u32,
 }
 
-/// Makes every pipeline of `specs` or none.
-fn pipelines(gpu: &Gpu, specs: &[(&str, &[vk::DescriptorType], u32)]) -> GpuResult<Vec<Pipeline>> {
-    let mut made = Vec::new();
-    for &(name, bindings, push) in specs {
-        match spirv(name).and_then(|spv| pipeline::compute(gpu, &spv, bindings, push)) {
-            Ok(p) => made.push(p),
-            Err(e) => {
-                for p in made {
-                    p.destroy(gpu);
-                }
-                return Err(e);
-            }
-        }
-    }
-    Ok(made)
-}
-
 impl Binned {
     pub fn new(gpu: &Gpu) -> GpuResult<Binned> {
         let sb = vk::DescriptorType::STORAGE_BUFFER;
@@ -466,7 +448,7 @@ impl Binned {
             usage | vk::BufferUsageFlags::INDIRECT_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
-        let mut made = match pipelines(gpu, &specs) {
+        let mut made = match pipeline::compute_all(gpu, &specs) {
             Ok(p) => p.into_iter(),
             Err(e) => {
                 grid.destroy(gpu);

@@ -41,7 +41,6 @@ use crate::gpu::buffer::Buffer;
 use crate::gpu::descriptors::{DescriptorPool, Resource};
 use crate::gpu::pipeline::{self, Pipeline};
 use crate::gpu::resident::{Resident, Scratch};
-use crate::gpu::shader::spirv;
 use crate::gpu::sync::{barrier, memory_barrier, Access};
 use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::scene::{Line, LineAlgorithm, Scene2D, Shape};
@@ -273,18 +272,7 @@ fn pipelines<const N: usize>(
     specs: [(&str, &[vk::DescriptorType]); N],
 ) -> GpuResult<[Pipeline; N]> {
     let push = std::mem::size_of::<Push>() as u32;
-    let mut made = Vec::with_capacity(N);
-    for (name, bindings) in specs {
-        match spirv(name).and_then(|code| pipeline::compute(gpu, &code, bindings, push)) {
-            Ok(p) => made.push(p),
-            Err(e) => {
-                for p in made {
-                    p.destroy(gpu);
-                }
-                return Err(e);
-            }
-        }
-    }
+    let made = pipeline::compute_all(gpu, &specs.map(|(name, bindings)| (name, bindings, push)))?;
     Ok(made.try_into().unwrap_or_else(|_| unreachable!("N made")))
 }
 
