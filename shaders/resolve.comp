@@ -1,11 +1,12 @@
 // Resolve: turns the id buffer both compute raster passes wrote into colours.
 // Rasterizing ids (atomicMax) and colouring afterwards is what makes the
-// result independent of invocation order; one invocation per pixel.
+// result independent of invocation order. One invocation per column of
+// RESOLVE_ROWS pixels, WORKGROUP_SIZE columns a workgroup.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "trazo_constants.glsl"
 
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = WORKGROUP_SIZE, local_size_y = 1) in;
 
 layout(std430, set = 0, binding = 0) readonly buffer Ids {
     uint ids[];
@@ -20,10 +21,13 @@ layout(set = 0, binding = 2, rgba8) uniform writeonly image2D target;
 #include "compute_push.glsl"
 
 void main() {
-    ivec2 p = ivec2(gl_GlobalInvocationID.xy) + ivec2(0, int(pc.slice_row0));
-    int i = slice_index(p.x, p.y);
-    if (i < 0) {
-        return;
+    int x = int(gl_GlobalInvocationID.x);
+    int y0 = int(gl_GlobalInvocationID.y * RESOLVE_ROWS + pc.slice_row0);
+    for (int k = 0; k < int(RESOLVE_ROWS); k++) {
+        int i = slice_index(x, y0 + k);
+        if (i < 0) {
+            return;
+        }
+        imageStore(target, ivec2(x, y0 + k), unpackUnorm4x8(colors[ids[i]]));
     }
-    imageStore(target, p, unpackUnorm4x8(colors[ids[i]]));
 }

@@ -10,6 +10,12 @@ pub const SUBPIXEL_BITS: u32 = 8;
 pub const FIXED_ONE: i32 = 1 << SUBPIXEL_BITS;
 /// Workgroup size (x) of every 1D compute dispatch.
 pub const WORKGROUP_SIZE: u32 = 64;
+
+/// Rows of pixels one resolve invocation colours (its workgroup is
+/// WORKGROUP_SIZE pixels wide): lavapipe pays a fixed cost per workgroup,
+/// and one workgroup per 8x8 pixels made the resolve of an empty 512x512
+/// frame cost several times the pipeline's whole frame.
+pub const RESOLVE_ROWS: u32 = 16;
 /// Scanlines per compute polygon work item: edges are set up once per band
 /// and then stepped incrementally (edge coherence) within it.
 pub const BAND_ROWS: u32 = 16;
@@ -120,6 +126,7 @@ pub fn glsl_header() -> String {
         ("SUBPIXEL_BITS", SUBPIXEL_BITS as i64),
         ("FIXED_ONE", FIXED_ONE as i64),
         ("WORKGROUP_SIZE", WORKGROUP_SIZE as i64),
+        ("RESOLVE_ROWS", RESOLVE_ROWS as i64),
         ("BAND_ROWS", BAND_ROWS as i64),
         ("FILL_CHUNK", FILL_CHUNK as i64),
         ("MAX_POLYGON_POINTS", MAX_POLYGON_POINTS as i64),

@@ -36,8 +36,8 @@ use gpu_allocator::MemoryLocation;
 
 use super::completion::{Completion, SENTINEL_PASSES};
 use super::compute::{
-    covered_columns, covered_rows, dispatch_1d, gpu_line, merge_by_pass, pack, slice_rows, GpuLine,
-    GpuPolygon, IdFrame, Push,
+    covered_columns, covered_rows, dispatch_1d, dispatch_resolve, gpu_line, merge_by_pass, pack,
+    slice_rows, GpuLine, GpuPolygon, IdFrame, Push,
 };
 use super::compute_mesh::{make_variant, pack_rgba, LightInputs, Variant};
 use super::mesh::{push_vertices, GpuVertex};
@@ -876,8 +876,7 @@ impl Binned {
                 timer.mark(gpu, cmd, "lines")?;
                 self.resolve.bind(gpu, cmd, Some(resolve_set));
                 self.resolve.push(gpu, cmd, stage, &push);
-                // SAFETY: recording state; bound compute pipeline and set.
-                unsafe { d.cmd_dispatch(cmd, slicing.width.div_ceil(8), rows.div_ceil(8), 1) };
+                dispatch_resolve(gpu, cmd, slicing.width, rows);
                 timer.mark(gpu, cmd, "resolve")?;
             }
             completion.record_host_read(gpu, cmd);

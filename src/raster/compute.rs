@@ -20,7 +20,9 @@ use super::strategy::{
     Context, Drawn, Draws, Job, RasterStrategy, Registration, Runs, StrategyInfo, TargetUse,
 };
 use super::PassTime;
-use crate::constants::{BAND_ROWS, FILL_CHUNK, FIXED_ONE, LOOP_BUDGET, WORKGROUP_SIZE};
+use crate::constants::{
+    BAND_ROWS, FILL_CHUNK, FIXED_ONE, LOOP_BUDGET, RESOLVE_ROWS, WORKGROUP_SIZE,
+};
 use crate::gpu::buffer::Buffer;
 use crate::gpu::commands::Timer;
 use crate::gpu::descriptors::{DescriptorPool, FramePool, Resource};
@@ -614,8 +616,7 @@ impl IdFrame<'_> {
             self.resolve.bind(gpu, cmd, Some(self.resolve_set));
             self.resolve
                 .push(gpu, cmd, vk::ShaderStageFlags::COMPUTE, &push);
-            // SAFETY: recording state; bound compute pipeline and set.
-            unsafe { d.cmd_dispatch(cmd, self.width.div_ceil(8), push.slice_rows.div_ceil(8), 1) };
+            dispatch_resolve(gpu, cmd, self.width, push.slice_rows);
             timer.mark(gpu, cmd, "resolve")?;
             row0 += self.rows;
             if row0 < self.height {
@@ -624,6 +625,19 @@ impl IdFrame<'_> {
         }
         Ok(())
     }
+}
+
+/// Dispatches the bound resolve pipeline over a slice of `rows` rows.
+pub(super) fn dispatch_resolve(gpu: &Gpu, cmd: vk::CommandBuffer, width: u32, rows: u32) {
+    // SAFETY: recording state; the caller bound the resolve pipeline and set.
+    unsafe {
+        gpu.device.cmd_dispatch(
+            cmd,
+            width.div_ceil(WORKGROUP_SIZE),
+            rows.div_ceil(RESOLVE_ROWS),
+            1,
+        )
+    };
 }
 
 /// Makes the target's colour writable by compute shaders.
