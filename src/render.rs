@@ -12,7 +12,9 @@ use crate::gpu::resident::Uploads;
 use crate::gpu::shader::ShaderCompiler;
 use crate::gpu::target::Target;
 use crate::gpu::{Gpu, GpuError, GpuResult};
-use crate::raster::geometry::{run_on_device, GeometryStage, GpuGeometry, Precision};
+use crate::raster::geometry::{
+    run_on_device, GeometryBuffers, GeometryStage, GpuGeometry, Precision,
+};
 use crate::raster::strategy::{
     Context, Drawn, Job, MeshJob, RasterStrategy, Runs, StrategyInfo, BUILTIN,
 };
@@ -44,6 +46,8 @@ struct Parts {
     target: Option<Target>,
     /// The GPU geometry stage's pipelines, made by `set_geometry`.
     gpu_geometry: Option<GpuGeometry>,
+    /// Its inputs and outputs for the last scene, reused while unchanged.
+    geometry_held: Option<GeometryBuffers>,
 }
 
 /// How much has been copied to the device so far (see `gpu::resident`).
@@ -114,6 +118,7 @@ impl Renderer {
             compiler,
             target: None,
             gpu_geometry: None,
+            geometry_held: None,
         };
         for r in BUILTIN {
             match (r.make)(&gpu) {
@@ -297,6 +302,9 @@ impl Parts {
         if let Some(t) = self.target {
             t.destroy(gpu);
         }
+        if let Some(b) = self.geometry_held {
+            b.destroy(gpu);
+        }
         if let Some(g) = self.gpu_geometry {
             g.destroy(gpu);
         }
@@ -397,8 +405,19 @@ impl Renderer {
         let gpu = &self.gpu;
         let parts = self.parts.as_mut().expect("parts live until drop");
         let stage = parts.gpu_geometry.as_ref().expect("made by set_geometry");
-        let (buffers, header, stage_passes) =
-            run_on_device(gpu, stage, &mut parts.submitter, &mut parts.timer, scene)?;
+        let (header, stage_passes) = run_on_device(
+            gpu,
+            stage,
+            &mut parts.submitter,
+            &mut parts.timer,
+            scene,
+            &mut parts.geometry_held,
+            &mut parts.uploads,
+        )?;
+        // Out of `parts` while the strategy, which borrows the renderer,
+        // draws from it; back afterwards, so an unchanged scene's inputs
+        // stay resident.
+        let buffers = parts.geometry_held.take().expect("left by run_on_device");
         let job = Job::Mesh(MeshJob {
             scene,
             triangles: &[],
@@ -407,7 +426,10 @@ impl Renderer {
             ids: self.visibility || runs == Runs::Oracle,
         });
         let drawn = self.draw(name, &job, true);
-        buffers.destroy(&self.gpu);
+        self.parts
+            .as_mut()
+            .expect("parts live until drop")
+            .geometry_held = Some(buffers);
         let (mut frame, visible) = drawn?;
         frame.total_ms += stage_passes.iter().map(|p| p.ms).sum::<f64>();
         frame.passes.splice(0..0, stage_passes);

@@ -175,3 +175,37 @@ fn an_unchanged_scene_is_uploaded_once_per_strategy() {
         }
     }
 }
+
+#[test]
+fn the_gpu_geometry_stage_uploads_an_unchanged_scene_once() {
+    use trazo::raster::geometry::GeometryStage;
+    let mut g = gpu();
+    let r = g.inner();
+    r.set_geometry(GeometryStage::Gpu).unwrap();
+    let s = workload::grid_mesh(300, 20.0, 64, 64).unwrap();
+    let first = r.render_mesh("graphics", &s, Variant::Specialised);
+    let after_first = r.uploads();
+    let second = r.render_mesh("graphics", &s, Variant::Specialised);
+    let after_second = r.uploads();
+    let mut moved = s.clone();
+    moved.objects[0].transform = glam::DMat4::from_translation(glam::DVec3::new(1.5, 0.0, 0.0));
+    let third = r.render_mesh("graphics", &moved, Variant::Specialised);
+    let after_third = r.uploads();
+    r.set_geometry(GeometryStage::Cpu).unwrap();
+    let (first, second) = (first.unwrap(), second.unwrap());
+    assert_eq!(first.geometry, GeometryStage::Gpu);
+    assert_eq!(
+        after_second, after_first,
+        "the unchanged scene was uploaded again"
+    );
+    assert_same(
+        "gpu-geometry",
+        ("first", &first.frame.image),
+        ("second", &second.frame.image),
+    );
+    third.unwrap();
+    assert!(
+        after_third.uploads > after_second.uploads,
+        "a moved object was not uploaded"
+    );
+}

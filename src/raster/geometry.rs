@@ -56,6 +56,7 @@ use crate::gpu::buffer::Buffer;
 use crate::gpu::commands::{Submitter, Timer};
 use crate::gpu::descriptors::{DescriptorPool, Resource};
 use crate::gpu::pipeline::{self, Pipeline};
+use crate::gpu::resident::Uploads;
 use crate::gpu::shader::{spirv, ShaderCompiler};
 use crate::gpu::sync::{barrier, memory_barrier, Access};
 use crate::gpu::{Gpu, GpuError, GpuResult};
@@ -265,7 +266,44 @@ impl GpuGeometry {
         scene: &Scene3D,
         capacity: Option<u32>,
     ) -> GpuResult<GeometryBuffers> {
+        self.prepare_packed(gpu, scene, &self.pack(scene), capacity)
+    }
+
+    /// What `prepare` would upload for `scene`, packed, with its fingerprint.
+    pub fn pack(&self, scene: &Scene3D) -> PackedScene {
         let inputs = pack(scene, self.precision);
+        let mut h = xxhash_rust::xxh3::Xxh3::new();
+        for bytes in [
+            inputs.params.as_slice(),
+            inputs.object_reals.as_slice(),
+            bytemuck::cast_slice(&inputs.objects),
+            bytemuck::cast_slice(&inputs.triangles),
+            inputs.positions.as_slice(),
+            inputs.normals.as_slice(),
+            bytemuck::cast_slice(&inputs.materials),
+        ] {
+            h.update(&(bytes.len() as u64).to_le_bytes());
+            h.update(bytes);
+        }
+        h.update(&[
+            inputs.viewer_kind as u8,
+            scene.culling as u8,
+            scene.shading as u8,
+        ]);
+        PackedScene {
+            key: h.digest128(),
+            inputs,
+        }
+    }
+
+    fn prepare_packed(
+        &self,
+        gpu: &Gpu,
+        scene: &Scene3D,
+        packed: &PackedScene,
+        capacity: Option<u32>,
+    ) -> GpuResult<GeometryBuffers> {
+        let inputs = &packed.inputs;
         let n = inputs.triangles.len();
         let triangle_count = u32::try_from(n)
             .map_err(|_| GpuError::Limit(format!("{n} triangles exceed the GPU geometry stage")))?;
@@ -403,6 +441,8 @@ impl GpuGeometry {
             pool,
             set,
             push,
+            key: packed.key,
+            uploaded: inputs.bytes(),
         })
     }
 
@@ -532,6 +572,17 @@ pub struct GeometryBuffers {
     pool: DescriptorPool,
     set: vk::DescriptorSet,
     push: GeometryPush,
+    /// The fingerprint of the packed scene the inputs hold.
+    key: u128,
+    /// Bytes of input uploaded to make them.
+    uploaded: u64,
+}
+
+/// A scene packed for the stage, and the fingerprint that tells whether
+/// buffers made for it can be used again.
+pub struct PackedScene {
+    inputs: Inputs,
+    pub key: u128,
 }
 
 impl GeometryBuffers {
@@ -686,27 +737,47 @@ impl GpuGeometryOutput {
     }
 }
 
-/// Runs the stage on `scene` in a submission of its own (timed) and leaves
-/// the output on the device; only the 80-byte header is read back, to see
-/// that every triangle fitted. When the output outgrows the capacity the
-/// buffers grow and it runs again; past one storage-buffer binding it
-/// fails with `GpuError::Limit`, as it does on a GPU error bit.
+/// Runs the stage on `scene` into `held` and waits; only the 80-byte
+/// header is read back, to see that every triangle fitted. The inputs are
+/// uploaded only when `held` holds none for this very scene (its packed
+/// bytes' fingerprint differs; `uploads` counts each upload). When the
+/// output outgrows the capacity the buffers grow and it runs again; past
+/// one storage-buffer binding it fails with `GpuError::Limit`, as it does
+/// on a GPU error bit.
 pub fn run_on_device(
     gpu: &Gpu,
     stage: &GpuGeometry,
     submitter: &mut Submitter,
     timer: &mut Timer,
     scene: &Scene3D,
-) -> GpuResult<(GeometryBuffers, GpuGeometryHeader, Vec<PassTime>)> {
-    let mut capacity = None;
+    held: &mut Option<GeometryBuffers>,
+    uploads: &mut Uploads,
+) -> GpuResult<(GpuGeometryHeader, Vec<PassTime>)> {
+    let packed = stage.pack(scene);
+    let mut capacity = held
+        .as_ref()
+        .filter(|b| b.key == packed.key)
+        .map(GeometryBuffers::capacity);
     loop {
-        let buffers = stage.prepare(gpu, scene, capacity)?;
+        if held
+            .as_ref()
+            .is_none_or(|b| b.key != packed.key || Some(b.capacity()) != capacity)
+        {
+            if let Some(old) = held.take() {
+                old.destroy(gpu);
+            }
+            let made = stage.prepare_packed(gpu, scene, &packed, capacity)?;
+            uploads.count += 1;
+            uploads.bytes += made.uploaded;
+            *held = Some(made);
+        }
+        let buffers = held.as_ref().expect("made above");
         let result = (|| {
             timer.ensure_capacity(gpu, 1 + PASSES.len() as u32)?;
             submitter.run(gpu, |cmd| {
                 timer.reset(gpu, cmd);
                 timer.mark(gpu, cmd, "start")?;
-                stage.record(gpu, cmd, &buffers, Some(timer))
+                stage.record(gpu, cmd, buffers, Some(timer))
             })?;
             let passes = timer.passes(gpu)?;
             let header = buffers.read_header(gpu, submitter)?;
@@ -716,16 +787,20 @@ pub fn run_on_device(
         let (header, passes) = match result {
             Ok(r) => r,
             Err(e) => {
-                buffers.destroy(gpu);
+                if let Some(b) = held.take() {
+                    b.destroy(gpu);
+                }
                 return Err(e);
             }
         };
         if header.total <= header.written {
-            return Ok((buffers, header, passes));
+            return Ok((header, passes));
         }
-        buffers.destroy(gpu);
         let needed = header.total;
         if needed > max_capacity(gpu) {
+            if let Some(b) = held.take() {
+                b.destroy(gpu);
+            }
             return Err(GpuError::Limit(format!(
                 "the GPU geometry stage output {needed} triangles, more than one storage-buffer binding holds ({})",
                 max_capacity(gpu)
@@ -743,7 +818,17 @@ pub fn run_and_read(
     timer: &mut Timer,
     scene: &Scene3D,
 ) -> GpuResult<(GpuGeometryOutput, Vec<PassTime>)> {
-    let (buffers, _, passes) = run_on_device(gpu, stage, submitter, timer, scene)?;
+    let mut held = None;
+    let (_, passes) = run_on_device(
+        gpu,
+        stage,
+        submitter,
+        timer,
+        scene,
+        &mut held,
+        &mut Uploads::default(),
+    )?;
+    let buffers = held.expect("run_on_device leaves its buffers");
     let out = buffers.read(gpu, submitter);
     buffers.destroy(gpu);
     Ok((out?, passes))
@@ -829,6 +914,18 @@ struct Inputs {
     normals: Vec<u8>,
     materials: Vec<u32>,
     viewer_kind: u32,
+}
+
+impl Inputs {
+    fn bytes(&self) -> u64 {
+        (self.params.len()
+            + self.object_reals.len()
+            + std::mem::size_of_val(self.objects.as_slice())
+            + std::mem::size_of_val(self.triangles.as_slice())
+            + self.positions.len()
+            + self.normals.len()
+            + std::mem::size_of_val(self.materials.as_slice())) as u64
+    }
 }
 
 /// Appends reals in the stage's precision.
