@@ -33,7 +33,7 @@ use crate::gpu::shader::spirv;
 use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
 use crate::gpu::target::Target;
 use crate::gpu::{Gpu, GpuError, GpuResult};
-use crate::scene::{Line, LineAlgorithm, Scene2D, Shape};
+use crate::scene::{Line, LineAlgorithm, Polygon, Scene2D, Shape};
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -262,17 +262,9 @@ fn flatten(
             }
             Shape::Polygon(poly) => {
                 b.colors.push(pack(poly.color));
-                if poly.points.len() < 3 {
+                let Some(polygon) = push_polygon(&mut b.polygons, &mut b.points, poly, id) else {
                     continue;
-                }
-                let polygon = b.polygons.len() as u32;
-                b.polygons.push(GpuPolygon {
-                    first_point: b.points.len() as u32,
-                    point_count: poly.points.len() as u32,
-                    rule: poly.rule.code(),
-                    id,
-                });
-                b.points.extend_from_slice(&poly.points);
+                };
                 if routing.per_triangle(&poly.points) {
                     push_tiles(&mut b.tiles, polygon, &poly.points, clip, tile);
                     continue;
@@ -290,6 +282,29 @@ fn flatten(
     }
     order_tiles(&mut b.tiles, routing.order);
     Ok(b)
+}
+
+/// Appends `poly` (scene id `id`) and its points; its index among the
+/// polygons, or None for fewer than 3 points, which cover nothing (its
+/// colour slot is the caller's).
+pub(super) fn push_polygon(
+    polygons: &mut Vec<GpuPolygon>,
+    points: &mut Vec<[i32; 2]>,
+    poly: &Polygon,
+    id: u32,
+) -> Option<u32> {
+    if poly.points.len() < 3 {
+        return None;
+    }
+    let index = polygons.len() as u32;
+    polygons.push(GpuPolygon {
+        first_point: points.len() as u32,
+        point_count: poly.points.len() as u32,
+        rule: poly.rule.code(),
+        id,
+    });
+    points.extend_from_slice(&poly.points);
+    Some(index)
 }
 
 pub struct ComputeRaster {

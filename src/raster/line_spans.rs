@@ -30,8 +30,8 @@ use bytemuck::{Pod, Zeroable};
 
 use super::completion::{Completion, SENTINEL_PASSES};
 use super::compute::{
-    color_to_compute, dispatch_1d, merge_by_pass, pack, push_items, rows_per_item, slice_rows,
-    with_mesh, FlatPath, GpuPolygon, IdFrame, Push, LINE_SET_UP_ITERATIONS,
+    color_to_compute, dispatch_1d, merge_by_pass, pack, push_items, push_polygon, rows_per_item,
+    slice_rows, with_mesh, FlatPath, GpuPolygon, IdFrame, Push, LINE_SET_UP_ITERATIONS,
 };
 use super::per_triangle::Routing;
 use super::strategy::{Context, Draws, Lines, Registration, Runs, StrategyInfo, TargetUse};
@@ -218,17 +218,9 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>, budget: u64) -> Gpu
             }
             Shape::Polygon(poly) => {
                 b.colors.push(pack(poly.color));
-                if poly.points.len() < 3 {
+                let Some(polygon) = push_polygon(&mut b.polygons, &mut b.points, poly, id) else {
                     continue;
-                }
-                let polygon = b.polygons.len() as u32;
-                b.polygons.push(GpuPolygon {
-                    first_point: b.points.len() as u32,
-                    point_count: poly.points.len() as u32,
-                    rule: poly.rule.code(),
-                    id,
-                });
-                b.points.extend_from_slice(&poly.points);
+                };
                 push_items(
                     &mut b.items,
                     polygon,
