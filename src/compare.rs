@@ -447,7 +447,7 @@ fn warm_up(
 
 /// Whether an error means "this strategy cannot draw this scene" rather
 /// than a failure.
-fn cannot_draw(e: &GpuError) -> Option<String> {
+pub(crate) fn cannot_draw(e: &GpuError) -> Option<String> {
     match e {
         GpuError::Limit(reason) => Some(reason.clone()),
         GpuError::Unsupported { reason, .. } => Some(reason.clone()),

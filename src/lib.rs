@@ -33,6 +33,7 @@
 //! # }
 //! ```
 
+pub mod aa;
 pub mod bench;
 pub mod compare;
 pub mod constants;

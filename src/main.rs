@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use std::sync::Arc;
 
 use clap::{Parser, Subcommand};
+use trazo::aa::{AaFrame, Antialias, Method};
 use trazo::bench;
 use trazo::compare::{compare_flat, compare_mesh, write_failure_images, Skipped};
 use trazo::gpu::context::MessageCounter;
@@ -18,7 +19,8 @@ use trazo::raster::strategy::{self, Lines, Runs};
 use trazo::raster::Frame;
 use trazo::render::{MeshFrame, Renderer, Variant};
 use trazo::scene::file3d;
-use trazo::scene::load::{load_any, AnyScene};
+use trazo::scene::load::{load as load_scene, AnyScene};
+use trazo::scene::settings::Settings;
 use trazo::scene::source::{Limits, SceneError};
 use trazo::scene::space::Scene3D;
 use trazo::scene::{LineAlgorithm, Scene2D};
@@ -57,6 +59,8 @@ enum Command {
         /// output directly, other strategies get the host's triangles).
         #[arg(long, default_value = "cpu", value_parser = ["cpu", "gpu"])]
         geometry: String,
+        #[command(flatten)]
+        aa: AaArgs,
     },
     /// Render with every registered strategy and compare every pair.
     Compare {
@@ -66,6 +70,8 @@ enum Command {
         /// Write actual and diff PNGs for differing pairs into this folder.
         #[arg(long)]
         diff_dir: Option<PathBuf>,
+        #[command(flatten)]
+        aa: AaArgs,
     },
     /// Time every registered strategy: `bench strategies --out DIR` runs
     /// the area x count sweep (CSV, Markdown, SVG plots); `bench
@@ -89,6 +95,25 @@ enum Command {
     /// Print the device, the driver, the limits that matter and the
     /// registered strategies.
     Info,
+}
+
+/// Anti-aliasing on the command line; each overrides the scene file's
+/// `antialias` / `seed`.
+#[derive(clap::Args, Clone, Debug)]
+struct AaArgs {
+    /// Anti-aliasing: none, ssaa:N[:FILTER], jitter:N[:FILTER],
+    /// random:COUNT[:FILTER], area, area-conflated or msaa:4 (FILTER: box,
+    /// tent, gaussian). Default: the scene's `antialias`, else none.
+    #[arg(long, value_name = "METHOD", value_parser = parse_method)]
+    aa: Option<Method>,
+    /// Seed of jittered and random sample positions (default: the scene's
+    /// `seed`, else a fixed one).
+    #[arg(long)]
+    seed: Option<u64>,
+}
+
+fn parse_method(s: &str) -> Result<Method, String> {
+    s.parse()
 }
 
 /// Why the program stopped; each maps to an exit status.
@@ -122,6 +147,7 @@ fn main() -> ExitCode {
             stats,
             all_effects,
             geometry,
+            aa,
         } => render(
             scene.as_deref(),
             &output,
@@ -130,6 +156,7 @@ fn main() -> ExitCode {
                 stats,
                 all_effects,
                 gpu_geometry: geometry == "gpu",
+                aa,
             },
             &mut counter,
         ),
@@ -137,7 +164,8 @@ fn main() -> ExitCode {
             scene,
             json,
             diff_dir,
-        } => compare(&scene, json, diff_dir.as_deref(), &mut counter),
+            aa,
+        } => compare(&scene, json, diff_dir.as_deref(), &aa, &mut counter),
         Command::Bench {
             what,
             out,
@@ -192,10 +220,13 @@ fn limits(renderer: Option<&Renderer>) -> Limits {
     }
 }
 
-fn load(path: Option<&Path>, limits: &Limits) -> Result<AnyScene, Failure> {
+fn load(path: Option<&Path>, limits: &Limits) -> Result<(AnyScene, Settings), Failure> {
     Ok(match path {
-        Some(p) => load_any(p, limits)?,
-        None => AnyScene::Space(Box::new(file3d::default_scene(limits)?)),
+        Some(p) => load_scene(p, limits)?,
+        None => (
+            AnyScene::Space(Box::new(file3d::default_scene(limits)?)),
+            Settings::default(),
+        ),
     })
 }
 
@@ -214,6 +245,7 @@ struct RenderOptions {
     stats: bool,
     all_effects: bool,
     gpu_geometry: bool,
+    aa: AaArgs,
 }
 
 fn render(
@@ -227,6 +259,7 @@ fn render(
         stats,
         all_effects,
         gpu_geometry,
+        aa,
     } = options;
     let info = strategy::builtin(raster)
         .map(|r| r.info)
@@ -239,7 +272,11 @@ fn render(
         *counter = Some(r.gpu().message_counter());
         Some(r)
     };
-    let scene = load(path, &limits(renderer.as_ref()))?;
+    let (scene, settings) = load(path, &limits(renderer.as_ref()))?;
+    let aa = settings.antialias(aa.aa, aa.seed);
+    if aa.method != Method::None {
+        return render_aa(path, output, raster, &scene, &aa, stats, renderer.as_mut());
+    }
     if gpu_geometry {
         match (renderer.as_mut(), &scene) {
             (Some(r), AnyScene::Space(_)) => r.set_geometry(GeometryStage::Gpu)?,
@@ -319,6 +356,64 @@ fn render(
     Ok(0)
 }
 
+/// `render` with anti-aliasing.
+fn render_aa(
+    path: Option<&Path>,
+    output: &Path,
+    raster: &str,
+    scene: &AnyScene,
+    aa: &Antialias,
+    stats: bool,
+    renderer: Option<&mut Renderer>,
+) -> Result<u8, Failure> {
+    let variant = Variant::Specialised;
+    let (frame, size) = match (scene, renderer) {
+        (AnyScene::Flat(s), Some(r)) => (r.render_aa(raster, s, None, aa), (s.width, s.height)),
+        (AnyScene::Flat(s), None) => (
+            trazo::aa::render::cpu_flat(s, None, aa),
+            (s.width, s.height),
+        ),
+        (AnyScene::Space(s), Some(r)) => (
+            r.render_mesh_aa(raster, s, variant, aa),
+            (s.width, s.height),
+        ),
+        (AnyScene::Space(s), None) => (
+            trazo::aa::render::cpu_space(s, variant, aa),
+            (s.width, s.height),
+        ),
+    };
+    let frame = frame.map_err(|e| in_scene(path, e))?;
+    frame
+        .image
+        .save(output)
+        .map_err(|e| Failure::Io(format!("{}: cannot write PNG: {e}", output.display())))?;
+    if stats {
+        print_aa_stats(&frame);
+    }
+    println!(
+        "wrote {} ({}x{}, {} raster, antialias {aa})",
+        output.display(),
+        size.0,
+        size.1,
+        raster
+    );
+    Ok(0)
+}
+
+fn print_aa_stats(f: &AaFrame) {
+    println!("antialias cost:");
+    println!("  {:<22} {}", "samples per pixel", f.samples_per_pixel);
+    println!("  {:<22} {}", "renders", f.passes);
+    println!("  {:<22} {}", "tiles", f.tiles);
+    println!(
+        "  {:<22} {:.1} MiB",
+        "largest target",
+        f.target_bytes as f64 / (1024.0 * 1024.0)
+    );
+    println!("  {:<22} {:>10.3} ms", "raster (all samples)", f.raster_ms);
+    println!("  {:<22} {:>10.3} ms", "filter (host)", f.resolve_ms);
+}
+
 /// For a strategy with Bresenham lines only: draw every line as Bresenham,
 /// saying so, when the scene has lines of another algorithm.
 fn bresenham_only(lines: Lines, scene: &Scene2D, raster: &str) -> Option<LineAlgorithm> {
@@ -375,14 +470,89 @@ fn compare(
     path: &Path,
     json: bool,
     diff_dir: Option<&Path>,
+    aa: &AaArgs,
     counter: &mut Option<Arc<MessageCounter>>,
 ) -> Result<u8, Failure> {
     let mut renderer = Renderer::new()?;
     *counter = Some(renderer.gpu().message_counter());
-    match load(Some(path), &limits(Some(&renderer)))? {
+    let (scene, settings) = load(Some(path), &limits(Some(&renderer)))?;
+    let aa = settings.antialias(aa.aa.clone(), aa.seed);
+    if aa.method != Method::None {
+        return compare_aa(&mut renderer, &scene, &aa, path, json);
+    }
+    match scene {
         AnyScene::Flat(scene) => compare_2d(&mut renderer, &scene, path, json, diff_dir),
         AnyScene::Space(scene) => compare_3d(&mut renderer, &scene, path, json, diff_dir),
     }
+}
+
+/// `compare` under anti-aliasing: every strategy that can draw the method;
+/// the ones that cannot are listed with the reason.
+fn compare_aa(
+    renderer: &mut Renderer,
+    scene: &AnyScene,
+    aa: &Antialias,
+    path: &Path,
+    json: bool,
+) -> Result<u8, Failure> {
+    let c =
+        trazo::aa::compare::compare(renderer, scene, aa).map_err(|e| in_scene(Some(path), e))?;
+    if json {
+        let costs: serde_json::Map<String, serde_json::Value> = c
+            .frames
+            .iter()
+            .map(|(n, f)| {
+                (
+                    n.clone(),
+                    serde_json::json!({
+                        "raster_ms": f.raster_ms,
+                        "resolve_ms": f.resolve_ms,
+                        "renders": f.passes,
+                        "tiles": f.tiles,
+                        "samples_per_pixel": f.samples_per_pixel,
+                        "target_bytes": f.target_bytes,
+                    }),
+                )
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::json!({
+                "antialias": c.antialias,
+                "pairs": c.pairs,
+                "costs": costs,
+                "skipped": c.skipped,
+            })
+        );
+    } else {
+        println!("{} (antialias {})", path.display(), c.antialias);
+        for s in &c.skipped {
+            println!(
+                "note: {} cannot draw antialias {}: {}",
+                s.strategy, c.antialias, s.reason
+            );
+        }
+        let rule = if c.flat {
+            "identical pixels"
+        } else {
+            "identical coverage (alpha); colour differences are f32/f64 lighting"
+        };
+        println!("  rule: {rule}");
+        for p in &c.pairs {
+            println!(
+                "  {:>14} vs {:<14} {:>8} differing pixels, {:>6} in coverage, max {:>3}/255",
+                p.a, p.b, p.differing_pixels, p.coverage_differs, p.max_difference
+            );
+        }
+        println!("  raster time over all samples (GPU timestamps; cpu: wall clock):");
+        for (n, f) in &c.frames {
+            println!(
+                "    {n:<14} {:>10.3} ms in {} renders, filter {:.3} ms",
+                f.raster_ms, f.passes, f.resolve_ms
+            );
+        }
+    }
+    Ok(u8::from(!c.ok()))
 }
 
 fn compare_2d(
@@ -604,7 +774,7 @@ fn bench(
         return Ok(0);
     }
     let limits = limits(Some(&renderer));
-    let scene = load(Some(what), &limits)?;
+    let (scene, _) = load(Some(what), &limits)?;
     let bar = progress_bar(renderer.strategies().len() as u64);
     let workload = match &scene {
         AnyScene::Flat(s) => bench::Workload::Flat(s),

@@ -6,6 +6,7 @@
 
 use std::time::Instant;
 
+use crate::aa::{self, AaFrame, Antialias};
 use crate::geom::stage::{self, GeometryStats};
 use crate::gpu::commands::{Submitter, Timer};
 use crate::gpu::resident::Uploads;
@@ -33,6 +34,8 @@ pub struct Renderer {
     geometry: GeometryStage,
     /// Whether 3D renders on the GPU paths report `MeshFrame::visible`.
     visibility: bool,
+    /// MSAA samples for the next frame (only while `render_aa` draws one).
+    msaa: u32,
     gpu: Gpu,
 }
 
@@ -133,6 +136,7 @@ impl Renderer {
             parts: Some(parts),
             geometry: GeometryStage::Cpu,
             visibility: false,
+            msaa: 1,
             gpu,
         })
     }
@@ -281,6 +285,7 @@ impl Renderer {
             target,
             uploads: &mut parts.uploads,
             readback,
+            msaa: self.msaa,
         };
         Ok(match strategy.draw(&mut cx, job)? {
             Drawn::Target(passes) => {
@@ -541,5 +546,71 @@ impl Drop for Renderer {
             p.destroy(&self.gpu);
         }
         // `gpu` drops after this, destroying the device last.
+    }
+}
+
+/// The renderer as the anti-aliasing driver's painter, for one strategy.
+struct Painting<'r> {
+    renderer: &'r mut Renderer,
+    name: &'r str,
+    variant: Variant,
+}
+
+impl aa::render::Painter for Painting<'_> {
+    fn flat(
+        &mut self,
+        scene: &Scene2D,
+        lines_as: Option<LineAlgorithm>,
+        msaa: u32,
+    ) -> GpuResult<Frame> {
+        self.renderer.msaa = msaa;
+        let r = self.renderer.render(self.name, scene, lines_as);
+        self.renderer.msaa = 1;
+        r
+    }
+
+    fn space(&mut self, scene: &Scene3D, msaa: u32) -> GpuResult<Frame> {
+        self.renderer.msaa = msaa;
+        let r = self.renderer.render_mesh(self.name, scene, self.variant);
+        self.renderer.msaa = 1;
+        Ok(r?.frame)
+    }
+}
+
+impl Renderer {
+    /// Renders a 2D scene with `name`, anti-aliased by `aa` (see [`aa`]).
+    pub fn render_aa(
+        &mut self,
+        name: &str,
+        scene: &Scene2D,
+        lines_as: Option<LineAlgorithm>,
+        aa: &Antialias,
+    ) -> GpuResult<AaFrame> {
+        let info = self.strategy(name)?;
+        let max = self.gpu.info.max_image_dimension_2d;
+        let mut p = Painting {
+            renderer: self,
+            name,
+            variant: Variant::Specialised,
+        };
+        aa::render::flat(&info, scene, lines_as, aa, max, &mut p)
+    }
+
+    /// Renders a 3D scene with `name`, anti-aliased by `aa`.
+    pub fn render_mesh_aa(
+        &mut self,
+        name: &str,
+        scene: &Scene3D,
+        variant: Variant,
+        aa: &Antialias,
+    ) -> GpuResult<AaFrame> {
+        let info = self.strategy(name)?;
+        let max = self.gpu.info.max_image_dimension_2d;
+        let mut p = Painting {
+            renderer: self,
+            name,
+            variant,
+        };
+        aa::render::space(&info, scene, aa, max, &mut p)
     }
 }

@@ -41,6 +41,7 @@ const HOST_COPY: StrategyInfo = StrategyInfo {
         lines: Lines::All,
         polygons: true,
         meshes: false,
+        msaa: false,
     },
     runs: Runs::Device,
 };

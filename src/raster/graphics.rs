@@ -35,6 +35,7 @@ pub const REGISTRATION: Registration = Registration {
             lines: Lines::BresenhamOnly,
             polygons: true,
             meshes: true,
+            msaa: false,
         },
         runs: Runs::Device,
     },

@@ -477,6 +477,7 @@ pub const REGISTRATION: Registration = Registration {
             lines: Lines::All,
             polygons: true,
             meshes: true,
+            msaa: false,
         },
         runs: Runs::Device,
     },

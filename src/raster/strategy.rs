@@ -48,6 +48,8 @@ pub struct Draws {
     pub polygons: bool,
     /// 3D meshes (the geometry stage's screen triangles).
     pub meshes: bool,
+    /// Multisampled targets (`Context::msaa` > 1): anti-aliasing by MSAA.
+    pub msaa: bool,
 }
 
 impl Draws {
@@ -55,6 +57,7 @@ impl Draws {
         lines: Lines::All,
         polygons: true,
         meshes: true,
+        msaa: false,
     };
 
     /// Why this strategy cannot draw `job`, if it cannot.
@@ -98,6 +101,9 @@ impl Draws {
         }
         if self.meshes {
             parts.push("3D meshes");
+        }
+        if self.msaa {
+            parts.push("MSAA");
         }
         parts.join(", ")
     }
@@ -232,6 +238,9 @@ pub struct Context<'a> {
     /// Copy the colour image (and, for meshes with `ids`, the id image)
     /// back to the host after the frame.
     pub readback: bool,
+    /// Samples per pixel of the colour it draws: 1, or the MSAA count for a
+    /// strategy whose `Draws::msaa` is true (the renderer checks).
+    pub msaa: u32,
 }
 
 /// How the target's images were last used when a recording ends.

@@ -64,6 +64,11 @@ struct RawScene {
     lines: Option<Vec<RawLine>>,
     polygons: Option<Vec<RawPolygon>>,
     shapes: Option<Vec<RawShape>>,
+    /// Render settings, read by `settings`.
+    #[allow(dead_code)]
+    antialias: Option<serde::de::IgnoredAny>,
+    #[allow(dead_code)]
+    seed: Option<serde::de::IgnoredAny>,
 }
 
 #[derive(Deserialize)]

@@ -46,6 +46,11 @@ struct RawScene {
     specular: Option<SpecularForm>,
     culling: Option<Culling>,
     wireframe: Option<LineAlgorithm>,
+    /// Render settings, read by `settings`.
+    #[allow(dead_code)]
+    antialias: Option<serde::de::IgnoredAny>,
+    #[allow(dead_code)]
+    seed: Option<serde::de::IgnoredAny>,
     ambient: Option<V3>,
     #[serde(default)]
     lights: Vec<RawLight>,

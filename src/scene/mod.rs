@@ -8,6 +8,7 @@ pub mod file;
 pub mod file3d;
 pub mod load;
 pub mod mesh;
+pub mod settings;
 pub mod source;
 pub mod space;
 

@@ -1,0 +1,15 @@
+//! Anti-aliasing: what accuracy costs.
+//!
+//! [`method`] names the methods and their sample positions; [`sampling`]
+//! turns a scene into the scenes its samples need; [`render`] draws those
+//! with any strategy and filters them. Supersampling and stochastic
+//! sampling therefore work on every strategy; MSAA is the graphics
+//! pipeline's own; area sampling is analytic, on the host.
+
+pub mod compare;
+pub mod method;
+pub mod render;
+pub mod sampling;
+
+pub use method::{Antialias, Filter, Method, Sample};
+pub use render::AaFrame;
