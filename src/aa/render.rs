@@ -76,7 +76,7 @@ pub fn draw_flat(
             let mut out = Cost::default();
             for tile in tiles(w, h, side) {
                 let f = draw(&scaled_tile(&regions, n, tile))?;
-                out.add(&f, tile);
+                out.add(&f, tile, true);
                 let t = Instant::now();
                 acc.add_block(&f.image, n, tile, &weights);
                 out.resolve_ms += t.elapsed().as_secs_f64() * 1e3;
@@ -88,7 +88,7 @@ pub fn draw_flat(
             let mut out = Cost::default();
             for s in aa.samples() {
                 let f = draw(&shifted(&regions, s.dx, s.dy))?;
-                out.add(&f, [0, 0, scene.width, scene.height]);
+                out.add(&f, [0, 0, scene.width, scene.height], false);
                 let t = Instant::now();
                 acc.add_weighted(&f.image, s.weight);
                 out.resolve_ms += t.elapsed().as_secs_f64() * 1e3;
@@ -129,7 +129,7 @@ pub fn draw_space(
             let mut out = Cost::default();
             for tile in tiles(w, h, side) {
                 let f = draw(&scaled_tile_3d(scene, n, tile))?;
-                out.add(&f, tile);
+                out.add(&f, tile, true);
                 let t = Instant::now();
                 acc.add_block(&f.image, n, tile, &weights);
                 out.resolve_ms += t.elapsed().as_secs_f64() * 1e3;
@@ -141,7 +141,7 @@ pub fn draw_space(
             let mut out = Cost::default();
             for s in aa.samples() {
                 let f = draw(&shifted_3d(scene, s.dx, s.dy))?;
-                out.add(&f, [0, 0, scene.width, scene.height]);
+                out.add(&f, [0, 0, scene.width, scene.height], false);
                 let t = Instant::now();
                 acc.add_weighted(&f.image, s.weight);
                 out.resolve_ms += t.elapsed().as_secs_f64() * 1e3;
@@ -196,10 +196,13 @@ struct Cost {
 }
 
 impl Cost {
-    fn add(&mut self, f: &Frame, tile: [u32; 4]) {
+    /// One render of `area` (a tile of a supersample, or the whole target
+    /// for a stochastic pass).
+    fn add(&mut self, f: &Frame, area: [u32; 4], is_tile: bool) {
         self.raster_ms += f.total_ms;
         self.passes += 1;
-        self.tiles += 1;
+        self.tiles += u32::from(is_tile);
+        let tile = area;
         let px = u64::from(tile[2] - tile[0]) * u64::from(tile[3] - tile[1]);
         self.target_bytes = self.target_bytes.max(px * TARGET_BYTES_PER_PIXEL);
     }
@@ -212,12 +215,7 @@ impl Cost {
             raster_ms: self.raster_ms,
             resolve_ms: self.resolve_ms + t.elapsed().as_secs_f64() * 1e3,
             passes: self.passes,
-            // Stochastic passes draw the whole target each.
-            tiles: if self.tiles == self.passes && self.passes > 1 {
-                1
-            } else {
-                self.tiles
-            },
+            tiles: self.tiles.max(1),
             samples_per_pixel: spp,
             target_bytes: self.target_bytes,
         }
