@@ -320,3 +320,55 @@ fn refusals_name_the_strategy() {
     let e = g.inner().render_aa("compute", &s, None, &aa("area")).unwrap_err();
     assert!(e.to_string().contains("compute"), "{e}");
 }
+
+#[test]
+fn every_method_renders_every_example_scene_without_validation_messages() {
+    use trazo::scene::load::{load_any, AnyScene};
+    use trazo::scene::source::Limits;
+    let limits = Limits {
+        max_dimension: 4096,
+    };
+    let mut g = gpu();
+    let mut examples: Vec<_> = std::fs::read_dir("assets")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    examples.sort();
+    assert!(examples.len() >= 10);
+    let methods = ["ssaa:2:tent", "jitter:2:gaussian", "random:3", "msaa:4", "area"];
+    let mut drawn = 0;
+    for path in &examples {
+        let scene = load_any(path, &limits).unwrap_or_else(|e| panic!("{e}"));
+        for m in methods {
+            let a = aa(m);
+            for info in g.inner().strategies() {
+                if !matches!(info.name, "graphics" | "compute" | "cpu") {
+                    continue;
+                }
+                if trazo::aa::render::refuses(&info, &a).is_some() {
+                    continue;
+                }
+                let r = match &scene {
+                    AnyScene::Flat(s) => g.inner().render_aa(info.name, s, None, &a),
+                    AnyScene::Space(s) => {
+                        g.inner()
+                            .render_mesh_aa(info.name, s, Variant::Specialised, &a)
+                    }
+                };
+                match r {
+                    Ok(f) => {
+                        assert_eq!(f.samples_per_pixel, a.samples_per_pixel());
+                        drawn += 1;
+                    }
+                    // What cannot be drawn says so with a typed error.
+                    Err(e @ trazo::gpu::GpuError::Unsupported { .. }) => {
+                        eprintln!("{}: {m} on {}: {e}", path.display(), info.name)
+                    }
+                    Err(e) => panic!("{}: {m} on {}: {e}", path.display(), info.name),
+                }
+            }
+        }
+    }
+    assert!(drawn >= examples.len() * 6, "{drawn} renders");
+}

@@ -10,6 +10,7 @@ use super::render::{refuses, AaFrame};
 use super::Antialias;
 use crate::compare::{cannot_draw, Skipped};
 use crate::gpu::GpuResult;
+use crate::raster::strategy::Runs;
 use crate::render::{Renderer, Variant};
 use crate::scene::load::AnyScene;
 
@@ -68,9 +69,15 @@ pub fn compare(
             });
             continue;
         }
-        let drawn = match scene {
-            AnyScene::Flat(s) => renderer.render_aa(info.name, s, None, aa),
-            AnyScene::Space(s) => renderer.render_mesh_aa(info.name, s, Variant::Specialised, aa),
+        let mut draw = |r: &mut Renderer| match scene {
+            AnyScene::Flat(s) => r.render_aa(info.name, s, None, aa),
+            AnyScene::Space(s) => r.render_mesh_aa(info.name, s, Variant::Specialised, aa),
+        };
+        // Device strategies draw once to warm up (pipelines made, shaders
+        // compiled at the sample targets' sizes); the second is timed.
+        let drawn = match info.runs {
+            Runs::Device => draw(renderer).and_then(|_| draw(renderer)),
+            Runs::Oracle => draw(renderer),
         };
         match drawn {
             Ok(f) => frames.push((info.name.to_string(), f)),
