@@ -372,3 +372,18 @@ fn every_method_renders_every_example_scene_without_validation_messages() {
     }
     assert!(drawn >= examples.len() * 6, "{drawn} renders");
 }
+
+#[test]
+fn tiling_a_3d_supersample_changes_no_pixel() {
+    use trazo::aa::render::draw_space;
+    let m = common::mesh_scene(&std::fs::read_to_string("assets/spheres-gouraud.toml").unwrap());
+    let a = aa("ssaa:3:tent");
+    let mut o = Oracle {
+        variant: Variant::Specialised,
+    };
+    let whole = draw_space(&m, &a, 4096, |s| o.space(s, 1)).unwrap();
+    let cut = draw_space(&m, &a, 100, |s| o.space(s, 1)).unwrap();
+    assert_eq!(whole.tiles, 1);
+    assert!(cut.tiles >= 35, "{} tiles", cut.tiles);
+    assert_same("tiles-3d", ("whole", &whole.image), ("tiled", &cut.image));
+}

@@ -664,3 +664,60 @@ fn the_gpu_geometry_stage_renders_the_same_png_and_says_where_it_ran() {
     let (a, b) = (image::open(&host).unwrap(), image::open(&device).unwrap());
     assert_eq!(a.to_rgba8().as_raw(), b.to_rgba8().as_raw());
 }
+
+#[test]
+fn antialiasing_from_the_command_line_and_the_scene_file() {
+    let scene = "width = 24\nheight = 16\n[[polygons]]\npoints = [[1.3, 1.1], [22.7, 4.2], [9.1, 15.2]]\ncolor = [255, 255, 255]\n";
+    let plain = temp("aa-plain.toml", scene);
+    let keyed = temp(
+        "aa-keyed.toml",
+        &format!("antialias = \"jitter:3:tent\"\nseed = 5\n{scene}"),
+    );
+    let out = |n: &str| plain.with_file_name(n);
+    let run = |args: &[&str]| {
+        let (code, stdout, err) = trazo(args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        stdout
+    };
+    let p = |x: &PathBuf| x.to_str().unwrap().to_string();
+    // --aa on the command line equals the scene's key; --aa overrides it.
+    let a = p(&out("aa-a.png"));
+    let b = p(&out("aa-b.png"));
+    let c = p(&out("aa-c.png"));
+    let stdout = run(&["render", &p(&plain), "-o", &a, "--aa", "jitter:3:tent", "--seed", "5", "--stats"]);
+    assert!(stdout.contains("samples per pixel      9"), "{stdout}");
+    run(&["render", &p(&keyed), "-o", &b, "--raster", "cpu"]);
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    run(&["render", &p(&keyed), "-o", &c, "--aa", "none"]);
+    let none = image::open(&c).unwrap().to_rgba8();
+    assert!(none.pixels().all(|px| px.0[0] == 0 || px.0[0] == 255));
+    // compare under a method leaves out who cannot draw it, and agrees.
+    let (code, stdout, err) = trazo(&["compare", &p(&plain), "--aa", "msaa:4", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let skipped: Vec<&str> = v["skipped"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["strategy"].as_str().unwrap())
+        .collect();
+    assert!(skipped.contains(&"compute"), "{stdout}");
+    let (code, stdout, err) = trazo(&["compare", &p(&keyed)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("antialias jitter:3:tent"), "{stdout}");
+    // Bad methods: one line, exit 2, naming the file and field.
+    let (code, _, err) = trazo(&["render", &p(&plain), "-o", &a, "--aa", "ssaa:99"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--aa") && err.contains("1..=16"), "{err}");
+    assert_bad_input("aa-bad.toml", &format!("antialias = \"fxaa\"\n{scene}"), "antialias");
+    assert_bad_input("aa-seed.toml", &format!("seed = \"x\"\n{scene}"), "seed");
+    let big = std::fs::read_to_string("assets/spheres-gouraud.toml")
+        .unwrap()
+        .replace("width = 256", "width = 2000")
+        .replace("height = 192", "height = 1500");
+    assert_bad_input(
+        "aa-huge-3d.toml",
+        &format!("antialias = \"ssaa:16\"\n{big}"),
+        "antialias",
+    );
+}

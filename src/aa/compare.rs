@@ -69,7 +69,7 @@ pub fn compare(
             });
             continue;
         }
-        let mut draw = |r: &mut Renderer| match scene {
+        let draw = |r: &mut Renderer| match scene {
             AnyScene::Flat(s) => r.render_aa(info.name, s, None, aa),
             AnyScene::Space(s) => r.render_mesh_aa(info.name, s, Variant::Specialised, aa),
         };
