@@ -24,12 +24,20 @@ fn aa(s: &str) -> Antialias {
 fn hard_scene() -> Scene2D {
     let mut shapes = vec![
         polygon(
-            vec![[2 * F + 37, 3 * F + 11], [29 * F + 5, 7 * F + 200], [9 * F + 77, 27 * F + 3]],
+            vec![
+                [2 * F + 37, 3 * F + 11],
+                [29 * F + 5, 7 * F + 200],
+                [9 * F + 77, 27 * F + 3],
+            ],
             FillRule::NonZero,
             0,
         ),
         polygon(
-            vec![[1 * F, 30 * F], [31 * F, 28 * F + 128], [31 * F, 29 * F + 10]],
+            vec![
+                [1 * F, 30 * F],
+                [31 * F, 28 * F + 128],
+                [31 * F, 29 * F + 10],
+            ],
             FillRule::EvenOdd,
             1,
         ),
@@ -48,7 +56,12 @@ fn hard_scene() -> Scene2D {
     shapes.push(polygon(moved, FillRule::NonZero, 3));
     for (k, algorithm) in LineAlgorithm::ALL.into_iter().enumerate() {
         let k = k as i32;
-        shapes.push(line([1, 2 + 7 * k], [30, 5 + 8 * k], algorithm, 4 + k as usize));
+        shapes.push(line(
+            [1, 2 + 7 * k],
+            [30, 5 + 8 * k],
+            algorithm,
+            4 + k as usize,
+        ));
     }
     scene(32, 32, shapes)
 }
@@ -66,7 +79,11 @@ fn one_sample_is_the_point_sampled_image() {
             .render_aa(name, &s, lines_as, &aa("ssaa:1"))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!((one.passes, one.samples_per_pixel), (1, 1));
-        assert_same(&format!("ssaa1-{name}"), ("none", &plain), ("ssaa:1", &one.image));
+        assert_same(
+            &format!("ssaa1-{name}"),
+            ("none", &plain),
+            ("ssaa:1", &one.image),
+        );
     }
     // 3D too, on the pipeline and the oracle.
     let m = common::mesh_scene(&std::fs::read_to_string("assets/spheres-gouraud.toml").unwrap());
@@ -76,7 +93,11 @@ fn one_sample_is_the_point_sampled_image() {
             .inner()
             .render_mesh_aa(name, &m, Variant::Specialised, &aa("ssaa:1:gaussian"))
             .unwrap();
-        assert_same(&format!("ssaa1-3d-{name}"), ("none", &plain), ("ssaa:1", &one.image));
+        assert_same(
+            &format!("ssaa1-3d-{name}"),
+            ("none", &plain),
+            ("ssaa:1", &one.image),
+        );
     }
 }
 
@@ -84,12 +105,21 @@ fn one_sample_is_the_point_sampled_image() {
 fn every_strategy_agrees_on_every_sampling_method() {
     let s = hard_scene();
     let mut g = gpu();
-    let methods = ["ssaa:3:tent", "ssaa:2:gaussian", "jitter:3:box", "random:5:tent"];
+    let methods = [
+        "ssaa:3:tent",
+        "ssaa:2:gaussian",
+        "jitter:3:box",
+        "random:5:tent",
+    ];
     for m in methods {
         let a = aa(m);
         let cpu = g.inner().render_aa("cpu", &s, None, &a).unwrap().image;
         // The oracle without a device is the same oracle.
-        assert_same(&format!("aa-{m}-nodevice"), ("cpu", &cpu), ("cpu_flat", &cpu_flat(&s, None, &a).unwrap().image));
+        assert_same(
+            &format!("aa-{m}-nodevice"),
+            ("cpu", &cpu),
+            ("cpu_flat", &cpu_flat(&s, None, &a).unwrap().image),
+        );
         for name in g.device_strategies() {
             if name == "binned" && m.starts_with("ssaa:3") {
                 continue; // the slow exact strategy: covered by the smaller methods
@@ -119,7 +149,11 @@ fn stochastic_images_depend_only_on_the_seed() {
             .image;
         assert_ne!(first, other, "{m}: another seed must move the samples");
         let pipeline = g.inner().render_aa("graphics", &s, None, &a).unwrap().image;
-        assert_same(&format!("seed-{m}-graphics"), ("compute", &first), ("graphics", &pipeline));
+        assert_same(
+            &format!("seed-{m}-graphics"),
+            ("compute", &first),
+            ("graphics", &pipeline),
+        );
     }
 }
 
@@ -147,7 +181,11 @@ fn tiling_a_supersample_changes_no_pixel() {
     let mut g = gpu();
     let a = aa("ssaa:4:tent");
     let dev = g.inner().render_aa("compute", &s, None, &a).unwrap().image;
-    assert_same("tiles-device", ("cpu tiled", &tiled(&s, &a, 40).0), ("compute", &dev));
+    assert_same(
+        "tiles-device",
+        ("cpu tiled", &tiled(&s, &a, 40).0),
+        ("compute", &dev),
+    );
 }
 
 /// Exact coverage of a convex polygon (f64 pixels) over each pixel, by
@@ -164,7 +202,13 @@ fn convex_coverage(poly: &[[f64; 2]], width: u32, height: u32) -> Vec<f64> {
                 (1, y0, true),
                 (1, y0 + 1.0, false),
             ] {
-                let inside = |q: &[f64; 2]| if keep_above { q[axis] >= at } else { q[axis] <= at };
+                let inside = |q: &[f64; 2]| {
+                    if keep_above {
+                        q[axis] >= at
+                    } else {
+                        q[axis] <= at
+                    }
+                };
                 let mut next = Vec::new();
                 for i in 0..p.len() {
                     let (a, b) = (p[i], p[(i + 1) % p.len()]);
@@ -256,21 +300,45 @@ fn sampling_converges_to_the_exact_coverage_at_its_theoretical_rate() {
     let grid: Vec<(f64, f64)> = ns
         .iter()
         .map(|&n| {
-            let e = mean_error(&s, &truth, Method::Supersample { n, filter: Filter::Box }, 1);
+            let e = mean_error(
+                &s,
+                &truth,
+                Method::Supersample {
+                    n,
+                    filter: Filter::Box,
+                },
+                1,
+            );
             (f64::from(n), e)
         })
         .collect();
     let jitter: Vec<(f64, f64)> = ns
         .iter()
         .map(|&n| {
-            let e = mean_error(&s, &truth, Method::Jittered { n, filter: Filter::Box }, 4);
+            let e = mean_error(
+                &s,
+                &truth,
+                Method::Jittered {
+                    n,
+                    filter: Filter::Box,
+                },
+                4,
+            );
             (f64::from(n), e)
         })
         .collect();
     let random: Vec<(f64, f64)> = ns
         .iter()
         .map(|&n| {
-            let e = mean_error(&s, &truth, Method::Random { count: n * n, filter: Filter::Box }, 4);
+            let e = mean_error(
+                &s,
+                &truth,
+                Method::Random {
+                    count: n * n,
+                    filter: Filter::Box,
+                },
+                4,
+            );
             (f64::from(n), e)
         })
         .collect();
@@ -278,7 +346,10 @@ fn sampling_converges_to_the_exact_coverage_at_its_theoretical_rate() {
     eprintln!("{report}");
     for series in [&grid, &jitter, &random] {
         for w in series.windows(2) {
-            assert!(w[1].1 < w[0].1, "error must fall as samples rise:\n{report}");
+            assert!(
+                w[1].1 < w[0].1,
+                "error must fall as samples rise:\n{report}"
+            );
         }
     }
     // Theory, per edge pixel: a regular n x n grid errs by O(1/n); plain
@@ -288,11 +359,18 @@ fn sampling_converges_to_the_exact_coverage_at_its_theoretical_rate() {
     let (g, j, r) = (slope(&grid), slope(&jitter), slope(&random));
     eprintln!("slopes: grid {g:.2}, jittered {j:.2}, random {r:.2}");
     assert!((-1.35..=-0.65).contains(&g), "grid slope {g:.2}\n{report}");
-    assert!((-1.35..=-0.65).contains(&r), "random slope {r:.2}\n{report}");
+    assert!(
+        (-1.35..=-0.65).contains(&r),
+        "random slope {r:.2}\n{report}"
+    );
     assert!(j <= -1.15, "jittered slope {j:.2}\n{report}");
     // At every count above one, stratified beats plain random.
     for (a, b) in jitter.iter().zip(&random).skip(1) {
-        assert!(a.1 < b.1, "jittered must beat random at n = {}:\n{report}", a.0);
+        assert!(
+            a.1 < b.1,
+            "jittered must beat random at n = {}:\n{report}",
+            a.0
+        );
     }
 }
 
@@ -308,7 +386,11 @@ fn weighted_filters_favour_the_centre() {
         color: [255, 255, 255],
     }));
     let value = |m: &str| cpu_flat(&s, None, &aa(m)).unwrap().image.get_pixel(1, 0).0[0];
-    let (b, t, g) = (value("ssaa:8:box"), value("ssaa:8:tent"), value("ssaa:8:gaussian"));
+    let (b, t, g) = (
+        value("ssaa:8:box"),
+        value("ssaa:8:tent"),
+        value("ssaa:8:gaussian"),
+    );
     assert_eq!(b, 64, "box: a quarter of the pixel");
     assert!(t < b && g < b, "box {b}, tent {t}, gaussian {g}");
 }
@@ -317,7 +399,10 @@ fn weighted_filters_favour_the_centre() {
 fn refusals_name_the_strategy() {
     let s = hard_scene();
     let mut g = gpu();
-    let e = g.inner().render_aa("compute", &s, None, &aa("area")).unwrap_err();
+    let e = g
+        .inner()
+        .render_aa("compute", &s, None, &aa("area"))
+        .unwrap_err();
     assert!(e.to_string().contains("compute"), "{e}");
 }
 
@@ -336,7 +421,13 @@ fn every_method_renders_every_example_scene_without_validation_messages() {
         .collect();
     examples.sort();
     assert!(examples.len() >= 10);
-    let methods = ["ssaa:2:tent", "jitter:2:gaussian", "random:3", "msaa:4", "area"];
+    let methods = [
+        "ssaa:2:tent",
+        "jitter:2:gaussian",
+        "random:3",
+        "msaa:4",
+        "area",
+    ];
     let mut drawn = 0;
     for path in &examples {
         let scene = load_any(path, &limits).unwrap_or_else(|e| panic!("{e}"));
@@ -386,4 +477,52 @@ fn tiling_a_3d_supersample_changes_no_pixel() {
     assert_eq!(whole.tiles, 1);
     assert!(cut.tiles >= 35, "{} tiles", cut.tiles);
     assert_same("tiles-3d", ("whole", &whole.image), ("tiled", &cut.image));
+}
+
+/// RMS error over all channels and pixels where the reference is not flat
+/// (differs from a 4-neighbour): the edges.
+fn edge_rmse_rgb(image: &RgbaImage, truth: &RgbaImage) -> f64 {
+    let (w, h) = truth.dimensions();
+    let (mut sum, mut n) = (0.0, 0);
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let t = truth.get_pixel(x, y);
+            let edge = [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|(dx, dy)| {
+                truth.get_pixel((x as i32 + dx) as u32, (y as i32 + dy) as u32) != t
+            });
+            if edge {
+                let p = image.get_pixel(x, y);
+                for c in 0..3 {
+                    let e = f64::from(p.0[c]) - f64::from(t.0[c]);
+                    sum += e * e;
+                    n += 1;
+                }
+            }
+        }
+    }
+    (sum / f64::from(n)).sqrt()
+}
+
+#[test]
+fn area_sampling_in_3d_beats_supersampling_against_the_16x16_oracle() {
+    use trazo::aa::render::cpu_space;
+    let mut m =
+        common::mesh_scene(&std::fs::read_to_string("assets/spheres-gouraud.toml").unwrap());
+    // A quarter of the size keeps the 256-sample ground truth quick.
+    m.width /= 4;
+    m.height /= 4;
+    m.viewport.width /= 4.0;
+    m.viewport.height /= 4.0;
+    let v = Variant::Specialised;
+    let truth = cpu_space(&m, v, &aa("jitter:16")).unwrap().image;
+    let err = |method: &str| edge_rmse_rgb(&cpu_space(&m, v, &aa(method)).unwrap().image, &truth);
+    let (none, s2, s4, area) = (err("none"), err("ssaa:2"), err("ssaa:4"), err("area"));
+    eprintln!("3D edge RMSE against jitter:16: none {none:.2}, ssaa:2 {s2:.2}, ssaa:4 {s4:.2}, area {area:.2}");
+    assert!(
+        s2 < none && s4 < s2,
+        "none {none}, ssaa:2 {s2}, ssaa:4 {s4}"
+    );
+    assert!(area < s4, "area {area} against ssaa:4 {s4}");
+    let (_, stats) = trazo::aa::area3d::render(&m);
+    assert!(stats.exact > 0 && stats.sampled > 0, "{stats:?}");
 }

@@ -684,7 +684,17 @@ fn antialiasing_from_the_command_line_and_the_scene_file() {
     let a = p(&out("aa-a.png"));
     let b = p(&out("aa-b.png"));
     let c = p(&out("aa-c.png"));
-    let stdout = run(&["render", &p(&plain), "-o", &a, "--aa", "jitter:3:tent", "--seed", "5", "--stats"]);
+    let stdout = run(&[
+        "render",
+        &p(&plain),
+        "-o",
+        &a,
+        "--aa",
+        "jitter:3:tent",
+        "--seed",
+        "5",
+        "--stats",
+    ]);
     assert!(stdout.contains("samples per pixel      9"), "{stdout}");
     run(&["render", &p(&keyed), "-o", &b, "--raster", "cpu"]);
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
@@ -709,7 +719,11 @@ fn antialiasing_from_the_command_line_and_the_scene_file() {
     let (code, _, err) = trazo(&["render", &p(&plain), "-o", &a, "--aa", "ssaa:99"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--aa") && err.contains("1..=16"), "{err}");
-    assert_bad_input("aa-bad.toml", &format!("antialias = \"fxaa\"\n{scene}"), "antialias");
+    assert_bad_input(
+        "aa-bad.toml",
+        &format!("antialias = \"fxaa\"\n{scene}"),
+        "antialias",
+    );
     assert_bad_input("aa-seed.toml", &format!("seed = \"x\"\n{scene}"), "seed");
     let big = std::fs::read_to_string("assets/spheres-gouraud.toml")
         .unwrap()

@@ -6,6 +6,7 @@
 //! sampling therefore work on every strategy; MSAA is the graphics
 //! pipeline's own; area sampling is analytic, on the host.
 
+pub mod area3d;
 pub mod compare;
 pub mod method;
 pub mod render;

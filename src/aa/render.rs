@@ -387,9 +387,24 @@ pub fn space(
                 * MSAA_BYTES_PER_SAMPLE;
             Ok(a)
         }
-        Method::Area | Method::AreaConflated => Err(GpuError::Unsupported {
+        Method::Area => {
+            let t = Instant::now();
+            let (image, _) = super::area3d::render(scene);
+            Ok(AaFrame {
+                image,
+                raster_ms: t.elapsed().as_secs_f64() * 1e3,
+                resolve_ms: 0.0,
+                passes: 1,
+                tiles: 1,
+                samples_per_pixel: 1,
+                target_bytes: 0,
+            })
+        }
+        Method::AreaConflated => Err(GpuError::Unsupported {
             strategy: info.name,
-            reason: format!("antialias {aa}: area sampling of 3D scenes is not built yet"),
+            reason: format!(
+                "antialias {aa}: conflation is a 2D compositing artifact; 3D area sampling resolves visibility (use area)"
+            ),
         }),
         _ => draw_space(scene, aa, max_dimension, |s| painter.space(s, 1)),
     }
