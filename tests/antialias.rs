@@ -34,7 +34,7 @@ fn hard_scene() -> Scene2D {
         ),
         polygon(
             vec![
-                [1 * F, 30 * F],
+                [F, 30 * F],
                 [31 * F, 28 * F + 128],
                 [31 * F, 29 * F + 10],
             ],

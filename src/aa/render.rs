@@ -242,9 +242,7 @@ impl Accumulator {
     pub fn add_weighted(&mut self, image: &RgbaImage, w: f64) {
         assert_eq!(image.dimensions(), (self.width, self.height));
         for (acc, p) in self.sum.iter_mut().zip(image.pixels()) {
-            for c in 0..4 {
-                acc[c] += w * f64::from(p.0[c]);
-            }
+            add(acc, w, p.0);
         }
     }
 
@@ -259,10 +257,7 @@ impl Accumulator {
                 for j in 0..n {
                     for i in 0..n {
                         let p = image.get_pixel(bx * n + i, by * n + j);
-                        let w = weights[(j * n + i) as usize];
-                        for c in 0..4 {
-                            acc[c] += w * f64::from(p.0[c]);
-                        }
+                        add(acc, weights[(j * n + i) as usize], p.0);
                     }
                 }
             }
@@ -278,11 +273,15 @@ impl Accumulator {
     pub fn image(&self) -> RgbaImage {
         let mut img = RgbaImage::new(self.width, self.height);
         for (p, s) in img.pixels_mut().zip(&self.sum) {
-            for c in 0..4 {
-                p.0[c] = s[c].round().clamp(0.0, 255.0) as u8;
-            }
+            p.0 = s.map(|v| v.round().clamp(0.0, 255.0) as u8);
         }
         img
+    }
+}
+
+fn add(acc: &mut [f64; 4], w: f64, p: [u8; 4]) {
+    for (a, v) in acc.iter_mut().zip(p) {
+        *a += w * f64::from(v);
     }
 }
 

@@ -269,7 +269,7 @@ mod tests {
     #[test]
     fn a_horizontal_line_is_its_pixel_row() {
         let p = line_region(&line([2, 3], [6, 3])).unwrap();
-        let f = FIXED_ONE as i32;
+        let f = FIXED_ONE;
         assert_eq!(
             p.points,
             vec![
