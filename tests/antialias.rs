@@ -33,11 +33,7 @@ fn hard_scene() -> Scene2D {
             0,
         ),
         polygon(
-            vec![
-                [F, 30 * F],
-                [31 * F, 28 * F + 128],
-                [31 * F, 29 * F + 10],
-            ],
+            vec![[F, 30 * F], [31 * F, 28 * F + 128], [31 * F, 29 * F + 10]],
             FillRule::EvenOdd,
             1,
         ),
