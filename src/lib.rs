@@ -40,6 +40,7 @@ pub mod constants;
 pub mod geom;
 pub mod gpu;
 pub mod raster;
+pub mod ray;
 pub mod render;
 pub mod scene;
 pub mod shade;

@@ -1,0 +1,320 @@
+//! Constructive solid geometry by ray classification (Roth 1982).
+//!
+//! Each leaf answers a ray with its spans; an inner node merges its two
+//! children's sorted spans with one sweep over their boundaries, keeping
+//! the parameter intervals where its boolean operation holds. Boundaries at
+//! the same parameter are applied together before the operation is
+//! evaluated, so identities hold exactly: A - A is empty and A u A = A. When
+//! several boundaries coincide, the left operand's surface is the one
+//! reported (a fixed tie rule, so A n B and B n A differ only in which of
+//! two coincident surfaces they name, never in their intervals).
+
+use glam::{DMat3, DMat4, DVec3};
+
+use super::shape::Primitive;
+use super::{Ray, Span};
+
+/// A span with the leaf whose surface bounds it at each end.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Interval {
+    pub span: Span,
+    pub leaf0: u32,
+    pub leaf1: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Op {
+    Union,
+    Intersection,
+    Difference,
+}
+
+impl Op {
+    fn holds(self, a: bool, b: bool) -> bool {
+        match self {
+            Op::Union => a || b,
+            Op::Intersection => a && b,
+            Op::Difference => a && !b,
+        }
+    }
+}
+
+/// A CSG tree; transforms may sit on any node.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Csg {
+    Leaf {
+        primitive: Primitive,
+        /// Reported with every surface it bounds.
+        id: u32,
+    },
+    Node {
+        op: Op,
+        left: Box<Csg>,
+        right: Box<Csg>,
+    },
+    Transform(Box<Placed>),
+}
+
+/// A subtree placed by a transform.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Placed {
+    /// Child space to parent space.
+    pub matrix: DMat4,
+    pub inverse: DMat4,
+    /// Normals, child to parent (the inverse transpose).
+    pub normal: DMat3,
+    pub child: Csg,
+}
+
+impl Csg {
+    pub fn leaf(primitive: Primitive, id: u32) -> Csg {
+        Csg::Leaf { primitive, id }
+    }
+
+    pub fn op(op: Op, left: Csg, right: Csg) -> Csg {
+        Csg::Node {
+            op,
+            left: Box::new(left),
+            right: Box::new(right),
+        }
+    }
+
+    /// `child` placed by `matrix` (invertible, checked by the caller).
+    pub fn transformed(matrix: DMat4, child: Csg) -> Csg {
+        let inverse = matrix.inverse();
+        Csg::Transform(Box::new(Placed {
+            matrix,
+            inverse,
+            normal: DMat3::from_mat4(inverse).transpose(),
+            child,
+        }))
+    }
+
+    /// The intervals of `ray` inside the solid, in order, disjoint.
+    pub fn intervals(&self, ray: &Ray) -> Vec<Interval> {
+        match self {
+            Csg::Leaf { primitive, id } => primitive
+                .spans(ray)
+                .into_iter()
+                .map(|span| Interval {
+                    span,
+                    leaf0: *id,
+                    leaf1: *id,
+                })
+                .collect(),
+            Csg::Transform(p) => {
+                let Placed {
+                    inverse,
+                    normal,
+                    child,
+                    ..
+                } = &**p;
+                let local = Ray {
+                    origin: inverse.transform_point3(ray.origin),
+                    dir: inverse.transform_vector3(ray.dir),
+                };
+                let map = |n: DVec3| (*normal * n).normalize_or_zero();
+                child
+                    .intervals(&local)
+                    .into_iter()
+                    .map(|mut i| {
+                        i.span.n0 = map(i.span.n0);
+                        i.span.n1 = map(i.span.n1);
+                        i
+                    })
+                    .collect()
+            }
+            Csg::Node { op, left, right } => {
+                combine(*op, &left.intervals(ray), &right.intervals(ray))
+            }
+        }
+    }
+}
+
+/// One boundary in the sweep.
+struct Boundary {
+    t: f64,
+    /// The left operand's (else the right's).
+    left: bool,
+    entering: bool,
+    normal: DVec3,
+    leaf: u32,
+}
+
+/// Roth's merge of two sorted interval lists under `op`.
+pub fn combine(op: Op, a: &[Interval], b: &[Interval]) -> Vec<Interval> {
+    let mut events = Vec::with_capacity(2 * (a.len() + b.len()));
+    for (list, left) in [(a, true), (b, false)] {
+        for i in list {
+            events.push(Boundary {
+                t: i.span.t0,
+                left,
+                entering: true,
+                normal: i.span.n0,
+                leaf: i.leaf0,
+            });
+            events.push(Boundary {
+                t: i.span.t1,
+                left,
+                entering: false,
+                normal: i.span.n1,
+                leaf: i.leaf1,
+            });
+        }
+    }
+    // Stable: the left operand's boundaries stay first at equal t.
+    events.sort_by(|x, y| x.t.total_cmp(&y.t).then(y.left.cmp(&x.left)));
+    let (mut in_a, mut in_b) = (false, false);
+    let mut out = Vec::new();
+    let mut open: Option<(f64, DVec3, u32)> = None;
+    let mut k = 0;
+    while k < events.len() {
+        let t = events[k].t;
+        let before = op.holds(in_a, in_b);
+        let mut end = k;
+        while end < events.len() && events[end].t == t {
+            let e = &events[end];
+            if e.left {
+                in_a = e.entering;
+            } else {
+                in_b = e.entering;
+            }
+            end += 1;
+        }
+        let after = op.holds(in_a, in_b);
+        if before != after {
+            // The surface: the first boundary here whose own change moves
+            // the result the same way.
+            let surface = events[k..end]
+                .iter()
+                .find(|e| {
+                    let (ca, cb) = if e.left {
+                        (e.entering, in_b)
+                    } else {
+                        (in_a, e.entering)
+                    };
+                    op.holds(ca, cb) == after
+                })
+                .unwrap_or(&events[k]);
+            // The subtracted solid's surfaces face the other way.
+            let flip = op == Op::Difference && !surface.left;
+            let normal = if flip {
+                -surface.normal
+            } else {
+                surface.normal
+            };
+            if after {
+                open = Some((t, normal, surface.leaf));
+            } else if let Some((t0, n0, leaf0)) = open.take() {
+                if t0 < t {
+                    out.push(Interval {
+                        span: Span::new(t0, n0, t, normal),
+                        leaf0,
+                        leaf1: surface.leaf,
+                    });
+                }
+            }
+        }
+        k = end;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_pcg::Pcg64;
+
+    fn rays(n: usize) -> Vec<Ray> {
+        let mut rng = Pcg64::seed_from_u64(3);
+        (0..n)
+            .map(|_| {
+                let o = DVec3::new(
+                    rng.random_range(-4.0..4.0),
+                    rng.random_range(-4.0..4.0),
+                    -6.0,
+                );
+                let target = DVec3::new(
+                    rng.random_range(-1.5..1.5),
+                    rng.random_range(-1.5..1.5),
+                    rng.random_range(-1.5..1.5),
+                );
+                Ray {
+                    origin: o,
+                    dir: target - o,
+                }
+            })
+            .collect()
+    }
+
+    fn spans(i: &[Interval]) -> Vec<(f64, f64)> {
+        i.iter().map(|i| (i.span.t0, i.span.t1)).collect()
+    }
+
+    fn a() -> Csg {
+        Csg::transformed(
+            DMat4::from_rotation_y(0.4) * DMat4::from_scale(DVec3::new(1.2, 0.8, 1.0)),
+            Csg::leaf(Primitive::Box, 0),
+        )
+    }
+
+    fn b() -> Csg {
+        Csg::transformed(
+            DMat4::from_translation(DVec3::new(0.5, 0.3, 0.0)),
+            Csg::leaf(Primitive::Sphere, 1),
+        )
+    }
+
+    #[test]
+    fn set_identities_hold_on_every_ray() {
+        let torus = Csg::leaf(
+            Primitive::Torus {
+                major: 1.0,
+                minor: 0.4,
+            },
+            2,
+        );
+        for r in rays(2000) {
+            for x in [a(), b(), torus.clone()] {
+                let same = spans(&x.intervals(&r));
+                let minus = Csg::op(Op::Difference, x.clone(), x.clone()).intervals(&r);
+                assert!(minus.is_empty(), "A - A = {minus:?}");
+                let union = Csg::op(Op::Union, x.clone(), x.clone()).intervals(&r);
+                assert_eq!(spans(&union), same, "A u A");
+                let both = Csg::op(Op::Intersection, x.clone(), x.clone()).intervals(&r);
+                assert_eq!(spans(&both), same, "A n A");
+            }
+            let ab = Csg::op(Op::Intersection, a(), b()).intervals(&r);
+            let ba = Csg::op(Op::Intersection, b(), a()).intervals(&r);
+            assert_eq!(spans(&ab), spans(&ba), "A n B = B n A");
+            let u1 = Csg::op(Op::Union, a(), b()).intervals(&r);
+            let u2 = Csg::op(Op::Union, b(), a()).intervals(&r);
+            assert_eq!(spans(&u1), spans(&u2), "A u B = B u A");
+        }
+    }
+
+    #[test]
+    fn difference_faces_the_cavity_outward() {
+        // A unit box minus a sphere of radius 0.5 at its centre, seen along z.
+        let hollow = Csg::op(
+            Op::Difference,
+            Csg::leaf(Primitive::Box, 0),
+            Csg::transformed(
+                DMat4::from_scale(DVec3::splat(0.5)),
+                Csg::leaf(Primitive::Sphere, 1),
+            ),
+        );
+        let r = Ray {
+            origin: DVec3::new(0.0, 0.0, -5.0),
+            dir: DVec3::Z,
+        };
+        let i = hollow.intervals(&r);
+        assert_eq!(spans(&i), vec![(4.0, 4.5), (5.5, 6.0)]);
+        // Leaving the box's material into the cavity: the normal points
+        // into the cavity, towards +z here (away from the material).
+        assert_eq!(i[0].span.n1, DVec3::Z);
+        assert_eq!((i[0].leaf0, i[0].leaf1), (0, 1));
+    }
+}
