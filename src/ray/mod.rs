@@ -7,9 +7,11 @@
 //! written to be the oracle for a GPU ray caster, so it favours exactness
 //! and clear tie rules over speed.
 
+pub mod cast;
 pub mod csg;
 pub mod poly;
 pub mod shape;
+pub mod triangle;
 
 use glam::DVec3;
 
