@@ -9,6 +9,7 @@
 
 pub mod cast;
 pub mod csg;
+pub mod optics;
 pub mod poly;
 pub mod shape;
 pub mod triangle;
