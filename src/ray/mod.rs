@@ -10,6 +10,7 @@
 pub mod cast;
 pub mod csg;
 pub mod optics;
+pub mod partition;
 pub mod poly;
 pub mod shape;
 pub mod triangle;
