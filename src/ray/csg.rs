@@ -91,6 +91,15 @@ impl Csg {
         }))
     }
 
+    /// Whether point `p` lies in the solid.
+    pub fn contains(&self, p: DVec3) -> bool {
+        match self {
+            Csg::Leaf { primitive, .. } => primitive.contains(p),
+            Csg::Transform(t) => t.child.contains(t.inverse.transform_point3(p)),
+            Csg::Node { op, left, right } => op.holds(left.contains(p), right.contains(p)),
+        }
+    }
+
     /// The intervals of `ray` inside the solid, in order, disjoint.
     pub fn intervals(&self, ray: &Ray) -> Vec<Interval> {
         match self {

@@ -14,6 +14,7 @@ pub mod partition;
 pub mod poly;
 pub mod shape;
 pub mod triangle;
+pub mod voxel;
 
 use glam::DVec3;
 

@@ -31,6 +31,24 @@ pub enum Primitive {
 }
 
 impl Primitive {
+    /// Whether canonical point `p` lies in the closed solid.
+    pub fn contains(&self, p: DVec3) -> bool {
+        match *self {
+            Primitive::Sphere => p.length_squared() <= 1.0,
+            Primitive::Box => p.abs().max_element() <= 1.0,
+            Primitive::Cylinder => p.x * p.x + p.z * p.z <= 1.0 && p.y.abs() <= 1.0,
+            Primitive::Cone => {
+                let k = 0.5 * (1.0 - p.y);
+                p.y.abs() <= 1.0 && p.x * p.x + p.z * p.z <= k * k
+            }
+            Primitive::HalfSpace => p.y <= 0.0,
+            Primitive::Torus { major, minor } => {
+                let q = (p.x * p.x + p.z * p.z).sqrt() - major;
+                q * q + p.y * p.y <= minor * minor
+            }
+        }
+    }
+
     /// The spans of `ray` (canonical space) inside the solid, in order.
     pub fn spans(&self, ray: &Ray) -> Vec<Span> {
         match *self {
