@@ -376,15 +376,21 @@ mod tests {
                 assert!(s[0].weight < centre);
             }
         }
-        // The tent over 3 x 3 is the 1-2-1 mask.
+        // The tent over 3 x 3 is the 1-2-1 mask, up to the offsets'
+        // quantisation to 1/256 (85/256 instead of 1/3): exactly the tent
+        // at the quantised offset, and within 1 % of the ideal mask.
         let t = Antialias::new(Method::Supersample {
             n: 3,
             filter: Filter::Tent,
         })
         .samples();
-        // Offsets are quantised to 1/256, so the mask is 1-2-1 to 1e-2.
-        assert!((t[4].weight / t[0].weight - 4.0).abs() < 2e-2);
-        assert!((t[4].weight / t[1].weight - 2.0).abs() < 1e-2);
+        let d = t[0].dx.abs();
+        assert_eq!(d, 85.0 / 256.0);
+        let axis = 1.0 - d / (2.0 / 3.0);
+        assert!((t[4].weight / t[0].weight - 1.0 / (axis * axis)).abs() < 1e-12);
+        assert!((t[4].weight / t[1].weight - 1.0 / axis).abs() < 1e-12);
+        assert!((t[4].weight / t[0].weight / 4.0 - 1.0).abs() < 0.01);
+        assert!((t[4].weight / t[1].weight / 2.0 - 1.0).abs() < 0.01);
     }
 
     #[test]
