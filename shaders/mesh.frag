@@ -23,10 +23,12 @@ layout(location = 5) noperspective in vec3 v_color;
 layout(location = 6) flat in vec3 v_flat;
 #endif
 
-layout(location = 7) flat in uint v_triangle;
-
 layout(location = 0) out vec4 out_color;
+// NO_IDS (MSAA): no id attachment, so no visible-triangle output.
+#ifndef NO_IDS
+layout(location = 7) flat in uint v_triangle;
 layout(location = 1) out uint out_triangle;
+#endif
 
 void main() {
 #if SHADING_MODEL == SHADING_FLAT
@@ -38,5 +40,7 @@ void main() {
     vec3 color = light_point(v_world * w, v_normal * w, v_face, v_material);
 #endif
     out_color = vec4(clamp(color, 0.0, 1.0), 1.0);
+#ifndef NO_IDS
     out_triangle = v_triangle;
+#endif
 }

@@ -275,7 +275,16 @@ fn render(
     let (scene, settings) = load(path, &limits(renderer.as_ref()))?;
     let aa = settings.antialias(aa.aa, aa.seed);
     if aa.method != Method::None {
-        return render_aa(path, output, raster, &scene, &aa, stats, renderer.as_mut());
+        let lines = info.draws.lines;
+        return render_aa(
+            path,
+            output,
+            (raster, lines),
+            &scene,
+            &aa,
+            stats,
+            renderer.as_mut(),
+        );
     }
     if gpu_geometry {
         match (renderer.as_mut(), &scene) {
@@ -310,23 +319,8 @@ fn render(
             )
         }
         AnyScene::Space(s) => {
-            let redrawn;
-            let s = match s.wireframe {
-                Some(a)
-                    if a != LineAlgorithm::Bresenham
-                        && info.draws.lines == Lines::BresenhamOnly =>
-                {
-                    eprintln!(
-                        "trazo: note: {raster} draws Bresenham lines only; the wireframe's {} edges are drawn as bresenham",
-                        a.name()
-                    );
-                    let mut b = (**s).clone();
-                    b.wireframe = Some(LineAlgorithm::Bresenham);
-                    redrawn = b;
-                    &redrawn
-                }
-                _ => &**s,
-            };
+            let redrawn = bresenham_wireframe(info.draws.lines, s, raster);
+            let s = redrawn.as_ref().unwrap_or(s);
             let m = match renderer.as_mut() {
                 Some(r) => r
                     .render_mesh(raster, s, variant)
@@ -360,21 +354,32 @@ fn render(
 fn render_aa(
     path: Option<&Path>,
     output: &Path,
-    raster: &str,
+    (raster, lines): (&str, Lines),
     scene: &AnyScene,
     aa: &Antialias,
     stats: bool,
     renderer: Option<&mut Renderer>,
 ) -> Result<u8, Failure> {
     let variant = Variant::Specialised;
+    // MSAA draws lines as lines (the others draw their regions): a strategy
+    // with Bresenham lines only redraws the others as Bresenham, as
+    // without anti-aliasing.
+    let as_lines = !aa.lines_as_regions();
+    let redrawn = match scene {
+        AnyScene::Space(s) if as_lines => bresenham_wireframe(lines, s, raster),
+        _ => None,
+    };
     let (frame, size) = match (scene, renderer) {
-        (AnyScene::Flat(s), Some(r)) => (r.render_aa(raster, s, None, aa), (s.width, s.height)),
+        (AnyScene::Flat(s), Some(r)) => {
+            let lines_as = as_lines.then(|| bresenham_only(lines, s, raster)).flatten();
+            (r.render_aa(raster, s, lines_as, aa), (s.width, s.height))
+        }
         (AnyScene::Flat(s), None) => (
             trazo::aa::render::cpu_flat(s, None, aa),
             (s.width, s.height),
         ),
         (AnyScene::Space(s), Some(r)) => (
-            r.render_mesh_aa(raster, s, variant, aa),
+            r.render_mesh_aa(raster, redrawn.as_ref().unwrap_or(s), variant, aa),
             (s.width, s.height),
         ),
         (AnyScene::Space(s), None) => (
@@ -412,6 +417,23 @@ fn print_aa_stats(f: &AaFrame) {
     );
     println!("  {:<22} {:>10.3} ms", "raster (all samples)", f.raster_ms);
     println!("  {:<22} {:>10.3} ms", "filter (host)", f.resolve_ms);
+}
+
+/// For a strategy with Bresenham lines only: the wireframe scene `s` with
+/// its edges drawn as Bresenham, saying so, when they are of another
+/// algorithm.
+fn bresenham_wireframe(lines: Lines, s: &Scene3D, raster: &str) -> Option<Scene3D> {
+    let a = s.wireframe?;
+    if a == LineAlgorithm::Bresenham || lines != Lines::BresenhamOnly {
+        return None;
+    }
+    eprintln!(
+        "trazo: note: {raster} draws Bresenham lines only; the wireframe's {} edges are drawn as bresenham",
+        a.name()
+    );
+    let mut b = s.clone();
+    b.wireframe = Some(LineAlgorithm::Bresenham);
+    Some(b)
 }
 
 /// For a strategy with Bresenham lines only: draw every line as Bresenham,
@@ -830,6 +852,16 @@ fn bench(
     Ok(0)
 }
 
+/// The counts in a sample-count mask, e.g. "1, 4".
+fn sample_counts(mask: ash::vk::SampleCountFlags) -> String {
+    (0..7)
+        .map(|i| 1u32 << i)
+        .filter(|&n| mask.contains(ash::vk::SampleCountFlags::from_raw(n)))
+        .map(|n| n.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 fn info() -> Result<u8, Failure> {
     let renderer = Renderer::new()?;
     let i = &renderer.gpu().info;
@@ -867,6 +899,14 @@ fn info() -> Result<u8, Failure> {
     println!(
         "shaderBufferInt64Atomics: {}",
         i.shader_buffer_int64_atomics
+    );
+    let c = i.sample_counts;
+    println!(
+        "framebuffer sample counts (MSAA): colour {}, depth {}, stencil {}, integer colour {}",
+        sample_counts(c.color),
+        sample_counts(c.depth),
+        sample_counts(c.stencil),
+        sample_counts(c.integer_color)
     );
     println!("raster strategies (--raster NAME):");
     for s in renderer.strategies() {

@@ -208,6 +208,16 @@ impl Renderer {
         &self.gpu
     }
 
+    /// Device memory of the target's multisampled images (0 until an MSAA
+    /// frame has made them), as the allocator bound it.
+    pub fn multisampled_bytes(&self) -> u64 {
+        self.parts
+            .as_ref()
+            .and_then(|p| p.target.as_ref())
+            .and_then(|t| t.multisampled())
+            .map_or(0, |m| m.bytes())
+    }
+
     /// Only to test that truncated compute work is detected: the loop
     /// budget that sizes 2D work items (`constants::LOOP_BUDGET` by default)
     /// and the passes of the completion sentinel (2 by default) of every
@@ -263,13 +273,23 @@ impl Renderer {
                 reason,
             });
         }
+        if self.msaa > 1 && !info.draws.msaa {
+            return Err(GpuError::Unsupported {
+                strategy: info.name,
+                reason: format!("does not multisample ({}x MSAA asked)", self.msaa),
+            });
+        }
         let gpu = &self.gpu;
         let parts = self.parts.as_mut().expect("parts live until drop");
         let (width, height) = job.size();
         let target = ensure_target(gpu, &mut parts.target, width, height)?;
-        let ids = matches!(job, Job::Mesh(m) if m.ids);
+        // No ids under MSAA (see `gpu::multisample`).
+        let ids = matches!(job, Job::Mesh(m) if m.ids) && self.msaa <= 1;
         if ids && readback {
             target.ensure_id_readback(gpu)?;
+        }
+        if self.msaa > 1 {
+            target.ensure_multisampled(gpu, self.msaa)?;
         }
         let strategy = &mut parts
             .strategies

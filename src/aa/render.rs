@@ -354,8 +354,9 @@ pub fn flat(
     }
 }
 
-/// Multisampled colour (4), depth/stencil (8) and ids (4) per sample.
-pub const MSAA_BYTES_PER_SAMPLE: u64 = 16;
+/// Bytes per sample an MSAA frame adds to the target: multisampled colour
+/// (4) and depth/stencil (8), which `gpu::multisample` allocates (no ids).
+pub const MSAA_BYTES_PER_SAMPLE: u64 = crate::gpu::multisample::BYTES_PER_SAMPLE;
 
 /// A 3D scene anti-aliased by `aa`. Wireframes are drawn as their 2D
 /// lines, anti-aliased as 2D scenes are.

@@ -51,6 +51,19 @@ pub struct DeviceInfo {
     pub shader_buffer_int64_atomics: bool,
     pub shader_float64: bool,
     pub validation: bool,
+    /// Sample counts a framebuffer attachment may have (MSAA).
+    pub sample_counts: SampleCounts,
+}
+
+/// The framebuffer sample-count limits: which counts an attachment of each
+/// kind may have.
+#[derive(Clone, Copy, Debug)]
+pub struct SampleCounts {
+    pub color: vk::SampleCountFlags,
+    /// Integer colour attachments (the id image).
+    pub integer_color: vk::SampleCountFlags,
+    pub depth: vk::SampleCountFlags,
+    pub stencil: vk::SampleCountFlags,
 }
 
 /// The Vulkan instance, device and allocator.
@@ -382,7 +395,9 @@ fn device_info(
     physical: vk::PhysicalDevice,
     validation: bool,
 ) -> DeviceInfo {
-    let mut driver = vk::PhysicalDeviceDriverProperties::default();
+    // Vulkan 1.2's properties hold the driver's name and the integer
+    // attachments' sample counts.
+    let mut driver = vk::PhysicalDeviceVulkan12Properties::default();
     let mut line = vk::PhysicalDeviceLineRasterizationPropertiesEXT::default();
     let mut props2 = vk::PhysicalDeviceProperties2::default()
         .push_next(&mut driver)
@@ -432,6 +447,12 @@ fn device_info(
         shader_buffer_int64_atomics: f12.shader_buffer_int64_atomics == vk::TRUE,
         shader_float64,
         validation,
+        sample_counts: SampleCounts {
+            color: l.framebuffer_color_sample_counts,
+            integer_color: driver.framebuffer_integer_color_sample_counts,
+            depth: l.framebuffer_depth_sample_counts,
+            stencil: l.framebuffer_stencil_sample_counts,
+        },
     }
 }
 

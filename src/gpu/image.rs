@@ -14,10 +14,12 @@ pub struct Image {
     pub format: vk::Format,
     pub aspect: vk::ImageAspectFlags,
     pub extent: vk::Extent2D,
+    pub samples: vk::SampleCountFlags,
     allocation: Option<Allocation>,
 }
 
 impl Image {
+    /// A single-sample image.
     pub fn new(
         gpu: &Gpu,
         name: &str,
@@ -25,6 +27,20 @@ impl Image {
         format: vk::Format,
         usage: vk::ImageUsageFlags,
         aspect: vk::ImageAspectFlags,
+    ) -> GpuResult<Image> {
+        let one = vk::SampleCountFlags::TYPE_1;
+        Image::multisampled(gpu, name, extent, format, usage, aspect, one)
+    }
+
+    /// An image with `samples` samples per pixel (an attachment to resolve).
+    pub fn multisampled(
+        gpu: &Gpu,
+        name: &str,
+        extent: vk::Extent2D,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+        aspect: vk::ImageAspectFlags,
+        samples: vk::SampleCountFlags,
     ) -> GpuResult<Image> {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
@@ -36,7 +52,7 @@ impl Image {
             })
             .mip_levels(1)
             .array_layers(1)
-            .samples(vk::SampleCountFlags::TYPE_1)
+            .samples(samples)
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
@@ -49,6 +65,7 @@ impl Image {
             format,
             aspect,
             extent,
+            samples,
             allocation: None,
         };
         if let Err(e) = image.bind_and_view(gpu, name) {
@@ -94,6 +111,11 @@ impl Image {
         // SAFETY: a bound image of this device.
         self.view = unsafe { gpu.device.create_image_view(&info, None) }.vk("vkCreateImageView")?;
         Ok(())
+    }
+
+    /// Bytes of device memory bound to it.
+    pub fn bytes(&self) -> u64 {
+        self.allocation.as_ref().map_or(0, |a| a.size())
     }
 
     pub fn destroy(mut self, gpu: &Gpu) {

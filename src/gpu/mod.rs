@@ -10,6 +10,7 @@ pub mod context;
 pub mod descriptors;
 pub mod error;
 pub mod image;
+pub mod multisample;
 pub mod pipeline;
 pub mod resident;
 pub mod shader;

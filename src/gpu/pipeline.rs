@@ -196,6 +196,9 @@ pub struct GraphicsDesc<'a> {
     pub write_ids: bool,
     pub cull_back: bool,
     pub push_size: u32,
+    /// Rasterization samples: `TYPE_1`, or the MSAA count of the
+    /// multisampled attachments it draws into.
+    pub samples: vk::SampleCountFlags,
 }
 
 pub fn graphics(gpu: &Gpu, desc: &GraphicsDesc) -> GpuResult<Pipeline> {
@@ -285,8 +288,10 @@ fn build_graphics(
     if is_line {
         raster = raster.push_next(&mut line);
     }
-    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    // No sample shading: one fragment per pixel, written to the samples it
+    // covers (and, with a stencil test, whose stencil passes).
+    let multisample =
+        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
     let op = |pass: vk::StencilOp, compare: vk::CompareOp| vk::StencilOpState {
         fail_op: vk::StencilOp::KEEP,
         pass_op: pass,

@@ -1,6 +1,7 @@
 //! The offscreen target: RGBA8 colour, the visible triangle's id (R32
 //! uint, written by both 3D paths so visibility can be compared), and
-//! depth/stencil; plus their readback.
+//! depth/stencil; plus their readback, and for MSAA frames the
+//! multisampled images resolved into them ([`Multisampled`]).
 //!
 //! The readback buffer's rows are padded to the device's preferred copy
 //! pitch; [`Target::read_image`] honours that pitch instead of assuming rows
@@ -14,6 +15,7 @@ use super::buffer::Buffer;
 use super::context::Gpu;
 use super::error::{GpuError, GpuResult};
 use super::image::Image;
+use super::multisample::Multisampled;
 use super::sync::{barrier, image_barrier, memory_barrier, Access};
 
 pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
@@ -31,6 +33,8 @@ pub struct Target {
     readback: Buffer,
     /// Made on first use: only renders that report visibility read ids.
     id_readback: Option<Buffer>,
+    /// Made on first use by an MSAA frame.
+    multisampled: Option<Multisampled>,
     row_pitch: u64,
 }
 
@@ -101,6 +105,7 @@ impl Target {
             height,
             readback: buffers.next().expect("readback"),
             id_readback: None,
+            multisampled: None,
             row_pitch,
         })
     }
@@ -113,6 +118,28 @@ impl Target {
             self.id_readback = Some(readback_buffer(gpu, name, self.row_pitch, self.height)?);
         }
         Ok(())
+    }
+
+    /// Makes the multisampled images for `samples` per pixel, if they are
+    /// not there yet: call before recording an MSAA frame. Fails with
+    /// `GpuError::MissingFeature` where the device does not offer that count.
+    pub fn ensure_multisampled(&mut self, gpu: &Gpu, samples: u32) -> GpuResult<()> {
+        if matches!(&self.multisampled, Some(m) if m.samples != samples) {
+            gpu.wait_idle()?;
+            if let Some(old) = self.multisampled.take() {
+                old.destroy(gpu);
+            }
+        }
+        if self.multisampled.is_none() {
+            let extent = self.color.extent;
+            self.multisampled = Some(Multisampled::new(gpu, extent, samples)?);
+        }
+        Ok(())
+    }
+
+    /// The multisampled images, once an MSAA frame has made them.
+    pub fn multisampled(&self) -> Option<&Multisampled> {
+        self.multisampled.as_ref()
     }
 
     /// Records the copy of the colour image (last used as `from`) into the
@@ -213,6 +240,9 @@ impl Target {
     }
 
     pub fn destroy(self, gpu: &Gpu) {
+        if let Some(m) = self.multisampled {
+            m.destroy(gpu);
+        }
         if let Some(b) = self.id_readback {
             b.destroy(gpu);
         }

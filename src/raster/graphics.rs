@@ -17,6 +17,8 @@ use super::strategy::{
 };
 use super::PassTime;
 use crate::constants::{FIXED_ONE, NO_TRIANGLE};
+use crate::gpu::image::Image;
+use crate::gpu::multisample;
 use crate::gpu::pipeline::{self, GraphicsDesc, Pipeline, StencilMode};
 use crate::gpu::resident::Resident;
 use crate::gpu::shader::spirv;
@@ -35,7 +37,7 @@ pub const REGISTRATION: Registration = Registration {
             lines: Lines::BresenhamOnly,
             polygons: true,
             meshes: true,
-            msaa: false,
+            msaa: true,
         },
         runs: Runs::Device,
     },
@@ -106,8 +108,8 @@ enum Draw {
     },
 }
 
-pub struct GraphicsRaster {
-    vertices: Resident,
+/// The 2D pipelines for one sample count.
+struct Pipelines {
     triangles: Pipeline,
     lines: Pipeline,
     invert: Pipeline,
@@ -115,8 +117,8 @@ pub struct GraphicsRaster {
     cover: Pipeline,
 }
 
-impl GraphicsRaster {
-    pub fn new(gpu: &Gpu) -> GpuResult<GraphicsRaster> {
+impl Pipelines {
+    fn new(gpu: &Gpu, samples: vk::SampleCountFlags) -> GpuResult<Pipelines> {
         let vert = spirv("raster2d.vert")?;
         let frag = spirv("raster2d.frag")?;
         let make = |topology, stencil| {
@@ -137,6 +139,7 @@ impl GraphicsRaster {
                     write_ids: false,
                     cull_back: false,
                     push_size: std::mem::size_of::<Push>() as u32,
+                    samples,
                 },
             )
         };
@@ -159,8 +162,7 @@ impl GraphicsRaster {
         }
         let mut it = made.into_iter();
         let mut next = || it.next().expect("five pipelines");
-        Ok(GraphicsRaster {
-            vertices: Resident::new("graphics vertices", vk::BufferUsageFlags::VERTEX_BUFFER),
+        Ok(Pipelines {
             triangles: next(),
             lines: next(),
             invert: next(),
@@ -169,8 +171,7 @@ impl GraphicsRaster {
         })
     }
 
-    pub fn destroy(self, gpu: &Gpu) {
-        self.vertices.destroy(gpu);
+    fn destroy(self, gpu: &Gpu) {
         for p in [
             self.triangles,
             self.lines,
@@ -181,10 +182,44 @@ impl GraphicsRaster {
             p.destroy(gpu);
         }
     }
+}
+
+pub struct GraphicsRaster {
+    vertices: Resident,
+    /// By sample count: 1 made with the strategy, MSAA counts on first use.
+    pipelines: Vec<(u32, Pipelines)>,
+}
+
+impl GraphicsRaster {
+    pub fn new(gpu: &Gpu) -> GpuResult<GraphicsRaster> {
+        Ok(GraphicsRaster {
+            vertices: Resident::new("graphics vertices", vk::BufferUsageFlags::VERTEX_BUFFER),
+            pipelines: vec![(1, Pipelines::new(gpu, vk::SampleCountFlags::TYPE_1)?)],
+        })
+    }
+
+    pub fn destroy(self, gpu: &Gpu) {
+        self.vertices.destroy(gpu);
+        for (_, p) in self.pipelines {
+            p.destroy(gpu);
+        }
+    }
+
+    /// The pipelines for `samples` per pixel, made on first use.
+    fn pipelines(&mut self, gpu: &Gpu, samples: u32) -> GpuResult<usize> {
+        if let Some(i) = self.pipelines.iter().position(|(n, _)| *n == samples) {
+            return Ok(i);
+        }
+        let flag = multisample::check(gpu, samples)?;
+        self.pipelines.push((samples, Pipelines::new(gpu, flag)?));
+        Ok(self.pipelines.len() - 1)
+    }
 
     /// Draws `scene` into the context's target (which matches its size).
     pub fn render(&mut self, cx: &mut Context, scene: &Scene2D) -> GpuResult<Vec<PassTime>> {
         let gpu = cx.gpu;
+        let pipelines = self.pipelines(gpu, cx.msaa)?;
+        let attachments = Attachments::of(cx.target, cx.msaa, false)?;
         let (vertices, draws) = build(scene);
         let push = viewport_push(
             gpu,
@@ -193,16 +228,18 @@ impl GraphicsRaster {
             vertices.iter().map(|v| v.pos),
         )?;
         cx.hold(&mut self.vertices, bytemuck::cast_slice(&vertices))?;
-        let target = cx.target;
+        let pipelines = &self.pipelines[pipelines].1;
+        let vbuf = self.vertices.buffer();
         cx.submit(|cmd, timer| {
             timer.reset(gpu, cmd);
             timer.mark(gpu, cmd, "start")?;
-            self.record(
+            record(
                 gpu,
                 cmd,
-                target,
+                &attachments,
+                pipelines,
                 scene,
-                self.vertices.buffer(),
+                vbuf,
                 &draws,
                 &push,
             );
@@ -214,132 +251,193 @@ impl GraphicsRaster {
         })?;
         cx.timer.passes(gpu)
     }
+}
 
-    #[allow(clippy::too_many_arguments)]
-    fn record(
-        &self,
-        gpu: &Gpu,
-        cmd: vk::CommandBuffer,
-        target: &Target,
-        scene: &Scene2D,
-        vbuf: &Buffer,
-        draws: &[Draw],
-        push: &(Push, vk::Viewport),
-    ) {
-        let d = &gpu.device;
-        let [r, g, b] = scene.background;
-        begin_rendering(
-            gpu,
-            cmd,
-            target,
-            [r, g, b, 255],
-            push.1,
-            scene.clip_rect(),
-            false,
-        );
-        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        // SAFETY: recording state; attachments are in the layouts named above;
-        // every draw stays inside the vertex buffer built with `draws`.
-        unsafe {
-            d.cmd_bind_vertex_buffers(cmd, 0, &[vbuf.raw], &[0]);
-            let mut bound: Option<vk::Pipeline> = None;
-            let mut use_pipeline = |p: &Pipeline| {
-                if bound != Some(p.raw) {
-                    p.bind(gpu, cmd, None);
-                    p.push(gpu, cmd, stages, &push.0);
-                    bound = Some(p.raw);
+/// Records the draws of one 2D frame with `pipes`.
+#[allow(clippy::too_many_arguments)]
+fn record(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    attachments: &Attachments,
+    pipes: &Pipelines,
+    scene: &Scene2D,
+    vbuf: &Buffer,
+    draws: &[Draw],
+    push: &(Push, vk::Viewport),
+) {
+    let d = &gpu.device;
+    let [r, g, b] = scene.background;
+    begin_rendering(
+        gpu,
+        cmd,
+        attachments,
+        [r, g, b, 255],
+        push.1,
+        scene.clip_rect(),
+    );
+    let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+    // SAFETY: recording state; attachments are in the layouts named above;
+    // every draw stays inside the vertex buffer built with `draws`.
+    unsafe {
+        d.cmd_bind_vertex_buffers(cmd, 0, &[vbuf.raw], &[0]);
+        let mut bound: Option<vk::Pipeline> = None;
+        let mut use_pipeline = |p: &Pipeline| {
+            if bound != Some(p.raw) {
+                p.bind(gpu, cmd, None);
+                p.push(gpu, cmd, stages, &push.0);
+                bound = Some(p.raw);
+            }
+        };
+        for draw in draws {
+            match *draw {
+                Draw::Triangles { first, count } => {
+                    use_pipeline(&pipes.triangles);
+                    d.cmd_draw(cmd, count, 1, first, 0);
                 }
-            };
-            for draw in draws {
-                match *draw {
-                    Draw::Triangles { first, count } => {
-                        use_pipeline(&self.triangles);
-                        d.cmd_draw(cmd, count, 1, first, 0);
-                    }
-                    Draw::Lines { first, count } => {
-                        use_pipeline(&self.lines);
-                        d.cmd_draw(cmd, count, 1, first, 0);
-                    }
-                    Draw::Polygon {
-                        rule,
-                        fan_first,
-                        fan_count,
-                        cover_first,
-                    } => {
-                        use_pipeline(match rule {
-                            FillRule::EvenOdd => &self.invert,
-                            FillRule::NonZero => &self.winding,
-                        });
-                        d.cmd_draw(cmd, fan_count, 1, fan_first, 0);
-                        use_pipeline(&self.cover);
-                        d.cmd_draw(cmd, 6, 1, cover_first, 0);
-                    }
+                Draw::Lines { first, count } => {
+                    use_pipeline(&pipes.lines);
+                    d.cmd_draw(cmd, count, 1, first, 0);
+                }
+                Draw::Polygon {
+                    rule,
+                    fan_first,
+                    fan_count,
+                    cover_first,
+                } => {
+                    use_pipeline(match rule {
+                        FillRule::EvenOdd => &pipes.invert,
+                        FillRule::NonZero => &pipes.winding,
+                    });
+                    d.cmd_draw(cmd, fan_count, 1, fan_first, 0);
+                    use_pipeline(&pipes.cover);
+                    d.cmd_draw(cmd, 6, 1, cover_first, 0);
                 }
             }
-            d.cmd_end_rendering(cmd);
         }
+        d.cmd_end_rendering(cmd);
     }
 }
 
-/// Makes the target's attachments ready, clears colour to `background`,
-/// depth to 0 (reversed Z) and, with `ids`, the id attachment to
-/// NO_TRIANGLE, and begins dynamic rendering with `viewport` and the
-/// scissor `clip` ([x0, y0, x1, y1) in pixels). The caller ends rendering.
+/// The images one frame renders into: the target's own, or (MSAA) its
+/// multisampled colour and depth/stencil, the colour resolved into the
+/// target's as rendering ends.
+pub(super) struct Attachments<'a> {
+    color: &'a Image,
+    depth: &'a Image,
+    ids: Option<&'a Image>,
+    /// Under MSAA: the target's colour image, resolved into.
+    resolve: Option<&'a Image>,
+}
+
+impl<'a> Attachments<'a> {
+    /// The attachments of a frame with `samples` per pixel, writing the id
+    /// image when `ids` (never under MSAA: see `gpu::multisample`). The
+    /// renderer makes the multisampled images before it asks for MSAA.
+    pub(super) fn of(target: &'a Target, samples: u32, ids: bool) -> GpuResult<Attachments<'a>> {
+        if samples <= 1 {
+            return Ok(Attachments {
+                color: &target.color,
+                depth: &target.depth,
+                ids: ids.then_some(&target.ids),
+                resolve: None,
+            });
+        }
+        let refuse = |reason: String| GpuError::Unsupported {
+            strategy: REGISTRATION.info.name,
+            reason,
+        };
+        if ids {
+            return Err(refuse(format!("writes no ids under {samples}x MSAA")));
+        }
+        let m = target
+            .multisampled()
+            .filter(|m| m.samples == samples)
+            .ok_or_else(|| {
+                refuse(format!(
+                    "was asked for {samples}x MSAA before the target's multisampled images were made (Target::ensure_multisampled)"
+                ))
+            })?;
+        Ok(Attachments {
+            color: &m.color,
+            depth: &m.depth,
+            ids: None,
+            resolve: Some(&target.color),
+        })
+    }
+}
+
+/// Makes the attachments ready, clears colour to `background`, depth to 0
+/// (reversed Z) and any id attachment to NO_TRIANGLE, and begins dynamic
+/// rendering with `viewport` and the scissor `clip` ([x0, y0, x1, y1) in
+/// pixels). The caller ends rendering, which under MSAA resolves the
+/// colour (the average of each pixel's samples).
 pub(super) fn begin_rendering(
     gpu: &Gpu,
     cmd: vk::CommandBuffer,
-    target: &Target,
+    attachments: &Attachments,
     background: [u8; 4],
     viewport: vk::Viewport,
     clip: [u32; 4],
-    ids: bool,
 ) {
     let d = &gpu.device;
+    let Attachments {
+        color,
+        depth,
+        ids,
+        resolve,
+    } = *attachments;
     let ds_aspect = vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL;
-    let to_attachment = |image: vk::Image| {
+    let to_attachment = |image: &Image| {
         image_barrier(
-            image,
+            image.raw,
             vk::ImageAspectFlags::COLOR,
             Access::NONE,
             Access::COLOR_ATTACHMENT,
         )
     };
     let mut barriers = vec![
-        to_attachment(target.color.raw),
+        to_attachment(color),
         image_barrier(
-            target.depth.raw,
+            depth.raw,
             ds_aspect,
             Access::NONE,
             Access::DEPTH_STENCIL_ATTACHMENT,
         ),
     ];
-    if ids {
-        barriers.push(to_attachment(target.ids.raw));
-    }
+    barriers.extend(ids.map(to_attachment));
+    barriers.extend(resolve.map(to_attachment));
     barrier(d, cmd, &[], &barriers);
     let clear = vk::ClearColorValue {
         float32: background.map(|c| f32::from(c) / 255.0),
     };
-    let attachment = |view: vk::ImageView, clear: vk::ClearColorValue| {
+    let layout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+    let attachment = |image: &Image, clear: vk::ClearColorValue| {
         vk::RenderingAttachmentInfo::default()
-            .image_view(view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .image_view(image.view)
+            .image_layout(layout)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
             .clear_value(vk::ClearValue { color: clear })
     };
-    let color = [
-        attachment(target.color.view, clear),
-        attachment(
-            target.ids.view,
+    let mut color_attachments = vec![match resolve {
+        // Averaged into the target; the samples themselves are not kept.
+        Some(into) => attachment(color, clear)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+            .resolve_image_view(into.view)
+            .resolve_image_layout(layout),
+        None => attachment(color, clear),
+    }];
+    if let Some(id_image) = ids {
+        color_attachments.push(attachment(
+            id_image,
             vk::ClearColorValue {
                 uint32: [NO_TRIANGLE; 4],
             },
-        ),
-    ];
-    let color = &color[..if ids { 2 } else { 1 }];
+        ));
+    }
     let depth = vk::RenderingAttachmentInfo::default()
-        .image_view(target.depth.view)
+        .image_view(depth.view)
         .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
         .load_op(vk::AttachmentLoadOp::CLEAR)
         .store_op(vk::AttachmentStoreOp::DONT_CARE)
@@ -351,12 +449,12 @@ pub(super) fn begin_rendering(
         });
     let area = vk::Rect2D {
         offset: vk::Offset2D { x: 0, y: 0 },
-        extent: target.color.extent,
+        extent: color.extent,
     };
     let info = vk::RenderingInfo::default()
         .render_area(area)
         .layer_count(1)
-        .color_attachments(color)
+        .color_attachments(&color_attachments)
         .depth_attachment(&depth)
         .stencil_attachment(&depth);
     // SAFETY: recording state; the attachments are in the layouts named

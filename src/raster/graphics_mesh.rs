@@ -13,11 +13,12 @@ use std::collections::HashMap;
 use ash::vk;
 
 use super::geometry::DRAW_INDIRECT_OFFSET;
-use super::graphics::{begin_rendering, viewport_push, Push};
+use super::graphics::{begin_rendering, viewport_push, Attachments, Push};
 use super::mesh::{vertices, GpuVertex};
 use super::strategy::{Context, MeshJob, TargetUse};
 use super::PassTime;
 use crate::gpu::descriptors::{FramePool, Resource};
+use crate::gpu::multisample;
 use crate::gpu::pipeline::{self, GraphicsDesc, Pipeline, StencilMode};
 use crate::gpu::resident::Resident;
 use crate::gpu::shader::ShaderCompiler;
@@ -56,7 +57,8 @@ enum Draw {
 }
 
 pub struct GraphicsMesh {
-    variants: HashMap<Effects, Pipeline>,
+    /// By shader variant and samples per pixel, made on first use.
+    variants: HashMap<(Effects, u32), Pipeline>,
     /// Vertices, lights, materials: resident while the scene is unchanged.
     inputs: [Resident; 3],
     pool: FramePool,
@@ -93,10 +95,20 @@ impl GraphicsMesh {
         gpu: &Gpu,
         compiler: &mut ShaderCompiler,
         effects: Effects,
+        samples: u32,
     ) -> GpuResult<&Pipeline> {
-        if let std::collections::hash_map::Entry::Vacant(slot) = self.variants.entry(effects) {
+        let key = (effects, samples);
+        if let std::collections::hash_map::Entry::Vacant(slot) = self.variants.entry(key) {
+            // Under MSAA no ids are written (see `gpu::multisample`): the
+            // fragment shader is compiled without its id output.
+            let write_ids = samples <= 1;
+            let samples = match samples {
+                0 | 1 => vk::SampleCountFlags::TYPE_1,
+                n => multisample::check(gpu, n)?,
+            };
             let vert = effects.spirv(compiler, "mesh.vert")?;
-            let frag = effects.spirv(compiler, "mesh.frag")?;
+            let no_ids: &[(&str, Option<&str>)] = if write_ids { &[] } else { &[("NO_IDS", None)] };
+            let frag = effects.spirv_with(compiler, "mesh.frag", no_ids)?;
             let sb = vk::DescriptorType::STORAGE_BUFFER;
             let p = pipeline::graphics(
                 gpu,
@@ -109,14 +121,15 @@ impl GraphicsMesh {
                     stencil: StencilMode::Off,
                     bindings: &[sb, sb],
                     depth_test: true,
-                    write_ids: true,
+                    write_ids,
                     cull_back: false,
                     push_size: std::mem::size_of::<Push>() as u32,
+                    samples,
                 },
             )?;
             slot.insert(p);
         }
-        Ok(&self.variants[&effects])
+        Ok(&self.variants[&key])
     }
 
     /// Draws the job's geometry-stage triangles with its variant.
@@ -129,7 +142,11 @@ impl GraphicsMesh {
             effects,
             ids,
         } = *job;
-        self.variant(gpu, cx.compiler, effects)?;
+        self.variant(gpu, cx.compiler, effects, cx.msaa)?;
+        // Without MSAA the pipeline always writes ids (the renderer reads
+        // them back only when the job asks); under MSAA it writes none.
+        let write_ids = cx.msaa <= 1;
+        let attachments = Attachments::of(cx.target, cx.msaa, write_ids)?;
         let [vbuf, lbuf, mbuf] = &mut self.inputs;
         // The vertex buffer: the CPU stage's triangles, uploaded while they
         // change, or the GPU stage's output where it lies, drawn with the
@@ -171,8 +188,7 @@ impl GraphicsMesh {
         let materials = pack::materials(scene);
         cx.hold(lbuf, &lights)?;
         cx.hold(mbuf, bytemuck::cast_slice(&materials))?;
-        let pipe = &self.variants[&effects];
-        let target = cx.target;
+        let pipe = &self.variants[&(effects, cx.msaa)];
         let pool = self.pool.begin(gpu, 1)?;
         {
             let set = pool.set(
@@ -188,7 +204,7 @@ impl GraphicsMesh {
                 timer.reset(gpu, cmd);
                 timer.mark(gpu, cmd, "start")?;
                 let whole = [0, 0, scene.width, scene.height];
-                begin_rendering(gpu, cmd, target, scene.background, viewport, whole, true);
+                begin_rendering(gpu, cmd, &attachments, scene.background, viewport, whole);
                 pipe.bind(gpu, cmd, Some(set));
                 pipe.push(gpu, cmd, stages, &push);
                 // SAFETY: recording inside the rendering begun above; the
@@ -216,7 +232,7 @@ impl GraphicsMesh {
                 timer.mark(gpu, cmd, "draw")?;
                 Ok(TargetUse {
                     color: Access::COLOR_ATTACHMENT,
-                    ids: ids.then_some(Access::COLOR_ATTACHMENT),
+                    ids: (ids && write_ids).then_some(Access::COLOR_ATTACHMENT),
                 })
             })?;
         }

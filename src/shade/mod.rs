@@ -108,9 +108,20 @@ impl Effects {
         compiler: &mut crate::gpu::shader::ShaderCompiler,
         name: &str,
     ) -> crate::gpu::GpuResult<Vec<u32>> {
+        self.spirv_with(compiler, name, &[])
+    }
+
+    /// [`Effects::spirv`] with `extra` defines besides the variant's.
+    pub fn spirv_with(
+        &self,
+        compiler: &mut crate::gpu::shader::ShaderCompiler,
+        name: &str,
+        extra: &[(&str, Option<&str>)],
+    ) -> crate::gpu::GpuResult<Vec<u32>> {
         let defines = self.defines();
-        let defines: Vec<(&str, Option<&str>)> =
+        let mut defines: Vec<(&str, Option<&str>)> =
             defines.iter().map(|(k, v)| (*k, v.as_deref())).collect();
+        defines.extend_from_slice(extra);
         Ok(compiler.compile(name, &defines)?.to_vec())
     }
 
