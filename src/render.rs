@@ -84,6 +84,7 @@ pub struct MeshFrame {
     /// is visible there (`NO_TRIANGLE` where none is): always from the CPU
     /// oracle, from the GPU paths when [`Renderer::report_visibility`] is
     /// on. `compare` checks that every strategy picks the same triangle.
+    /// None for MSAA frames, which write no ids.
     pub visible: Option<Vec<u32>>,
     /// Where the geometry stage ran for this frame: `Gpu` only when the
     /// renderer was set to it and the strategy draws its output.

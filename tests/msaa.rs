@@ -21,6 +21,7 @@ use trazo::aa::render::MSAA_BYTES_PER_SAMPLE;
 use trazo::aa::{Antialias, Method};
 use trazo::compare::write_failure_images;
 use trazo::gpu::GpuError;
+use trazo::raster::geometry::GeometryStage;
 use trazo::render::Variant;
 use trazo::scene::file::Limits;
 use trazo::scene::load::{load_any, AnyScene};
@@ -353,6 +354,18 @@ fn a_mesh_covers_the_same_samples_as_the_oracle_pattern() {
     let o = r
         .render_mesh_aa("cpu", &s, Variant::Specialised, &pattern())
         .expect("cpu pattern");
+    // The GPU geometry stage's output (bit-identical triangles, drawn
+    // indirectly) gives the very same multisampled image.
+    r.set_geometry(GeometryStage::Gpu)
+        .expect("GPU geometry stage");
+    let d = r.render_mesh_aa("graphics", &s, Variant::Specialised, &msaa());
+    r.set_geometry(GeometryStage::Cpu)
+        .expect("host geometry stage");
+    common::assert_same(
+        "msaa, gpu geometry",
+        ("cpu stage", &m.image),
+        ("gpu stage", &d.expect("msaa").image),
+    );
     drop(g);
     // Alpha: 255 on either object, 0 on the background.
     assert_same_counts(
@@ -363,7 +376,15 @@ fn a_mesh_covers_the_same_samples_as_the_oracle_pattern() {
     );
     let h = histogram(&counts("mesh", &m.image, 3));
     assert!(h[1..4].iter().all(|&n| n > 0), "mesh: histogram {h:?}");
-    println!("mesh: samples-covered histogram {h:?}");
+    // Colour is not compared: MSAA shades once per pixel (at its centre)
+    // in f32, the pattern every sample in f64.
+    let max = m
+        .image
+        .pixels()
+        .zip(o.image.pixels())
+        .flat_map(|(a, b)| (0..3).map(move |c| a.0[c].abs_diff(b.0[c])))
+        .max();
+    println!("mesh: samples-covered histogram {h:?}; largest colour difference {max:?}");
 }
 
 #[test]

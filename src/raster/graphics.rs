@@ -7,6 +7,16 @@
 //! colour where the stencil is non-zero and resets it. Under the top-left
 //! rule every sample is decided consistently, so fan parity and winding equal
 //! the polygon's at every pixel centre, ties included.
+//!
+//! Under MSAA (`Context::msaa` > 1) the same draws go to the target's
+//! multisampled colour and depth/stencil (`gpu::multisample`) with
+//! pipelines of that sample count, made on first use. Stencil is kept per
+//! sample, so the fan's parity or winding and the cover's test hold at
+//! every sample as they do at every pixel centre at 1x; the resolve
+//! averages each pixel's samples into the target. Bresenham lines stay
+//! lines: Vulkan lets them treat every sample as at the pixel centre, so
+//! they cover all samples of the very pixels they cover at 1x (lavapipe
+//! does; `tests/msaa.rs`), and MSAA leaves them aliased.
 
 use ash::vk;
 use bytemuck::{Pod, Zeroable};

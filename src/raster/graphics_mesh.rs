@@ -7,6 +7,10 @@
 //! the 2D path, with w = 1, so the rasterizer's coverage equals the compute
 //! path's. Hardware culling stays off: culling is the geometry stage's job,
 //! so both paths drop the same triangles.
+//!
+//! Under MSAA depth is tested per sample and each pixel is shaded once, at
+//! its centre; the visible-triangle ids are not written (the fragment
+//! shader is compiled with `NO_IDS`; see `gpu::multisample` for why).
 
 use std::collections::HashMap;
 
