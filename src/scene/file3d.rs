@@ -3,7 +3,7 @@
 //! Same two-step loading as the 2D format ([`super::file`]): serde, with
 //! `deny_unknown_fields`, checks the document's shape (with line, column and
 //! key path); then every value is checked, meshes are generated or read
-//! (OBJ/MTL through tobj, paths relative to the scene file), transform lists
+//! (OBJ/MTL and glTF files, paths relative to the scene file), transform lists
 //! are composed and the camera is built. Each error is one line naming the
 //! file and the field. The format is described in `docs/scene-format.md`.
 
@@ -13,11 +13,13 @@ use std::path::{Path, PathBuf};
 use glam::{DMat4, DVec2, DVec3};
 use serde::Deserialize;
 
-use super::mesh::{self, Mesh};
+use super::mesh::{self, Mesh, MeshMaterial};
+use super::normals::DEFAULT_CREASE_DEGREES;
 use super::source::{read_text, show, target_size, toml_error, Limits, SceneError};
 use super::space::{
     Culling, Light, LightKind, Material, Object, Scene3D, ShadingModel, SpecularForm, Viewport,
 };
+use super::{gltf, obj};
 use super::{LineAlgorithm, COORD_MARGIN};
 use crate::geom::camera::{CameraSpec, LookAt, Phigs, Projection, Window};
 use crate::geom::transform::{compose, Transform};
@@ -147,6 +149,7 @@ enum MeshType {
     Helix,
     Revolution,
     Obj,
+    Gltf,
 }
 
 #[derive(Deserialize)]
@@ -168,6 +171,7 @@ struct RawMesh {
     pitch: Option<f64>,
     turns: Option<f64>,
     steps: Option<i64>,
+    crease: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -776,7 +780,7 @@ impl Checker<'_> {
         })
     }
 
-    fn mesh(&self, path: &str, m: &RawMesh) -> Result<(Mesh, Vec<mesh::ObjMaterial>), SceneError> {
+    fn mesh(&self, path: &str, m: &RawMesh) -> Result<(Mesh, Vec<MeshMaterial>), SceneError> {
         use MeshType::*;
         let kind = m.kind;
         let name = format!("a {} mesh", format!("{kind:?}").to_lowercase());
@@ -792,14 +796,14 @@ impl Checker<'_> {
             (m.size.is_some(), "size", &[Box]),
             (m.major.is_some(), "major", &[Torus]),
             (m.minor.is_some(), "minor", &[Torus]),
-            (m.path.is_some(), "path", &[Tube, Obj]),
+            (m.path.is_some(), "path", &[Tube, Obj, Gltf]),
             (m.closed.is_some(), "closed", &[Tube]),
             (m.profile.is_some(), "profile", &[Revolution]),
             (m.helix_radius.is_some(), "helix_radius", &[Helix]),
             (m.pitch.is_some(), "pitch", &[Helix]),
             (m.turns.is_some(), "turns", &[Helix]),
             (m.steps.is_some(), "steps", &[Helix]),
-            (false, "", &[]),
+            (m.crease.is_some(), "crease", &[Obj, Gltf]),
         ];
         for (set, key, kinds) in keys {
             if set && !kinds.contains(&kind) {
@@ -890,7 +894,7 @@ impl Checker<'_> {
                     self.count(&p("segments"), m.segments, 32, 3, 4096)?,
                 ))
             }
-            Obj => {
+            Obj | Gltf => {
                 let rel = match &m.path {
                     Some(toml::Value::String(s)) => PathBuf::from(s),
                     Some(_) => return Err(self.invalid(p("path"), "expected a file name")),
@@ -901,7 +905,19 @@ impl Checker<'_> {
                 } else {
                     self.dir.join(rel)
                 };
-                mesh::load_obj(&full).map_err(err)
+                let crease =
+                    self.finite(&p("crease"), m.crease.unwrap_or(DEFAULT_CREASE_DEGREES))?;
+                if !(0.0..=180.0).contains(&crease) {
+                    return Err(self.invalid(
+                        p("crease"),
+                        format!("{} degrees is outside 0..=180", show(crease)),
+                    ));
+                }
+                if kind == Obj {
+                    obj::load_obj(&full, crease).map_err(err)
+                } else {
+                    gltf::load_gltf(&full, crease).map_err(err)
+                }
             }
         }
     }

@@ -6,8 +6,12 @@
 
 pub mod file;
 pub mod file3d;
+pub mod gltf;
 pub mod load;
 pub mod mesh;
+pub mod normals;
+pub mod obj;
+pub mod polygon;
 pub mod settings;
 pub mod source;
 pub mod space;
