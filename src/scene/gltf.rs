@@ -249,7 +249,8 @@ impl Loader {
             if count > 0 {
                 let need = (count - 1)
                     .checked_mul(stride)
-                    .and_then(|n| n.checked_add(accessor.offset() + element));
+                    .and_then(|n| n.checked_add(accessor.offset()))
+                    .and_then(|n| n.checked_add(element));
                 if need.is_none_or(|n| n > data.len()) {
                     return Err(format!(
                         "{at}: {count} elements from byteOffset {} do not fit in bufferViews[{}] ({} bytes)",
@@ -908,5 +909,99 @@ mod tests {
                 .to_string();
             assert!(e.starts_with("t.glb: GLB"), "{e}");
         }
+    }
+
+    #[test]
+    fn the_gltf_and_glb_assets_hold_the_same_scene() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+        let (a, ma) = load_gltf(&dir.join("cubes.gltf"), DEFAULT_CREASE_DEGREES).unwrap();
+        let (b, mb) = load_gltf(&dir.join("cubes.glb"), DEFAULT_CREASE_DEGREES).unwrap();
+        assert_eq!((&a, &ma), (&b, &mb));
+        // Three cubes, 8 welded corners each; red, blue and the default.
+        assert_eq!((a.positions.len(), a.triangles.len()), (24, 36));
+        assert!(a.is_closed() && a.signed_volume() > 0.0);
+        let names: Vec<&str> = ma.iter().map(|m| m.name.as_str()).collect();
+        assert_eq!(names, ["red", "blue", ""]);
+        assert_eq!(mb[1].ns, Some(510.0));
+        assert_eq!(mb[2].kd, None);
+    }
+
+    #[test]
+    fn metallic_and_rough_materials() {
+        let text = square(r#"[{"mesh": 0}]"#, "")
+            .replace(r#""metallicFactor": 0.0"#, r#""metallicFactor": 1.0"#)
+            .replace(r#""roughnessFactor": 0.5"#, r#""roughnessFactor": 1.0"#);
+        let (_, mats) = load(&text).unwrap();
+        assert_eq!(
+            mats[0].kd,
+            Some(DVec3::ZERO),
+            "metals have no diffuse colour"
+        );
+        assert_eq!(mats[0].ks, Some(DVec3::new(0.5, 0.25, 1.0)));
+        assert_eq!(mats[0].ns, Some(0.0));
+        let smooth = square(r#"[{"mesh": 0}]"#, "")
+            .replace(r#""roughnessFactor": 0.5"#, r#""roughnessFactor": 0.0"#);
+        assert_eq!(load(&smooth).unwrap().1[0].ns, Some(MAX_ROUGHNESS_NS));
+        let none = square(r#"[{"mesh": 0}]"#, "").replace(r#", "material": 0"#, "");
+        let (_, mats) = load(&none).unwrap();
+        assert_eq!((mats.len(), mats[0].kd), (1, None), "the scene's default");
+    }
+
+    /// Random edits of a valid glTF (and of a GLB built from it) never
+    /// panic, and every error is one line naming the file.
+    #[test]
+    fn random_edits_never_panic() {
+        use rand::{Rng, SeedableRng};
+        let text = square(
+            r#"[{"children": [1], "rotation": [0, 0.6, 0, 0.8]}, {"mesh": 0, "scale": [2, 1, 1]}]"#,
+            "",
+        );
+        let pieces = [
+            "0", "1", "-1", "9", "4294967295", "1e39", "null", "[]", "{}", "\"\"", ",", "5120", "5126",
+            "\"VEC2\"", "\"MAT4\"", "\"sparse\": {\"count\": 1, \"indices\": {\"bufferView\": 1, \"componentType\": 5121}, \"values\": {\"bufferView\": 0}}",
+        ];
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let mut failures = 0;
+        for round in 0..3000 {
+            let mut t = text.clone().into_bytes();
+            for _ in 0..rng.random_range(1..4) {
+                let at = rng.random_range(0..t.len());
+                let end = (at + rng.random_range(0..4)).min(t.len());
+                let piece = pieces[rng.random_range(0..pieces.len())].as_bytes();
+                t.splice(at..end, piece.iter().copied());
+            }
+            let bytes = if round % 3 == 0 {
+                // As a GLB with an empty BIN chunk and a random declared length.
+                let mut glb = b"glTF\x02\0\0\0".to_vec();
+                glb.extend((rng.random_range(0..t.len() as u32 + 40)).to_le_bytes());
+                glb.extend((t.len() as u32).to_le_bytes());
+                glb.extend(b"JSON");
+                glb.extend(&t);
+                glb
+            } else {
+                t
+            };
+            match parse_gltf(&bytes, "fuzz.gltf", &no_files, 40.0) {
+                Ok((m, mats)) => {
+                    for tri in &m.triangles {
+                        assert!(tri
+                            .positions
+                            .iter()
+                            .all(|&i| (i as usize) < m.positions.len()));
+                        assert!(tri.normals.iter().all(|&i| (i as usize) < m.normals.len()));
+                        assert!((tri.material as usize) < mats.len());
+                    }
+                }
+                Err(e) => {
+                    failures += 1;
+                    let e = e.to_string();
+                    assert!(e.starts_with("fuzz.gltf: ") && !e.contains('\n'), "{e}");
+                }
+            }
+        }
+        assert!(
+            failures > 100 && failures < 3000,
+            "{failures} of 3000 failed"
+        );
     }
 }
