@@ -981,4 +981,36 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn crease_is_checked_and_only_for_mesh_files() {
+        let camera = "[camera]\ntype = \"look-at\"\nprojection = \"perspective\"\neye = [0.0, 0.0, 5.0]\n\
+                      center = [0.0, 0.0, 0.0]\nwindow = [-1.0, -1.0, 1.0, 1.0]\nnear = 2.0\nfar = 10.0\n";
+        let error = |mesh: &str| {
+            let text = format!("width = 8\nheight = 8\n{camera}[[objects]]\nmesh = {mesh}\n");
+            match parse(&text, "t.toml", Path::new("assets"), &LIMITS) {
+                Ok(_) => panic!("{mesh}: expected an error"),
+                Err(e) => e.to_string(),
+            }
+        };
+        assert_eq!(
+            error(r#"{ type = "obj", path = "house.obj", crease = 200.0 }"#),
+            "t.toml: objects[0].mesh.crease: 200 degrees is outside 0..=180"
+        );
+        assert_eq!(
+            error(r#"{ type = "gltf", path = "cubes.gltf", crease = -1.0 }"#),
+            "t.toml: objects[0].mesh.crease: -1 degrees is outside 0..=180"
+        );
+        assert_eq!(
+            error(r#"{ type = "sphere", crease = 30.0 }"#),
+            "t.toml: objects[0].mesh.crease: does not apply to a sphere mesh"
+        );
+        let text = format!(
+            "width = 8\nheight = 8\n{camera}[[objects]]\nmesh = {{ type = \"obj\", path = \"house.obj\", crease = 180 }}\n"
+        );
+        let s = parse(&text, "t.toml", Path::new("assets"), &LIMITS).unwrap();
+        // Every edge of the house is below 180°: one normal per position.
+        let house = &s.objects[0].mesh;
+        assert_eq!(house.normals.len(), 10);
+    }
 }

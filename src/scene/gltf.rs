@@ -13,6 +13,7 @@
 //! transpose, winding turned for mirroring matrices), so a glTF file is one
 //! trazo object, like an OBJ file, and the scene's own transforms act on top.
 
+use std::collections::hash_map::Entry;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -599,11 +600,13 @@ impl Loader {
             let normal_m = normal_matrix(&world).unwrap_or(DMat3::ZERO);
             for prim in gmesh.primitives() {
                 let key = (mesh_index, prim.index());
-                if !read.contains_key(&key) {
-                    let at = format!("meshes[{mesh_index}].primitives[{}]", prim.index());
-                    read.insert(key, self.primitive(&prim, &at, crease_degrees)?);
-                }
-                let p = &read[&key];
+                let p = match read.entry(key) {
+                    Entry::Occupied(e) => e.into_mut(),
+                    Entry::Vacant(e) => {
+                        let at = format!("meshes[{mesh_index}].primitives[{}]", prim.index());
+                        e.insert(self.primitive(&prim, &at, crease_degrees)?)
+                    }
+                };
                 let material = match material_index.get(&p.material) {
                     Some(&m) => m,
                     None => {
@@ -924,6 +927,24 @@ mod tests {
         assert_eq!(names, ["red", "blue", ""]);
         assert_eq!(mb[1].ns, Some(510.0));
         assert_eq!(mb[2].kd, None);
+    }
+
+    #[test]
+    fn sparse_accessors_override_their_base() {
+        // Vertex 2 becomes a copy of vertex 1, (1, 0, 0): index 2 from the
+        // index view at byte 4, the value from the position view at byte 12.
+        let sparse = r#", "sparse": {"count": 1, "indices": {"bufferView": 1, "byteOffset": 4, "componentType": 5123}, "values": {"bufferView": 0, "byteOffset": 12}}"#;
+        let text = square(r#"[{"mesh": 0}]"#, "").replace(
+            r#""max": [1,1,0]}"#,
+            &format!(r#""max": [1,1,0]{sparse}}}"#),
+        );
+        let (m, _) = load(&text).unwrap();
+        assert_eq!(
+            m.positions,
+            [DVec3::ZERO, DVec3::X, DVec3::Y],
+            "(1, 1, 0) replaced and the copy welded"
+        );
+        assert_eq!(m.triangles[0].positions, [0, 1, 1]);
     }
 
     #[test]

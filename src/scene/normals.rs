@@ -145,10 +145,10 @@ pub fn corner_normals(
         }
     }
     let mut sums = vec![DVec3::ZERO; corners];
-    for f in 0..count {
+    for (f, &vector) in vectors.iter().enumerate() {
         for c in faces.range(f) {
             let root = sets.find(c as u32) as usize;
-            sums[root] += vectors[f];
+            sums[root] += vector;
         }
     }
     let mut normals = Vec::new();

@@ -317,8 +317,8 @@ mod tests {
             for j in 0..=steps {
                 // An irrational offset keeps samples off edges and corners.
                 let f = DVec2::new(
-                    (i as f64 + 0.318_309_886) / (steps + 1) as f64,
-                    (j as f64 + 0.271_828_182) / (steps + 1) as f64,
+                    (i as f64 + 0.372_819_451) / (steps + 1) as f64,
+                    (j as f64 + 0.231_457_913) / (steps + 1) as f64,
                 );
                 let p = lo + (hi - lo) * f;
                 let covering = triangles
@@ -339,7 +339,8 @@ mod tests {
     fn check_every_rotation(outline: &[(f64, f64)], what: &str) {
         let base = flat(outline);
         let tilt = glam::DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 0.5).normalize(), 1.1);
-        let planes: [(&str, Box<dyn Fn(DVec3) -> DVec3>); 4] = [
+        type Place = Box<dyn Fn(DVec3) -> DVec3>;
+        let planes: [(&str, Place); 4] = [
             ("z=0", Box::new(|p| p)),
             ("facing -z", Box::new(|p: DVec3| DVec3::new(p.x, -p.y, 0.0))),
             ("x=3", Box::new(|p: DVec3| DVec3::new(3.0, p.x, p.y))),
