@@ -1,47 +1,80 @@
-//! The `trazo` command line: render, compare and info.
+//! The `trazo` command line: render, compare, bench, info, completions.
 //!
 //! Exit status: 0 on success, 1 when `compare` finds differing pixels, 2 for
-//! bad input (scene files, sizes, device limits), 3 when the GPU fails or
-//! the validation layer reports anything during `render` or `compare`.
+//! bad input (scene files, sizes, device limits, output files), 3 when the
+//! GPU fails or, with validation on (`--validate`, `TRAZO_VALIDATION=1`),
+//! the layer reports anything.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use trazo::aa::{AaFrame, Antialias, Method};
 use trazo::bench;
 use trazo::compare::{compare_flat, compare_mesh, write_failure_images, Skipped};
-use trazo::gpu::context::MessageCounter;
-use trazo::gpu::GpuError;
+use trazo::gpu::context::{self, MessageCounter};
+use trazo::gpu::{GpuError, GpuOptions};
+use trazo::output::{Format, Output, OutputError};
 use trazo::raster::geometry::GeometryStage;
 use trazo::raster::strategy::{self, Lines, Runs};
 use trazo::raster::Frame;
 use trazo::render::{MeshFrame, Renderer, Variant};
-use trazo::scene::file3d;
 use trazo::scene::load::{load as load_scene, AnyScene};
 use trazo::scene::settings::Settings;
 use trazo::scene::source::{Limits, SceneError};
 use trazo::scene::space::Scene3D;
+use trazo::scene::{examples, file3d};
 use trazo::scene::{LineAlgorithm, Scene2D};
+
+const EXAMPLES_HELP: &str = "\
+Examples:
+  trazo render                                  the built-in 3D scene to out.png
+  trazo render assets/lines.toml -o lines.png --raster graphics
+  trazo render assets/default.toml -o hdr.exr --raster cpu   linear HDR floats
+  trazo render --list-examples                  the example scenes
+  trazo compare assets/polygons.toml --diff-dir diffs
+  trazo --validate render assets/shapes.toml    with the Vulkan validation layer
+  trazo info
+  trazo completions bash > ~/.local/share/bash-completion/completions/trazo
+
+Environment:
+  TRAZO_DEVICE=NAME    use the device whose name contains NAME
+  TRAZO_VALIDATION=1   as --validate
+
+Exit status: 0 success, 1 compare found differences, 2 bad input (scene,
+sizes, device limits, output file), 3 GPU failure or any validation message.";
 
 #[derive(Parser)]
 #[command(
     name = "trazo",
     version,
-    about = "Headless Vulkan renderer: compute, graphics and CPU raster paths"
+    about = "Headless Vulkan renderer: compute, graphics and CPU raster paths",
+    after_help = EXAMPLES_HELP
 )]
 struct Cli {
+    /// Turn the Vulkan validation layer on (also TRAZO_VALIDATION=1); with
+    /// it on, any message it reports makes the command fail (exit 3).
+    #[arg(long, global = true)]
+    validate: bool,
     #[command(subcommand)]
     command: Command,
 }
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene (the embedded default scene when none is given) to PNG.
+    /// Render a scene (the built-in 3D scene when none is given) to a PNG,
+    /// JPEG or EXR file.
+    #[command(after_help = RENDER_HELP)]
     Render {
+        /// The scene file (TOML; a `[camera]` table makes it 3D). Default:
+        /// the built-in 3D scene (assets/default.toml).
+        #[arg(value_name = "SCENE.toml")]
         scene: Option<PathBuf>,
-        #[arg(short, long, default_value = "out.png")]
+        /// The image file; its extension picks the format: .png, .jpg/.jpeg
+        /// (no alpha) or .exr (32-bit float, linear). Checked before
+        /// rendering; an existing file is replaced only by a complete image.
+        #[arg(short, long, default_value = "out.png", value_name = "FILE")]
         output: PathBuf,
         /// Any registered strategy (`trazo info` lists them).
         #[arg(long, default_value = "compute", value_parser = clap::builder::PossibleValuesParser::new(strategy::builtin_names()))]
@@ -61,10 +94,17 @@ enum Command {
         geometry: String,
         #[command(flatten)]
         aa: AaArgs,
+        /// Print the built-in and shipped example scenes, and exit.
+        #[arg(long, conflicts_with = "scene")]
+        list_examples: bool,
     },
     /// Render with every registered strategy and compare every pair.
+    #[command(after_help = "Example:\n  trazo compare assets/default.toml --json")]
     Compare {
+        /// The scene file (TOML) to render with every strategy.
+        #[arg(value_name = "SCENE.toml")]
         scene: PathBuf,
+        /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
         /// Write actual and diff PNGs for differing pairs into this folder.
@@ -77,7 +117,8 @@ enum Command {
     /// the area x count sweep (CSV, Markdown, SVG plots); `bench
     /// SCENE.toml` gives per-strategy medians for one scene.
     Bench {
-        /// `strategies`, or a scene file.
+        /// `strategies` (the sweep), or a scene file to time.
+        #[arg(value_name = "strategies|SCENE.toml")]
         what: PathBuf,
         /// Sweep: the folder for sweep.csv, sweep.md and the plots.
         #[arg(long)]
@@ -92,10 +133,31 @@ enum Command {
         #[arg(long)]
         quick: bool,
     },
-    /// Print the device, the driver, the limits that matter and the
-    /// registered strategies.
+    /// Print the device, the driver, the limits that matter, whether
+    /// validation is on and the registered strategies.
     Info,
+    /// Print a shell completion script (e.g. `trazo completions bash >
+    /// ~/.local/share/bash-completion/completions/trazo`).
+    Completions {
+        /// The shell to complete for.
+        shell: clap_complete::Shell,
+    },
 }
+
+const RENDER_HELP: &str = "\
+Output formats (by extension): .png 8-bit RGBA; .jpg/.jpeg 8-bit RGB, quality
+95 (alpha dropped); .exr 32-bit float RGBA, linear: with --raster cpu a 3D
+scene's lighting before the 8-bit conversion (unclamped, HDR), otherwise the
+8-bit values / 255. The file is written to a temporary file beside it and
+renamed over it, so a failed render leaves an existing file as it was; an
+unknown extension or a missing or unwritable directory is bad input (exit 2),
+found before rendering.
+
+Examples:
+  trazo render
+  trazo render assets/revolution.toml -o vase.jpg --raster graphics --stats
+  trazo render assets/default.toml -o hdr.exr --raster cpu
+  trazo render assets/polygons.toml --aa ssaa:4:tent -o aa.png";
 
 /// Anti-aliasing on the command line; each overrides the scene file's
 /// `antialias` / `seed`.
@@ -125,6 +187,9 @@ enum Failure {
     Gpu(#[from] GpuError),
     #[error("{0}")]
     Io(String),
+    /// The output file cannot be written: bad input, like a bad scene.
+    #[error("{0}")]
+    Output(#[from] OutputError),
 }
 
 impl From<SceneError> for Failure {
@@ -139,7 +204,15 @@ fn main() -> ExitCode {
     // Filled by the command once it has a device: validation messages may
     // still arrive while the device is destroyed, so it is read afterwards.
     let mut counter = None;
+    let mut device = Device {
+        validate: cli.validate,
+        counter: &mut counter,
+    };
     let result = match cli.command {
+        Command::Render {
+            list_examples: true,
+            ..
+        } => list_examples(),
         Command::Render {
             scene,
             output,
@@ -148,6 +221,7 @@ fn main() -> ExitCode {
             all_effects,
             geometry,
             aa,
+            list_examples: false,
         } => render(
             scene.as_deref(),
             &output,
@@ -158,14 +232,14 @@ fn main() -> ExitCode {
                 gpu_geometry: geometry == "gpu",
                 aa,
             },
-            &mut counter,
+            &mut device,
         ),
         Command::Compare {
             scene,
             json,
             diff_dir,
             aa,
-        } => compare(&scene, json, diff_dir.as_deref(), &aa, &mut counter),
+        } => compare(&scene, json, diff_dir.as_deref(), &aa, &mut device),
         Command::Bench {
             what,
             out,
@@ -178,9 +252,13 @@ fn main() -> ExitCode {
             runs as usize,
             json,
             quick,
-            &mut counter,
+            &mut device,
         ),
-        Command::Info => info(),
+        Command::Info => info(&mut device),
+        Command::Completions { shell } => {
+            clap_complete::generate(shell, &mut Cli::command(), "trazo", &mut std::io::stdout());
+            Ok(0)
+        }
     };
     let messages = counter.map_or(0, |c: Arc<MessageCounter>| c.count());
     let (code, message) = outcome(result, messages);
@@ -198,8 +276,10 @@ fn outcome(result: Result<u8, Failure>, validation_messages: u32) -> (u8, Option
         Ok(code) => (code, None),
         Err(e) => (
             match e {
-                Failure::Input(_) => 2,
-                Failure::Gpu(GpuError::Limit(_) | GpuError::Unsupported { .. }) => 2,
+                Failure::Input(_) | Failure::Output(_) => 2,
+                Failure::Gpu(
+                    GpuError::Limit(_) | GpuError::Unsupported { .. } | GpuError::Environment(_),
+                ) => 2,
                 Failure::Gpu(_) | Failure::Io(_) => 3,
             },
             Some(e.to_string()),
@@ -212,6 +292,32 @@ fn outcome(result: Result<u8, Failure>, validation_messages: u32) -> (u8, Option
         "{validation_messages} Vulkan validation message(s) (printed above); any message fails the command"
     );
     (3, Some(message.map_or(v.clone(), |m| format!("{m}; {v}"))))
+}
+
+/// How commands get their device: validation as asked (`--validate`, else
+/// `TRAZO_VALIDATION`), and the counter of its messages kept for `main`.
+struct Device<'a> {
+    validate: bool,
+    counter: &'a mut Option<Arc<MessageCounter>>,
+}
+
+impl Device<'_> {
+    fn options(&self) -> Result<GpuOptions, Failure> {
+        let mut options = GpuOptions::from_env()?;
+        options.validation |= self.validate;
+        Ok(options)
+    }
+
+    fn renderer(&mut self) -> Result<Renderer, Failure> {
+        let r = Renderer::with_options(&self.options()?)?;
+        *self.counter = Some(r.gpu().message_counter());
+        Ok(r)
+    }
+
+    /// Validation messages so far (0 with validation off).
+    fn messages(&self) -> u32 {
+        self.counter.as_ref().map_or(0, |c| c.count())
+    }
 }
 
 fn limits(renderer: Option<&Renderer>) -> Limits {
@@ -253,7 +359,7 @@ fn render(
     output: &Path,
     raster: &str,
     options: RenderOptions,
-    counter: &mut Option<Arc<MessageCounter>>,
+    device: &mut Device,
 ) -> Result<u8, Failure> {
     let RenderOptions {
         stats,
@@ -264,27 +370,37 @@ fn render(
     let info = strategy::builtin(raster)
         .map(|r| r.info)
         .ok_or_else(|| Failure::Input(format!("--raster: no strategy called '{raster}'")))?;
+    // Before any work: a file that cannot be written fails now.
+    let out = Output::create(output)?;
     // The oracle needs no device.
     let mut renderer = if info.runs == Runs::Oracle {
         None
     } else {
-        let r = Renderer::new()?;
-        *counter = Some(r.gpu().message_counter());
-        Some(r)
+        Some(device.renderer()?)
     };
     let (scene, settings) = load(path, &limits(renderer.as_ref()))?;
     let aa = settings.antialias(aa.aa, aa.seed);
     if aa.method != Method::None {
-        let lines = info.draws.lines;
-        return render_aa(
+        let frame = render_aa(
             path,
-            output,
-            (raster, lines),
+            (raster, info.draws.lines),
             &scene,
             &aa,
-            stats,
             renderer.as_mut(),
+        )?;
+        if out.format() == Format::Exr {
+            note_exr_quantised(output, &format!("antialias {aa} filters 8-bit samples"));
+        }
+        finish(out, device, &frame.image, None)?;
+        if stats {
+            print_aa_stats(&frame);
+        }
+        let (w, h) = frame.image.dimensions();
+        println!(
+            "wrote {} ({w}x{h}, {raster} raster, antialias {aa})",
+            output.display()
         );
+        return Ok(0);
     }
     if gpu_geometry {
         match (renderer.as_mut(), &scene) {
@@ -305,6 +421,9 @@ fn render(
     if all_effects && matches!(scene, AnyScene::Flat(_)) {
         eprintln!("trazo: note: --all-effects only applies to 3D scenes; this one is 2D");
     }
+    let exr = out.format() == Format::Exr;
+    // EXR from the oracle: its lighting before the 8-bit conversion.
+    let mut linear = None;
     let (frame, size) = match &scene {
         AnyScene::Flat(s) => {
             let lines_as = bresenham_only(info.draws.lines, s, raster);
@@ -325,18 +444,26 @@ fn render(
                 Some(r) => r
                     .render_mesh(raster, s, variant)
                     .map_err(|e| in_scene(path, e))?,
+                None if exr => {
+                    let (m, l) = trazo::render::cpu_mesh_linear(s, variant);
+                    linear = Some(l);
+                    m
+                }
                 None => trazo::render::cpu_mesh(s, variant),
             };
+            if exr && linear.is_none() && s.wireframe.is_none() {
+                note_exr_quantised(
+                    output,
+                    &format!("the {raster} strategy draws into an 8-bit target"),
+                );
+            }
             if stats {
                 print_mesh_stats(&m, info.runs);
             }
             (m.frame, (s.width, s.height))
         }
     };
-    frame
-        .image
-        .save(output)
-        .map_err(|e| Failure::Io(format!("{}: cannot write PNG: {e}", output.display())))?;
+    finish(out, device, &frame.image, linear.as_ref())?;
     if stats {
         print_stats(raster, info.runs, &frame);
     }
@@ -350,16 +477,40 @@ fn render(
     Ok(0)
 }
 
-/// `render` with anti-aliasing.
+/// Says that an EXR file gets 8-bit values (as floats) and why.
+fn note_exr_quantised(output: &Path, why: &str) {
+    eprintln!(
+        "trazo: note: {} holds 8-bit values / 255 ({why}); `--raster cpu` without --aa writes a 3D scene's unquantised linear lighting",
+        output.display()
+    );
+}
+
+/// Writes the finished image over the output file, unless the validation
+/// layer reported anything (the image may then be wrong, and the file is
+/// left as it was).
+fn finish(
+    out: Output,
+    device: &Device,
+    image: &image::RgbaImage,
+    linear: Option<&image::Rgba32FImage>,
+) -> Result<(), Failure> {
+    if device.messages() > 0 {
+        return Err(Failure::Io(format!(
+            "{}: not written",
+            out.path().display()
+        )));
+    }
+    Ok(out.write(image, linear)?)
+}
+
+/// `render` with anti-aliasing: the filtered frame.
 fn render_aa(
     path: Option<&Path>,
-    output: &Path,
     (raster, lines): (&str, Lines),
     scene: &AnyScene,
     aa: &Antialias,
-    stats: bool,
     renderer: Option<&mut Renderer>,
-) -> Result<u8, Failure> {
+) -> Result<AaFrame, Failure> {
     let variant = Variant::Specialised;
     // MSAA draws lines as lines (the others draw their regions): a strategy
     // with Bresenham lines only redraws the others as Bresenham, as
@@ -369,39 +520,42 @@ fn render_aa(
         AnyScene::Space(s) if as_lines => bresenham_wireframe(lines, s, raster),
         _ => None,
     };
-    let (frame, size) = match (scene, renderer) {
+    let frame = match (scene, renderer) {
         (AnyScene::Flat(s), Some(r)) => {
             let lines_as = as_lines.then(|| bresenham_only(lines, s, raster)).flatten();
-            (r.render_aa(raster, s, lines_as, aa), (s.width, s.height))
+            r.render_aa(raster, s, lines_as, aa)
         }
-        (AnyScene::Flat(s), None) => (
-            trazo::aa::render::cpu_flat(s, None, aa),
-            (s.width, s.height),
-        ),
-        (AnyScene::Space(s), Some(r)) => (
-            r.render_mesh_aa(raster, redrawn.as_ref().unwrap_or(s), variant, aa),
-            (s.width, s.height),
-        ),
-        (AnyScene::Space(s), None) => (
-            trazo::aa::render::cpu_space(s, variant, aa),
-            (s.width, s.height),
-        ),
+        (AnyScene::Flat(s), None) => trazo::aa::render::cpu_flat(s, None, aa),
+        (AnyScene::Space(s), Some(r)) => {
+            r.render_mesh_aa(raster, redrawn.as_ref().unwrap_or(s), variant, aa)
+        }
+        (AnyScene::Space(s), None) => trazo::aa::render::cpu_space(s, variant, aa),
     };
-    let frame = frame.map_err(|e| in_scene(path, e))?;
-    frame
-        .image
-        .save(output)
-        .map_err(|e| Failure::Io(format!("{}: cannot write PNG: {e}", output.display())))?;
-    if stats {
-        print_aa_stats(&frame);
+    frame.map_err(|e| in_scene(path, e))
+}
+
+/// `render --list-examples`.
+fn list_examples() -> Result<u8, Failure> {
+    let shipped = examples::shipped_dir();
+    println!("built in (render without the file):");
+    for e in examples::EXAMPLES {
+        if let Some(how) = e.built_in {
+            println!("  {:<22} {}  {how}", e.file, e.dimension());
+        }
     }
-    println!(
-        "wrote {} ({}x{}, {} raster, antialias {aa})",
-        output.display(),
-        size.0,
-        size.1,
-        raster
-    );
+    match &shipped {
+        Some(dir) => println!(
+            "shipped in {} (`trazo render {}/NAME.toml`):",
+            dir.display(),
+            dir.display()
+        ),
+        None => println!(
+            "shipped in the source tree's assets/ (not found from here: run from a checkout):"
+        ),
+    }
+    for e in examples::EXAMPLES {
+        println!("  {:<22} {}  {}", e.file, e.dimension(), e.summary(72));
+    }
     Ok(0)
 }
 
@@ -493,10 +647,9 @@ fn compare(
     json: bool,
     diff_dir: Option<&Path>,
     aa: &AaArgs,
-    counter: &mut Option<Arc<MessageCounter>>,
+    device: &mut Device,
 ) -> Result<u8, Failure> {
-    let mut renderer = Renderer::new()?;
-    *counter = Some(renderer.gpu().message_counter());
+    let mut renderer = device.renderer()?;
     let (scene, settings) = load(Some(path), &limits(Some(&renderer)))?;
     let aa = settings.antialias(aa.aa.clone(), aa.seed);
     if aa.method != Method::None {
@@ -761,10 +914,9 @@ fn bench(
     runs: usize,
     json: bool,
     quick: bool,
-    counter: &mut Option<Arc<MessageCounter>>,
+    device: &mut Device,
 ) -> Result<u8, Failure> {
-    let mut renderer = Renderer::new()?;
-    *counter = Some(renderer.gpu().message_counter());
+    let mut renderer = device.renderer()?;
     let info = &renderer.gpu().info;
     let device = format!("{} ({} {})", info.name, info.driver_name, info.driver_info);
     if what == Path::new("strategies") {
@@ -862,8 +1014,8 @@ fn sample_counts(mask: ash::vk::SampleCountFlags) -> String {
         .join(", ")
 }
 
-fn info() -> Result<u8, Failure> {
-    let renderer = Renderer::new()?;
+fn info(device: &mut Device) -> Result<u8, Failure> {
+    let renderer = device.renderer()?;
     let i = &renderer.gpu().info;
     let v = i.api_version;
     println!("device: {} ({:?})", i.name, i.device_type);
@@ -875,10 +1027,17 @@ fn info() -> Result<u8, Failure> {
         ash::vk::api_version_minor(v),
         ash::vk::api_version_patch(v)
     );
-    println!(
-        "validation layer: {}",
-        if i.validation { "on" } else { "not installed" }
-    );
+    let validation = match (i.validation, i.validation_installed) {
+        (true, _) => "on (any message fails render, compare and bench: exit 3)".to_string(),
+        (false, true) => format!(
+            "off (installed; --validate or {}=1 turns it on)",
+            context::VALIDATION_ENV
+        ),
+        (false, false) => {
+            "off (not installed: apt-get install vulkan-validationlayers)".to_string()
+        }
+    };
+    println!("validation layer: {validation}");
     println!("maxImageDimension2D: {}", i.max_image_dimension_2d);
     println!("maxViewportDimensions: {:?}", i.max_viewport_dimensions);
     println!("viewportBoundsRange: {:?}", i.viewport_bounds_range);

@@ -6,13 +6,15 @@
 
 use std::time::Instant;
 
+use image::Rgba32FImage;
+
 use crate::aa::{self, AaFrame, Antialias};
 use crate::geom::stage::{self, GeometryStats};
 use crate::gpu::commands::{Submitter, Timer};
 use crate::gpu::resident::Uploads;
 use crate::gpu::shader::ShaderCompiler;
 use crate::gpu::target::Target;
-use crate::gpu::{Gpu, GpuError, GpuResult};
+use crate::gpu::{Gpu, GpuError, GpuOptions, GpuResult};
 use crate::raster::geometry::{
     run_on_device, GeometryBuffers, GeometryStage, GpuGeometry, Precision,
 };
@@ -92,8 +94,18 @@ pub struct MeshFrame {
 }
 
 impl Renderer {
+    /// A renderer on the device the environment names (`TRAZO_DEVICE`),
+    /// without the validation layer unless `TRAZO_VALIDATION=1`: the
+    /// library's default is off, so a program built on trazo does not pay
+    /// for validation unless its developer asks ([`Renderer::with_options`]).
     pub fn new() -> GpuResult<Renderer> {
         Renderer::with_gpu(Gpu::new()?)
+    }
+
+    /// A renderer on a device made as `options` say (validation on or off,
+    /// which device), whatever the environment says.
+    pub fn with_options(options: &GpuOptions) -> GpuResult<Renderer> {
+        Renderer::with_gpu(Gpu::with_options(options)?)
     }
 
     /// A renderer on `gpu` with every built-in strategy.
@@ -473,24 +485,51 @@ impl Renderer {
 /// A 3D scene on the CPU oracle (f64 lighting, every effect); needs no
 /// device. `variant` is only reported.
 pub fn cpu_mesh(scene: &Scene3D, variant: Variant) -> MeshFrame {
+    oracle_mesh(scene, variant, |s, t| {
+        let (image, visible) = cpu::mesh::render(s, t);
+        (image, (), visible)
+    })
+    .0
+}
+
+/// [`cpu_mesh`], with the image before its 8-bit conversion
+/// (`cpu::mesh::render_linear`: the f64 lighting as f32, unclamped). A
+/// wireframe's lines are 8-bit scene colours, so its image is theirs / 255.
+pub fn cpu_mesh_linear(scene: &Scene3D, variant: Variant) -> (MeshFrame, Rgba32FImage) {
+    let (m, linear) = oracle_mesh(scene, variant, cpu::mesh::render_linear);
+    let linear = linear.unwrap_or_else(|| crate::output::unit_floats(&m.frame.image));
+    (m, linear)
+}
+
+/// The oracle's 3D frame with `shade`'s extra output (`None` for a
+/// wireframe, which is drawn as 2D lines).
+fn oracle_mesh<T>(
+    scene: &Scene3D,
+    variant: Variant,
+    shade: impl FnOnce(&Scene3D, &[stage::ScreenTriangle]) -> (image::RgbaImage, T, Vec<u32>),
+) -> (MeshFrame, Option<T>) {
     let effects = variant.effects(scene);
     if let Some(algorithm) = scene.wireframe {
         let (lines, geometry_ms) = timed(|| stage::wireframe(scene, algorithm));
         let frame = cpu_frame(&lines, None);
-        return MeshFrame::wireframe(frame, geometry_ms, effects, &lines);
+        return (
+            MeshFrame::wireframe(frame, geometry_ms, effects, &lines),
+            None,
+        );
     }
     let (geometry, geometry_ms) = timed(|| stage::run(scene));
-    let ((image, visible), ms) = timed(|| cpu::mesh::render(scene, &geometry.triangles));
+    let ((image, extra, visible), ms) = timed(|| shade(scene, &geometry.triangles));
     let mut frame = Frame::wall_clock(image, ms);
     with_geometry_pass(&mut frame, geometry_ms);
-    MeshFrame {
+    let m = MeshFrame {
         frame,
         effects,
         stats: geometry.stats,
         wireframe_lines: None,
         visible: Some(visible),
         geometry: GeometryStage::Cpu,
-    }
+    };
+    (m, Some(extra))
 }
 
 impl Variant {

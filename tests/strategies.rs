@@ -12,7 +12,7 @@ use trazo::gpu::{Gpu, GpuError, GpuResult};
 use trazo::raster::strategy::{
     Context, Drawn, Draws, Job, Lines, RasterStrategy, Runs, StrategyInfo, BUILTIN,
 };
-use trazo::render::{Renderer, Variant};
+use trazo::render::Variant;
 use trazo::scene::{Line, LineAlgorithm, Shape};
 
 /// The simplest strategy there is: it draws 2D scenes on the host with the
@@ -64,7 +64,8 @@ fn lines_scene() -> trazo::scene::Scene2D {
 
 #[test]
 fn a_strategy_registered_through_the_seam_joins_compare() {
-    let mut r = Renderer::new().expect("a Vulkan device");
+    // Its own renderer (registering changes it), validation on.
+    let mut r = common::renderer();
     r.register(HOST_COPY, Box::new(HostCopy)).unwrap();
     assert!(r.strategies().iter().any(|s| s.name == "host-copy"));
     // Names are unique.

@@ -1,10 +1,13 @@
 //! Instance, device, queue and allocator: the one object every other GPU
 //! module borrows.
 //!
-//! Headless: no surface or swapchain extension is ever requested. The
-//! validation layer is enabled whenever it is installed, and its messages are
-//! counted so tests can fail on any of them, including the leak report the
-//! layer writes when the device is destroyed.
+//! Headless: no surface or swapchain extension is ever requested.
+//!
+//! The validation layer is opt-in ([`GpuOptions::validation`]): it slows
+//! every call, so a user's render should not pay for it unless asked
+//! (`--validate`, `TRAZO_VALIDATION=1`). The tests always ask. When on, its
+//! messages are counted so tests and the CLI can fail on any of them,
+//! including the leak report the layer writes when the device is destroyed.
 
 use std::ffi::{c_void, CStr};
 use std::mem::ManuallyDrop;
@@ -17,6 +20,56 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use super::error::{GpuError, GpuResult, VkContext};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// The environment variable that turns the validation layer on.
+pub const VALIDATION_ENV: &str = "TRAZO_VALIDATION";
+
+/// How to make a [`Gpu`]. The default: no validation, the preferred device.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct GpuOptions {
+    /// Enable `VK_LAYER_KHRONOS_validation` and count its messages; making
+    /// the `Gpu` fails with [`GpuError::NoValidationLayer`] where the layer
+    /// is not installed.
+    pub validation: bool,
+    /// A substring of the device name (case-insensitive); `None` prefers a
+    /// discrete GPU, then any Vulkan 1.3 device.
+    pub device: Option<String>,
+}
+
+impl GpuOptions {
+    /// From `TRAZO_DEVICE` (the device filter) and `TRAZO_VALIDATION`
+    /// (`1`, `true`, `on`, `yes` turn validation on; unset, empty, `0`,
+    /// `false`, `off`, `no` leave it off; anything else is an error).
+    pub fn from_env() -> GpuResult<GpuOptions> {
+        let validation = std::env::var(VALIDATION_ENV).ok();
+        Ok(GpuOptions {
+            validation: validation_setting(validation.as_deref())?,
+            device: std::env::var("TRAZO_DEVICE").ok(),
+        })
+    }
+}
+
+/// Reads a `TRAZO_VALIDATION` value (`None`: unset).
+pub fn validation_setting(value: Option<&str>) -> GpuResult<bool> {
+    let Some(v) = value else {
+        return Ok(false);
+    };
+    match v.trim().to_ascii_lowercase().as_str() {
+        "1" | "true" | "on" | "yes" => Ok(true),
+        "" | "0" | "false" | "off" | "no" => Ok(false),
+        _ => Err(GpuError::Environment(format!(
+            "{VALIDATION_ENV}: expected 1 (on) or 0 (off), got {v:?}"
+        ))),
+    }
+}
+
+/// Whether `VK_LAYER_KHRONOS_validation` is installed (loads the Vulkan
+/// loader to ask).
+pub fn validation_layer_installed() -> GpuResult<bool> {
+    // SAFETY: loading the system Vulkan loader; no other precondition.
+    let entry = unsafe { ash::Entry::load()? };
+    layer_available(&entry, VALIDATION_LAYER)
+}
 
 /// Validation messages seen so far (warnings and errors only).
 #[derive(Debug, Default)]
@@ -50,7 +103,10 @@ pub struct DeviceInfo {
     pub buffer_copy_row_pitch_alignment: u64,
     pub shader_buffer_int64_atomics: bool,
     pub shader_float64: bool,
+    /// Whether the validation layer is on for this device.
     pub validation: bool,
+    /// Whether it is installed (on or not).
+    pub validation_installed: bool,
     /// Sample counts a framebuffer attachment may have (MSAA).
     pub sample_counts: SampleCounts,
 }
@@ -110,18 +166,34 @@ unsafe extern "system" fn debug_callback(
 }
 
 impl Gpu {
-    /// Creates the instance and device. `TRAZO_DEVICE` (a substring of the
-    /// device name) picks the device; otherwise a discrete GPU is preferred.
+    /// Creates the instance and device as the environment says
+    /// ([`GpuOptions::from_env`]): `TRAZO_DEVICE` picks the device, and
+    /// validation is off unless `TRAZO_VALIDATION=1`.
     pub fn new() -> GpuResult<Gpu> {
-        Gpu::with_device(std::env::var("TRAZO_DEVICE").ok().as_deref())
+        Gpu::with_options(&GpuOptions::from_env()?)
     }
 
     /// As [`Gpu::new`], with the device name filter given directly
-    /// (`None`: prefer a discrete GPU, then any).
+    /// (`None`: prefer a discrete GPU, then any); validation still as
+    /// `TRAZO_VALIDATION` says.
     pub fn with_device(wanted: Option<&str>) -> GpuResult<Gpu> {
+        Gpu::with_options(&GpuOptions {
+            device: wanted.map(str::to_string),
+            ..GpuOptions::from_env()?
+        })
+    }
+
+    /// Creates the instance and device as `options` say, ignoring the
+    /// environment.
+    pub fn with_options(options: &GpuOptions) -> GpuResult<Gpu> {
         // SAFETY: loading the system Vulkan loader; no other precondition.
         let entry = unsafe { ash::Entry::load()? };
-        let validation = layer_available(&entry, VALIDATION_LAYER)?;
+        let installed = layer_available(&entry, VALIDATION_LAYER)?;
+        if options.validation && !installed {
+            return Err(GpuError::NoValidationLayer);
+        }
+        let validation = options.validation;
+        let wanted = options.device.as_deref();
         let messages = Arc::new(MessageCounter::default());
         let instance = create_instance(&entry, validation)?;
         let debug = if validation {
@@ -135,7 +207,7 @@ impl Gpu {
         } else {
             None
         };
-        match DeviceParts::new(&instance, validation, wanted) {
+        match DeviceParts::new(&instance, (validation, installed), wanted) {
             Ok(parts) => Ok(Gpu {
                 _entry: entry,
                 instance,
@@ -215,9 +287,10 @@ struct DeviceParts {
 }
 
 impl DeviceParts {
+    /// `validation`: (on, installed).
     fn new(
         instance: &ash::Instance,
-        validation: bool,
+        validation: (bool, bool),
         wanted: Option<&str>,
     ) -> GpuResult<DeviceParts> {
         let (physical, queue_family) = pick_device(instance, wanted)?;
@@ -393,7 +466,7 @@ fn pick_device(
 fn device_info(
     instance: &ash::Instance,
     physical: vk::PhysicalDevice,
-    validation: bool,
+    (validation, validation_installed): (bool, bool),
 ) -> DeviceInfo {
     // Vulkan 1.2's properties hold the driver's name and the integer
     // attachments' sample counts.
@@ -447,6 +520,7 @@ fn device_info(
         shader_buffer_int64_atomics: f12.shader_buffer_int64_atomics == vk::TRUE,
         shader_float64,
         validation,
+        validation_installed,
         sample_counts: SampleCounts {
             color: l.framebuffer_color_sample_counts,
             integer_color: driver.framebuffer_integer_color_sample_counts,

@@ -16,6 +16,12 @@ pub enum GpuError {
     },
     #[error("no Vulkan 1.3 device {0}")]
     NoDevice(String),
+    /// Validation was asked for and the layer is not installed.
+    #[error("the Vulkan validation layer (VK_LAYER_KHRONOS_validation) was asked for but is not installed (apt-get install vulkan-validationlayers)")]
+    NoValidationLayer,
+    /// An environment variable trazo reads holds a value it does not take.
+    #[error("{0}")]
+    Environment(String),
     #[error("device {device} lacks {what}")]
     MissingFeature { device: String, what: String },
     #[error("allocating {name}: {source}")]

@@ -17,5 +17,5 @@ pub mod shader;
 pub mod sync;
 pub mod target;
 
-pub use context::Gpu;
+pub use context::{Gpu, GpuOptions};
 pub use error::{GpuError, GpuResult};

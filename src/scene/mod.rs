@@ -4,6 +4,7 @@
 //! (`file`) does all checking and snapping, so the strategies can assume
 //! finite, in-range, fixed-point data and agree bit for bit.
 
+pub mod examples;
 pub mod file;
 pub mod file3d;
 pub mod load;

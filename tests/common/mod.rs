@@ -241,10 +241,16 @@ pub fn device_filter() -> String {
     std::env::var("TRAZO_DEVICE").unwrap_or_else(|_| "llvmpipe".into())
 }
 
-/// A renderer of its own on the test device.
+/// A renderer of its own on the test device, with the validation layer on
+/// whatever the environment says (tests fail on any message).
 pub fn renderer() -> Renderer {
-    let gpu = trazo::gpu::Gpu::with_device(Some(&device_filter()))
-        .expect("a Vulkan device (lavapipe: apt-get install mesa-vulkan-drivers)");
+    let options = trazo::gpu::GpuOptions {
+        validation: true,
+        device: Some(device_filter()),
+    };
+    let gpu = trazo::gpu::Gpu::with_options(&options).expect(
+        "a Vulkan device with the validation layer (apt-get install mesa-vulkan-drivers vulkan-validationlayers)",
+    );
     Renderer::with_gpu(gpu).expect("renderer")
 }
 

@@ -10,7 +10,7 @@
 //! may legitimately pick either, and comparisons say so.
 
 use glam::DVec3;
-use image::{Rgba, RgbaImage};
+use image::{Rgba, Rgba32FImage, RgbaImage};
 
 use super::polygon_spans;
 use crate::constants::FIXED_ONE;
@@ -131,9 +131,52 @@ pub(crate) fn weights(t: &ScreenTriangle, x: u32, y: u32) -> [f64; 3] {
 /// The shaded image of a 3D scene's geometry-stage output, and the visible
 /// triangle of every pixel (u32::MAX for none).
 pub fn render(scene: &Scene3D, triangles: &[ScreenTriangle]) -> (RgbaImage, Vec<u32>) {
+    let mut image = RgbaImage::from_pixel(scene.width, scene.height, Rgba(scene.background));
+    let winner = shade(scene, triangles, |x, y, color| {
+        image.put_pixel(x, y, quantise(color))
+    });
+    (image, winner)
+}
+
+/// As [`render`], with the same image before the 8-bit conversion: the
+/// f64 lighting rounded to f32, neither clamped nor quantised (HDR values
+/// above 1 stay), alpha 1 where a triangle is seen; the background's
+/// 8-bit RGBA / 255 elsewhere. The 8-bit image is made from the same f64
+/// values (clamped to [0, 1], times 255, rounded).
+pub fn render_linear(
+    scene: &Scene3D,
+    triangles: &[ScreenTriangle],
+) -> (RgbaImage, Rgba32FImage, Vec<u32>) {
+    let (w, h) = (scene.width, scene.height);
+    let mut image = RgbaImage::from_pixel(w, h, Rgba(scene.background));
+    let mut linear =
+        Rgba32FImage::from_pixel(w, h, Rgba(scene.background.map(|c| f32::from(c) / 255.0)));
+    let winner = shade(scene, triangles, |x, y, color| {
+        image.put_pixel(x, y, quantise(color));
+        linear.put_pixel(
+            x,
+            y,
+            Rgba([color.x as f32, color.y as f32, color.z as f32, 1.0]),
+        );
+    });
+    (image, linear, winner)
+}
+
+/// The 8-bit colour of a lit pixel.
+fn quantise(color: DVec3) -> Rgba<u8> {
+    let c = color.clamp(DVec3::ZERO, DVec3::ONE) * 255.0;
+    Rgba([c.x.round() as u8, c.y.round() as u8, c.z.round() as u8, 255])
+}
+
+/// Lights every pixel a triangle is seen at, calling `put(x, y, colour)`
+/// with the f64 colour, and returns the visible triangle of every pixel.
+fn shade(
+    scene: &Scene3D,
+    triangles: &[ScreenTriangle],
+    mut put: impl FnMut(u32, u32, DVec3),
+) -> Vec<u32> {
     // Shading needs only the winners, not the ties.
     let (winner, _) = nearest(triangles, scene.width, scene.height);
-    let mut image = RgbaImage::from_pixel(scene.width, scene.height, Rgba(scene.background));
     // Vertices are relative to the camera's origin, and so is the lighting.
     let lit = |t: &ScreenTriangle, k: usize| {
         let v = &t.v[k];
@@ -159,13 +202,8 @@ pub fn render(scene: &Scene3D, triangles: &[ScreenTriangle]) -> (RgbaImage, Vec<
                     light_point_relative(scene, world, normal, t.face, t.material)
                 }
             };
-            let c = color.clamp(DVec3::ZERO, DVec3::ONE) * 255.0;
-            image.put_pixel(
-                x,
-                y,
-                Rgba([c.x.round() as u8, c.y.round() as u8, c.z.round() as u8, 255]),
-            );
+            put(x, y, color);
         }
     }
-    (image, winner)
+    winner
 }
