@@ -1084,6 +1084,27 @@ mod tests {
     use super::*;
 
     #[test]
+    fn every_argument_has_help_text() {
+        let cli = Cli::command();
+        cli.clone().debug_assert();
+        let mut seen = 0;
+        for sub in cli.get_subcommands() {
+            assert!(sub.get_about().is_some(), "{}", sub.get_name());
+            for arg in sub.get_arguments() {
+                seen += 1;
+                let help = arg.get_help().map(|h| h.to_string()).unwrap_or_default();
+                assert!(
+                    !help.trim().is_empty(),
+                    "{} {}: no help text",
+                    sub.get_name(),
+                    arg.get_id()
+                );
+            }
+        }
+        assert!(seen >= 20, "{seen} arguments");
+    }
+
+    #[test]
     fn any_validation_message_is_exit_3() {
         assert_eq!(outcome(Ok(0), 0), (0, None));
         assert_eq!(outcome(Ok(1), 0), (1, None));

@@ -10,12 +10,14 @@ fn trazo(args: &[&str]) -> (i32, String, String) {
     trazo_env(args, &[])
 }
 
+/// Runs trazo on lavapipe (unless TRAZO_DEVICE names another device) with
+/// the validation layer on, as every test wants (`env` may turn it off).
 fn trazo_env(args: &[&str], env: &[(&str, &str)]) -> (i32, String, String) {
-    // lavapipe, unless TRAZO_DEVICE names another device
     let device = std::env::var("TRAZO_DEVICE").unwrap_or_else(|_| "llvmpipe".into());
     let out = Command::new(env!("CARGO_BIN_EXE_trazo"))
         .args(args)
         .env("TRAZO_DEVICE", device)
+        .env("TRAZO_VALIDATION", "1")
         .envs(env.iter().copied())
         .output()
         .expect("run trazo");
@@ -733,5 +735,490 @@ fn antialiasing_from_the_command_line_and_the_scene_file() {
         "aa-huge-3d.toml",
         &format!("antialias = \"ssaa:16\"\n{big}"),
         "antialias",
+    );
+}
+
+/// The best-practices checks of the layer, switched on from outside: they
+/// warn about trazo's (valid) timestamp stage masks, so a render with the
+/// layer on gets real messages (see the test above).
+const BEST_PRACTICES: (&str, &str) = (
+    "VK_LAYER_ENABLES",
+    "VK_VALIDATION_FEATURE_ENABLE_BEST_PRACTICES_EXT",
+);
+
+#[test]
+fn validation_is_off_unless_asked_for() {
+    let off = ("TRAZO_VALIDATION", "0");
+    let (code, stdout, err) = trazo_env(&["info"], &[off]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        stdout.contains("validation layer: off (installed; --validate or TRAZO_VALIDATION=1"),
+        "{stdout}"
+    );
+    for (args, env) in [
+        (&["--validate", "info"][..], &[off][..]),
+        (&["info", "--validate"][..], &[off][..]),
+        (&["info"][..], &[("TRAZO_VALIDATION", "1")][..]),
+    ] {
+        let (code, stdout, err) = trazo_env(args, env);
+        assert_eq!(code, 0, "{err}");
+        assert!(
+            stdout.contains("validation layer: on"),
+            "{args:?}: {stdout}"
+        );
+    }
+    let (code, _, err) = trazo_env(&["info"], &[("TRAZO_VALIDATION", "maybe")]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("TRAZO_VALIDATION") && err.contains("maybe"),
+        "{err}"
+    );
+
+    // With the layer off, the checks that make it report are not even
+    // loaded: the same render that fails with it on passes silently.
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/shapes.toml");
+    let out = temp("validation-off.png", "");
+    let render = [
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    let (code, _, err) = trazo_env(&render, &[off, BEST_PRACTICES]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("validation"), "{err}");
+    assert!(image::open(&out).is_ok());
+    let mut on = vec!["--validate"];
+    on.extend(render);
+    let (code, _, err) = trazo_env(&on, &[off, BEST_PRACTICES]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("vulkan validation: "), "{err}");
+}
+
+/// A directory of its own, empty.
+fn fresh_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("trazo-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn listing(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Asserts `args` exit with `code`, that `file` still holds `bytes` and
+/// that `dir` holds nothing else than `files` (no partial file left).
+fn assert_kept(
+    args: &[&str],
+    env: &[(&str, &str)],
+    code: i32,
+    file: &std::path::Path,
+    bytes: &[u8],
+) {
+    let dir = file.parent().unwrap();
+    let before = listing(dir);
+    let (got, _, err) = trazo_env(args, env);
+    assert_eq!(got, code, "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let last = err.lines().last().unwrap_or_default();
+    assert!(last.starts_with("trazo: "), "{args:?}: {err}");
+    assert_eq!(
+        std::fs::read(file).unwrap(),
+        bytes,
+        "{args:?}: the file changed"
+    );
+    assert_eq!(listing(dir), before, "{args:?}: files left behind");
+}
+
+#[test]
+fn a_failed_render_leaves_an_existing_file_as_it_was() {
+    let dir = fresh_dir("kept");
+    let bytes = b"the user's precious image".to_vec();
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/shapes.toml");
+    let scene = scene.to_str().unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "width = 0\nheight = 4\n").unwrap();
+    let bad = bad.to_str().unwrap();
+    for name in ["keep.png", "keep.jpg", "keep.exr", "keep.xyz", "keep"] {
+        let file = dir.join(name);
+        std::fs::write(&file, &bytes).unwrap();
+        let f = file.to_str().unwrap();
+        // An unknown extension: found before anything is rendered.
+        if matches!(name, "keep.xyz" | "keep") {
+            for raster in ["cpu", "compute"] {
+                let (code, _, err) = trazo(&["render", scene, "-o", f, "--raster", raster]);
+                assert_eq!(code, 2, "{err}");
+                assert_eq!(err.lines().count(), 1, "{err}");
+                assert!(
+                    err.contains(f) && err.contains(".png, .jpg/.jpeg or .exr"),
+                    "{err}"
+                );
+            }
+            assert_kept(&["render", scene, "-o", f], &[], 2, &file, &bytes);
+            continue;
+        }
+        // A bad scene, on the oracle and on a device strategy.
+        for raster in ["cpu", "compute"] {
+            assert_kept(
+                &["render", bad, "-o", f, "--raster", raster],
+                &[],
+                2,
+                &file,
+                &bytes,
+            );
+        }
+        // A validation message: the image may be wrong, so it is not written.
+        assert_kept(
+            &["render", scene, "-o", f],
+            &[BEST_PRACTICES],
+            3,
+            &file,
+            &bytes,
+        );
+    }
+    // A missing directory, a directory in the way, a file as the directory.
+    let (code, _, err) = trazo(&[
+        "render",
+        scene,
+        "-o",
+        dir.join("no/such/x.png").to_str().unwrap(),
+    ]);
+    assert_eq!((code, err.lines().count()), (2, 1), "{err}");
+    assert!(
+        err.contains("x.png") && err.contains("does not exist"),
+        "{err}"
+    );
+    std::fs::create_dir(dir.join("sub.png")).unwrap();
+    let (code, _, err) = trazo(&["render", scene, "-o", dir.join("sub.png").to_str().unwrap()]);
+    assert_eq!((code, err.lines().count()), (2, 1), "{err}");
+    assert!(err.contains("sub.png: is a directory"), "{err}");
+    let under_a_file = dir.join("keep.png").join("x.png");
+    let (code, _, err) = trazo(&["render", scene, "-o", under_a_file.to_str().unwrap()]);
+    assert_eq!((code, err.lines().count()), (2, 1), "{err}");
+    assert!(err.contains("is not a directory"), "{err}");
+}
+
+#[test]
+fn an_unwritable_directory_is_bad_input_and_keeps_the_file() {
+    use std::os::unix::fs::PermissionsExt;
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/shapes.toml");
+    let scene = scene.to_str().unwrap();
+    // No one, root included, creates files in /proc.
+    let (code, _, err) = trazo(&["render", scene, "-o", "/proc/trazo-out.png"]);
+    assert_eq!((code, err.lines().count()), (2, 1), "{err}");
+    assert!(
+        err.contains("/proc/trazo-out.png: cannot create a file in /proc"),
+        "{err}"
+    );
+    // A read-only directory holding the file (root may write there anyway,
+    // which the probe shows; then /proc above is the case that runs).
+    let dir = fresh_dir("read-only");
+    let file = dir.join("keep.png");
+    let bytes = b"old".to_vec();
+    std::fs::write(&file, &bytes).unwrap();
+    std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o555)).unwrap();
+    let probe = dir.join("probe");
+    let writable = std::fs::write(&probe, b"").is_ok();
+    if !writable {
+        assert_kept(
+            &["render", scene, "-o", file.to_str().unwrap()],
+            &[],
+            2,
+            &file,
+            &bytes,
+        );
+    } else {
+        let _ = std::fs::remove_file(&probe);
+        eprintln!("note: running as a user who writes into read-only directories (root); /proc was the unwritable case");
+    }
+    std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o755)).unwrap();
+}
+
+#[test]
+fn renders_write_png_jpeg_and_exr_by_extension() {
+    let dir = fresh_dir("formats");
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/shapes.toml");
+    let scene = scene.to_str().unwrap();
+    let png = dir.join("a.png");
+    let (code, _, err) = trazo(&["render", scene, "-o", png.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let reference = image::open(&png).unwrap().to_rgba8();
+    // An existing JPEG is replaced (it used to be truncated to 0 bytes by a
+    // render that then failed).
+    let jpg = dir.join("keep.JPG");
+    std::fs::write(&jpg, b"old").unwrap();
+    let (code, _, err) = trazo(&["render", scene, "-o", jpg.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let decoded = image::open(&jpg).unwrap();
+    assert_eq!(decoded.color(), image::ColorType::Rgb8);
+    assert_eq!(decoded.to_rgba8().dimensions(), reference.dimensions());
+    // 2D colours are 8-bit scene colours: EXR holds them / 255 exactly.
+    let exr = dir.join("a.exr");
+    let (code, _, err) = trazo(&["render", scene, "-o", exr.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("note"), "{err}");
+    let floats = image::open(&exr).unwrap().to_rgba32f();
+    for (f, p) in floats.pixels().zip(reference.pixels()) {
+        assert_eq!(f.0, p.0.map(|c| f32::from(c) / 255.0));
+    }
+    assert_eq!(listing(&dir), ["a.exr", "a.png", "keep.JPG"]);
+}
+
+/// Flat shading, no lights: every lit pixel is Ka Ia, known exactly.
+const AMBIENT_BOX: &str = r#"
+width = 24
+height = 16
+background = [10, 20, 30, 0]
+shading = "flat"
+ambient = [3.0, 0.5, 0.2]
+
+[camera]
+type = "look-at"
+projection = "perspective"
+eye = [0.0, 0.0, 2.0]
+center = [0.0, 0.0, 0.0]
+window = [-1.0, -0.75, 1.0, 0.75]
+near = 1.0
+far = 10.0
+
+[materials.m]
+ka = [0.5, 0.25, 1.0]
+
+[[objects]]
+material = "m"
+mesh = { type = "box", size = [1.0, 1.0, 1.0] }
+"#;
+
+#[test]
+fn exr_holds_the_oracles_linear_values_before_quantisation() {
+    let dir = fresh_dir("exr");
+    let scene = dir.join("ambient.toml");
+    std::fs::write(&scene, AMBIENT_BOX).unwrap();
+    let scene = scene.to_str().unwrap();
+    let (exr, png) = (dir.join("a.exr"), dir.join("a.png"));
+    for out in [&exr, &png] {
+        let (code, _, err) = trazo(&[
+            "render",
+            scene,
+            "--raster",
+            "cpu",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(!err.contains("note"), "{err}");
+    }
+    let floats = image::open(&exr).unwrap().to_rgba32f();
+    let bytes = image::open(&png).unwrap().to_rgba8();
+    // Ka Ia in f64, then f32: 1.5 (HDR, above 1), 0.125, 0.2.
+    let lit = [
+        (0.5f64 * 3.0) as f32,
+        (0.25f64 * 0.5) as f32,
+        (1.0f64 * 0.2) as f32,
+        1.0,
+    ];
+    assert_eq!(lit[0], 1.5);
+    let background = [10.0 / 255.0, 20.0 / 255.0, 30.0 / 255.0, 0.0f32];
+    let mut covered = 0;
+    for (f, p) in floats.pixels().zip(bytes.pixels()) {
+        if p.0[3] == 255 {
+            covered += 1;
+            assert_eq!(f.0, lit);
+            // The 8-bit image is the same values clamped and rounded.
+            assert_eq!(p.0, [255, 32, 51, 255]);
+        } else {
+            assert_eq!(f.0, background);
+            assert_eq!(p.0, [10, 20, 30, 0]);
+        }
+    }
+    assert!(covered > 20, "the box covers {covered} pixels");
+
+    // A lit scene: every pixel is the oracle's f64 lighting as f32, and
+    // the PNG is the same lighting quantised.
+    let default = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/default.toml");
+    let out = dir.join("default.exr");
+    let (code, _, err) = trazo(&[
+        "render",
+        default.to_str().unwrap(),
+        "--raster",
+        "cpu",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let written = image::open(&out).unwrap().to_rgba32f();
+    let limits = trazo::scene::source::Limits {
+        max_dimension: 16384,
+    };
+    let s = trazo::scene::file3d::default_scene(&limits).unwrap();
+    let (m, linear) = trazo::render::cpu_mesh_linear(&s, trazo::render::Variant::Specialised);
+    assert_eq!(written, linear);
+    let png = dir.join("default.png");
+    let (code, _, err) = trazo(&[
+        "render",
+        default.to_str().unwrap(),
+        "--raster",
+        "cpu",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(image::open(&png).unwrap().to_rgba8(), m.frame.image);
+    assert!(
+        linear.pixels().any(|p| p.0[3] == 1.0)
+            && linear.pixels().any(|p| p.0[3] == 1.0 && p.0[0] != 0.0),
+        "the default scene is lit"
+    );
+
+    // A device strategy's EXR is its 8-bit image / 255, and it says so.
+    let dev = dir.join("device.exr");
+    let (code, _, err) = trazo(&[
+        "render",
+        scene,
+        "--raster",
+        "compute",
+        "-o",
+        dev.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("holds 8-bit values / 255"), "{err}");
+    let floats = image::open(&dev).unwrap().to_rgba32f();
+    for (f, p) in floats.pixels().zip(bytes.pixels()) {
+        assert_eq!(f.0, p.0.map(|c| f32::from(c) / 255.0));
+    }
+}
+
+#[test]
+fn completions_generate_and_examples_are_listed() {
+    for shell in ["bash", "zsh", "fish", "elvish", "powershell"] {
+        let (code, stdout, err) = trazo(&["completions", shell]);
+        assert_eq!(code, 0, "{shell}: {err}");
+        for word in [
+            "render",
+            "compare",
+            "bench",
+            "info",
+            "completions",
+            "validate",
+            "list-examples",
+        ] {
+            assert!(stdout.contains(word), "{shell}: no {word}");
+        }
+    }
+    let (_, bash, _) = trazo(&["completions", "bash"]);
+    assert!(
+        bash.contains("complete -F") && bash.contains("--list-examples"),
+        "{bash}"
+    );
+    let (code, _, err) = trazo(&["completions", "tcsh"]);
+    assert_eq!(code, 2, "{err}");
+
+    let (code, stdout, err) = trazo(&["render", "--list-examples"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.starts_with("built in"), "{stdout}");
+    let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets");
+    for entry in std::fs::read_dir(&assets).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        if name.ends_with(".toml") {
+            assert!(stdout.contains(&format!("  {name} ")), "{name}: {stdout}");
+        }
+    }
+    assert!(
+        stdout.contains("default.toml") && stdout.contains("`trazo render` with no scene"),
+        "{stdout}"
+    );
+    let (code, _, err) = trazo(&["render", "assets/lines.toml", "--list-examples"]);
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn every_subcommand_help_names_and_explains_every_option() {
+    // What each subcommand takes, as a user would look for it.
+    let expected: [(&str, &[&str]); 5] = [
+        (
+            "render",
+            &[
+                "[SCENE.toml]",
+                "--output",
+                "--raster",
+                "--stats",
+                "--all-effects",
+                "--geometry",
+                "--aa",
+                "--seed",
+                "--list-examples",
+                "--validate",
+            ],
+        ),
+        (
+            "compare",
+            &[
+                "<SCENE.toml>",
+                "--json",
+                "--diff-dir",
+                "--aa",
+                "--seed",
+                "--validate",
+            ],
+        ),
+        (
+            "bench",
+            &[
+                "<strategies|SCENE.toml>",
+                "--out",
+                "--runs",
+                "--json",
+                "--quick",
+                "--validate",
+            ],
+        ),
+        ("info", &["--validate"]),
+        ("completions", &["<SHELL>", "--validate"]),
+    ];
+    let (code, top, _) = trazo(&["--help"]);
+    assert_eq!(code, 0);
+    assert!(
+        top.contains("Examples:") && top.contains("TRAZO_VALIDATION"),
+        "{top}"
+    );
+    for (sub, options) in expected {
+        assert!(
+            top.contains(&format!("  {sub} ")),
+            "{sub} missing from --help"
+        );
+        let (code, help, err) = trazo(&[sub, "--help"]);
+        assert_eq!(code, 0, "{sub}: {err}");
+        for o in options {
+            assert!(help.contains(o), "{sub} --help does not name {o}:\n{help}");
+        }
+        // Every argument and option line has its explanation beside it
+        // or on the next line.
+        let lines: Vec<&str> = help.lines().collect();
+        for (i, l) in lines.iter().enumerate() {
+            let t = l.trim_start();
+            let entry = l.starts_with("  ")
+                && !l.starts_with("      ")
+                && (t.starts_with('-') || t.starts_with('<') || t.starts_with('['));
+            if !entry {
+                continue;
+            }
+            let explained = t.contains("  ")
+                || lines
+                    .get(i + 1)
+                    .is_some_and(|n| n.starts_with("          "));
+            assert!(explained, "{sub}: no help text for {t:?}:\n{help}");
+        }
+    }
+    let (_, render, _) = trazo(&["render", "--help"]);
+    assert!(
+        render.contains(".exr") && render.contains("exit 2"),
+        "{render}"
     );
 }
