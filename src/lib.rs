@@ -39,6 +39,7 @@ pub mod compare;
 pub mod constants;
 pub mod geom;
 pub mod gpu;
+pub mod orbit;
 pub mod output;
 pub mod raster;
 pub mod ray;

@@ -537,7 +537,7 @@ fn render_aa(
 /// `render --list-examples`.
 fn list_examples() -> Result<u8, Failure> {
     let shipped = examples::shipped_dir();
-    println!("built in (render without the file):");
+    println!("built into the binary:");
     for e in examples::EXAMPLES {
         if let Some(how) = e.built_in {
             println!("  {:<22} {}  {how}", e.file, e.dimension());

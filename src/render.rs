@@ -58,9 +58,36 @@ struct Parts {
 /// How much has been copied to the device so far (see `gpu::resident`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct UploadStats {
+    /// Copies made, of any data.
     pub uploads: u64,
     pub bytes: u64,
+    /// Device buffers (re)allocated.
     pub allocations: u64,
+    /// Of `uploads`, updates of per-frame data: what a moving camera (or a
+    /// moved object) changes, the camera, the camera-relative object
+    /// matrices of the GPU geometry stage and the camera-relative lights.
+    pub per_frame: u64,
+    /// Of `bytes`, those updates' bytes. `bytes - per_frame_bytes` is the
+    /// scene data (meshes, materials, screen triangles) copied.
+    pub per_frame_bytes: u64,
+}
+
+impl UploadStats {
+    /// Bytes of scene data (everything but per-frame data) copied.
+    pub fn scene_bytes(&self) -> u64 {
+        self.bytes - self.per_frame_bytes
+    }
+
+    /// What was copied after `earlier` (counters only grow).
+    pub fn since(&self, earlier: &UploadStats) -> UploadStats {
+        UploadStats {
+            uploads: self.uploads - earlier.uploads,
+            bytes: self.bytes - earlier.bytes,
+            allocations: self.allocations - earlier.allocations,
+            per_frame: self.per_frame - earlier.per_frame,
+            per_frame_bytes: self.per_frame_bytes - earlier.per_frame_bytes,
+        }
+    }
 }
 
 /// Which shader variant lights a 3D scene.
@@ -200,6 +227,8 @@ impl Renderer {
                 uploads: p.uploads.count,
                 bytes: p.uploads.bytes,
                 allocations: p.uploads.allocations,
+                per_frame: p.uploads.per_frame,
+                per_frame_bytes: p.uploads.per_frame_bytes,
             })
     }
 

@@ -1122,7 +1122,7 @@ fn completions_generate_and_examples_are_listed() {
 
     let (code, stdout, err) = trazo(&["render", "--list-examples"]);
     assert_eq!(code, 0, "{err}");
-    assert!(stdout.starts_with("built in"), "{stdout}");
+    assert!(stdout.starts_with("built into the binary:"), "{stdout}");
     let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets");
     for entry in std::fs::read_dir(&assets).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().into_owned();

@@ -205,9 +205,27 @@ fn the_gpu_geometry_stage_uploads_an_unchanged_scene_once() {
         ("first", &first.frame.image),
         ("second", &second.frame.image),
     );
-    third.unwrap();
-    assert!(
-        after_third.uploads > after_second.uploads,
-        "a moved object was not uploaded"
+    // A moved object changes its matrix, per-frame data: the meshes stay.
+    // (Moved partly out of the window, its clipped triangles outgrow the
+    // output buffers, which grow once.)
+    let third = third.unwrap();
+    let moved_by = after_third.since(&after_second);
+    assert_eq!(
+        (moved_by.uploads, moved_by.per_frame, moved_by.allocations),
+        (1, 1, 1),
+        "a moved object: {moved_by:?}"
+    );
+    assert_eq!(moved_by.scene_bytes(), 0, "the meshes were uploaded again");
+    assert_ne!(
+        third.frame.image, first.frame.image,
+        "the object did not move"
+    );
+    let host = r
+        .render_mesh("graphics", &moved, Variant::Specialised)
+        .unwrap();
+    assert_same(
+        "gpu-geometry-moved",
+        ("gpu stage", &third.frame.image),
+        ("host stage", &host.frame.image),
     );
 }

@@ -5,7 +5,10 @@
 //! different bytes, so rendering an unchanged scene again costs no copy.
 //! Both it and the staging buffer grow to the next power of two and never
 //! shrink. [`Uploads`] counts what was copied, which is how tests prove an
-//! unchanged scene is uploaded once (a counter, not a timing).
+//! unchanged scene is uploaded once (a counter, not a timing). It counts
+//! per-frame data apart: what a moving camera changes (the camera, the
+//! camera-relative object matrices and lights), a few hundred bytes that an
+//! engine rewrites every frame, against the meshes it must not re-upload.
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -26,6 +29,22 @@ pub struct Uploads {
     pub bytes: u64,
     /// Device buffers (re)allocated to grow.
     pub allocations: u64,
+    /// Of `count`, updates of per-frame data ([`Resident::per_frame`]).
+    pub per_frame: u64,
+    /// Of `bytes`, the bytes of those updates.
+    pub per_frame_bytes: u64,
+}
+
+impl Uploads {
+    /// Counts an upload of `bytes`, per-frame data or not.
+    pub fn count_upload(&mut self, bytes: u64, per_frame: bool) {
+        self.count += 1;
+        self.bytes += bytes;
+        if per_frame {
+            self.per_frame += 1;
+            self.per_frame_bytes += bytes;
+        }
+    }
 }
 
 impl Uploads {
@@ -61,6 +80,8 @@ pub struct Resident {
     /// Bumped whenever the buffer is replaced, so descriptor sets that
     /// point at it know to be rewritten.
     generation: u64,
+    /// Its uploads count as per-frame data.
+    per_frame: bool,
 }
 
 impl Resident {
@@ -71,6 +92,16 @@ impl Resident {
             buffer: None,
             held: None,
             generation: 0,
+            per_frame: false,
+        }
+    }
+
+    /// A buffer of per-frame data (what the camera changes, e.g.
+    /// camera-relative lights): held the same way, counted apart.
+    pub fn per_frame(name: &'static str, usage: vk::BufferUsageFlags) -> Resident {
+        Resident {
+            per_frame: true,
+            ..Resident::new(name, usage)
         }
     }
 
@@ -120,8 +151,7 @@ impl Resident {
                 copy(gpu, cmd, src, dst, bytes.len() as u64);
                 Ok(())
             })?;
-            uploads.count += 1;
-            uploads.bytes += bytes.len() as u64;
+            uploads.count_upload(bytes.len() as u64, self.per_frame);
         }
         self.held = Some(key);
         Ok(())

@@ -473,7 +473,7 @@ impl Binned {
             shared: [
                 Resident::new("binned lines", usage),
                 Resident::new("binned colours", usage),
-                Resident::new("binned lights", usage),
+                Resident::per_frame("binned lights", usage),
                 Resident::new("binned materials", usage),
             ],
             tiles: Tiles::new(),

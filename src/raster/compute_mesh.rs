@@ -345,7 +345,7 @@ impl ComputeMesh {
             routing,
             variants: HashMap::new(),
             shared: [
-                Resident::new("mesh lights", usage),
+                Resident::per_frame("mesh lights", usage),
                 Resident::new("mesh materials", usage),
             ],
             vis: Scratch::new(

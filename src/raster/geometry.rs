@@ -180,6 +180,8 @@ impl GpuGeometryHeader {
 
 /// Bindings of the one descriptor set all the passes share.
 const BINDINGS: usize = 16;
+/// Of those, the inputs (uploaded), before the outputs (device-made).
+const INPUT_BUFFERS: usize = 7;
 /// Bytes of one output triangle's vertices.
 const TRIANGLE_BYTES: u64 = 3 * std::mem::size_of::<GpuVertex>() as u64;
 
@@ -269,29 +271,40 @@ impl GpuGeometry {
         self.prepare_packed(gpu, scene, &self.pack(scene), capacity)
     }
 
-    /// What `prepare` would upload for `scene`, packed, with its fingerprint.
+    /// What `prepare` would upload for `scene`, packed, with the
+    /// fingerprints of its meshes and of its view.
     pub fn pack(&self, scene: &Scene3D) -> PackedScene {
         let inputs = pack(scene, self.precision);
-        let mut h = xxhash_rust::xxh3::Xxh3::new();
-        for bytes in [
-            inputs.params.as_slice(),
-            inputs.object_reals.as_slice(),
-            bytemuck::cast_slice(&inputs.objects),
-            bytemuck::cast_slice(&inputs.triangles),
-            inputs.positions.as_slice(),
-            inputs.normals.as_slice(),
-            bytemuck::cast_slice(&inputs.materials),
-        ] {
-            h.update(&(bytes.len() as u64).to_le_bytes());
-            h.update(bytes);
-        }
-        h.update(&[
-            inputs.viewer_kind as u8,
-            scene.culling as u8,
-            scene.shading as u8,
-        ]);
+        let digest = |parts: &[&[u8]], extra: &[u8]| {
+            let mut h = xxhash_rust::xxh3::Xxh3::new();
+            for bytes in parts {
+                h.update(&(bytes.len() as u64).to_le_bytes());
+                h.update(bytes);
+            }
+            h.update(extra);
+            h.digest128()
+        };
+        let mesh_key = digest(
+            &[
+                bytemuck::cast_slice(&inputs.objects),
+                bytemuck::cast_slice(&inputs.triangles),
+                inputs.positions.as_slice(),
+                inputs.normals.as_slice(),
+                bytemuck::cast_slice(&inputs.materials),
+            ],
+            &[
+                inputs.viewer_kind as u8,
+                scene.culling as u8,
+                scene.shading as u8,
+            ],
+        );
+        let view_key = digest(
+            &[inputs.params.as_slice(), inputs.object_reals.as_slice()],
+            &[],
+        );
         PackedScene {
-            key: h.digest128(),
+            mesh_key,
+            view_key,
             inputs,
         }
     }
@@ -321,12 +334,9 @@ impl GpuGeometry {
                 "{n} triangles need more than the device's {max_groups} workgroups in one dispatch of the GPU geometry stage"
             )));
         }
-        let max_fit = max_capacity(gpu);
-        let capacity = capacity.unwrap_or(triangle_count).clamp(1, max_fit.max(1));
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let out_usage = usage | vk::BufferUsageFlags::TRANSFER_SRC;
         let mut made: Vec<Buffer> = Vec::with_capacity(BINDINGS);
-        let result = (|| {
+        let uploaded = (|| {
             for (name, bytes) in [
                 ("geometry params", inputs.params.as_slice()),
                 ("geometry object reals", inputs.object_reals.as_slice()),
@@ -344,6 +354,59 @@ impl GpuGeometry {
             ] {
                 made.push(Buffer::with_data(gpu, name, bytes, usage)?);
             }
+            debug_assert_eq!(made.len(), INPUT_BUFFERS);
+            Ok(())
+        })();
+        if let Err(e) = uploaded {
+            for b in made {
+                b.destroy(gpu);
+            }
+            return Err(e);
+        }
+        let push = GeometryPush {
+            triangle_count,
+            capacity: 0,
+            viewer_kind: inputs.viewer_kind,
+            culling: match scene.culling {
+                Culling::None => CULL_NONE,
+                Culling::Camera => CULL_CAMERA,
+                Culling::Screen => CULL_SCREEN,
+            },
+            shading: match scene.shading {
+                ShadingModel::Flat => SHADING_FLAT,
+                ShadingModel::Gouraud => SHADING_GOURAUD,
+                ShadingModel::Phong => SHADING_PHONG,
+            },
+            block_count,
+            pad: [0; 2],
+        };
+        let capacity = capacity.unwrap_or(triangle_count);
+        self.with_outputs(
+            gpu,
+            made,
+            push,
+            (packed.mesh_key, packed.view_key, inputs.bytes()),
+            capacity,
+        )
+    }
+
+    /// The buffers from `inputs` (the seven input buffers, kept as they
+    /// are) and new outputs for `capacity` triangles (within one
+    /// storage-buffer binding), with the descriptor set over them all. On
+    /// failure every buffer is destroyed, the inputs too.
+    fn with_outputs(
+        &self,
+        gpu: &Gpu,
+        inputs: Vec<Buffer>,
+        mut push: GeometryPush,
+        (mesh_key, view_key, uploaded): (u128, u128, u64),
+        capacity: u32,
+    ) -> GpuResult<GeometryBuffers> {
+        let (triangle_count, block_count) = (push.triangle_count, push.block_count);
+        let capacity = capacity.clamp(1, max_capacity(gpu).max(1));
+        let out_usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
+        let mut made = inputs;
+        let result = (|| {
             let cap = u64::from(capacity);
             for (name, size, extra) in [
                 (
@@ -419,31 +482,40 @@ impl GpuGeometry {
                 return Err(e);
             }
         };
-        let push = GeometryPush {
-            triangle_count,
-            capacity,
-            viewer_kind: inputs.viewer_kind,
-            culling: match scene.culling {
-                Culling::None => CULL_NONE,
-                Culling::Camera => CULL_CAMERA,
-                Culling::Screen => CULL_SCREEN,
-            },
-            shading: match scene.shading {
-                ShadingModel::Flat => SHADING_FLAT,
-                ShadingModel::Gouraud => SHADING_GOURAUD,
-                ShadingModel::Phong => SHADING_PHONG,
-            },
-            block_count,
-            pad: [0; 2],
-        };
+        push.capacity = capacity;
         Ok(GeometryBuffers {
             buffers: made,
             pool,
             set,
             push,
-            key: packed.key,
-            uploaded: inputs.bytes(),
+            mesh_key,
+            view_key,
+            uploaded,
         })
+    }
+
+    /// `held` with outputs for `capacity` triangles: the inputs stay (no
+    /// upload), the outputs and the descriptor set are made anew.
+    fn regrow(
+        &self,
+        gpu: &Gpu,
+        held: GeometryBuffers,
+        capacity: u32,
+    ) -> GpuResult<GeometryBuffers> {
+        let GeometryBuffers {
+            mut buffers,
+            pool,
+            push,
+            mesh_key,
+            view_key,
+            uploaded,
+            ..
+        } = held;
+        pool.destroy(gpu);
+        for b in buffers.drain(INPUT_BUFFERS..).rev() {
+            b.destroy(gpu);
+        }
+        self.with_outputs(gpu, buffers, push, (mesh_key, view_key, uploaded), capacity)
     }
 
     /// Records the passes into `cmd`, a timestamp after each when a timer
@@ -572,20 +644,51 @@ pub struct GeometryBuffers {
     pool: DescriptorPool,
     set: vk::DescriptorSet,
     push: GeometryPush,
-    /// The fingerprint of the packed scene the inputs hold.
-    key: u128,
+    /// The fingerprint of the meshes the inputs hold (objects, triangles,
+    /// positions, normals, materials, and the push constants).
+    mesh_key: u128,
+    /// The fingerprint of the view they hold: the camera (clip matrix,
+    /// viewer, viewport) and the objects' camera-relative matrices.
+    view_key: u128,
     /// Bytes of input uploaded to make them.
     uploaded: u64,
 }
 
-/// A scene packed for the stage, and the fingerprint that tells whether
-/// buffers made for it can be used again.
+/// A scene packed for the stage, and the fingerprints that tell whether
+/// buffers made for it can be used again: as they are (both equal), with
+/// the view rewritten (the meshes equal: a moved camera or object), or
+/// not at all.
 pub struct PackedScene {
     inputs: Inputs,
-    pub key: u128,
+    pub mesh_key: u128,
+    pub view_key: u128,
 }
 
 impl GeometryBuffers {
+    /// Rewrites the view inputs (camera parameters and object matrices,
+    /// host-visible buffers) for `packed`, whose meshes these buffers hold.
+    /// Only between frames: every submission is waited for. Returns the
+    /// bytes written, or None when the sizes differ (then they cannot be).
+    fn rewrite_view(&mut self, packed: &PackedScene) -> Option<u64> {
+        debug_assert_eq!(self.mesh_key, packed.mesh_key);
+        let views = [
+            packed.inputs.params.as_slice(),
+            packed.inputs.object_reals.as_slice(),
+        ];
+        if views
+            .iter()
+            .zip(&self.buffers)
+            .any(|(v, b)| v.len() as u64 > b.size)
+        {
+            return None;
+        }
+        for (bytes, buffer) in views.iter().zip(&mut self.buffers) {
+            buffer.mapped_mut()[..bytes.len()].copy_from_slice(bytes);
+        }
+        self.view_key = packed.view_key;
+        Some(views.iter().map(|v| v.len() as u64).sum())
+    }
+
     /// Output triangles the buffers hold.
     pub fn capacity(&self) -> u32 {
         self.push.capacity
@@ -739,11 +842,13 @@ impl GpuGeometryOutput {
 
 /// Runs the stage on `scene` into `held` and waits; only the 80-byte
 /// header is read back, to see that every triangle fitted. The inputs are
-/// uploaded only when `held` holds none for this very scene (its packed
-/// bytes' fingerprint differs; `uploads` counts each upload). When the
-/// output outgrows the capacity the buffers grow and it runs again; past
-/// one storage-buffer binding it fails with `GpuError::Limit`, as it does
-/// on a GPU error bit.
+/// uploaded only when `held` holds none for this scene's meshes (their
+/// packed bytes' fingerprint differs; `uploads` counts each upload); when
+/// only the view changed (a moved camera or object), just the camera
+/// parameters and object matrices are rewritten, counted as per-frame
+/// data. When the output outgrows the capacity the buffers grow (inputs
+/// uploaded again) and it runs again; past one storage-buffer binding it
+/// fails with `GpuError::Limit`, as it does on a GPU error bit.
 pub fn run_on_device(
     gpu: &Gpu,
     stage: &GpuGeometry,
@@ -756,19 +861,38 @@ pub fn run_on_device(
     let packed = stage.pack(scene);
     let mut capacity = held
         .as_ref()
-        .filter(|b| b.key == packed.key)
+        .filter(|b| b.mesh_key == packed.mesh_key)
         .map(GeometryBuffers::capacity);
     loop {
-        if held
-            .as_ref()
-            .is_none_or(|b| b.key != packed.key || Some(b.capacity()) != capacity)
-        {
+        // The same meshes: outputs grown where too small, the view
+        // rewritten where it moved; anything else is made anew.
+        if let (Some(b), Some(cap)) = (held.as_ref(), capacity) {
+            if b.mesh_key == packed.mesh_key && b.capacity() != cap {
+                let b = held.take().expect("just seen");
+                *held = Some(stage.regrow(gpu, b, cap)?);
+                uploads.allocations += 1;
+            }
+        }
+        let reused = match held.as_mut() {
+            Some(b) if b.mesh_key == packed.mesh_key => {
+                if b.view_key == packed.view_key {
+                    true
+                } else if let Some(bytes) = b.rewrite_view(&packed) {
+                    uploads.count_upload(bytes, true);
+                    true
+                } else {
+                    false
+                }
+            }
+            _ => false,
+        };
+        if !reused {
             if let Some(old) = held.take() {
                 old.destroy(gpu);
             }
             let made = stage.prepare_packed(gpu, scene, &packed, capacity)?;
-            uploads.count += 1;
-            uploads.bytes += made.uploaded;
+            uploads.count_upload(made.uploaded, false);
+            uploads.allocations += 1;
             *held = Some(made);
         }
         let buffers = held.as_ref().expect("made above");

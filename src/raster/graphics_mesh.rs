@@ -75,7 +75,7 @@ impl Default for GraphicsMesh {
             variants: HashMap::new(),
             inputs: [
                 Resident::new("mesh vertex buffer", vk::BufferUsageFlags::VERTEX_BUFFER),
-                Resident::new("mesh lights", sb),
+                Resident::per_frame("mesh lights", sb),
                 Resident::new("mesh materials", sb),
             ],
             pool: FramePool::default(),

@@ -15,7 +15,7 @@ pub struct Example {
     /// The file name in `assets/`.
     pub file: &'static str,
     pub text: &'static str,
-    /// What renders it without the file: `Some` for the default scenes.
+    /// How it is reached without the file: `Some` for the two built in.
     pub built_in: Option<&'static str>,
 }
 
@@ -49,7 +49,7 @@ pub const EXAMPLES: &[Example] = &[
     Example {
         file: "shapes.toml",
         text: super::file::SHAPES_SCENE,
-        built_in: Some("the library's `scene::file::shapes_scene`"),
+        built_in: Some("the library's `trazo::scene::file::shapes_scene`"),
     },
     shipped(
         "spheres-gouraud.toml",
