@@ -8,6 +8,8 @@
 //! [`render::Renderer::render_mesh`]. The CPU strategy is the oracle the two
 //! GPU strategies are tested against. Strategies plug in through one seam,
 //! [`raster::strategy`], and are named by string (`trazo info` lists them).
+//! The Vulkan validation layer is off unless asked for
+//! ([`gpu::GpuOptions`], or `TRAZO_VALIDATION=1` for [`render::Renderer::new`]).
 //!
 //! ```no_run
 //! use trazo::render::{Renderer, Variant};
