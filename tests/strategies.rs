@@ -12,7 +12,7 @@ use trazo::gpu::{Gpu, GpuError, GpuResult};
 use trazo::raster::strategy::{
     Context, Drawn, Draws, Job, Lines, RasterStrategy, Runs, StrategyInfo, BUILTIN,
 };
-use trazo::render::{Renderer, Variant};
+use trazo::render::Variant;
 use trazo::scene::{Line, LineAlgorithm, Shape};
 
 /// The simplest strategy there is: it draws 2D scenes on the host with the
@@ -64,7 +64,8 @@ fn lines_scene() -> trazo::scene::Scene2D {
 
 #[test]
 fn a_strategy_registered_through_the_seam_joins_compare() {
-    let mut r = Renderer::new().expect("a Vulkan device");
+    // Its own renderer (registering changes it), validation on.
+    let mut r = common::renderer();
     r.register(HOST_COPY, Box::new(HostCopy)).unwrap();
     assert!(r.strategies().iter().any(|s| s.name == "host-copy"));
     // Names are unique.
@@ -204,9 +205,27 @@ fn the_gpu_geometry_stage_uploads_an_unchanged_scene_once() {
         ("first", &first.frame.image),
         ("second", &second.frame.image),
     );
-    third.unwrap();
-    assert!(
-        after_third.uploads > after_second.uploads,
-        "a moved object was not uploaded"
+    // A moved object changes its matrix, per-frame data: the meshes stay.
+    // (Moved partly out of the window, its clipped triangles outgrow the
+    // output buffers, which grow once.)
+    let third = third.unwrap();
+    let moved_by = after_third.since(&after_second);
+    assert_eq!(
+        (moved_by.uploads, moved_by.per_frame, moved_by.allocations),
+        (1, 1, 1),
+        "a moved object: {moved_by:?}"
+    );
+    assert_eq!(moved_by.scene_bytes(), 0, "the meshes were uploaded again");
+    assert_ne!(
+        third.frame.image, first.frame.image,
+        "the object did not move"
+    );
+    let host = r
+        .render_mesh("graphics", &moved, Variant::Specialised)
+        .unwrap();
+    assert_same(
+        "gpu-geometry-moved",
+        ("gpu stage", &third.frame.image),
+        ("host stage", &host.frame.image),
     );
 }
