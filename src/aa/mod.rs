@@ -4,8 +4,9 @@
 //! turns a scene into the scenes its samples need; [`render`] draws those
 //! with any strategy and filters them. Supersampling and stochastic
 //! sampling therefore work on every strategy; MSAA is the graphics
-//! pipeline's own; area sampling is analytic, on the host.
+//! pipeline's own; area sampling ([`area`]) is analytic, on the host.
 
+pub mod area;
 pub mod area3d;
 pub mod compare;
 pub mod method;

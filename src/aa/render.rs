@@ -336,10 +336,19 @@ pub fn flat(
                 * MSAA_BYTES_PER_SAMPLE;
             Ok(a)
         }
-        Method::Area | Method::AreaConflated => Err(GpuError::Unsupported {
-            strategy: info.name,
-            reason: format!("antialias {aa}: 2D area sampling lands with aa::area"),
-        }),
+        Method::Area | Method::AreaConflated => {
+            let t = Instant::now();
+            let image = super::area::render(scene, aa.method == Method::AreaConflated);
+            Ok(AaFrame {
+                image,
+                raster_ms: t.elapsed().as_secs_f64() * 1e3,
+                resolve_ms: 0.0,
+                passes: 1,
+                tiles: 1,
+                samples_per_pixel: 1,
+                target_bytes: 0,
+            })
+        }
         _ => draw_flat(scene, aa, max_dimension, |s| {
             painter.flat(
                 s,
