@@ -3,9 +3,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
-use trazo::aa::area::{
-    conflation_demo, coverage, coverage_conflated, polygon_coverage, render,
-};
+use trazo::aa::area::{conflation_demo, coverage, coverage_conflated, polygon_coverage, render};
 use trazo::aa::render::cpu_flat;
 use trazo::aa::{Antialias, Method};
 use trazo::scene::{snap, FillRule, Line, LineAlgorithm, Polygon, Scene2D, Shape};
@@ -31,7 +29,12 @@ fn shoelace(p: &[[f64; 2]]) -> f64 {
 /// clipped against the half-plane, then the shoelace formula.
 fn half_plane_area(a: [f64; 2], b: [f64; 2], px: f64, py: f64) -> f64 {
     let side = |p: [f64; 2]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
-    let square = [[px, py], [px + 1.0, py], [px + 1.0, py + 1.0], [px, py + 1.0]];
+    let square = [
+        [px, py],
+        [px + 1.0, py],
+        [px + 1.0, py + 1.0],
+        [px, py + 1.0],
+    ];
     let mut out = Vec::new();
     for i in 0..4 {
         let (p, q) = (square[i], square[(i + 1) % 4]);
@@ -89,7 +92,12 @@ fn inside_is_exactly_one_and_outside_exactly_zero() {
     for y in 0..32 {
         for x in 0..32 {
             let (fx, fy) = (f64::from(x), f64::from(y));
-            let corners = [[fx, fy], [fx + 1.0, fy], [fx, fy + 1.0], [fx + 1.0, fy + 1.0]];
+            let corners = [
+                [fx, fy],
+                [fx + 1.0, fy],
+                [fx, fy + 1.0],
+                [fx + 1.0, fy + 1.0],
+            ];
             let c = cov[(y * 32 + x) as usize];
             if corners.iter().all(|&p| inside(p)) {
                 assert_eq!(c, 1.0, "pixel ({x}, {y}) is inside");
@@ -185,7 +193,8 @@ fn a_pentagram_under_both_rules() {
     }
     // Non-zero covers the outline plus the inner pentagon; even-odd the
     // outline only: their difference is the inner pentagon's area.
-    let r_inner = 14.0 * (std::f64::consts::PI / 5.0 * 2.0).cos() / (std::f64::consts::PI / 5.0).cos();
+    let r_inner =
+        14.0 * (std::f64::consts::PI / 5.0 * 2.0).cos() / (std::f64::consts::PI / 5.0).cos();
     let pentagon = 2.5 * r_inner * r_inner * (std::f64::consts::TAU / 5.0).sin();
     let diff: f64 = nonzero.iter().zip(&even).map(|(n, e)| n - e).sum();
     // The vertices are snapped to 1/256 px, which moves the area slightly.
@@ -271,8 +280,14 @@ fn later_shapes_hide_earlier_ones() {
         16,
         16,
         vec![
-            polygon(&[[2.0, 2.0], [10.0, 2.0], [10.0, 10.0], [2.0, 10.0]], [255, 0, 0]),
-            polygon(&[[6.0, 2.0], [14.0, 2.0], [14.0, 10.0], [6.0, 10.0]], [0, 255, 0]),
+            polygon(
+                &[[2.0, 2.0], [10.0, 2.0], [10.0, 10.0], [2.0, 10.0]],
+                [255, 0, 0],
+            ),
+            polygon(
+                &[[6.0, 2.0], [14.0, 2.0], [14.0, 10.0], [6.0, 10.0]],
+                [0, 255, 0],
+            ),
         ],
     );
     let c = coverage(&s);
@@ -285,8 +300,14 @@ fn later_shapes_hide_earlier_ones() {
         16,
         16,
         vec![
-            polygon(&[[2.0, 2.0], [6.0, 2.0], [6.0, 10.0], [2.0, 10.0]], [255, 0, 0]),
-            polygon(&[[5.5, 2.0], [14.0, 2.0], [14.0, 10.0], [5.5, 10.0]], [0, 255, 0]),
+            polygon(
+                &[[2.0, 2.0], [6.0, 2.0], [6.0, 10.0], [2.0, 10.0]],
+                [255, 0, 0],
+            ),
+            polygon(
+                &[[5.5, 2.0], [14.0, 2.0], [14.0, 10.0], [5.5, 10.0]],
+                [0, 255, 0],
+            ),
         ],
     );
     assert_eq!(coverage(&s)[5 * 16 + 5], [127.5, 127.5, 0.0, 255.0]);
@@ -297,14 +318,21 @@ fn the_clip_leaves_background_outside() {
     let mut s = scene(
         16,
         16,
-        vec![polygon(&[[0.0, 0.0], [16.0, 0.0], [16.0, 16.0], [0.0, 16.0]], [255, 255, 0])],
+        vec![polygon(
+            &[[0.0, 0.0], [16.0, 0.0], [16.0, 16.0], [0.0, 16.0]],
+            [255, 255, 0],
+        )],
     );
     s.clip = Some([4, 5, 9, 12]);
     let c = coverage(&s);
     for y in 0..16 {
         for x in 0..16 {
             let inside = (4..9).contains(&x) && (5..12).contains(&y);
-            let want = if inside { [255.0, 255.0, 0.0, 255.0] } else { [0.0, 0.0, 255.0, 255.0] };
+            let want = if inside {
+                [255.0, 255.0, 0.0, 255.0]
+            } else {
+                [0.0, 0.0, 255.0, 255.0]
+            };
             assert_eq!(c[y * 16 + x], want, "({x}, {y})");
         }
     }
@@ -328,7 +356,11 @@ fn a_line_counts_as_its_one_pixel_region() {
     for y in 0..8 {
         for x in 0..16 {
             let on = y == 3 && (2..12).contains(&x);
-            let want = if on { [255.0; 4] } else { [0.0, 0.0, 255.0, 255.0] };
+            let want = if on {
+                [255.0; 4]
+            } else {
+                [0.0, 0.0, 255.0, 255.0]
+            };
             assert_eq!(c[y * 16 + x], want);
         }
     }
@@ -407,5 +439,110 @@ fn the_driver_renders_area_sampling() {
         let f = cpu_flat(&s, None, &Antialias::new(method)).unwrap();
         assert_eq!(f.image, render(&s, conflated));
         assert_eq!((f.passes, f.tiles, f.samples_per_pixel), (1, 1, 1));
+    }
+}
+
+/// The winding number of the closed polygon `p` around `q`.
+fn winding(p: &[[f64; 2]], q: [f64; 2]) -> i32 {
+    let mut w = 0;
+    for i in 0..p.len() {
+        let (a, b) = (p[i], p[(i + 1) % p.len()]);
+        let side = (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]);
+        if a[1] <= q[1] && b[1] > q[1] && side > 0.0 {
+            w += 1;
+        } else if b[1] <= q[1] && a[1] > q[1] && side < 0.0 {
+            w -= 1;
+        }
+    }
+    w
+}
+
+#[test]
+fn overlapping_self_intersecting_polygons_agree_with_a_dense_point_sample() {
+    // An independent check of visibility and both rules: each pixel
+    // sampled at n x n points by winding numbers. A straight boundary
+    // misclassifies at most about one sample per sample row, so each edge
+    // meeting a pixel moves its n x n estimate by at most 2/n of the
+    // largest channel step (255).
+    const N: u32 = 64;
+    let mut rng = Pcg64::seed_from_u64(77);
+    for round in 0..6 {
+        let shapes: Vec<(Vec<[f64; 2]>, FillRule, [u8; 3])> = (0..3)
+            .map(|k| {
+                let pts = (0..7)
+                    .map(|_| snapped([rng.random_range(-2.0..10.0), rng.random_range(-2.0..10.0)]))
+                    .collect();
+                let rule = if rng.random_bool(0.5) {
+                    FillRule::EvenOdd
+                } else {
+                    FillRule::NonZero
+                };
+                let mut c = [0, 0, 0];
+                c[k] = 255;
+                (pts, rule, c)
+            })
+            .collect();
+        let s = Scene2D {
+            width: 8,
+            height: 8,
+            background: [40, 40, 40],
+            shapes: shapes
+                .iter()
+                .map(|(p, rule, color)| {
+                    Shape::Polygon(Polygon {
+                        points: p.iter().map(|q| [snap(q[0]), snap(q[1])]).collect(),
+                        rule: *rule,
+                        color: *color,
+                    })
+                })
+                .collect(),
+            clip: None,
+        };
+        let exact = coverage(&s);
+        for y in 0..8 {
+            for x in 0..8 {
+                let mut sum = [0.0; 3];
+                for j in 0..N {
+                    for i in 0..N {
+                        let q = [
+                            f64::from(x) + (f64::from(i) + 0.5) / f64::from(N),
+                            f64::from(y) + (f64::from(j) + 0.5) / f64::from(N),
+                        ];
+                        let top = shapes.iter().rev().find(|(p, rule, _)| {
+                            let w = winding(p, q);
+                            match rule {
+                                FillRule::EvenOdd => w % 2 != 0,
+                                FillRule::NonZero => w != 0,
+                            }
+                        });
+                        let c = top.map_or([40, 40, 40], |t| t.2);
+                        for k in 0..3 {
+                            sum[k] += f64::from(c[k]) / f64::from(N * N);
+                        }
+                    }
+                }
+                let (fx, fy) = (f64::from(x), f64::from(y));
+                let meeting = shapes
+                    .iter()
+                    .flat_map(|(p, _, _)| (0..p.len()).map(move |i| (p[i], p[(i + 1) % p.len()])))
+                    .filter(|(a, b)| {
+                        a[0].min(b[0]) <= fx + 1.0
+                            && a[0].max(b[0]) >= fx
+                            && a[1].min(b[1]) <= fy + 1.0
+                            && a[1].max(b[1]) >= fy
+                    })
+                    .count();
+                let tol = 255.0 * 2.0 / f64::from(N) * meeting as f64;
+                let px = exact[(y * 8 + x) as usize];
+                for k in 0..3 {
+                    assert!(
+                        (px[k] - sum[k]).abs() <= tol,
+                        "round {round}, pixel ({x}, {y}), channel {k}: {} vs {} (tolerance {tol})",
+                        px[k],
+                        sum[k]
+                    );
+                }
+            }
+        }
     }
 }

@@ -1,16 +1,26 @@
 //! Exact analytic area sampling of 2D scenes, on the host in f64: the
 //! ground truth the accuracy report measures every other method against.
 //!
-//! One sweep over all shapes at once. Each pixel column is cut into
-//! x-slabs at every vertex and every crossing of two edges inside it, so
-//! that no two edges cross inside a slab. There the edges are sorted by y
-//! at the slab's middle and walked top to bottom, keeping each polygon's
-//! winding number; each gap between consecutive edges is a trapezoid owned
-//! by the latest polygon whose fill rule holds there (painter's order), or
-//! by the background. The trapezoid's area in each pixel row is integrated
-//! in closed form (the integral of a linear function clamped to the row).
+//! One sweep over all shapes at once, per pixel column. The column is cut
+//! into x-slabs at every vertex and every crossing of two edges inside it,
+//! so that no two edges cross inside a slab. There the edges lie in one y
+//! order; walking them top to bottom with each polygon's winding number,
+//! each gap between consecutive edges is a trapezoid owned by the latest
+//! polygon whose fill rule holds there (painter's order), or by the
+//! background. The trapezoid's area in each pixel row is integrated in
+//! closed form (the integral of a linear function clamped to the row).
 //! Self-intersecting polygons and both fill rules are therefore exact, and
 //! so are edges on pixel boundaries and coincident edges.
+//!
+//! Between two vertices the order changes only where two edges cross, by
+//! swapping them, and a swap changes only the three gaps around it. So the
+//! order is kept from slab to slab, each gap is integrated once over its
+//! lifetime, and only the new gap between the swapped edges needs an
+//! owner: the two edges' polygons are the only ones whose state differs
+//! from the gaps beside it. Crossings are found as the inversions between
+//! the edges' orders at the column's two sides. Cost: O((k + c) log k) per
+//! column for k edges and c crossings, rather than one walk per slab, so a
+//! star of a thousand edges through one point stays cheap.
 //!
 //! Lines count as their one-pixel-thick region (`sampling::line_region`),
 //! the same shape every sampling method sees: a documented choice.
@@ -20,8 +30,9 @@
 //! background bleed through where two shapes abut, because two halves of a
 //! pixel blended one after the other leave a quarter of what was under
 //! them. `coverage` resolves it by giving each pixel the exact visible area
-//! of each shape from the one sweep: a shared edge splits the pixel, and no
-//! background is left where the shapes' union covers it.
+//! of each shape from the one sweep over all shapes: a shared edge splits
+//! the pixel between its two sides, and no background is left where the
+//! shapes' union covers it.
 //!
 //! Fractions are each owner's area divided by the pixel's summed gap area
 //! (which is 1 up to rounding), so a pixel one owner covers gets exactly 1
@@ -52,7 +63,7 @@ pub fn coverage(scene: &Scene2D) -> Vec<[f64; 4]> {
             to_f64(colors[o as usize])
         }
     };
-    for (x, rows) in sweep(&polys, scene.clip_rect(), Mode::Visible) {
+    for (x, rows) in sweep(&polys, scene.clip_rect()) {
         for_rows(&rows, |y, owners| {
             let mut c = [0.0; 3];
             for &(o, a) in owners {
@@ -73,17 +84,18 @@ pub fn coverage(scene: &Scene2D) -> Vec<[f64; 4]> {
 pub fn coverage_conflated(scene: &Scene2D) -> Vec<[f64; 4]> {
     let (polys, colors) = regions(scene);
     let mut out = background(scene);
-    for (x, rows) in sweep(&polys, scene.clip_rect(), Mode::Each) {
-        for_rows(&rows, |y, owners| {
-            let px = &mut out[(y * scene.width + x) as usize];
-            // Owners come in drawing order, the background last.
-            for &(o, a) in owners.iter().filter(|(o, _)| *o != BACKGROUND) {
-                let oc = to_f64(colors[o as usize]);
-                for i in 0..3 {
-                    px[i] = px[i] * (1.0 - a) + oc[i] * a;
+    for (poly, color) in polys.into_iter().zip(colors) {
+        let oc = to_f64(color);
+        for (x, rows) in sweep(&[poly], scene.clip_rect()) {
+            for_rows(&rows, |y, owners| {
+                let px = &mut out[(y * scene.width + x) as usize];
+                if let Some(&(_, a)) = owners.iter().find(|(o, _)| *o == 0) {
+                    for i in 0..3 {
+                        px[i] = px[i] * (1.0 - a) + oc[i] * a;
+                    }
                 }
-            }
-        });
+            });
+        }
     }
     out
 }
@@ -96,7 +108,7 @@ pub fn polygon_coverage(points: &[[f64; 2]], rule: FillRule, width: u32, height:
         points: points.to_vec(),
         rule,
     };
-    for (x, rows) in sweep(&[poly], [0, 0, width, height], Mode::Visible) {
+    for (x, rows) in sweep(&[poly], [0, 0, width, height]) {
         for_rows(&rows, |y, owners| {
             if let Some(&(_, a)) = owners.iter().find(|(o, _)| *o == 0) {
                 out[(y * width + x) as usize] = a;
@@ -190,7 +202,7 @@ fn to_f64(c: Rgb) -> [f64; 3] {
 }
 
 /// Calls `f(row, owners)` for each run of entries with one row.
-fn for_rows(entries: &[(u32, u32, f64)], mut f: impl FnMut(u32, &[(u32, f64)])) {
+fn for_rows(entries: &[Entry], mut f: impl FnMut(u32, &[(u32, f64)])) {
     let mut owners = Vec::new();
     let mut i = 0;
     while i < entries.len() {
@@ -204,14 +216,8 @@ fn for_rows(entries: &[(u32, u32, f64)], mut f: impl FnMut(u32, &[(u32, f64)])) 
     }
 }
 
-/// Who gets a gap's area.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Mode {
-    /// The topmost polygon whose rule holds (or the background).
-    Visible,
-    /// Every polygon whose rule holds (each one's own coverage).
-    Each,
-}
+/// One owner's share of one pixel of a column: (row, owner, fraction).
+type Entry = (u32, u32, f64);
 
 /// A non-vertical edge, left to right; `wind` is +1 where the polygon's
 /// edge runs towards +x.
@@ -221,6 +227,7 @@ struct Edge {
     y0: f64,
     x1: f64,
     y1: f64,
+    slope: f64,
     wind: i32,
     owner: u32,
 }
@@ -233,7 +240,7 @@ impl Edge {
         } else if x >= self.x1 {
             self.y1
         } else {
-            self.y0 + (x - self.x0) * (self.y1 - self.y0) / (self.x1 - self.x0)
+            self.y0 + (x - self.x0) * self.slope
         }
     }
 }
@@ -255,6 +262,7 @@ fn edges(polys: &[Region]) -> Vec<Edge> {
                 y0: l[1],
                 x1: r[0],
                 y1: r[1],
+                slope: (r[1] - l[1]) / (r[0] - l[0]),
                 wind,
                 owner: owner as u32,
             });
@@ -267,48 +275,103 @@ fn edges(polys: &[Region]) -> Vec<Edge> {
 /// column and its entries `(row, owner, fraction)`, by row, owners
 /// ascending (the background last). Rows with only background are left
 /// out, as are columns no edge meets.
-fn sweep(polys: &[Region], clip: [u32; 4], mode: Mode) -> Vec<(u32, Vec<(u32, u32, f64)>)> {
-    let [cx0, cy0, cx1, cy1] = clip;
-    if cx0 >= cx1 || cy0 >= cy1 || polys.is_empty() {
+fn sweep(polys: &[Region], clip: [u32; 4]) -> Vec<(u32, Vec<Entry>)> {
+    let edges = edges(polys);
+    let [mut cx0, cy0, mut cx1, cy1] = clip;
+    // Only the columns the edges reach.
+    let lo = edges.iter().map(|e| e.x0).fold(f64::INFINITY, f64::min);
+    let hi = edges.iter().map(|e| e.x1).fold(f64::NEG_INFINITY, f64::max);
+    if edges.is_empty() || cy0 >= cy1 {
         return Vec::new();
     }
-    let edges = edges(polys);
+    cx0 = cx0.max(lo.floor().clamp(0.0, f64::from(cx1)) as u32);
+    cx1 = cx1.min(hi.ceil().max(0.0).min(f64::from(u32::MAX)) as u32);
+    if cx0 >= cx1 {
+        return Vec::new();
+    }
     let rules: Vec<FillRule> = polys.iter().map(|p| p.rule).collect();
     (cx0..cx1)
         .into_par_iter()
         .map_init(
-            || Column::new(rules.len(), (cy1 - cy0) as usize),
-            |col, x| (x, col.run(&edges, &rules, x, [cy0, cy1], mode)),
+            || Column::new(rules.len(), edges.len(), (cy1 - cy0) as usize),
+            |col, x| (x, col.run(&edges, &rules, x, [cy0, cy1])),
         )
         .filter(|(_, e)| !e.is_empty())
         .collect()
 }
 
-/// One column's working storage, reused across the columns of a thread.
+/// The region between two consecutive edges of the column's ordered list,
+/// since `start`.
+#[derive(Clone, Copy, Debug)]
+struct Gap {
+    start: f64,
+    /// The topmost polygon whose rule holds here, or `BACKGROUND`.
+    owner: u32,
+    /// How many polygons' rules hold here.
+    holders: u32,
+    /// The winding numbers, here, of the polygons of the edges above and
+    /// below the gap (0 where there is none).
+    w_top: i32,
+    w_bottom: i32,
+}
+
+/// One column's sweep state, reused across the columns of a thread.
+///
+/// The edges crossing the column are kept in y order, with the gaps
+/// between them. Between two vertices the order changes only where two
+/// edges cross, by swapping them; a swap changes only the three gaps
+/// around it, so each gap is integrated once over its whole lifetime and
+/// only the new gap between the swapped edges needs its owner worked out.
+/// At a vertex the order is rebuilt.
 struct Column {
     winding: Vec<i32>,
-    /// Polygons whose rule holds in the current gap, ascending.
+    touched: Vec<u32>,
+    /// Polygons whose rule holds at the walk's position, ascending.
     inside: Vec<u32>,
     /// Per row: area per owner, and the row's summed gap area.
     cells: Vec<Vec<(u32, f64)>>,
     totals: Vec<f64>,
+    /// The edges meeting the column.
     here: Vec<u32>,
+    /// Edges spanning the column (y at its sides), the others, and
+    /// scratch for finding crossings.
+    full: Vec<(f64, f64, u32)>,
+    partial: Vec<u32>,
+    merge: Vec<(f64, f64, u32)>,
+    pairs: Vec<(u32, u32)>,
+    vertices: Vec<f64>,
+    crossings: Vec<(f64, u32, u32)>,
     xs: Vec<f64>,
-    active: Vec<(f64, u32)>,
-    ends: Vec<(f64, f64)>,
+    /// Edges in y order, the gaps around them (`gaps[i]` above `list[i]`)
+    /// and each edge's position in `list`.
+    list: Vec<u32>,
+    gaps: Vec<Gap>,
+    pos: Vec<u32>,
+    ranges: Vec<(usize, usize)>,
+    rows: [u32; 2],
 }
 
 impl Column {
-    fn new(polygons: usize, rows: usize) -> Column {
+    fn new(polygons: usize, edges: usize, rows: usize) -> Column {
         Column {
             winding: vec![0; polygons],
+            touched: Vec::new(),
             inside: Vec::new(),
             cells: vec![Vec::new(); rows],
             totals: vec![0.0; rows],
             here: Vec::new(),
+            full: Vec::new(),
+            partial: Vec::new(),
+            merge: Vec::new(),
+            pairs: Vec::new(),
+            vertices: Vec::new(),
+            crossings: Vec::new(),
             xs: Vec::new(),
-            active: Vec::new(),
-            ends: Vec::new(),
+            list: Vec::new(),
+            gaps: Vec::new(),
+            pos: vec![0; edges],
+            ranges: Vec::new(),
+            rows: [0, 0],
         }
     }
 
@@ -317,26 +380,50 @@ impl Column {
         edges: &[Edge],
         rules: &[FillRule],
         x: u32,
-        [r0, r1]: [u32; 2],
-        mode: Mode,
-    ) -> Vec<(u32, u32, f64)> {
+        rows: [u32; 2],
+    ) -> Vec<Entry> {
         let (xa, xb) = (f64::from(x), f64::from(x) + 1.0);
+        self.rows = rows;
         self.here.clear();
         self.here.extend(
-            (0..edges.len() as u32).filter(|&i| edges[i as usize].x0 < xb && edges[i as usize].x1 > xa),
+            (0..edges.len() as u32)
+                .filter(|&i| edges[i as usize].x0 < xb && edges[i as usize].x1 > xa),
         );
         if self.here.is_empty() {
             return Vec::new();
         }
         self.breakpoints(edges, xa, xb);
-        for k in 1..self.xs.len() {
-            let (sa, sb) = (self.xs[k - 1], self.xs[k]);
-            self.slab(edges, rules, sa, sb, [r0, r1], mode);
+        let xs = std::mem::take(&mut self.xs);
+        self.rebuild(edges, rules, xa, 0.5 * (xs[0] + xs[1]));
+        let mut c = 0;
+        for k in 1..xs.len() - 1 {
+            let (at, mid) = (xs[k], 0.5 * (xs[k] + xs[k + 1]));
+            while c < self.crossings.len() && self.crossings[c].0 < at {
+                c += 1;
+            }
+            if self.vertices.binary_search_by(|v| v.total_cmp(&at)).is_ok() {
+                self.end_all(edges, at);
+                self.rebuild(edges, rules, at, mid);
+            } else {
+                let first = c;
+                while c < self.crossings.len() && self.crossings[c].0 == at {
+                    c += 1;
+                }
+                self.cross(edges, rules, first..c, at, mid);
+            }
         }
+        self.end_all(edges, xb);
+        self.xs = xs;
+        self.emit()
+    }
+
+    /// The normalised entries of the finished column; clears the cells.
+    fn emit(&mut self) -> Vec<Entry> {
+        let r0 = self.rows[0];
         let mut out = Vec::new();
         for (i, cell) in self.cells.iter_mut().enumerate() {
             let total = self.totals[i];
-            if !cell.is_empty() && total > 0.0 && cell.iter().any(|(o, _)| *o != BACKGROUND) {
+            if total > 0.0 && cell.iter().any(|(o, _)| *o != BACKGROUND) {
                 cell.sort_unstable_by_key(|(o, _)| *o);
                 out.extend(cell.iter().map(|&(o, a)| (r0 + i as u32, o, a / total)));
             }
@@ -349,107 +436,280 @@ impl Column {
     /// The slab boundaries in [xa, xb]: the column's sides, the vertices
     /// inside it and every crossing of two edges inside it.
     fn breakpoints(&mut self, edges: &[Edge], xa: f64, xb: f64) {
-        self.xs.clear();
-        self.xs.extend([xa, xb]);
+        self.vertices.clear();
         for &i in &self.here {
             let e = &edges[i as usize];
             for v in [e.x0, e.x1] {
                 if v > xa && v < xb {
-                    self.xs.push(v);
+                    self.vertices.push(v);
                 }
             }
         }
-        // Edges by the top of their y range in the column: only edges whose
-        // ranges overlap can cross.
-        self.ends.clear();
-        self.ends.extend(self.here.iter().map(|&i| {
+        self.vertices.sort_unstable_by(f64::total_cmp);
+        self.vertices.dedup();
+        // Edges spanning the column cross where their order at its two
+        // sides differs: the inversions, found by a merge sort. Edges
+        // ending inside it are tested against every other edge.
+        self.crossings.clear();
+        self.full.clear();
+        self.partial.clear();
+        for &i in &self.here {
             let e = &edges[i as usize];
-            let (a, b) = (e.y_at(xa), e.y_at(xb));
-            (a.min(b), a.max(b))
-        }));
-        let mut by_top: Vec<usize> = (0..self.here.len()).collect();
-        by_top.sort_unstable_by(|&a, &b| self.ends[a].0.total_cmp(&self.ends[b].0));
-        for (k, &a) in by_top.iter().enumerate() {
-            let bottom = self.ends[a].1;
-            for &b in &by_top[k + 1..] {
-                if self.ends[b].0 > bottom {
-                    break;
-                }
-                let (p, q) = (
-                    &edges[self.here[a] as usize],
-                    &edges[self.here[b] as usize],
-                );
-                if let Some(c) = crossing(p, q, xa, xb) {
-                    self.xs.push(c);
+            if e.x0 <= xa && e.x1 >= xb {
+                self.full.push((e.y_at(xa), e.y_at(xb), i));
+            } else {
+                self.partial.push(i);
+            }
+        }
+        self.full
+            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        let mut pairs = std::mem::take(&mut self.pairs);
+        pairs.clear();
+        inversions(&mut self.full, &mut self.merge, &mut pairs);
+        for &(i, j) in &pairs {
+            if let Some(c) = crossing(&edges[i as usize], &edges[j as usize], xa, xb) {
+                self.crossings.push((c, i, j));
+            }
+        }
+        self.pairs = pairs;
+        for (k, &i) in self.partial.iter().enumerate() {
+            let p = &edges[i as usize];
+            let others = self
+                .full
+                .iter()
+                .map(|f| f.2)
+                .chain(self.partial[k + 1..].iter().copied());
+            for j in others {
+                if let Some(c) = crossing(p, &edges[j as usize], xa, xb) {
+                    self.crossings.push((c, i, j));
                 }
             }
         }
+        self.crossings.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        self.xs.clear();
+        self.xs.extend([xa, xb]);
+        self.xs.extend(&self.vertices);
+        self.xs.extend(self.crossings.iter().map(|c| c.0));
         self.xs.sort_unstable_by(f64::total_cmp);
         self.xs.dedup();
     }
 
-    /// Walks the edges spanning [sa, sb] top to bottom and hands each gap's
-    /// area per row to its owners.
-    fn slab(
+    /// The order of the edges spanning the slab around `mid`, and every gap
+    /// worked out afresh by one walk, starting at `at`.
+    fn rebuild(&mut self, edges: &[Edge], rules: &[FillRule], at: f64, mid: f64) {
+        self.list.clear();
+        self.list.extend(self.here.iter().copied().filter(|&i| {
+            let e = &edges[i as usize];
+            e.x0 < mid && e.x1 > mid
+        }));
+        let key = |i: u32| order_key(edges, i, mid);
+        self.list
+            .sort_unstable_by(|&a, &b| cmp_keys(key(a), key(b)));
+        self.gaps.clear();
+        for g in 0..=self.list.len() {
+            let w_top = if g > 0 {
+                self.winding[edges[self.list[g - 1] as usize].owner as usize]
+            } else {
+                0
+            };
+            let w_bottom = match self.list.get(g) {
+                Some(&i) => self.winding[edges[i as usize].owner as usize],
+                None => 0,
+            };
+            self.gaps.push(Gap {
+                start: at,
+                owner: self.inside.last().copied().unwrap_or(BACKGROUND),
+                holders: self.inside.len() as u32,
+                w_top,
+                w_bottom,
+            });
+            if let Some(&i) = self.list.get(g) {
+                self.pos[i as usize] = g as u32;
+                self.step(rules, &edges[i as usize]);
+            }
+        }
+        self.reset_walk();
+    }
+
+    /// Crosses `e` on a walk down the column.
+    fn step(&mut self, rules: &[FillRule], e: &Edge) {
+        let o = e.owner as usize;
+        if self.winding[o] == 0 {
+            self.touched.push(e.owner);
+        }
+        let was = holds(rules[o], self.winding[o]);
+        self.winding[o] += e.wind;
+        let is = holds(rules[o], self.winding[o]);
+        if was != is {
+            match (is, self.inside.binary_search(&e.owner)) {
+                (true, Err(p)) => self.inside.insert(p, e.owner),
+                (false, Ok(p)) => {
+                    self.inside.remove(p);
+                }
+                _ => {}
+            }
+        }
+    }
+
+    fn reset_walk(&mut self) {
+        for &o in &self.touched {
+            self.winding[o as usize] = 0;
+        }
+        self.touched.clear();
+        self.inside.clear();
+    }
+
+    /// Applies the crossings `which` (all at `at`): each run of positions
+    /// they span is put in its order around `mid` by adjacent swaps.
+    fn cross(
         &mut self,
         edges: &[Edge],
         rules: &[FillRule],
-        sa: f64,
-        sb: f64,
-        rows: [u32; 2],
-        mode: Mode,
+        which: std::ops::Range<usize>,
+        at: f64,
+        mid: f64,
     ) {
-        let w = sb - sa;
+        self.ranges.clear();
+        for k in which {
+            let (_, a, b) = self.crossings[k];
+            let (pa, pb) = (self.pos[a as usize] as usize, self.pos[b as usize] as usize);
+            self.ranges.push((pa.min(pb), pa.max(pb)));
+        }
+        self.ranges.sort_unstable();
+        let mut r = 0;
+        while r < self.ranges.len() {
+            let (lo, mut hi) = self.ranges[r];
+            r += 1;
+            while r < self.ranges.len() && self.ranges[r].0 <= hi {
+                hi = hi.max(self.ranges[r].1);
+                r += 1;
+            }
+            // Insertion sort by adjacent swaps.
+            for j in lo + 1..=hi {
+                let mut k = j;
+                while k > lo
+                    && cmp_keys(
+                        order_key(edges, self.list[k - 1], mid),
+                        order_key(edges, self.list[k], mid),
+                    )
+                    .is_gt()
+                {
+                    self.swap(edges, rules, k - 1, at);
+                    k -= 1;
+                }
+            }
+        }
+    }
+
+    /// Swaps `list[i]` and `list[i + 1]` at `at`. Only the polygons of the
+    /// two edges change state in the gap between them; every other
+    /// polygon's state is that of the gaps above and below.
+    fn swap(&mut self, edges: &[Edge], rules: &[FillRule], i: usize, at: f64) {
+        for g in i..i + 3 {
+            self.end_gap(edges, g, at);
+        }
+        let (e1, e2) = (
+            edges[self.list[i] as usize],
+            edges[self.list[i + 1] as usize],
+        );
+        let (p1, p2) = (e1.owner, e2.owner);
+        let same = p1 == p2;
+        let (a, m, b) = (self.gaps[i], self.gaps[i + 1], self.gaps[i + 2]);
+        let wp2_a = m.w_bottom - if same { e1.wind } else { 0 };
+        let wp1_b = m.w_top + if same { e2.wind } else { 0 };
+        let (wp2_m, wp1_m) = (wp2_a + e2.wind, wp1_b - e1.wind);
+        let (r1, r2) = (rules[p1 as usize], rules[p2 as usize]);
+        // The polygons other than p1 and p2 hold alike in all three gaps:
+        // count them from A's holders, and find the topmost of them from
+        // an owner not in {p1, p2}, or else by a walk.
+        let mut others = a.holders - u32::from(holds(r1, m.w_top - e1.wind));
+        if !same {
+            others -= u32::from(holds(r2, wp2_a));
+        }
+        let other = if others == 0 {
+            BACKGROUND
+        } else {
+            [a.owner, m.owner, b.owner]
+                .into_iter()
+                .find(|&o| o != p1 && o != p2)
+                .unwrap_or_else(|| self.topmost_except(edges, rules, i, p1, p2))
+        };
+        let (h1, h2) = (holds(r1, wp1_m), !same && holds(r2, wp2_m));
+        let mut owner = other;
+        for (p, h) in [(p1, h1), (p2, h2)] {
+            if h && (owner == BACKGROUND || p > owner) {
+                owner = p;
+            }
+        }
+        self.gaps[i] = Gap {
+            start: at,
+            w_bottom: wp2_a,
+            ..a
+        };
+        self.gaps[i + 1] = Gap {
+            start: at,
+            owner,
+            holders: others + u32::from(h1) + u32::from(h2),
+            w_top: wp2_m,
+            w_bottom: wp1_m,
+        };
+        self.gaps[i + 2] = Gap {
+            start: at,
+            w_top: wp1_b,
+            ..b
+        };
+        self.list.swap(i, i + 1);
+        self.pos[self.list[i] as usize] = i as u32;
+        self.pos[self.list[i + 1] as usize] = (i + 1) as u32;
+    }
+
+    /// The topmost polygon holding in gap `g`, other than `p1` and `p2`, by
+    /// a walk from the top.
+    fn topmost_except(
+        &mut self,
+        edges: &[Edge],
+        rules: &[FillRule],
+        g: usize,
+        p1: u32,
+        p2: u32,
+    ) -> u32 {
+        for k in 0..g {
+            let e = edges[self.list[k] as usize];
+            self.step(rules, &e);
+        }
+        let found = self
+            .inside
+            .iter()
+            .rev()
+            .copied()
+            .find(|&o| o != p1 && o != p2)
+            .unwrap_or(BACKGROUND);
+        self.reset_walk();
+        found
+    }
+
+    fn end_all(&mut self, edges: &[Edge], at: f64) {
+        for g in 0..self.gaps.len() {
+            self.end_gap(edges, g, at);
+        }
+    }
+
+    /// Adds gap `g`'s area from its start to `at`, per row, to its owner.
+    fn end_gap(&mut self, edges: &[Edge], g: usize, at: f64) {
+        let gap = self.gaps[g];
+        let w = at - gap.start;
         if w <= 0.0 {
             return;
         }
-        let mid = 0.5 * (sa + sb);
-        self.active.clear();
-        self.active.extend(self.here.iter().filter_map(|&i| {
-            let e = &edges[i as usize];
-            (e.x0 <= sa && e.x1 >= sb).then(|| (e.y_at(mid), i))
-        }));
-        self.active.sort_unstable_by(|a, b| {
-            a.0.total_cmp(&b.0)
-                .then(edges[a.1 as usize].owner.cmp(&edges[b.1 as usize].owner))
-                .then(a.1.cmp(&b.1))
-        });
-        let mut top: Option<(f64, f64)> = None;
-        for k in 0..=self.active.len() {
-            let edge = self.active.get(k).map(|&(_, i)| &edges[i as usize]);
-            let bottom = edge.map(|e| (e.y_at(sa), e.y_at(sb)));
-            self.gap(top, bottom, w, rows, mode);
-            if let Some(e) = edge {
-                let o = e.owner as usize;
-                let was = holds(rules[o], self.winding[o]);
-                self.winding[o] += e.wind;
-                let is = holds(rules[o], self.winding[o]);
-                if was != is {
-                    let pos = self.inside.binary_search(&e.owner);
-                    match (is, pos) {
-                        (true, Err(p)) => self.inside.insert(p, e.owner),
-                        (false, Ok(p)) => {
-                            self.inside.remove(p);
-                        }
-                        _ => {}
-                    }
-                }
-            }
-            top = bottom;
-        }
-        debug_assert!(self.inside.is_empty());
-    }
-
-    /// The gap between `top` and `bottom` (y at the slab's two sides; None:
-    /// beyond every edge) over a slab `w` wide, per row.
-    fn gap(
-        &mut self,
-        top: Option<(f64, f64)>,
-        bottom: Option<(f64, f64)>,
-        w: f64,
-        [r0, r1]: [u32; 2],
-        mode: Mode,
-    ) {
+        let side = |k: Option<usize>| {
+            k.and_then(|k| self.list.get(k)).map(|&i| {
+                let e = &edges[i as usize];
+                (e.y_at(gap.start), e.y_at(at))
+            })
+        };
+        let top = side(g.checked_sub(1));
+        let bottom = side(Some(g));
+        let [r0, r1] = self.rows;
         let lo = match top {
             None => f64::from(r0),
             Some((a, b)) => a.min(b).floor().max(f64::from(r0)),
@@ -463,28 +723,64 @@ impl Column {
         }
         for r in lo as u32..hi as u32 {
             let row = f64::from(r);
-            let below = |h: Option<(f64, f64)>, beyond: f64| match h {
+            let above = |h: Option<(f64, f64)>, beyond: f64| match h {
                 None => beyond,
                 Some((a, b)) => area_above(a - row, b - row, w),
             };
-            let area = (below(bottom, w) - below(top, 0.0)).max(0.0);
-            if area == 0.0 {
-                continue;
-            }
-            let i = (r - r0) as usize;
-            self.totals[i] += area;
-            let cell = &mut self.cells[i];
-            match (mode, self.inside.last()) {
-                (_, None) => add(cell, BACKGROUND, area),
-                (Mode::Visible, Some(&o)) => add(cell, o, area),
-                (Mode::Each, Some(_)) => {
-                    for &o in &self.inside {
-                        add(cell, o, area);
-                    }
-                }
+            let area = (above(bottom, w) - above(top, 0.0)).max(0.0);
+            if area > 0.0 {
+                let i = (r - r0) as usize;
+                self.totals[i] += area;
+                add(&mut self.cells[i], gap.owner, area);
             }
         }
     }
+}
+
+/// Sorts `items` (ordered by their first value) by their second, listing
+/// in `out` every pair whose two values are strictly in opposite orders.
+fn inversions(
+    items: &mut [(f64, f64, u32)],
+    scratch: &mut Vec<(f64, f64, u32)>,
+    out: &mut Vec<(u32, u32)>,
+) {
+    let n = items.len();
+    if n < 2 {
+        return;
+    }
+    let half = n / 2;
+    inversions(&mut items[..half], scratch, out);
+    inversions(&mut items[half..], scratch, out);
+    scratch.clear();
+    let (mut i, mut j) = (0, half);
+    while i < half || j < n {
+        // Right before left only where strictly less: a crossing with every
+        // left item not yet taken.
+        if j < n && (i == half || items[j].1 < items[i].1) {
+            for l in &items[i..half] {
+                // Equal first values (touching on the left side) do not cross.
+                if l.0 < items[j].0 {
+                    out.push((l.2, items[j].2));
+                }
+            }
+            scratch.push(items[j]);
+            j += 1;
+        } else {
+            scratch.push(items[i]);
+            i += 1;
+        }
+    }
+    items.copy_from_slice(scratch);
+}
+
+/// Sorting key of edge `i` in a slab: y at the slab's middle, then the
+/// polygon and the edge (coincident edges keep one order).
+fn order_key(edges: &[Edge], i: u32, mid: f64) -> (f64, u32, u32) {
+    (edges[i as usize].y_at(mid), edges[i as usize].owner, i)
+}
+
+fn cmp_keys(a: (f64, u32, u32), b: (f64, u32, u32)) -> std::cmp::Ordering {
+    a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2))
 }
 
 fn add(cell: &mut Vec<(u32, f64)>, owner: u32, area: f64) {
@@ -544,6 +840,117 @@ fn area_above(u0: f64, u1: f64, w: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_pcg::Pcg64;
+
+    /// The sweep without events: every slab sorted and walked afresh, each
+    /// gap integrated per slab. Per pixel: (owner, fraction), ascending.
+    fn reference(polys: &[Region], width: u32, height: u32) -> Vec<Vec<(u32, f64)>> {
+        let edges = edges(polys);
+        let mut out = vec![Vec::new(); (width * height) as usize];
+        for x in 0..width {
+            let (xa, xb) = (f64::from(x), f64::from(x) + 1.0);
+            let mut xs = vec![xa, xb];
+            for (k, p) in edges.iter().enumerate() {
+                xs.extend([p.x0, p.x1].into_iter().filter(|&v| v > xa && v < xb));
+                xs.extend(edges[k + 1..].iter().filter_map(|q| crossing(p, q, xa, xb)));
+            }
+            xs.sort_by(f64::total_cmp);
+            xs.dedup();
+            let mut cells: Vec<Vec<(u32, f64)>> = vec![Vec::new(); height as usize];
+            for s in xs.windows(2) {
+                let (sa, sb, mid) = (s[0], s[1], 0.5 * (s[0] + s[1]));
+                let mut active: Vec<&Edge> =
+                    edges.iter().filter(|e| e.x0 < mid && e.x1 > mid).collect();
+                active.sort_by(|a, b| a.y_at(mid).total_cmp(&b.y_at(mid)));
+                let mut winding = vec![0; polys.len()];
+                let mut top: Option<(f64, f64)> = None;
+                for k in 0..=active.len() {
+                    let bottom = active.get(k).map(|e| (e.y_at(sa), e.y_at(sb)));
+                    let owner = (0..polys.len())
+                        .rev()
+                        .find(|&o| holds(polys[o].rule, winding[o]))
+                        .map_or(BACKGROUND, |o| o as u32);
+                    for r in 0..height {
+                        let row = f64::from(r);
+                        let above = |h: Option<(f64, f64)>, beyond: f64| match h {
+                            None => beyond,
+                            Some((a, b)) => area_above(a - row, b - row, sb - sa),
+                        };
+                        let area = (above(bottom, sb - sa) - above(top, 0.0)).max(0.0);
+                        if area > 0.0 {
+                            add(&mut cells[r as usize], owner, area);
+                        }
+                    }
+                    if let Some(e) = active.get(k) {
+                        winding[e.owner as usize] += e.wind;
+                    }
+                    top = bottom;
+                }
+            }
+            for (y, mut cell) in cells.into_iter().enumerate() {
+                let total: f64 = cell.iter().map(|c| c.1).sum();
+                cell.sort_by_key(|c| c.0);
+                out[y * width as usize + x as usize] =
+                    cell.into_iter().map(|(o, a)| (o, a / total)).collect();
+            }
+        }
+        out
+    }
+
+    fn swept(polys: &[Region], width: u32, height: u32) -> Vec<Vec<(u32, f64)>> {
+        let mut out = vec![vec![(BACKGROUND, 1.0)]; (width * height) as usize];
+        for (x, rows) in sweep(polys, [0, 0, width, height]) {
+            for_rows(&rows, |y, owners| {
+                out[(y * width + x) as usize] = owners.to_vec();
+            });
+        }
+        out
+    }
+
+    #[test]
+    fn the_event_sweep_matches_the_slab_by_slab_reference() {
+        let mut rng = Pcg64::seed_from_u64(1);
+        for round in 0..40 {
+            let polys: Vec<Region> = (0..rng.random_range(1..7))
+                .map(|_| Region {
+                    points: (0..rng.random_range(3..9))
+                        .map(|_| {
+                            // On the 1/256 grid, some on pixel lines.
+                            let mut v = || {
+                                let t: f64 = rng.random_range(-3.0..15.0);
+                                if rng.random_bool(0.2) {
+                                    t.round()
+                                } else {
+                                    (t * 256.0).round() / 256.0
+                                }
+                            };
+                            [v(), v()]
+                        })
+                        .collect(),
+                    rule: if rng.random_bool(0.5) {
+                        FillRule::EvenOdd
+                    } else {
+                        FillRule::NonZero
+                    },
+                })
+                .collect();
+            let (a, b) = (swept(&polys, 12, 12), reference(&polys, 12, 12));
+            for (i, (p, q)) in a.iter().zip(&b).enumerate() {
+                let visible = |v: &[(u32, f64)]| -> Vec<(u32, f64)> {
+                    v.iter().copied().filter(|c| c.1 > 1e-12).collect()
+                };
+                let (p, q) = (visible(p), visible(q));
+                assert_eq!(p.len(), q.len(), "round {round}, pixel {i}: {p:?} vs {q:?}");
+                for (u, v) in p.iter().zip(&q) {
+                    assert!(
+                        u.0 == v.0 && (u.1 - v.1).abs() < 1e-9,
+                        "round {round}, pixel {i}: {p:?} vs {q:?}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn area_above_an_edge_in_closed_form() {
@@ -564,11 +971,12 @@ mod tests {
 
     #[test]
     fn crossings_are_found_inside_the_column_only() {
-        let e = |x0, y0, x1, y1| Edge {
+        let e = |x0: f64, y0: f64, x1: f64, y1: f64| Edge {
             x0,
             y0,
             x1,
             y1,
+            slope: (y1 - y0) / (x1 - x0),
             wind: 1,
             owner: 0,
         };
