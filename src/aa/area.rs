@@ -375,13 +375,7 @@ impl Column {
         }
     }
 
-    fn run(
-        &mut self,
-        edges: &[Edge],
-        rules: &[FillRule],
-        x: u32,
-        rows: [u32; 2],
-    ) -> Vec<Entry> {
+    fn run(&mut self, edges: &[Edge], rules: &[FillRule], x: u32, rows: [u32; 2]) -> Vec<Entry> {
         let (xa, xb) = (f64::from(x), f64::from(x) + 1.0);
         self.rows = rows;
         self.here.clear();
@@ -394,24 +388,30 @@ impl Column {
         }
         self.breakpoints(edges, xa, xb);
         let xs = std::mem::take(&mut self.xs);
-        self.rebuild(edges, rules, xa, 0.5 * (xs[0] + xs[1]));
+        // The edges entering the column, in their order just right of it.
+        self.list.clear();
+        self.list.extend(
+            self.here
+                .iter()
+                .copied()
+                .filter(|&i| edges[i as usize].x0 <= xa),
+        );
+        self.list.sort_unstable_by(|&a, &b| after(edges, a, b, xa));
+        self.walk(edges, rules, xa);
         let mut c = 0;
-        for k in 1..xs.len() - 1 {
-            let (at, mid) = (xs[k], 0.5 * (xs[k] + xs[k + 1]));
-            while c < self.crossings.len() && self.crossings[c].0 < at {
+        for &at in &xs[1..xs.len() - 1] {
+            if self.vertices.binary_search_by(|v| v.total_cmp(&at)).is_ok() {
+                self.vertex(edges, rules, at);
+            }
+            let first = c;
+            while c < self.crossings.len() && self.crossings[c].0 == at {
                 c += 1;
             }
-            if self.vertices.binary_search_by(|v| v.total_cmp(&at)).is_ok() {
-                self.end_all(edges, at);
-                self.rebuild(edges, rules, at, mid);
-            } else {
-                let first = c;
-                while c < self.crossings.len() && self.crossings[c].0 == at {
-                    c += 1;
-                }
-                self.cross(edges, rules, first..c, at, mid);
+            if c > first {
+                self.cross(edges, rules, first..c, at);
             }
         }
+        debug_assert_eq!(c, self.crossings.len());
         self.end_all(edges, xb);
         self.xs = xs;
         self.emit()
@@ -494,17 +494,28 @@ impl Column {
         self.xs.dedup();
     }
 
-    /// The order of the edges spanning the slab around `mid`, and every gap
-    /// worked out afresh by one walk, starting at `at`.
-    fn rebuild(&mut self, edges: &[Edge], rules: &[FillRule], at: f64, mid: f64) {
-        self.list.clear();
-        self.list.extend(self.here.iter().copied().filter(|&i| {
-            let e = &edges[i as usize];
-            e.x0 < mid && e.x1 > mid
-        }));
-        let key = |i: u32| order_key(edges, i, mid);
-        self.list
-            .sort_unstable_by(|&a, &b| cmp_keys(key(a), key(b)));
+    /// At a vertex: the edges ending at `at` leave the order, those
+    /// starting there enter it where they belong just right of it, and
+    /// every gap is worked out afresh. The rest keep their order, which the
+    /// crossings so far have made.
+    fn vertex(&mut self, edges: &[Edge], rules: &[FillRule], at: f64) {
+        self.end_all(edges, at);
+        self.list.retain(|&i| edges[i as usize].x1 > at);
+        for k in 0..self.here.len() {
+            let i = self.here[k];
+            if edges[i as usize].x0 == at {
+                let p = self
+                    .list
+                    .partition_point(|&j| after(edges, j, i, at).is_lt());
+                self.list.insert(p, i);
+            }
+        }
+        self.walk(edges, rules, at);
+    }
+
+    /// Every gap worked out afresh by one walk down the order, starting at
+    /// `at`.
+    fn walk(&mut self, edges: &[Edge], rules: &[FillRule], at: f64) {
         self.gaps.clear();
         for g in 0..=self.list.len() {
             let w_top = if g > 0 {
@@ -560,14 +571,17 @@ impl Column {
     }
 
     /// Applies the crossings `which` (all at `at`): each run of positions
-    /// they span is put in its order around `mid` by adjacent swaps.
+    /// they span is put in its order just right of the crossing point, by
+    /// slope, with adjacent swaps. Deciding by slope rather than by y a
+    /// little further on keeps two edges that cross in a sliver of a slab
+    /// from keeping their old order; every edge between two crossing ones
+    /// passes through the same point.
     fn cross(
         &mut self,
         edges: &[Edge],
         rules: &[FillRule],
         which: std::ops::Range<usize>,
         at: f64,
-        mid: f64,
     ) {
         self.ranges.clear();
         for k in which {
@@ -587,13 +601,7 @@ impl Column {
             // Insertion sort by adjacent swaps.
             for j in lo + 1..=hi {
                 let mut k = j;
-                while k > lo
-                    && cmp_keys(
-                        order_key(edges, self.list[k - 1], mid),
-                        order_key(edges, self.list[k], mid),
-                    )
-                    .is_gt()
-                {
+                while k > lo && by_slope(edges, self.list[k - 1], self.list[k]).is_gt() {
                     self.swap(edges, rules, k - 1, at);
                     k -= 1;
                 }
@@ -773,14 +781,23 @@ fn inversions(
     items.copy_from_slice(scratch);
 }
 
-/// Sorting key of edge `i` in a slab: y at the slab's middle, then the
-/// polygon and the edge (coincident edges keep one order).
-fn order_key(edges: &[Edge], i: u32, mid: f64) -> (f64, u32, u32) {
-    (edges[i as usize].y_at(mid), edges[i as usize].owner, i)
+/// The order of edges `a` and `b` just right of `x`: by y there, then by
+/// slope (the lesser slope is above, y being down).
+fn after(edges: &[Edge], a: u32, b: u32, x: f64) -> std::cmp::Ordering {
+    let (p, q) = (&edges[a as usize], &edges[b as usize]);
+    p.y_at(x)
+        .total_cmp(&q.y_at(x))
+        .then_with(|| by_slope(edges, a, b))
 }
 
-fn cmp_keys(a: (f64, u32, u32), b: (f64, u32, u32)) -> std::cmp::Ordering {
-    a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2))
+/// The order of two edges just right of a point both pass through; then
+/// by polygon and edge, so coincident edges keep one order.
+fn by_slope(edges: &[Edge], a: u32, b: u32) -> std::cmp::Ordering {
+    let (p, q) = (&edges[a as usize], &edges[b as usize]);
+    p.slope
+        .total_cmp(&q.slope)
+        .then(p.owner.cmp(&q.owner))
+        .then(a.cmp(&b))
 }
 
 fn add(cell: &mut Vec<(u32, f64)>, owner: u32, area: f64) {
@@ -807,8 +824,12 @@ fn crossing(p: &Edge, q: &Edge, xa: f64, xb: f64) -> Option<f64> {
     let dl = p.y_at(l) - q.y_at(l);
     let dr = p.y_at(r) - q.y_at(r);
     if (dl < 0.0 && dr > 0.0) || (dl > 0.0 && dr < 0.0) {
-        let x = l + (r - l) * (dl / (dl - dr));
-        (x > xa && x < xb).then_some(x)
+        // Strictly inside (l, r) even where rounding says otherwise: the
+        // two orders differ, so the swap must happen in between.
+        let x = (l + (r - l) * (dl / (dl - dr)))
+            .max(l.next_up())
+            .min(r.next_down());
+        (x > l && x < r).then_some(x)
     } else {
         None
     }
@@ -911,7 +932,7 @@ mod tests {
     #[test]
     fn the_event_sweep_matches_the_slab_by_slab_reference() {
         let mut rng = Pcg64::seed_from_u64(1);
-        for round in 0..40 {
+        for round in 0..80 {
             let polys: Vec<Region> = (0..rng.random_range(1..7))
                 .map(|_| Region {
                     points: (0..rng.random_range(3..9))
@@ -935,6 +956,19 @@ mod tests {
                     },
                 })
                 .collect();
+            let mut polys = polys;
+            if round % 2 == 1 {
+                // Copies moved by whole pixels: crossings at the same x, or
+                // a rounding step apart, in several places of a column.
+                let copies: Vec<Region> = polys
+                    .iter()
+                    .map(|p| Region {
+                        points: p.points.iter().map(|q| [q[0], q[1] + 5.0]).collect(),
+                        rule: p.rule,
+                    })
+                    .collect();
+                polys.extend(copies);
+            }
             let (a, b) = (swept(&polys, 12, 12), reference(&polys, 12, 12));
             for (i, (p, q)) in a.iter().zip(&b).enumerate() {
                 let visible = |v: &[(u32, f64)]| -> Vec<(u32, f64)> {
@@ -991,5 +1025,85 @@ mod tests {
             crossing(&e(0.0, 0.0, 2.0, 2.0), &e(0.0, 4.0, 2.0, 2.0), 0.0, 3.0),
             None
         );
+    }
+
+    #[test]
+    fn crossings_a_rounding_step_apart_are_both_made() {
+        // Two line regions of assets/lines.toml and their copies 128 px
+        // lower: the copies' crossings come out one ulp to the right, so
+        // the first pair's swap has a slab one ulp wide to be decided in.
+        let quad = |x: [f64; 4], y0: f64, y1: f64| Region {
+            points: vec![[x[0], y0], [x[1], y1], [x[2], y1], [x[3], y0]],
+            rule: FillRule::NonZero,
+        };
+        let (a, b) = (
+            [27.75, 7.75, 8.75, 28.75],
+            [18.8515625, 7.8515625, 8.8515625, 19.8515625],
+        );
+        let polys = vec![
+            quad(a, 5.0, 45.0),
+            quad(b, 8.0, 45.0),
+            quad(a, 133.0, 173.0),
+            quad(b, 136.0, 173.0),
+        ];
+        let (got, want) = (swept(&polys, 24, 48), reference(&polys, 24, 48));
+        // Pixel (10, 38): covered by both regions and part background.
+        let px = &got[38 * 24 + 10];
+        assert_eq!(px.len(), 3, "{px:?}");
+        for (p, q) in got.iter().zip(&want) {
+            let visible = |v: &[(u32, f64)]| -> Vec<(u32, f64)> {
+                v.iter().copied().filter(|c| c.1 > 1e-12).collect()
+            };
+            let (p, q) = (visible(p), visible(q));
+            assert_eq!(p.len(), q.len(), "{p:?} vs {q:?}");
+            for (u, v) in p.iter().zip(&q) {
+                assert!(u.0 == v.0 && (u.1 - v.1).abs() < 1e-9, "{p:?} vs {q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_star_of_lines_through_one_point_matches_the_reference() {
+        // Line regions from and through the centre: thousands of crossings
+        // within a pixel or two, many at the same x or a rounding step
+        // apart.
+        let mut rng = Pcg64::seed_from_u64(3);
+        let mut shapes = Vec::new();
+        for k in 0..40 {
+            let to = [rng.random_range(0..20), rng.random_range(0..20)];
+            let from = if k % 2 == 0 {
+                [10, 10]
+            } else {
+                [20 - to[0], 20 - to[1]]
+            };
+            shapes.push(Shape::Line(crate::scene::Line {
+                from,
+                to,
+                algorithm: crate::scene::LineAlgorithm::Bresenham,
+                color: [255, 255, 255],
+            }));
+        }
+        let scene = Scene2D {
+            width: 20,
+            height: 20,
+            background: [0, 0, 0],
+            shapes,
+            clip: None,
+        };
+        let (polys, _) = regions(&scene);
+        let (got, want) = (swept(&polys, 20, 20), reference(&polys, 20, 20));
+        for (i, (p, q)) in got.iter().zip(&want).enumerate() {
+            let visible = |v: &[(u32, f64)]| -> Vec<(u32, f64)> {
+                v.iter().copied().filter(|c| c.1 > 1e-12).collect()
+            };
+            let (p, q) = (visible(p), visible(q));
+            assert_eq!(p.len(), q.len(), "pixel {i}: {p:?} vs {q:?}");
+            for (u, v) in p.iter().zip(&q) {
+                assert!(
+                    u.0 == v.0 && (u.1 - v.1).abs() < 1e-9,
+                    "pixel {i}: {p:?} vs {q:?}"
+                );
+            }
+        }
     }
 }
