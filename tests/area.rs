@@ -106,7 +106,7 @@ fn inside_is_exactly_one_and_outside_exactly_zero() {
                 assert_eq!(c, 0.0, "pixel ({x}, {y}) is outside");
                 empty += 1;
             } else {
-                assert!(c >= 0.0 && c <= 1.0);
+                assert!((0.0..=1.0).contains(&c));
             }
         }
     }
