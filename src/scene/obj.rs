@@ -93,7 +93,7 @@ pub fn parse_obj(
 type MtlSource<'a> = dyn Fn(&str) -> Result<(String, String), String> + 'a;
 
 /// At most 40 characters of user text, quoted and escaped (keeps messages on one line).
-pub(super) fn quote(text: &str) -> String {
+fn quote(text: &str) -> String {
     match text.char_indices().nth(40) {
         Some((cut, _)) => format!("{:?}…", &text[..cut]),
         None => format!("{text:?}"),
