@@ -4,7 +4,7 @@
 //! Design note: the texts are embedded, so the list and each scene's
 //! one-line summary (the first sentence of its leading comment) come from
 //! the files themselves and cannot drift from them; a unit test checks the
-//! list against `assets/*.toml`. Scenes that load OBJ files need those
+//! list against `assets/*.toml`. Scenes that load OBJ or glTF files need those
 //! files beside them, so only the default scenes render without `assets/`.
 
 use std::path::{Path, PathBuf};
@@ -30,6 +30,14 @@ pub const EXAMPLES: &[Example] = &[
     shipped(
         "fill-rule.toml",
         include_str!("../../assets/fill-rule.toml"),
+    ),
+    shipped(
+        "gltf-cubes-obj.toml",
+        include_str!("../../assets/gltf-cubes-obj.toml"),
+    ),
+    shipped(
+        "gltf-cubes.toml",
+        include_str!("../../assets/gltf-cubes.toml"),
     ),
     shipped("lines.toml", include_str!("../../assets/lines.toml")),
     shipped(
