@@ -66,37 +66,18 @@ pub fn draw_flat(
         return Ok(single(f, scene.width, scene.height, spp));
     }
     let regions = lines_as_regions(scene);
-    match &aa.method {
-        Method::Supersample { n, .. } => {
-            let n = *n;
-            let (w, h) = (scene.width * n, scene.height * n);
-            let side = tile_side(n, max_dimension);
-            let weights = grid_weights(&aa.samples(), n);
-            let mut acc = Accumulator::new(scene.width, scene.height);
-            let mut out = Cost::default();
-            for tile in tiles(w, h, side) {
-                let f = draw(&scaled_tile(&regions, n, tile))?;
-                out.add(&f, tile, true);
-                let t = Instant::now();
-                acc.add_block(&f.image, n, tile, &weights);
-                out.resolve_ms += t.elapsed().as_secs_f64() * 1e3;
-            }
-            Ok(out.finish(acc, spp))
-        }
-        Method::Jittered { .. } | Method::Random { .. } | Method::Pattern(_) => {
-            let mut acc = Accumulator::new(scene.width, scene.height);
-            let mut out = Cost::default();
-            for s in aa.samples() {
-                let f = draw(&shifted(&regions, s.dx, s.dy))?;
-                out.add(&f, [0, 0, scene.width, scene.height], false);
-                let t = Instant::now();
-                acc.add_weighted(&f.image, s.weight);
-                out.resolve_ms += t.elapsed().as_secs_f64() * 1e3;
-            }
-            Ok(out.finish(acc, spp))
-        }
-        _ => Err(not_sampling(aa)),
-    }
+    let forms = Forms {
+        scaled: |n, tile| scaled_tile(&regions, n, tile),
+        shifted: |dx, dy| shifted(&regions, dx, dy),
+    };
+    sample(
+        scene.width,
+        scene.height,
+        aa,
+        max_dimension,
+        forms,
+        &mut draw,
+    )
 }
 
 /// Draws a 3D scene anti-aliased by `aa`; `draw` renders one sample scene
@@ -113,43 +94,78 @@ pub fn draw_space(
         let f = draw(scene)?;
         return Ok(single(f, scene.width, scene.height, spp));
     }
+    if let Method::Supersample { n, .. } = aa.method {
+        let (w, h) = (scene.width * n, scene.height * n);
+        if w.max(h) > SPACE_SUPERSAMPLE_MAX {
+            return Err(GpuError::Limit(format!(
+                "antialias: {aa} on a {}x{} target needs a {w}x{h} supersample; 3D supersampling stops at {SPACE_SUPERSAMPLE_MAX} px a side (jitter:{n} takes as many samples at the target's size)",
+                scene.width, scene.height
+            )));
+        }
+    }
+    let forms = Forms {
+        scaled: |n, tile| scaled_tile_3d(scene, n, tile),
+        shifted: |dx, dy| shifted_3d(scene, dx, dy),
+    };
+    sample(
+        scene.width,
+        scene.height,
+        aa,
+        max_dimension,
+        forms,
+        &mut draw,
+    )
+}
+
+/// How a scene of either kind becomes its sample scenes.
+struct Forms<A, B> {
+    /// The part in a tile of the n-times supersampled image.
+    scaled: A,
+    /// Moved so that pixel centres sample (dx, dy) from themselves.
+    shifted: B,
+}
+
+/// The sampling methods, for any kind of scene: draws each sample scene
+/// and filters the results into a `width` x `height` image.
+fn sample<S, A, B>(
+    width: u32,
+    height: u32,
+    aa: &Antialias,
+    max_dimension: u32,
+    forms: Forms<A, B>,
+    draw: &mut dyn FnMut(&S) -> GpuResult<Frame>,
+) -> GpuResult<AaFrame>
+where
+    A: Fn(u32, [u32; 4]) -> S,
+    B: Fn(f64, f64) -> S,
+{
+    let spp = aa.samples_per_pixel();
+    let mut acc = Accumulator::new(width, height);
+    let mut out = Cost::default();
     match &aa.method {
         Method::Supersample { n, .. } => {
             let n = *n;
-            let (w, h) = (scene.width * n, scene.height * n);
-            if w.max(h) > SPACE_SUPERSAMPLE_MAX {
-                return Err(GpuError::Limit(format!(
-                    "antialias: {aa} on a {}x{} target needs a {w}x{h} supersample; 3D supersampling stops at {SPACE_SUPERSAMPLE_MAX} px a side (jitter:{n} takes as many samples at the target's size)",
-                    scene.width, scene.height
-                )));
-            }
-            let side = tile_side(n, max_dimension);
             let weights = grid_weights(&aa.samples(), n);
-            let mut acc = Accumulator::new(scene.width, scene.height);
-            let mut out = Cost::default();
-            for tile in tiles(w, h, side) {
-                let f = draw(&scaled_tile_3d(scene, n, tile))?;
+            for tile in tiles(width * n, height * n, tile_side(n, max_dimension)) {
+                let f = draw(&(forms.scaled)(n, tile))?;
                 out.add(&f, tile, true);
                 let t = Instant::now();
                 acc.add_block(&f.image, n, tile, &weights);
                 out.resolve_ms += t.elapsed().as_secs_f64() * 1e3;
             }
-            Ok(out.finish(acc, spp))
         }
         Method::Jittered { .. } | Method::Random { .. } | Method::Pattern(_) => {
-            let mut acc = Accumulator::new(scene.width, scene.height);
-            let mut out = Cost::default();
             for s in aa.samples() {
-                let f = draw(&shifted_3d(scene, s.dx, s.dy))?;
-                out.add(&f, [0, 0, scene.width, scene.height], false);
+                let f = draw(&(forms.shifted)(s.dx, s.dy))?;
+                out.add(&f, [0, 0, width, height], false);
                 let t = Instant::now();
                 acc.add_weighted(&f.image, s.weight);
                 out.resolve_ms += t.elapsed().as_secs_f64() * 1e3;
             }
-            Ok(out.finish(acc, spp))
         }
-        _ => Err(not_sampling(aa)),
+        _ => return Err(not_sampling(aa)),
     }
+    Ok(out.finish(acc, spp))
 }
 
 /// The largest side of a 3D supersampled image: the geometry stage's
