@@ -114,22 +114,27 @@ enum Command {
         aa: AaArgs,
     },
     /// Time every registered strategy: `bench strategies --out DIR` runs
-    /// the area x count sweep (CSV, Markdown, SVG plots); `bench
-    /// SCENE.toml` gives per-strategy medians for one scene.
+    /// the area x count sweep (CSV, Markdown, SVG plots); `bench accuracy
+    /// --out DIR` measures what each accuracy knob costs in time (CSV,
+    /// Markdown, SVG plots, PNG strips); `bench SCENE.toml` gives
+    /// per-strategy medians for one scene.
     Bench {
-        /// `strategies` (the sweep), or a scene file to time.
-        #[arg(value_name = "strategies|SCENE.toml")]
+        /// `strategies` (the sweep), `accuracy` (the accuracy report), or
+        /// a scene file to time.
+        #[arg(value_name = "strategies|accuracy|SCENE.toml")]
         what: PathBuf,
-        /// Sweep: the folder for sweep.csv, sweep.md and the plots.
+        /// Sweep and accuracy report: the folder they write into.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Timed frames per strategy after warm-up (the median is reported).
-        #[arg(long, default_value_t = 11, value_parser = clap::value_parser!(u32).range(1..=1000))]
-        runs: u32,
+        /// Timed frames per strategy after warm-up (the median is
+        /// reported); default 11 (the accuracy report: its plan's 3).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
+        runs: Option<u32>,
         /// One scene: print JSON.
         #[arg(long)]
         json: bool,
-        /// Sweep: a small plan (a smoke test, not figures to quote).
+        /// Sweep and accuracy report: a small plan (a smoke test, not
+        /// figures to quote).
         #[arg(long)]
         quick: bool,
     },
@@ -249,7 +254,7 @@ fn main() -> ExitCode {
         } => bench(
             &what,
             out.as_deref(),
-            runs as usize,
+            runs.map(|r| r as usize),
             json,
             quick,
             &mut device,
@@ -908,10 +913,13 @@ fn progress_bar(len: u64) -> indicatif::ProgressBar {
     }
 }
 
+/// Frames `bench` times unless `--runs` says otherwise.
+const BENCH_RUNS: usize = 11;
+
 fn bench(
     what: &Path,
     out: Option<&Path>,
-    runs: usize,
+    runs: Option<usize>,
     json: bool,
     quick: bool,
     device: &mut Device,
@@ -919,6 +927,10 @@ fn bench(
     let mut renderer = device.renderer()?;
     let info = &renderer.gpu().info;
     let device = format!("{} ({} {})", info.name, info.driver_name, info.driver_info);
+    if what == Path::new("accuracy") {
+        return bench_accuracy(&mut renderer, out, runs, quick, &device);
+    }
+    let runs = runs.unwrap_or(BENCH_RUNS);
     if what == Path::new("strategies") {
         let Some(dir) = out else {
             return Err(Failure::Input(
@@ -1012,6 +1024,48 @@ fn sample_counts(mask: ash::vk::SampleCountFlags) -> String {
         .map(|n| n.to_string())
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// `bench accuracy --out DIR`: every accuracy knob's error and time.
+fn bench_accuracy(
+    renderer: &mut Renderer,
+    out: Option<&Path>,
+    runs: Option<usize>,
+    quick: bool,
+    device: &str,
+) -> Result<u8, Failure> {
+    let Some(dir) = out else {
+        return Err(Failure::Input(
+            "bench accuracy: --out DIR is required (where accuracy.csv, report.md, the plots and the strips go)".into(),
+        ));
+    };
+    let mut plan = if quick {
+        bench::accuracy::Plan::quick()
+    } else {
+        bench::accuracy::Plan::standard()
+    };
+    if let Some(r) = runs {
+        plan.runs = r;
+    }
+    let bar = progress_bar(0);
+    let report = bench::accuracy::run(renderer, &plan, quick, &mut |done, total, what| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        bar.set_message(what.to_string());
+    })
+    .map_err(|e| in_scene(None, e))?;
+    bar.finish_and_clear();
+    bench::accuracy::output::write_all(dir, &report).map_err(|e| Failure::Io(e.to_string()))?;
+    println!("{}", bench::accuracy::output::headline(&report));
+    println!(
+        "wrote {}/accuracy.csv, report.md, {} plots and {} strips ({} measurements on {device} in {:.0} s)",
+        dir.display(),
+        bench::accuracy::output::PLOT_COUNT,
+        report.strips.len(),
+        report.rows.len(),
+        report.wall_s
+    );
+    Ok(0)
 }
 
 fn info(device: &mut Device) -> Result<u8, Failure> {

@@ -6,8 +6,10 @@
 //! one run. [`sweep`] walks triangle area against count for every
 //! registered strategy (`workload` makes the scenes); [`time_scene`] does
 //! the same for one scene. [`report`] writes the CSV, the Markdown ratio
-//! table and the plot.
+//! table and the plot. [`accuracy`] is the other report: what each
+//! accuracy knob costs in time.
 
+pub mod accuracy;
 pub mod report;
 pub mod workload;
 

@@ -1,0 +1,787 @@
+//! What the accuracy report writes: `accuracy.csv` (every measurement,
+//! device and driver on every row), `report.md` (a table per knob, the
+//! notes, the strips), an SVG per knob family plus `overall.svg` (error
+//! against time, log-log, the Pareto front marked) and the PNG strips.
+//!
+//! On the log axes an error of exactly 0 cannot sit; such points are drawn
+//! on a dashed floor line a decade below the smallest non-zero error and
+//! the caption says so. Rows without a time (host models) are in the tables
+//! and the CSV, not on the plots.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::{Report, Row};
+use crate::bench::report::ReportError;
+
+fn write_error(path: &Path, e: impl std::fmt::Display) -> ReportError {
+    ReportError::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// The fixed columns, then every metric in first-seen order.
+const FIXED: [&str; 10] = [
+    "device",
+    "driver",
+    "knob",
+    "scene",
+    "setting",
+    "strategy",
+    "clock",
+    "time_ms",
+    "error_metric",
+    "error",
+];
+
+pub fn write_csv(path: &Path, report: &Report) -> Result<(), ReportError> {
+    let mut names: Vec<&str> = Vec::new();
+    for r in &report.rows {
+        for (n, _) in &r.metrics {
+            if !names.contains(n) {
+                names.push(n);
+            }
+        }
+    }
+    let mut w = csv::Writer::from_path(path).map_err(|e| write_error(path, e))?;
+    let header: Vec<&str> = FIXED.iter().copied().chain(names.iter().copied()).collect();
+    w.write_record(&header).map_err(|e| write_error(path, e))?;
+    for r in &report.rows {
+        let mut rec = vec![
+            report.device.clone(),
+            report.driver.clone(),
+            r.knob.into(),
+            r.scene.clone(),
+            r.setting.clone(),
+            r.strategy.clone(),
+            r.clock.into(),
+            r.time_ms.map_or(String::new(), |t| format!("{t}")),
+            r.error_metric.into(),
+            format!("{}", r.error),
+        ];
+        for n in &names {
+            rec.push(r.metric(n).map_or(String::new(), |v| format!("{v}")));
+        }
+        w.write_record(&rec).map_err(|e| write_error(path, e))?;
+    }
+    w.flush().map_err(|e| write_error(path, e))
+}
+
+/// A plotted point.
+#[derive(Clone, Debug)]
+struct Point {
+    label: String,
+    series: String,
+    x: f64,
+    y: f64,
+}
+
+fn rows_of<'a>(report: &'a Report, knob: &str) -> Vec<&'a Row> {
+    report.rows.iter().filter(|r| r.knob == knob).collect()
+}
+
+/// One point per (setting, strategy) of a knob measured on several
+/// scenes: the mean error and the summed time over the scenes that
+/// setting ran on.
+#[derive(Clone, Debug)]
+struct Aggregate {
+    setting: String,
+    strategy: String,
+    mean_error: f64,
+    mean_edge: Option<f64>,
+    time_ms: f64,
+    samples: f64,
+}
+
+fn aggregate(rows: &[&Row]) -> Vec<Aggregate> {
+    let mut order: Vec<(String, String)> = Vec::new();
+    let mut groups: BTreeMap<(String, String), Vec<&Row>> = BTreeMap::new();
+    for r in rows {
+        let key = (r.setting.clone(), r.strategy.clone());
+        if !groups.contains_key(&key) {
+            order.push(key.clone());
+        }
+        groups.entry(key).or_default().push(r);
+    }
+    order
+        .into_iter()
+        .map(|key| {
+            let g = &groups[&key];
+            let n = g.len() as f64;
+            let edges: Vec<f64> = g.iter().filter_map(|r| r.metric("edge_rmse")).collect();
+            Aggregate {
+                setting: key.0,
+                strategy: key.1,
+                mean_error: g.iter().map(|r| r.error).sum::<f64>() / n,
+                mean_edge: (!edges.is_empty())
+                    .then(|| edges.iter().sum::<f64>() / edges.len() as f64),
+                time_ms: g.iter().filter_map(|r| r.time_ms).sum(),
+                samples: g[0].metric("samples_per_pixel").unwrap_or(1.0),
+            }
+        })
+        .collect()
+}
+
+fn fmt(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v.abs() >= 100.0 {
+        format!("{v:.0}")
+    } else if v.abs() >= 1.0 {
+        format!("{v:.2}")
+    } else if v.abs() >= 0.01 {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or("-".into(), fmt)
+}
+
+/// A Markdown table.
+fn table(s: &mut String, head: &[&str], rows: &[Vec<String>]) {
+    let _ = writeln!(s, "| {} |", head.join(" | "));
+    let _ = writeln!(s, "|{}", "---|".repeat(head.len()));
+    for r in rows {
+        let _ = writeln!(s, "| {} |", r.join(" | "));
+    }
+    s.push('\n');
+}
+
+fn scenes_of(rows: &[&Row]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for r in rows {
+        if !out.contains(&r.scene) {
+            out.push(r.scene.clone());
+        }
+    }
+    out
+}
+
+/// The headline: every anti-aliasing method on the 2D scenes, the first
+/// strategy each ran on (compute for the sampling methods).
+pub fn headline(report: &Report) -> String {
+    let rows = rows_of(report, "aa-2d");
+    let mut s = String::new();
+    let mut seen: Vec<String> = Vec::new();
+    let mut body = Vec::new();
+    for a in aggregate(&rows) {
+        if seen.contains(&a.setting) {
+            continue;
+        }
+        seen.push(a.setting.clone());
+        body.push(vec![
+            format!("`{}`", a.setting),
+            a.strategy.clone(),
+            fmt(a.samples),
+            fmt(a.mean_error),
+            opt(a.mean_edge),
+            fmt(a.time_ms),
+        ]);
+    }
+    let n = scenes_of(&rows).len();
+    let _ = writeln!(
+        s,
+        "Anti-aliasing on the {n} 2D scenes ({}): error against the ground truth (RMSE on the 0..255 scale, mean of R, G, B, averaged over the scenes; edge pixels apart) and raster time summed over the scenes (all sample passes; GPU timestamps, `cpu`: wall clock).\n",
+        scenes_of(&rows).join(", ")
+    );
+    table(
+        &mut s,
+        &[
+            "method",
+            "strategy",
+            "samples/px",
+            "RMSE",
+            "edge RMSE",
+            "time ms",
+        ],
+        &body,
+    );
+    s
+}
+
+/// Everything as Markdown.
+pub fn markdown(report: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Accuracy report\n");
+    let _ = writeln!(
+        s,
+        "Device: {} ({}). Command: `trazo bench accuracy{} --out DIR`; {} measurements in {:.0} s of wall time.\n",
+        report.device,
+        report.driver,
+        if report.quick { " --quick" } else { "" },
+        report.rows.len(),
+        report.wall_s
+    );
+    if !report.notes.is_empty() {
+        let _ = writeln!(s, "## Notes\n");
+        for n in &report.notes {
+            let _ = writeln!(s, "- {n}");
+        }
+        s.push('\n');
+    }
+    let _ = writeln!(s, "## Headline\n");
+    s.push_str(&headline(report));
+    let _ = writeln!(s, "![error against time](aa-2d.svg)\n");
+    for knob in ["aa-2d", "aa-3d"] {
+        aa_table(&mut s, report, knob);
+    }
+    if !report.strips.is_empty() {
+        let _ = writeln!(s, "## Image strips\n");
+        for st in &report.strips {
+            let _ = writeln!(
+                s,
+                "`{}` (a crop, {} px tiles, nearest-neighbour), left to right: {}.\n\n![{}]({}.png)\n",
+                st.scene,
+                st.tile,
+                st.labels.iter().map(|l| format!("`{l}`")).collect::<Vec<_>>().join(", "),
+                st.scene,
+                st.name
+            );
+        }
+    }
+    flicker_table(&mut s, report);
+    generic_table(
+        &mut s,
+        report,
+        "lines",
+        "Line algorithms against the ideal line (distances in px; the ideal set: the pixel nearest the ideal line in each major-axis step, either on a tie)",
+        &[
+            ("max distance", "max_distance_px"),
+            ("ideal px", "ideal_pixels"),
+            ("drawn px", "drawn_pixels"),
+            ("missing", "missing_pixels"),
+            ("extra", "extra_pixels"),
+        ],
+    );
+    generic_table(
+        &mut s,
+        report,
+        "shading",
+        "Shading against per-pixel f64 lighting of the exact sphere (covered pixels)",
+        &[
+            ("max R", "max_r"),
+            ("max G", "max_g"),
+            ("max B", "max_b"),
+            ("silhouette RMSE", "edge_rmse"),
+            ("coverage mismatch px", "coverage_mismatch_px"),
+        ],
+    );
+    generic_table(
+        &mut s,
+        report,
+        "tessellation",
+        "Tessellation against the analytic surface (parallel camera; areas in px²)",
+        &[
+            ("triangles", "triangles"),
+            ("covered px", "covered_px"),
+            ("analytic px", "analytic_area_px"),
+            ("pixel area err", "area_error_rel"),
+            ("mesh area err", "mesh_area_error_rel"),
+            ("normal max °", "normal_max_deg"),
+            ("face normal mean °", "face_normal_mean_deg"),
+            ("host geometry ms", "host_geometry_ms"),
+        ],
+    );
+    generic_table(
+        &mut s,
+        report,
+        "geometry-precision",
+        "The GPU geometry stage in f32 against f64 (time: the stage's GPU passes)",
+        &[
+            ("vertices compared", "compared_vertices"),
+            ("moved", "moved_vertices"),
+            ("max move (1/256 px)", "max_move_subpx"),
+            ("triangles changed", "changed_triangles"),
+            ("differing px", "differing_pixels"),
+        ],
+    );
+    generic_table(
+        &mut s,
+        report,
+        "depth",
+        "Depth mapping: wrong visibility decisions against the f64 oracle",
+        &[("wrong px", "wrong_px"), ("contested px", "contested_px")],
+    );
+    let _ = writeln!(s, "## Plots\n");
+    for (file, what) in PLOTS {
+        let _ = writeln!(s, "- [{file}]({file}): {what}");
+    }
+    s
+}
+
+/// Per (method, strategy): each scene's error, the mean edge error, the
+/// summed time.
+fn aa_table(s: &mut String, report: &Report, knob: &str) {
+    let rows = rows_of(report, knob);
+    if rows.is_empty() {
+        return;
+    }
+    let scenes = scenes_of(&rows);
+    let _ = writeln!(
+        s,
+        "## {knob}: every method, RMSE per scene (0..255, mean of R, G, B)\n"
+    );
+    let mut head: Vec<&str> = vec!["method", "strategy", "samples/px"];
+    head.extend(scenes.iter().map(String::as_str));
+    head.extend(["mean edge RMSE", "time ms (sum)"]);
+    let body: Vec<Vec<String>> = aggregate(&rows)
+        .into_iter()
+        .map(|a| {
+            let mut r = vec![
+                format!("`{}`", a.setting),
+                a.strategy.clone(),
+                fmt(a.samples),
+            ];
+            for sc in &scenes {
+                r.push(opt(rows
+                    .iter()
+                    .find(|x| &x.scene == sc && x.setting == a.setting && x.strategy == a.strategy)
+                    .map(|x| x.error)));
+            }
+            r.push(opt(a.mean_edge));
+            r.push(fmt(a.time_ms));
+            r
+        })
+        .collect();
+    table(s, &head, &body);
+    let _ = writeln!(s, "![{knob}]({knob}.svg)\n");
+}
+
+fn flicker_table(s: &mut String, report: &Report) {
+    let rows = rows_of(report, "flicker");
+    if rows.is_empty() {
+        return;
+    }
+    let frames = rows[0].metric("frames").unwrap_or(0.0);
+    let area = rows[0].metric("exact_area_px").unwrap_or(0.0);
+    let _ = writeln!(
+        s,
+        "## flicker: a {area} px² triangle moved by sub-pixel steps over {frames} frames\n\nThe spread of the frame's total intensity over the exact area (0: no flicker), its mean bias, and the mean frame's raster time.\n"
+    );
+    let body: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            vec![
+                format!("`{}`", r.setting),
+                r.strategy.clone(),
+                opt(r.metric("samples_per_pixel")),
+                fmt(r.error),
+                opt(r.metric("flicker_range_rel")),
+                opt(r.metric("mean_bias_rel")),
+                opt(r.time_ms),
+            ]
+        })
+        .collect();
+    table(
+        s,
+        &[
+            "method",
+            "strategy",
+            "samples/px",
+            "std / area",
+            "range / area",
+            "bias / area",
+            "ms / frame",
+        ],
+        &body,
+    );
+    let _ = writeln!(s, "![flicker](flicker.svg)\n");
+}
+
+fn generic_table(s: &mut String, report: &Report, knob: &str, title: &str, extra: &[(&str, &str)]) {
+    let rows = rows_of(report, knob);
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "## {knob}: {title}\n\nerror: {}.\n",
+        rows[0].error_metric
+    );
+    let mut head = vec!["scene", "setting", "strategy", "error"];
+    head.extend(extra.iter().map(|e| e.0));
+    head.push("time ms");
+    let body: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            let mut v = vec![
+                r.scene.clone(),
+                r.setting.clone(),
+                r.strategy.clone(),
+                fmt(r.error),
+            ];
+            v.extend(extra.iter().map(|e| opt(r.metric(e.1))));
+            v.push(opt(r.time_ms));
+            v
+        })
+        .collect();
+    table(s, &head, &body);
+    let _ = writeln!(s, "![{knob}]({knob}.svg)\n");
+}
+
+/// How many plots `write_plots` writes.
+pub const PLOT_COUNT: usize = PLOTS.len();
+
+/// The plots, and what each shows.
+const PLOTS: [(&str, &str); 9] = [
+    ("aa-2d.svg", "anti-aliasing on the 2D scenes: mean RMSE against summed raster time, per method and strategy"),
+    ("aa-3d.svg", "the same on the 3D scenes"),
+    ("flicker.svg", "flicker (std of total intensity / area) against time per frame"),
+    ("lines.svg", "line algorithms: mean distance from the ideal line against time"),
+    ("shading.svg", "shading models: RMSE against time"),
+    ("tessellation.svg", "tessellation: mean normal error against time"),
+    ("geometry-precision.svg", "geometry stage f32 and f64: image RMSE against the stage's time"),
+    ("depth.svg", "depth mapping on the device: wrong decisions against time"),
+    ("overall.svg", "every knob, error over the knob's largest against time over the knob's fastest"),
+];
+
+/// The points of one family's plot.
+fn points(report: &Report, knob: &str) -> Vec<Point> {
+    let rows = rows_of(report, knob);
+    match knob {
+        "aa-2d" | "aa-3d" => aggregate(&rows)
+            .into_iter()
+            .filter(|a| a.time_ms > 0.0)
+            .map(|a| Point {
+                label: a.setting,
+                series: a.strategy,
+                x: a.time_ms,
+                y: a.mean_error,
+            })
+            .collect(),
+        _ => rows
+            .iter()
+            .filter_map(|r| {
+                let t = r.time_ms.filter(|&t| t > 0.0)?;
+                let label = match knob {
+                    "flicker" | "lines" => r.setting.clone(),
+                    _ => format!("{} {}", r.scene, r.setting),
+                };
+                let series = match knob {
+                    "tessellation" => format!("{} {}", r.scene, r.strategy),
+                    _ => r.strategy.clone(),
+                };
+                Some(Point {
+                    label,
+                    series,
+                    x: t,
+                    y: r.error,
+                })
+            })
+            .collect(),
+    }
+}
+
+/// Indices of the Pareto-optimal points (no other is at least as fast and
+/// at least as accurate, and better in one), by increasing time.
+fn pareto(points: &[Point]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..points.len()).collect();
+    idx.sort_by(|&a, &b| {
+        points[a]
+            .x
+            .total_cmp(&points[b].x)
+            .then(points[a].y.total_cmp(&points[b].y))
+    });
+    let mut front = Vec::new();
+    let mut best = f64::INFINITY;
+    for i in idx {
+        if points[i].y < best {
+            best = points[i].y;
+            front.push(i);
+        }
+    }
+    front
+}
+
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
+
+/// Error against time, log-log; each series a colour; the front of each
+/// group of series given by `front_of` (one front over all when it gives
+/// the same key) drawn as a black line with labelled points.
+fn plot(
+    path: &Path,
+    caption: &str,
+    x_desc: &str,
+    y_desc: &str,
+    points: &[Point],
+    front_of: &dyn Fn(&Point) -> String,
+) -> Result<(), ReportError> {
+    let e = |err: &dyn std::fmt::Display| write_error(path, err);
+    let root = SVGBackend::new(path, (1000, 680)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    if points.is_empty() {
+        root.titled(&format!("{caption}: nothing measured"), ("sans-serif", 18))
+            .map_err(|x| e(&x))?;
+        return root.present().map_err(|x| e(&x));
+    }
+    let min_pos = points
+        .iter()
+        .map(|p| p.y)
+        .filter(|&y| y > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let floor = if min_pos.is_finite() {
+        min_pos / 10.0
+    } else {
+        1e-6
+    };
+    let has_zero = points.iter().any(|p| p.y <= 0.0);
+    let y = |p: &Point| if p.y > 0.0 { p.y } else { floor };
+    let (x0, x1) = points.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+        (a.min(p.x), b.max(p.x))
+    });
+    let (y0, y1) = points.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+        (a.min(y(p)), b.max(y(p)))
+    });
+    let caption = if has_zero {
+        format!("{caption} (dashed: error 0)")
+    } else {
+        caption.to_string()
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(caption, ("sans-serif", 17))
+        .margin(14)
+        .x_label_area_size(44)
+        .y_label_area_size(74)
+        .build_cartesian_2d(
+            (x0 / 1.6..x1 * 1.6).log_scale(),
+            (y0 / 1.6..y1 * 1.6).log_scale(),
+        )
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .draw()
+        .map_err(|x| e(&x))?;
+    if has_zero {
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(x0 / 1.6, floor), (x1 * 1.6, floor)],
+                6,
+                4,
+                BLACK.mix(0.4).stroke_width(1),
+            ))
+            .map_err(|x| e(&x))?;
+    }
+    let mut series: Vec<String> = Vec::new();
+    for p in points {
+        if !series.contains(&p.series) {
+            series.push(p.series.clone());
+        }
+    }
+    for (k, name) in series.iter().enumerate() {
+        let color = PALETTE[k % PALETTE.len()];
+        let these: Vec<&Point> = points.iter().filter(|p| &p.series == name).collect();
+        chart
+            .draw_series(
+                these
+                    .iter()
+                    .map(|p| Circle::new((p.x, y(p)), 4, color.stroke_width(2))),
+            )
+            .map_err(|x| e(&x))?
+            .label(name.clone())
+            .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.stroke_width(2)));
+    }
+    let mut groups: Vec<String> = Vec::new();
+    for p in points {
+        let g = front_of(p);
+        if !groups.contains(&g) {
+            groups.push(g);
+        }
+    }
+    for g in &groups {
+        let members: Vec<Point> = points
+            .iter()
+            .filter(|p| &front_of(p) == g)
+            .cloned()
+            .collect();
+        let front: Vec<&Point> = pareto(&members).into_iter().map(|i| &members[i]).collect();
+        chart
+            .draw_series(LineSeries::new(
+                front.iter().map(|p| (p.x, y(p))),
+                BLACK.stroke_width(1),
+            ))
+            .map_err(|x| e(&x))?;
+        chart
+            .draw_series(front.iter().map(|p| {
+                EmptyElement::at((p.x, y(p)))
+                    + Circle::new((0, 0), 2, BLACK.filled())
+                    + Text::new(p.label.clone(), (5, -12), ("sans-serif", 11))
+            }))
+            .map_err(|x| e(&x))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))
+}
+
+/// Every row with a time, normalised within its knob: time over the knob's
+/// fastest row, error over its largest.
+fn overall_points(report: &Report) -> Vec<Point> {
+    let mut out = Vec::new();
+    for knob in [
+        "aa-2d",
+        "aa-3d",
+        "flicker",
+        "lines",
+        "shading",
+        "tessellation",
+        "geometry-precision",
+        "depth",
+    ] {
+        let p = points(report, knob);
+        let fastest = p.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
+        let worst = p.iter().map(|p| p.y).fold(0.0f64, f64::max);
+        if p.is_empty() || worst <= 0.0 {
+            continue;
+        }
+        out.extend(p.into_iter().map(|q| Point {
+            label: String::new(),
+            series: knob.to_string(),
+            x: q.x / fastest,
+            y: q.y / worst,
+        }));
+    }
+    out
+}
+
+/// Writes every plot into `dir`.
+pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
+    let device = &report.device;
+    let one = |_: &Point| String::new();
+    let by_series = |p: &Point| p.series.clone();
+    let time = "time (ms, log)";
+    let jobs: [(&str, &str, &str, &dyn Fn(&Point) -> String); 8] = [
+        (
+            "aa-2d",
+            "anti-aliasing, 2D scenes",
+            "mean RMSE (0..255, log)",
+            &one,
+        ),
+        (
+            "aa-3d",
+            "anti-aliasing, 3D scenes",
+            "mean RMSE (0..255, log)",
+            &one,
+        ),
+        (
+            "flicker",
+            "flicker of a moving triangle",
+            "std of total intensity / area (log)",
+            &one,
+        ),
+        (
+            "lines",
+            "line algorithms on the fan",
+            "mean distance from the ideal line (px, log)",
+            &one,
+        ),
+        (
+            "shading",
+            "shading vs f64 lighting of the exact sphere",
+            "RMSE (0..255, log)",
+            &one,
+        ),
+        (
+            "tessellation",
+            "tessellation vs the analytic surface",
+            "mean normal error (degrees, log)",
+            &by_series,
+        ),
+        (
+            "geometry-precision",
+            "geometry stage f32 vs f64",
+            "image RMSE (0..255, log)",
+            &one,
+        ),
+        (
+            "depth",
+            "reversed Z on the device",
+            "wrong decisions / contested pixels (log)",
+            &one,
+        ),
+    ];
+    for (knob, what, y_desc, front) in jobs {
+        let path = dir.join(format!("{knob}.svg"));
+        plot(
+            &path,
+            &format!("{what} ({device})"),
+            time,
+            y_desc,
+            &points(report, knob),
+            front,
+        )?;
+    }
+    plot(
+        &dir.join("overall.svg"),
+        &format!("every knob ({device}): each knob's fronts"),
+        "time / the knob's fastest setting (log)",
+        "error / the knob's largest (log)",
+        &overall_points(report),
+        &by_series,
+    )
+}
+
+/// Writes the CSV, the Markdown, the plots and the strips into `dir` (made
+/// if missing); returns the Markdown.
+pub fn write_all(dir: &Path, report: &Report) -> Result<String, ReportError> {
+    std::fs::create_dir_all(dir).map_err(|e| write_error(dir, e))?;
+    write_csv(&dir.join("accuracy.csv"), report)?;
+    write_plots(dir, report)?;
+    for s in &report.strips {
+        let path = dir.join(format!("{}.png", s.name));
+        s.image.save(&path).map_err(|e| write_error(&path, e))?;
+    }
+    let md = markdown(report);
+    let path = dir.join("report.md");
+    std::fs::write(&path, &md).map_err(|e| write_error(&path, e))?;
+    Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point {
+            label: String::new(),
+            series: String::new(),
+            x,
+            y,
+        }
+    }
+
+    #[test]
+    fn the_front_keeps_what_nothing_beats() {
+        let pts = [
+            p(1.0, 5.0),
+            p(2.0, 6.0),
+            p(3.0, 1.0),
+            p(0.5, 9.0),
+            p(3.0, 0.5),
+            p(4.0, 0.5),
+        ];
+        assert_eq!(pareto(&pts), vec![3, 0, 4]);
+    }
+}
