@@ -75,7 +75,7 @@ impl Plan {
             mesh_size: 96,
             shading_segments: vec![12, 48],
             segments: vec![6, 8, 12, 16, 24, 32, 48, 64, 96, 128],
-            depth_gaps: vec![1e-2, 1e-3, 1e-4, 1e-5, 1e-6],
+            depth_gaps: vec![1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8],
             runs: 3,
         }
     }

@@ -8,12 +8,14 @@
 //! strategy's coverage is the oracle's), the area of the mesh's drawn
 //! triangles (the same silhouette without the pixel sampling), and the
 //! angle between the normal the shading interpolates at each covered pixel
-//! and the analytic normal at the nearest point of the analytic surface
-//! (and the same for the face normal flat shading uses).
+//! and the analytic normal where that pixel's ray meets the analytic
+//! surface (and the same for the face normal flat shading uses); pixels
+//! the mesh covers and the surface does not are left to the area figures.
 
 use glam::DVec3;
 
 use super::scenes::parse_3d;
+use super::shading::{hit_sphere, pixel_ray};
 use super::{Collector, Plan, Row, DEVICE_STRATEGIES};
 use crate::bench::time_job;
 use crate::constants::FIXED_ONE;
@@ -45,14 +47,35 @@ impl Surface {
         }
     }
 
-    /// The outward unit normal at the surface point nearest `p` (object
-    /// space, centred at the origin).
+    /// The outward unit normal at the surface point nearest `p` (world
+    /// space: the surface is centred at the origin).
     pub fn normal_near(self, p: DVec3) -> DVec3 {
         match self {
             Surface::Sphere { .. } => p.normalize_or_zero(),
             Surface::Torus { major, .. } => {
                 let ring = DVec3::new(p.x, 0.0, p.z).normalize_or_zero() * major;
                 (p - ring).normalize_or_zero()
+            }
+        }
+    }
+
+    /// Where the ray `o + t d` (t >= 0) first meets the surface. The torus
+    /// is only ever seen along its axis here, where that is a closed form:
+    /// `d` must be parallel to y.
+    pub fn hit(self, o: DVec3, d: DVec3) -> Option<DVec3> {
+        match self {
+            Surface::Sphere { radius } => hit_sphere(o, d, DVec3::ZERO, radius).map(|t| o + t * d),
+            Surface::Torus { major, minor } => {
+                debug_assert!(d.x.abs() + d.z.abs() <= 1e-9 * d.y.abs(), "{d}");
+                let off = DVec3::new(o.x, 0.0, o.z).length() - major;
+                let h2 = minor * minor - off * off;
+                if h2 < 0.0 || d.y == 0.0 {
+                    return None;
+                }
+                // The nearer of the two heights along the ray.
+                let y = if d.y < 0.0 { h2.sqrt() } else { -h2.sqrt() };
+                let t = (y - o.y) / d.y;
+                (t >= 0.0).then(|| DVec3::new(o.x, y, o.z))
             }
         }
     }
@@ -151,8 +174,6 @@ pub struct Fidelity {
 pub fn fidelity(scene: &Scene3D, surface: Surface) -> Fidelity {
     let g = stage::run(scene);
     let (image, winner) = render(scene, &g.triangles);
-    // Object space is world space, relative to the camera's origin here.
-    let origin = scene.camera.origin;
     let px_per_unit = scene.viewport.width / (2.0 * surface.half_window());
     let mut f = Fidelity {
         analytic_px: surface.projected_area() * px_per_unit * px_per_unit,
@@ -161,6 +182,7 @@ pub fn fidelity(scene: &Scene3D, surface: Surface) -> Fidelity {
         ..Fidelity::default()
     };
     let (mut sum, mut face_sum, mut n) = (0.0, 0.0, 0usize);
+    f.covered_px = winner.iter().filter(|&&w| w != u32::MAX).count() as f64;
     let angle = |a: DVec3, b: DVec3| a.dot(b).clamp(-1.0, 1.0).acos().to_degrees();
     for (i, &w) in winner.iter().enumerate() {
         if w == u32::MAX {
@@ -170,19 +192,21 @@ pub fn fidelity(scene: &Scene3D, surface: Surface) -> Fidelity {
         let (x, y) = (i as u32 % scene.width, i as u32 / scene.width);
         let t = &g.triangles[w as usize];
         let wt = weights(t, x, y);
-        let p: DVec3 = (0..3).map(|k| t.v[k].world * wt[k]).sum::<DVec3>() + origin;
         let normal = (0..3)
             .map(|k| t.v[k].normal * wt[k])
             .sum::<DVec3>()
             .normalize_or_zero();
-        let exact = surface.normal_near(p);
+        let (o, d) = pixel_ray(scene, x, y);
+        let Some(hit) = surface.hit(o, d) else {
+            continue;
+        };
+        let exact = surface.normal_near(hit);
         let a = angle(normal, exact);
         sum += a;
         face_sum += angle(t.face, exact);
         f.normal_max_deg = f.normal_max_deg.max(a);
         n += 1;
     }
-    f.covered_px = n as f64;
     if n > 0 {
         f.normal_mean_deg = sum / n as f64;
         f.face_mean_deg = face_sum / n as f64;
@@ -278,6 +302,7 @@ mod tests {
             );
             assert!(err(&fine) < 0.01, "{surface:?}: {fine:?}");
             assert!(fine.face_mean_deg < coarse.face_mean_deg, "{surface:?}");
+            assert!(fine.normal_mean_deg < coarse.normal_mean_deg, "{surface:?}");
         }
     }
 
@@ -291,5 +316,10 @@ mod tests {
         assert!((n - DVec3::X).length() < 1e-12);
         let n = t.normal_near(DVec3::new(0.0, 0.25, -1.0));
         assert!((n - DVec3::Y).length() < 1e-12);
+        // A ray down the axis direction meets the tube's top, or misses.
+        let down = DVec3::new(0.0, -1.0, 0.0);
+        let hit = t.hit(DVec3::new(1.0, 5.0, 0.0), down).unwrap();
+        assert!((hit - DVec3::new(1.0, 0.25, 0.0)).length() < 1e-12);
+        assert_eq!(t.hit(DVec3::new(0.5, 5.0, 0.0), down), None);
     }
 }
