@@ -635,6 +635,144 @@ fn bench_writes_the_sweep_and_times_one_scene() {
 }
 
 #[test]
+fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
+    let dir = std::env::temp_dir().join(format!("trazo-cli-accuracy-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (code, stdout, err) = trazo(&[
+        "bench",
+        "accuracy",
+        "--quick",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout} {err}");
+    assert!(
+        stdout.contains("wrote") && stdout.contains("| method |"),
+        "{stdout}"
+    );
+    // Not a terminal: no progress bar on stderr.
+    assert!(!err.contains('█') && !err.contains('░'), "{err}");
+    let mut csv = csv::Reader::from_path(dir.join("accuracy.csv")).unwrap();
+    let header: Vec<String> = csv.headers().unwrap().iter().map(String::from).collect();
+    let fixed = [
+        "device",
+        "driver",
+        "knob",
+        "scene",
+        "setting",
+        "strategy",
+        "clock",
+        "time_ms",
+        "error_metric",
+        "error",
+    ];
+    assert_eq!(&header[..fixed.len()], fixed, "{header:?}");
+    for column in [
+        "rmse_r",
+        "rmse_g",
+        "rmse_b",
+        "rmse_a",
+        "max_r",
+        "edge_rmse_r",
+        "edge_max_b",
+        "samples_per_pixel",
+        "flicker_range_rel",
+        "max_distance_px",
+        "missing_pixels",
+        "extra_pixels",
+        "coverage_mismatch_px",
+        "analytic_area_px",
+        "normal_max_deg",
+        "moved_vertices",
+        "max_move_subpx",
+        "wrong_px",
+        "contested_px",
+    ] {
+        assert!(header.iter().any(|h| h == column), "{column}: {header:?}");
+    }
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let rows: Vec<csv::StringRecord> = csv.records().map(|r| r.unwrap()).collect();
+    // Every knob family, each row naming the device and a measured error.
+    for knob in [
+        "aa-2d",
+        "aa-3d",
+        "flicker",
+        "lines",
+        "shading",
+        "tessellation",
+        "geometry-precision",
+        "depth",
+    ] {
+        assert!(rows.iter().any(|r| &r[col("knob")] == knob), "{knob}");
+    }
+    let device = rows[0][col("device")].to_string();
+    assert!(device.len() > 1);
+    for r in &rows {
+        assert_eq!(r[col("device")], device);
+        assert!(!r[col("driver")].is_empty());
+        let e: f64 = r[col("error")].parse().unwrap();
+        assert!(e.is_finite() && e >= 0.0, "{r:?}");
+        // A time is there exactly when a clock is named.
+        assert_eq!(
+            r[col("clock")].is_empty(),
+            r[col("time_ms")].is_empty(),
+            "{r:?}"
+        );
+    }
+    // Both device strategies are timed on the sampling methods.
+    for s in ["compute", "graphics"] {
+        assert!(
+            rows.iter().any(|r| &r[col("knob")] == "aa-2d"
+                && &r[col("setting")] == "ssaa:2:box"
+                && &r[col("strategy")] == s),
+            "{s}"
+        );
+    }
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for heading in [
+        "## Headline",
+        "## aa-2d",
+        "## aa-3d",
+        "## flicker",
+        "## lines",
+        "## shading",
+        "## tessellation",
+        "## geometry-precision",
+        "## depth",
+        "## Notes",
+    ] {
+        assert!(md.contains(heading), "{heading}: {md}");
+    }
+    for plot in [
+        "aa-2d",
+        "aa-3d",
+        "flicker",
+        "lines",
+        "shading",
+        "tessellation",
+        "geometry-precision",
+        "depth",
+        "overall",
+    ] {
+        let svg = std::fs::read_to_string(dir.join(format!("{plot}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("log"), "{plot}");
+        assert!(md.contains(&format!("({plot}.svg)")), "{plot}");
+    }
+    for strip in ["strip-zone-plate.png", "strip-abutting.png"] {
+        let img = image::open(dir.join(strip)).unwrap();
+        // Square tiles side by side, one per method shown plus the truth.
+        assert_eq!(img.width() % img.height(), 0, "{strip}");
+        assert!(img.width() / img.height() >= 3, "{strip}");
+        assert!(md.contains(&format!("({strip})")), "{strip}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    // --out is required.
+    let (code, _, err) = trazo(&["bench", "accuracy", "--quick"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--out") && err.lines().count() == 1, "{err}");
+}
+
+#[test]
 fn the_gpu_geometry_stage_renders_the_same_png_and_says_where_it_ran() {
     let dir = std::env::temp_dir();
     let (host, device) = (

@@ -286,6 +286,10 @@ fn strip_crop(size: u32) -> [u32; 3] {
 /// Every method on every 2D scene.
 pub fn run_flat(renderer: &mut Renderer, plan: &Plan, c: &mut Collector) -> GpuResult<()> {
     let methods = methods(plan);
+    c.note(
+        "aa: the truths are box-filtered (each pixel's exact covered area, or an unweighted 16x16 supersample), so tent and gaussian, which weight the central samples more, converge to the image of their own filter, not to that truth: their error levels off instead of falling to 0"
+            .into(),
+    );
     for Named { name, scene } in scenes::flat_scenes(plan.flat_size) {
         let truth = truth_2d(&scene);
         c.note(format!("aa-2d: ground truth: {}", truth.name));

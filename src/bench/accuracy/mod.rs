@@ -76,7 +76,7 @@ impl Plan {
             shading_segments: vec![12, 48],
             segments: vec![6, 8, 12, 16, 24, 32, 48, 64, 96, 128],
             depth_gaps: vec![1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8],
-            runs: 3,
+            runs: 5,
         }
     }
 
@@ -234,6 +234,7 @@ pub fn run(
         quick,
         ..Report::default()
     };
+    let cpu_device = info.device_type == ash::vk::PhysicalDeviceType::CPU;
     let total = steps(plan);
     let mut c = Collector {
         report,
@@ -242,6 +243,16 @@ pub fn run(
         total,
         start,
     };
+    c.note(format!(
+        "times: the median of {} runs per setting (single frames: {}), after warm-up renders{}",
+        plan.runs,
+        3 * plan.runs,
+        if cpu_device {
+            "; this device is a CPU (lavapipe), so its GPU timestamps are the host threads' wall time and take in whatever else the machine runs"
+        } else {
+            ""
+        }
+    ));
     antialias::run_flat(renderer, plan, &mut c)?;
     antialias::run_space(renderer, plan, &mut c)?;
     antialias::run_flicker(renderer, plan, &mut c)?;

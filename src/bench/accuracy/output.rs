@@ -164,42 +164,68 @@ fn scenes_of(rows: &[&Row]) -> Vec<String> {
     out
 }
 
-/// The headline: every anti-aliasing method on the 2D scenes, the first
-/// strategy each ran on (compute for the sampling methods).
+/// The methods the headline table shows (every method is in report.md).
+const HEADLINE: [&str; 15] = [
+    "none",
+    "ssaa:2:box",
+    "ssaa:4:box",
+    "ssaa:4:tent",
+    "ssaa:4:gaussian",
+    "ssaa:8:box",
+    "jitter:2:box",
+    "jitter:4:box",
+    "jitter:8:box",
+    "random:4:box",
+    "random:16:box",
+    "random:64:box",
+    "area",
+    "area-conflated",
+    "msaa:4",
+];
+
+/// The headline: the main anti-aliasing methods on the 2D scenes, error
+/// and the time on each strategy that drew them.
 pub fn headline(report: &Report) -> String {
     let rows = rows_of(report, "aa-2d");
+    let all = aggregate(&rows);
     let mut s = String::new();
-    let mut seen: Vec<String> = Vec::new();
-    let mut body = Vec::new();
-    for a in aggregate(&rows) {
-        if seen.contains(&a.setting) {
-            continue;
-        }
-        seen.push(a.setting.clone());
-        body.push(vec![
-            format!("`{}`", a.setting),
-            a.strategy.clone(),
-            fmt(a.samples),
-            fmt(a.mean_error),
-            opt(a.mean_edge),
-            fmt(a.time_ms),
-        ]);
-    }
     let n = scenes_of(&rows).len();
     let _ = writeln!(
         s,
-        "Anti-aliasing on the {n} 2D scenes ({}): error against the ground truth (RMSE on the 0..255 scale, mean of R, G, B, averaged over the scenes; edge pixels apart) and raster time summed over the scenes (all sample passes; GPU timestamps, `cpu`: wall clock).\n",
+        "Anti-aliasing on the {n} 2D scenes ({}): error against the ground truth (RMSE on the 0..255 scale, mean of R, G, B, averaged over the scenes; over edge pixels apart) and the raster time summed over the scenes (every sample pass; GPU timestamps, `cpu`: wall clock; median of the runs). Methods not measured here are listed in the notes.\n",
         scenes_of(&rows).join(", ")
     );
+    let strategies = ["compute", "graphics", "cpu"];
+    let mut body = Vec::new();
+    for m in HEADLINE {
+        let these: Vec<&Aggregate> = all.iter().filter(|a| a.setting == m).collect();
+        let Some(first) = these.first() else {
+            continue;
+        };
+        let mut r = vec![
+            format!("`{m}`"),
+            fmt(first.samples),
+            fmt(first.mean_error),
+            opt(first.mean_edge),
+        ];
+        for st in strategies {
+            r.push(opt(these
+                .iter()
+                .find(|a| a.strategy == st)
+                .map(|a| a.time_ms)));
+        }
+        body.push(r);
+    }
     table(
         &mut s,
         &[
             "method",
-            "strategy",
             "samples/px",
             "RMSE",
             "edge RMSE",
-            "time ms",
+            "compute ms",
+            "graphics ms",
+            "cpu ms",
         ],
         &body,
     );
@@ -511,17 +537,34 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(23, 190, 207),
 ];
 
-/// Error against time, log-log; each series a colour; the front of each
-/// group of series given by `front_of` (one front over all when it gives
-/// the same key) drawn as a black line with labelled points.
+/// A log axis's tick label: short, whatever the decade.
+fn tick(v: f64) -> String {
+    if (1e-2..1e4).contains(&v.abs()) {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v:.0e}")
+    }
+}
+
+/// Error against time, log-log; each series a colour; the Pareto front
+/// (of each series when `front_per_series`, else of all points) drawn as a
+/// black line through labelled points.
 fn plot(
     path: &Path,
     caption: &str,
     x_desc: &str,
     y_desc: &str,
     points: &[Point],
-    front_of: &dyn Fn(&Point) -> String,
+    front_per_series: bool,
 ) -> Result<(), ReportError> {
+    let front_of = |p: &Point| {
+        if front_per_series {
+            p.series.clone()
+        } else {
+            String::new()
+        }
+    };
     let e = |err: &dyn std::fmt::Display| write_error(path, err);
     let root = SVGBackend::new(path, (1000, 680)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
@@ -567,6 +610,9 @@ fn plot(
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
+        .light_line_style(WHITE)
         .draw()
         .map_err(|x| e(&x))?;
     if has_zero {
@@ -669,57 +715,55 @@ fn overall_points(report: &Report) -> Vec<Point> {
 /// Writes every plot into `dir`.
 pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
     let device = &report.device;
-    let one = |_: &Point| String::new();
-    let by_series = |p: &Point| p.series.clone();
     let time = "time (ms, log)";
-    let jobs: [(&str, &str, &str, &dyn Fn(&Point) -> String); 8] = [
+    let jobs: [(&str, &str, &str, bool); 8] = [
         (
             "aa-2d",
             "anti-aliasing, 2D scenes",
             "mean RMSE (0..255, log)",
-            &one,
+            false,
         ),
         (
             "aa-3d",
             "anti-aliasing, 3D scenes",
             "mean RMSE (0..255, log)",
-            &one,
+            false,
         ),
         (
             "flicker",
             "flicker of a moving triangle",
             "std of total intensity / area (log)",
-            &one,
+            false,
         ),
         (
             "lines",
             "line algorithms on the fan",
             "mean distance from the ideal line (px, log)",
-            &one,
+            false,
         ),
         (
             "shading",
             "shading vs f64 lighting of the exact sphere",
             "RMSE (0..255, log)",
-            &one,
+            false,
         ),
         (
             "tessellation",
             "tessellation vs the analytic surface",
             "mean normal error (degrees, log)",
-            &by_series,
+            true,
         ),
         (
             "geometry-precision",
             "geometry stage f32 vs f64",
             "image RMSE (0..255, log)",
-            &one,
+            false,
         ),
         (
             "depth",
             "reversed Z on the device",
             "wrong decisions / contested pixels (log)",
-            &one,
+            false,
         ),
     ];
     for (knob, what, y_desc, front) in jobs {
@@ -739,7 +783,7 @@ pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
         "time / the knob's fastest setting (log)",
         "error / the knob's largest (log)",
         &overall_points(report),
-        &by_series,
+        true,
     )
 }
 
