@@ -21,7 +21,7 @@ use crate::aa::render::Accumulator;
 use crate::aa::sampling::{lines_as_regions, shifted, shifted_3d};
 use crate::aa::{AaFrame, Antialias, Filter, Method};
 use crate::geom::stage;
-use crate::gpu::GpuResult;
+use crate::gpu::{GpuError, GpuResult};
 use crate::raster::cpu;
 use crate::render::{Renderer, Variant};
 use crate::scene::space::Scene3D;
@@ -208,17 +208,26 @@ fn aa_row(
     }
 }
 
-/// Warm-up renders so first-use costs stay out of the timings.
+/// The methods warm-up renders use: one target size each, and MSAA's
+/// images and pipelines, which are made on first use.
+fn warm_up_methods() -> [Antialias; 3] {
+    [
+        Method::None,
+        Method::Supersample {
+            n: 2,
+            filter: Filter::Box,
+        },
+        Method::Msaa { samples: 4 },
+    ]
+    .map(Antialias::new)
+}
+
+/// Warm-up renders so first-use costs stay out of the timings; a method a
+/// strategy refuses is skipped here (the sweep notes it).
 fn warm_up_flat(renderer: &mut Renderer, scene: &Scene2D) -> GpuResult<()> {
     for s in DEVICE_STRATEGIES {
-        for m in [
-            Method::None,
-            Method::Supersample {
-                n: 2,
-                filter: Filter::Box,
-            },
-        ] {
-            renderer.render_aa(s, scene, None, &Antialias::new(m))?;
+        for aa in warm_up_methods() {
+            refused_is_fine(renderer.render_aa(s, scene, None, &aa))?;
         }
     }
     Ok(())
@@ -226,17 +235,18 @@ fn warm_up_flat(renderer: &mut Renderer, scene: &Scene2D) -> GpuResult<()> {
 
 fn warm_up_space(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<()> {
     for s in DEVICE_STRATEGIES {
-        for m in [
-            Method::None,
-            Method::Supersample {
-                n: 2,
-                filter: Filter::Box,
-            },
-        ] {
-            renderer.render_mesh_aa(s, scene, Variant::Specialised, &Antialias::new(m))?;
+        for aa in warm_up_methods() {
+            refused_is_fine(renderer.render_mesh_aa(s, scene, Variant::Specialised, &aa))?;
         }
     }
     Ok(())
+}
+
+fn refused_is_fine(r: GpuResult<AaFrame>) -> GpuResult<()> {
+    match r {
+        Ok(_) | Err(GpuError::Unsupported { .. } | GpuError::Limit(_)) => Ok(()),
+        Err(e) => Err(e),
+    }
 }
 
 /// A strip of `tiles` (label, image), each cropped to `crop` ([x, y,
