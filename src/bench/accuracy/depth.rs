@@ -176,6 +176,9 @@ fn wrong(d: &Decisions, chosen: &[u32]) -> (usize, usize) {
 
 /// Both mappings at every gap of the plan.
 pub fn run(renderer: &mut Renderer, plan: &Plan, c: &mut Collector) -> GpuResult<()> {
+    // Per device strategy: pixels compared with the host model, and how
+    // many of them it decided otherwise.
+    let mut agreement: Vec<(&str, usize, usize)> = Vec::new();
     for &gap in &plan.depth_gaps {
         let scene = planes(plan.mesh_size, gap)?;
         let g = stage::run(&scene);
@@ -226,9 +229,26 @@ pub fn run(renderer: &mut Renderer, plan: &Plan, c: &mut Collector) -> GpuResult
                 continue;
             };
             push(c, "reversed Z", s, t.clock, Some(t.median_ms), &chosen);
+            let differ = chosen
+                .iter()
+                .zip(&d.reversed)
+                .filter(|(a, b)| a != b)
+                .count();
+            match agreement.iter_mut().find(|a| a.0 == s) {
+                Some(a) => {
+                    a.1 += chosen.len();
+                    a.2 += differ;
+                }
+                None => agreement.push((s, chosen.len(), differ)),
+            }
         }
         renderer.report_visibility(false);
         c.tick(&format!("depth {gap:e}"));
+    }
+    for (s, pixels, differ) in agreement {
+        c.note(format!(
+            "depth: the host model's reversed-Z visible surface differs from {s}'s at {differ} of {pixels} pixels (all gaps)"
+        ));
     }
     Ok(())
 }

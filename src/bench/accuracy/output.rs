@@ -164,6 +164,18 @@ fn scenes_of(rows: &[&Row]) -> Vec<String> {
     out
 }
 
+/// How to read the tables.
+const DEFINITIONS: &str = "## What is measured\n\n\
+- Image error: RMSE and maximum absolute error per channel on the 0..255 scale against the knob's ground truth, over the whole image and over edge pixels only; tables show the RMSE averaged over R, G and B. The CSV has every channel.\n\
+- Edge pixels: in 2D, pixels whose ground truth differs from one of their 8 neighbours (the pixels an edge crosses and the ring touching them); in 3D, pixels whose 16x16 oracle samples do not all see the same material (or all the background): silhouettes and material boundaries, not creases inside one material; in the shading knob, pixels beside the exact sphere's silhouette.\n\
+- Anti-aliasing ground truth: in 2D the exact visible area of every shape in every pixel in f64, lines as their one-pixel-wide regions; in 3D the CPU oracle's 16x16 jittered supersample, box-filtered, unquantised.\n\
+- Flicker: a 2.75 px² white triangle moved by (3/16, 1/16) px a frame; its exact total intensity (its area) never changes, so the spread of each frame's summed intensity is the method's flicker.\n\
+- Lines: the ideal set of a line is, for every step along its major axis (half-open, as drawn), the pixel whose centre is nearest the ideal line between the end pixels' centres (either of two on an exact tie). Missing: steps none of whose ideal pixels is drawn; extra: drawn pixels that fill no step. Distances: from each drawn pixel centre to the ideal segment.\n\
+- Shading: against f64 lighting (the oracle's model) of the exact sphere where each pixel's ray meets it, over the pixels both cover.\n\
+- Tessellation: parallel views whose projected areas are closed forms (sphere: pi r², torus along its axis: 4 pi R r); the normal error is the angle between the interpolated normal and the exact normal where the pixel's ray meets the exact surface.\n\
+- Geometry precision: the GPU geometry stage's f32 variant against its f64 one (bit-identical to the host stage): snapped vertices that move, and the image the oracle draws from each.\n\
+- Depth: wrong visible surface against exact f64 depth planes, over pixels both planes cover; standard Z exists only as a host model of lavapipe's f32 depth arithmetic; the notes say how the same model's reversed-Z decisions compare with the device's.\n\n";
+
 /// The methods the headline table shows (every method is in report.md).
 const HEADLINE: [&str; 15] = [
     "none",
@@ -252,6 +264,7 @@ pub fn markdown(report: &Report) -> String {
         }
         s.push('\n');
     }
+    s.push_str(DEFINITIONS);
     let _ = writeln!(s, "## Headline\n");
     s.push_str(&headline(report));
     let _ = writeln!(s, "![error against time](aa-2d.svg)\n");
