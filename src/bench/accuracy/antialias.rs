@@ -25,7 +25,7 @@ use crate::gpu::{GpuError, GpuResult};
 use crate::raster::cpu;
 use crate::render::{Renderer, Variant};
 use crate::scene::space::Scene3D;
-use crate::scene::Scene2D;
+use crate::scene::{Scene2D, Shape};
 
 /// A ground truth: values, edge pixels, what made it and what it cost.
 pub struct Truth {
@@ -313,6 +313,12 @@ pub fn run_flat(renderer: &mut Renderer, plan: &Plan, c: &mut Collector) -> GpuR
                     continue;
                 };
                 c.row(aa_row("aa-2d", name, aa, s, &frame, ms, &truth));
+                let has_lines = scene.shapes.iter().any(|x| matches!(x, Shape::Line(_)));
+                if matches!(aa.method, Method::Msaa { .. }) && has_lines {
+                    c.note(format!(
+                        "aa {aa}: the pipeline keeps lines as Bresenham lines under MSAA (they cover every sample of their 1x pixels; src/raster/graphics.rs), so the {name} stays aliased; the other methods draw lines as their one-pixel regions"
+                    ));
+                }
                 let label = aa.to_string();
                 if STRIP.contains(&label.as_str()) && !shown.iter().any(|t| t.0 == label) {
                     shown.push((label, frame.image));
