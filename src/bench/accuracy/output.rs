@@ -561,8 +561,8 @@ fn tick(v: f64) -> String {
 }
 
 /// Error against time, log-log; each series a colour; the Pareto front
-/// (of each series when `front_per_series`, else of all points) drawn as a
-/// black line through labelled points.
+/// (of each series when `front_per_series`, in its colour, else of all
+/// points, in black) drawn as a line through labelled points.
 fn plot(
     path: &Path,
     caption: &str,
@@ -671,10 +671,15 @@ fn plot(
             .cloned()
             .collect();
         let front: Vec<&Point> = pareto(&members).into_iter().map(|i| &members[i]).collect();
+        // A series' own front in its colour; one front over all in black.
+        let color = match series.iter().position(|n| n == g) {
+            Some(k) => PALETTE[k % PALETTE.len()],
+            None => BLACK,
+        };
         chart
             .draw_series(LineSeries::new(
                 front.iter().map(|p| (p.x, y(p))),
-                BLACK.stroke_width(1),
+                color.stroke_width(1),
             ))
             .map_err(|x| e(&x))?;
         chart
