@@ -283,13 +283,14 @@ fn rounded(values: &[[f64; 4]], width: u32, height: u32) -> RgbaImage {
     img
 }
 
-/// The crop the strips show: the right half's middle of a large scene
-/// (where the zone plate's rings crowd), all of a small one.
-fn strip_crop(size: u32) -> [u32; 3] {
-    if size >= 96 {
-        [size / 2, size / 4, size / 2]
-    } else {
-        [0, 0, size]
+/// The crop the strips show of a large scene: for the zone plate the right
+/// half's middle (where the rings crowd), for the others the top right
+/// quadrant (one of the abutting squares, whole); all of a small scene.
+fn strip_crop(scene: &str, size: u32) -> [u32; 3] {
+    match (size >= 96, scene) {
+        (false, _) => [0, 0, size],
+        (true, "zone plate") => [size / 2, size / 4, size / 2],
+        (true, _) => [size / 2, 0, size / 2],
     }
 }
 
@@ -331,9 +332,13 @@ pub fn run_flat(renderer: &mut Renderer, plan: &Plan, c: &mut Collector) -> GpuR
                 rounded(&truth.values, scene.width, scene.height),
             ));
             let stem = format!("strip-{}", name.replace(' ', "-"));
-            c.report
-                .strips
-                .push(strip(&stem, name, &shown, strip_crop(plan.flat_size), 4));
+            c.report.strips.push(strip(
+                &stem,
+                name,
+                &shown,
+                strip_crop(name, plan.flat_size),
+                4,
+            ));
         }
         c.tick(&format!("aa-2d {name}"));
     }
