@@ -175,10 +175,11 @@ pub fn flat_scenes(size: u32) -> Vec<Named<Scene2D>> {
 /// The flicker case: a white triangle of 2.75 px² on black in a
 /// 32x32 target, moved by (3/16, 1/16) px per frame. Returns the frames
 /// and the triangle's exact area (px², from its snapped vertices; every
-/// frame's is the same, since the moves are whole sub-pixel steps).
+/// frame's is the same, since the moves are whole sub-pixel steps). At
+/// least one frame.
 pub fn flicker_frames(frames: u32) -> (Vec<Scene2D>, f64) {
     let base = [[10.0, 10.0], [12.5, 11.0], [10.75, 12.5]];
-    let scenes: Vec<Scene2D> = (0..frames)
+    let scenes: Vec<Scene2D> = (0..frames.max(1))
         .map(|k| {
             let (dx, dy) = (f64::from(k) * 3.0 / 16.0, f64::from(k) / 16.0);
             let pts: Vec<[f64; 2]> = base.iter().map(|p| [p[0] + dx, p[1] + dy]).collect();
