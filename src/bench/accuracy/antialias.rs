@@ -2,7 +2,7 @@
 //! scenes, and the flicker of a small moving triangle.
 //!
 //! Ground truths: in 2D the exact visible area of every shape in every
-//! pixel, in f64 (see [`truth_2d`]); in 3D a 16x16 stratified (jittered)
+//! pixel, in f64 (`aa::area`, [`truth_2d`]); in 3D a 16x16 stratified (jittered)
 //! supersample by the CPU oracle, its filtered values kept unquantised
 //! ([`truth_3d`]). Sampling methods run on `compute` and `graphics` (their
 //! images are the same, byte for byte; their times are not), MSAA on
@@ -17,8 +17,9 @@ use image::{imageops, RgbaImage};
 use super::metrics::{edges_by_neighbours, image_error, values_of, Values};
 use super::scenes::{self, Named};
 use super::{median, Collector, Plan, Row, Strip, DEVICE_STRATEGIES};
+use crate::aa::area;
 use crate::aa::render::Accumulator;
-use crate::aa::sampling::{lines_as_regions, shifted, shifted_3d};
+use crate::aa::sampling::shifted_3d;
 use crate::aa::{AaFrame, Antialias, Filter, Method};
 use crate::geom::stage;
 use crate::gpu::{GpuError, GpuResult};
@@ -43,28 +44,19 @@ fn oracle_method() -> Antialias {
     })
 }
 
-/// The exact area coverage of `scene` (lines as their one-pixel regions).
-/// Edge pixels: those whose truth differs from a neighbour's.
+/// The exact visible area of every shape in every pixel, in f64
+/// (`aa::area::coverage`; lines as their one-pixel regions). Edge pixels:
+/// those whose truth differs from a neighbour's.
 pub fn truth_2d(scene: &Scene2D) -> Truth {
     let start = Instant::now();
-    let values = oracle_flat(scene);
+    let values = area::coverage(scene);
     let ms = start.elapsed().as_secs_f64() * 1e3;
     Truth {
         edges: edges_by_neighbours(&values, scene.width, scene.height),
         values,
-        name: "the oracle's 16x16 jittered supersample (aa::area is not on main yet)".into(),
+        name: "exact analytic visible area per pixel in f64 (aa::area::coverage)".into(),
         ms,
     }
-}
-
-/// The oracle's 16x16 jittered supersample of a 2D scene, unquantised.
-fn oracle_flat(scene: &Scene2D) -> Values {
-    let regions = lines_as_regions(scene);
-    let mut acc = Accumulator::new(scene.width, scene.height);
-    for s in oracle_method().samples() {
-        acc.add_weighted(&cpu::render(&shifted(&regions, s.dx, s.dy)), s.weight);
-    }
-    acc.values().to_vec()
 }
 
 /// The 3D ground truth: the CPU oracle's 16x16 jittered supersample (box
@@ -303,7 +295,10 @@ pub fn run_flat(renderer: &mut Renderer, plan: &Plan, c: &mut Collector) -> GpuR
     );
     for Named { name, scene } in scenes::flat_scenes(plan.flat_size) {
         let truth = truth_2d(&scene);
-        c.note(format!("aa-2d: ground truth: {}", truth.name));
+        c.note(format!(
+            "aa-2d: ground truth of {name}: {} ({:.0} ms on the host)",
+            truth.name, truth.ms
+        ));
         warm_up_flat(renderer, &scene)?;
         let mut shown: Vec<(String, RgbaImage)> = Vec::new();
         for aa in &methods {
@@ -351,7 +346,10 @@ pub fn run_space(renderer: &mut Renderer, plan: &Plan, c: &mut Collector) -> Gpu
     let (w, h) = plan.space_size;
     for Named { name, scene } in scenes::space_scenes(w, h)? {
         let truth = truth_3d(&scene);
-        c.note(format!("aa-3d: ground truth: {}", truth.name));
+        c.note(format!(
+            "aa-3d: ground truth of {name}: {} ({:.0} ms on the host)",
+            truth.name, truth.ms
+        ));
         warm_up_space(renderer, &scene)?;
         for aa in &methods {
             for &s in strategies_for(aa) {
