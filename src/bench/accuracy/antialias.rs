@@ -296,7 +296,7 @@ pub fn run_flat(renderer: &mut Renderer, plan: &Plan, c: &mut Collector) -> GpuR
     for Named { name, scene } in scenes::flat_scenes(plan.flat_size) {
         let truth = truth_2d(&scene);
         c.note(format!(
-            "aa-2d: ground truth of {name}: {} ({:.0} ms on the host)",
+            "aa-2d: ground truth of {name}: {}; {:.0} ms on the host",
             truth.name, truth.ms
         ));
         warm_up_flat(renderer, &scene)?;
@@ -347,7 +347,7 @@ pub fn run_space(renderer: &mut Renderer, plan: &Plan, c: &mut Collector) -> Gpu
     for Named { name, scene } in scenes::space_scenes(w, h)? {
         let truth = truth_3d(&scene);
         c.note(format!(
-            "aa-3d: ground truth of {name}: {} ({:.0} ms on the host)",
+            "aa-3d: ground truth of {name}: {}; {:.0} ms on the host",
             truth.name, truth.ms
         ));
         warm_up_space(renderer, &scene)?;
