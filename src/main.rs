@@ -34,6 +34,7 @@ Examples:
   trazo render assets/default.toml -o hdr.exr --raster cpu   linear HDR floats
   trazo render --list-examples                  the example scenes
   trazo compare assets/polygons.toml --diff-dir diffs
+  trazo bench accuracy --out report             what each accuracy knob costs
   trazo --validate render assets/shapes.toml    with the Vulkan validation layer
   trazo info
   trazo completions bash > ~/.local/share/bash-completion/completions/trazo
@@ -127,7 +128,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Timed frames per strategy after warm-up (the median is
-        /// reported); default 11 (the accuracy report: its plan's 3).
+        /// reported); default 11 (the accuracy report: 5 per setting).
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
         runs: Option<u32>,
         /// One scene: print JSON.

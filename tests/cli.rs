@@ -1309,7 +1309,7 @@ fn every_subcommand_help_names_and_explains_every_option() {
         (
             "bench",
             &[
-                "<strategies|SCENE.toml>",
+                "<strategies|accuracy|SCENE.toml>",
                 "--out",
                 "--runs",
                 "--json",
