@@ -218,8 +218,7 @@ impl Cost {
         self.raster_ms += f.total_ms;
         self.passes += 1;
         self.tiles += u32::from(is_tile);
-        let tile = area;
-        let px = u64::from(tile[2] - tile[0]) * u64::from(tile[3] - tile[1]);
+        let px = u64::from(area[2] - area[0]) * u64::from(area[3] - area[1]);
         self.target_bytes = self.target_bytes.max(px * TARGET_BYTES_PER_PIXEL);
     }
 

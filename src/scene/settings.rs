@@ -74,9 +74,6 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, SceneError> {
             }
         },
     };
-    if matches!(antialias, Some(Method::Pattern(_))) {
-        unreachable!("patterns are not parsed from text");
-    }
     Ok(Settings { antialias, seed })
 }
 
