@@ -283,6 +283,7 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
             transform,
             materials: vec![1, 2],
             material: 0,
+            exact: None,
         });
     }
     let material = Material {

@@ -91,6 +91,40 @@ impl Csg {
         }))
     }
 
+    /// A box holding the solid, `(lo, hi)`; infinite along any axis it is
+    /// unbounded in (a half-space not cut by a bounded operand). Leaves are
+    /// bounded by their canonical extents, transforms by their boxes'
+    /// transformed corners, so the box is conservative, not tight.
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        let everything = (DVec3::NEG_INFINITY, DVec3::INFINITY);
+        match self {
+            Csg::Leaf { primitive, .. } => primitive.bounds(),
+            Csg::Transform(t) => {
+                let (lo, hi) = t.child.bounds();
+                if !(lo.is_finite() && hi.is_finite()) {
+                    return everything;
+                }
+                (0..8).fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), k| {
+                    let c = DVec3::new(
+                        if k & 1 == 0 { lo.x } else { hi.x },
+                        if k & 2 == 0 { lo.y } else { hi.y },
+                        if k & 4 == 0 { lo.z } else { hi.z },
+                    );
+                    let p = t.matrix.transform_point3(c);
+                    (a.min(p), b.max(p))
+                })
+            }
+            Csg::Node { op, left, right } => {
+                let (a, b) = (left.bounds(), right.bounds());
+                match op {
+                    Op::Union => (a.0.min(b.0), a.1.max(b.1)),
+                    Op::Intersection => (a.0.max(b.0), a.1.min(b.1)),
+                    Op::Difference => a,
+                }
+            }
+        }
+    }
+
     /// Whether point `p` lies in the solid.
     pub fn contains(&self, p: DVec3) -> bool {
         match self {

@@ -12,9 +12,11 @@ pub mod csg;
 pub mod optics;
 pub mod partition;
 pub mod poly;
+pub mod render;
 pub mod shape;
 pub mod triangle;
 pub mod voxel;
+pub mod world;
 
 use glam::DVec3;
 

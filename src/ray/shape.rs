@@ -31,6 +31,23 @@ pub enum Primitive {
 }
 
 impl Primitive {
+    /// The canonical solid's bounding box (infinite for the half-space).
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        match *self {
+            Primitive::Sphere | Primitive::Box | Primitive::Cylinder | Primitive::Cone => {
+                (DVec3::splat(-1.0), DVec3::splat(1.0))
+            }
+            Primitive::HalfSpace => (
+                DVec3::NEG_INFINITY,
+                DVec3::new(f64::INFINITY, 0.0, f64::INFINITY),
+            ),
+            Primitive::Torus { major, minor } => {
+                let r = major + minor;
+                (DVec3::new(-r, -minor, -r), DVec3::new(r, minor, r))
+            }
+        }
+    }
+
     /// Whether canonical point `p` lies in the closed solid.
     pub fn contains(&self, p: DVec3) -> bool {
         match *self {

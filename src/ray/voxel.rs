@@ -5,10 +5,13 @@
 //! empty, so the surface is found to within a voxel, and memory grows as
 //! n^3 for the grid (one bit a voxel) against the octree's node count.
 
+use std::collections::HashMap;
+
 use glam::DVec3;
 
 use super::csg::Csg;
 use super::Ray;
+use crate::scene::mesh::{Mesh, MeshTriangle};
 
 /// A cubic occupancy grid over `[lo, lo + n * cell]^3`.
 pub struct Voxels {
@@ -59,6 +62,89 @@ impl Voxels {
     pub fn full(&self, x: usize, y: usize, z: usize) -> bool {
         let i = self.index(x, y, z);
         self.bits[i / 64] >> (i % 64) & 1 == 1
+    }
+
+    /// The boundary of the full voxels as a triangle mesh: two triangles
+    /// per face between a full voxel and an empty one (or the grid's edge),
+    /// counter-clockwise from outside, corners shared, each face with its
+    /// axis normal. This is what the rasterizers draw for a voxelised
+    /// solid, so they show exactly the surface [`Voxels::first_hit`] marches
+    /// to. Closed wherever no two voxels meet only along an edge.
+    pub fn surface(&self) -> Mesh {
+        let mut mesh = Mesh {
+            normals: (0..6)
+                .map(|k| {
+                    let mut n = DVec3::ZERO;
+                    n[k / 2] = if k % 2 == 0 { 1.0 } else { -1.0 };
+                    n
+                })
+                .collect(),
+            ..Mesh::default()
+        };
+        let mut corners: HashMap<[usize; 3], u32> = HashMap::new();
+        let n = self.n;
+        let full = |i: [usize; 3]| self.full(i[0], i[1], i[2]);
+        for z in 0..n {
+            for y in 0..n {
+                for x in 0..n {
+                    let idx = [x, y, z];
+                    if !full(idx) {
+                        continue;
+                    }
+                    for a in 0..3 {
+                        for positive in [true, false] {
+                            let open = if positive {
+                                idx[a] + 1 == n || !full(neighbour(idx, a, 1))
+                            } else {
+                                idx[a] == 0 || !full(neighbour(idx, a, -1))
+                            };
+                            if open {
+                                self.face(&mut mesh, &mut corners, idx, a, positive);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        mesh
+    }
+
+    /// Appends voxel `idx`'s face on axis `a` (its far side if `positive`).
+    fn face(
+        &self,
+        mesh: &mut Mesh,
+        corners: &mut HashMap<[usize; 3], u32>,
+        idx: [usize; 3],
+        a: usize,
+        positive: bool,
+    ) {
+        let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+        let mut corner = |u: usize, v: usize| {
+            let mut k = idx;
+            k[a] += usize::from(positive);
+            k[b] += u;
+            k[c] += v;
+            *corners.entry(k).or_insert_with(|| {
+                let p = DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64);
+                mesh.positions.push(self.lo + p * self.cell);
+                mesh.positions.len() as u32 - 1
+            })
+        };
+        // e_b x e_c = e_a: (00, 10, 11, 01) turns counter-clockwise about +a.
+        let q = [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)];
+        let q = if positive {
+            q
+        } else {
+            [q[0], q[3], q[2], q[1]]
+        };
+        let normal = (2 * a + usize::from(!positive)) as u32;
+        for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+            mesh.triangles.push(MeshTriangle {
+                positions: t,
+                normals: [normal; 3],
+                material: 0,
+            });
+        }
     }
 
     /// Bytes of occupancy (one bit a voxel).
@@ -114,6 +200,12 @@ impl Voxels {
             t_next[a] += t_delta[a];
         }
     }
+}
+
+/// `idx` moved by `d` along axis `a` (the caller keeps it in the grid).
+fn neighbour(mut idx: [usize; 3], a: usize, d: isize) -> [usize; 3] {
+    idx[a] = idx[a].wrapping_add_signed(d);
+    idx
 }
 
 /// The ray's parameter range inside the box and the axis it enters across.
@@ -296,6 +388,32 @@ mod tests {
             ),
         );
         Csg::op(Op::Difference, Csg::op(Op::Intersection, cube, ball), bars)
+    }
+
+    #[test]
+    fn the_surface_mesh_encloses_exactly_the_full_voxels() {
+        let v = Voxels::build(&part(), DVec3::splat(-1.0), DVec3::splat(1.0), 16);
+        let full = (0..16 * 16 * 16)
+            .filter(|i| v.full(i % 16, i / 16 % 16, i / 256))
+            .count();
+        assert!(full > 0);
+        let mesh = v.surface();
+        // Divergence theorem: the signed volume of the faces is the
+        // voxels' volume, so every face is there and faces out.
+        let cell = v.cell;
+        let want = full as f64 * cell * cell * cell;
+        assert!((mesh.signed_volume() - want).abs() < 1e-9 * want.max(1.0));
+        // A single box is a closed manifold.
+        let cube = Voxels::build(
+            &Csg::leaf(Primitive::Box, 0),
+            DVec3::splat(-1.0),
+            DVec3::ONE,
+            4,
+        );
+        let m = cube.surface();
+        assert!(m.is_closed());
+        assert_eq!(m.triangles.len(), 6 * 16 * 2);
+        assert_eq!(m.positions.len(), 5 * 5 * 5 - 3 * 3 * 3);
     }
 
     #[test]

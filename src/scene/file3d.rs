@@ -25,6 +25,8 @@ use crate::geom::camera::{CameraSpec, LookAt, Phigs, Projection, Window};
 use crate::geom::transform::{compose, Transform};
 use crate::geom::GeomError;
 
+mod shape;
+
 /// Most triangles all objects together may have.
 const MAX_TRIANGLES: usize = 4_000_000;
 /// Most lights a scene may have: every shaded point loops over all of
@@ -134,7 +136,9 @@ struct RawMaterial {
 struct RawObject {
     name: Option<String>,
     material: Option<String>,
-    mesh: RawMesh,
+    mesh: Option<RawMesh>,
+    /// An exact primitive or CSG tree ([`shape`]), instead of `mesh`.
+    shape: Option<shape::RawShape>,
     #[serde(default)]
     transforms: Vec<RawTransform>,
 }
@@ -619,7 +623,23 @@ impl Checker<'_> {
         names: &BTreeMap<String, u32>,
         materials: &mut Vec<Material>,
     ) -> Result<Object, SceneError> {
-        let (mesh, obj_materials) = self.mesh(&format!("{path}.mesh"), &o.mesh)?;
+        let (mesh, obj_materials, exact) = match (&o.mesh, &o.shape) {
+            (Some(m), None) => {
+                let (mesh, materials) = self.mesh(&format!("{path}.mesh"), m)?;
+                (mesh, materials, None)
+            }
+            (None, Some(s)) => {
+                let (mesh, exact) = self.shape(&format!("{path}.shape"), s)?;
+                (mesh, Vec::new(), Some(exact))
+            }
+            (Some(_), Some(_)) => {
+                return Err(self.invalid(
+                    format!("{path}.shape"),
+                    "give either `mesh` (triangles) or `shape` (an exact solid), not both",
+                ))
+            }
+            (None, None) => return Err(self.invalid(path, "missing `mesh` or `shape`")),
+        };
         let mut list = Vec::new();
         for (i, t) in o.transforms.iter().enumerate() {
             list.push(self.transform(&format!("{path}.transforms[{i}]"), t)?);
@@ -680,6 +700,7 @@ impl Checker<'_> {
             transform,
             materials: map,
             material,
+            exact,
         })
     }
 

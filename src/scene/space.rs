@@ -10,6 +10,7 @@ use glam::{DMat4, DVec3};
 use super::mesh::Mesh;
 use super::LineAlgorithm;
 use crate::geom::camera::Camera;
+use crate::ray::csg::Csg;
 
 /// How surfaces are shaded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -100,6 +101,30 @@ pub struct Object {
     /// `material`.
     pub materials: Vec<u32>,
     pub material: u32,
+    /// The exact solid this object's mesh approximates (a `shape` in the
+    /// scene file), for the ray casters; None for plain meshes.
+    pub exact: Option<Exact>,
+}
+
+/// An object's exact form: a CSG tree in object space (a single primitive
+/// is a one-leaf tree) and how its rasterized mesh was made from it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Exact {
+    pub solid: Csg,
+    pub tessellation: Tessellation,
+}
+
+/// How an exact solid became the triangles the rasterizers draw: the one
+/// accuracy knob between the exact and the rasterized image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Tessellation {
+    /// A single primitive's mesh generator at this many segments around
+    /// (a plane: one square of side 2 × `extent`).
+    Segments(u32),
+    /// A CSG tree's voxel grid at this many voxels along its longest side,
+    /// drawn as the grid's boundary faces ([`crate::ray::voxel::Voxels::surface`]).
+    Voxels(u32),
 }
 
 impl Object {

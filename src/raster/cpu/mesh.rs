@@ -163,7 +163,7 @@ pub fn render_linear(
 }
 
 /// The 8-bit colour of a lit pixel.
-fn quantise(color: DVec3) -> Rgba<u8> {
+pub(crate) fn quantise(color: DVec3) -> Rgba<u8> {
     let c = color.clamp(DVec3::ZERO, DVec3::ONE) * 255.0;
     Rgba([c.x.round() as u8, c.y.round() as u8, c.z.round() as u8, 255])
 }

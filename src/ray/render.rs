@@ -1,0 +1,50 @@
+//! The host ray caster's image: one primary ray per pixel centre through
+//! [`World`], lit by the f64 lighting model at the hit. This is the oracle
+//! of the exact shapes (spheres, tori, CSG trees), which the rasterizers
+//! only draw tessellated.
+//!
+//! Rays shade every hit per pixel with the hit's normal (exact for solids,
+//! interpolated for meshes) whatever the scene's shading model: there are
+//! no vertices of an exact surface to light Gouraud-style.
+
+use image::RgbaImage;
+
+use super::cast::{primary, MISS};
+use super::world::World;
+use crate::raster::cpu::mesh::quantise;
+use crate::scene::space::Scene3D;
+use crate::shade::model::light_point_relative;
+
+/// What each pixel's ray hit, and the image.
+pub struct Cast {
+    pub image: RgbaImage,
+    /// The hit object's index, or [`MISS`].
+    pub object: Vec<u32>,
+    /// The hit's parameter (0 at the front clip plane, 1 at the back), or
+    /// infinity.
+    pub t: Vec<f64>,
+}
+
+/// Casts and shades one ray per pixel centre, inside the view volume.
+pub fn render(scene: &Scene3D) -> Cast {
+    let world = World::new(scene);
+    let inverse = scene.camera.clip_from_relative().inverse();
+    let (w, h) = (scene.width, scene.height);
+    let mut image = RgbaImage::from_pixel(w, h, image::Rgba(scene.background));
+    let mut object = vec![MISS; (w * h) as usize];
+    let mut t = vec![f64::INFINITY; (w * h) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            let ray = primary(scene, &inverse, f64::from(x) + 0.5, f64::from(y) + 0.5);
+            let Some(hit) = world.first_hit(&ray, 0.0, 1.0) else {
+                continue;
+            };
+            let i = (y * w + x) as usize;
+            object[i] = hit.object;
+            t[i] = hit.t;
+            let c = light_point_relative(scene, hit.point, hit.normal, hit.face, hit.material);
+            image.put_pixel(x, y, quantise(c));
+        }
+    }
+    Cast { image, object, t }
+}
