@@ -88,6 +88,11 @@ pub enum Rule {
     /// Specialised against all-effects variant: identical coverage, within
     /// [`VARIANT_BOUND`] everywhere.
     Variants,
+    /// A ray caster against the host's f64 ray cast of the same rays:
+    /// identical coverage, within [`SHADING_BOUND`] everywhere. Ray casters
+    /// are not paired with rasterizers, whose snapped triangles and
+    /// tessellated shapes they do not see.
+    Rays,
 }
 
 impl Rule {
@@ -107,6 +112,7 @@ impl Rule {
                 "identical coverage; beyond 2/255 only at depth ties or lighting discontinuities"
             }
             Rule::Variants => "identical coverage; within 1/255",
+            Rule::Rays => "identical coverage; within 2/255 (against the host ray cast)",
         }
     }
 }
@@ -172,6 +178,7 @@ impl MeshFigures {
                 coverage && self.unexplained == 0 && self.visibility_mismatch.unwrap_or(0) == 0
             }
             Rule::Oracle => coverage && self.unexplained == 0,
+            Rule::Rays => coverage && self.max_channel_diff <= SHADING_BOUND,
         }
     }
 
@@ -410,11 +417,34 @@ fn every_pair(
     };
     let mut out = Vec::new();
     for (i, x) in drawn.iter().enumerate() {
-        for y in &drawn[i + 1..] {
+        // Ray casters and rasterizers see different geometry (exact shapes
+        // against their tessellation, unsnapped against snapped vertices).
+        for y in drawn[i + 1..]
+            .iter()
+            .filter(|y| y.draws.rays == x.draws.rays)
+        {
             out.push((side(x, y), side(y, x), x, y));
         }
     }
     out
+}
+
+/// The frame name of the host's ray cast, which every ray caster is
+/// compared with.
+pub const HOST_RAYS: &str = "rays-host";
+
+/// The host's f64 ray cast of `scene` as a frame.
+fn host_rays(scene: &Scene3D, effects: crate::shade::Effects) -> MeshFrame {
+    let start = std::time::Instant::now();
+    let cast = crate::ray::render::render(scene);
+    MeshFrame {
+        frame: Frame::wall_clock(cast.image, start.elapsed().as_secs_f64() * 1e3),
+        effects,
+        stats: Default::default(),
+        wireframe_lines: None,
+        visible: None,
+        geometry: crate::raster::geometry::GeometryStage::Cpu,
+    }
 }
 
 /// Runs `frame` once on every device strategy (the oracle needs no
@@ -527,6 +557,13 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
     let mut pairs: Vec<(String, String, Rule)> = Vec::new();
     for (a, b, x, y) in every_pair(&drawn, as_bresenham) {
         pairs.push((a, b, lit(rule_for(x, y))));
+    }
+    if !is_wireframe && drawn.iter().any(|i| i.draws.rays) {
+        let effects = Variant::Specialised.effects(&scene);
+        frames.push((HOST_RAYS.to_string(), host_rays(&scene, effects)));
+        for info in drawn.iter().filter(|i| i.draws.rays) {
+            pairs.push((info.name.to_string(), HOST_RAYS.to_string(), Rule::Rays));
+        }
     }
     for info in drawn.iter().filter(|i| i.runs == Runs::Device) {
         pairs.push((

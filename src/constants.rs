@@ -120,6 +120,28 @@ pub const GEOMETRY_ERROR_RECOUNT: u32 = 2;
 /// prefix sums assume they do).
 pub const GEOMETRY_ERROR_SUBGROUPS: u32 = 4;
 
+/// The ray caster (`rays`): intervals one CSG operand's list holds along a
+/// ray, and operand lists on the evaluation stack. Trees that could need
+/// more are refused on the host (`raster::rays`), never cut short.
+pub const RAY_SPANS: u32 = 8;
+pub const RAY_STACK: u32 = 8;
+/// Ray-caster item kinds: a triangle, or a solid (a CSG program).
+pub const RAY_ITEM_TRIANGLE: u32 = 0;
+pub const RAY_ITEM_SOLID: u32 = 1;
+/// CSG program codes: a primitive leaf, or an operation on the top two
+/// lists of the stack.
+pub const RAY_LEAF_SPHERE: u32 = 0;
+pub const RAY_LEAF_BOX: u32 = 1;
+pub const RAY_LEAF_CYLINDER: u32 = 2;
+pub const RAY_LEAF_CONE: u32 = 3;
+pub const RAY_LEAF_HALF_SPACE: u32 = 4;
+pub const RAY_LEAF_TORUS: u32 = 5;
+pub const RAY_OP_UNION: u32 = 16;
+pub const RAY_OP_INTERSECTION: u32 = 17;
+pub const RAY_OP_DIFFERENCE: u32 = 18;
+/// The ray caster's per-pixel "no hit" item (GLSL: `0xffffffffu`).
+pub const RAY_NO_ITEM: u32 = u32::MAX;
+
 /// The `#define` block for GLSL: one line per constant above.
 pub fn glsl_header() -> String {
     let items: &[(&str, i64)] = &[
@@ -168,6 +190,19 @@ pub fn glsl_header() -> String {
         ("GEOMETRY_ERROR_CLIP", GEOMETRY_ERROR_CLIP as i64),
         ("GEOMETRY_ERROR_RECOUNT", GEOMETRY_ERROR_RECOUNT as i64),
         ("GEOMETRY_ERROR_SUBGROUPS", GEOMETRY_ERROR_SUBGROUPS as i64),
+        ("RAY_SPANS", RAY_SPANS as i64),
+        ("RAY_STACK", RAY_STACK as i64),
+        ("RAY_ITEM_TRIANGLE", RAY_ITEM_TRIANGLE as i64),
+        ("RAY_ITEM_SOLID", RAY_ITEM_SOLID as i64),
+        ("RAY_LEAF_SPHERE", RAY_LEAF_SPHERE as i64),
+        ("RAY_LEAF_BOX", RAY_LEAF_BOX as i64),
+        ("RAY_LEAF_CYLINDER", RAY_LEAF_CYLINDER as i64),
+        ("RAY_LEAF_CONE", RAY_LEAF_CONE as i64),
+        ("RAY_LEAF_HALF_SPACE", RAY_LEAF_HALF_SPACE as i64),
+        ("RAY_LEAF_TORUS", RAY_LEAF_TORUS as i64),
+        ("RAY_OP_UNION", RAY_OP_UNION as i64),
+        ("RAY_OP_INTERSECTION", RAY_OP_INTERSECTION as i64),
+        ("RAY_OP_DIFFERENCE", RAY_OP_DIFFERENCE as i64),
     ];
     let mut s = String::from("// Generated from src/constants.rs; do not edit.\n");
     for (name, value) in items {

@@ -326,7 +326,8 @@ impl Renderer {
         let (width, height) = job.size();
         let target = ensure_target(gpu, &mut parts.target, width, height)?;
         // No ids under MSAA (see `gpu::multisample`).
-        let ids = matches!(job, Job::Mesh(m) if m.ids) && self.msaa <= 1;
+        // Nor from a ray caster, which sees no geometry-stage triangles.
+        let ids = matches!(job, Job::Mesh(m) if m.ids) && self.msaa <= 1 && !info.draws.rays;
         if ids && readback {
             target.ensure_id_readback(gpu)?;
         }

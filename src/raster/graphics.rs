@@ -48,6 +48,7 @@ pub const REGISTRATION: Registration = Registration {
             polygons: true,
             meshes: true,
             msaa: true,
+            rays: false,
         },
         runs: Runs::Device,
     },

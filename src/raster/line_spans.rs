@@ -478,6 +478,7 @@ pub const REGISTRATION: Registration = Registration {
             polygons: true,
             meshes: true,
             msaa: false,
+            rays: false,
         },
         runs: Runs::Device,
     },

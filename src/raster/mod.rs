@@ -17,6 +17,7 @@ pub mod hybrid;
 pub mod line_spans;
 pub mod mesh;
 pub mod per_triangle;
+pub mod rays;
 pub mod strategy;
 
 use image::RgbaImage;

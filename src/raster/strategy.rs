@@ -50,6 +50,11 @@ pub struct Draws {
     pub meshes: bool,
     /// Multisampled targets (`Context::msaa` > 1): anti-aliasing by MSAA.
     pub msaa: bool,
+    /// 3D scenes by casting rays through the scene itself (exact shapes
+    /// included) instead of drawing the geometry stage's triangles: its
+    /// visibility agrees with the rasterizers' away from edges only, and it
+    /// writes no visible-triangle ids.
+    pub rays: bool,
 }
 
 impl Draws {
@@ -58,6 +63,7 @@ impl Draws {
         polygons: true,
         meshes: true,
         msaa: false,
+        rays: false,
     };
 
     /// Why this strategy cannot draw `job`, if it cannot.
@@ -84,7 +90,7 @@ impl Draws {
                     None
                 }
             }
-            Job::Mesh(_) if !self.meshes => Some("draws no 3D meshes".into()),
+            Job::Mesh(_) if !self.meshes && !self.rays => Some("draws no 3D meshes".into()),
             Job::Mesh(_) => None,
         }
     }
@@ -101,6 +107,9 @@ impl Draws {
         }
         if self.meshes {
             parts.push("3D meshes");
+        }
+        if self.rays {
+            parts.push("3D scenes by ray casting");
         }
         if self.msaa {
             parts.push("MSAA");
@@ -146,6 +155,7 @@ pub const BUILTIN: &[Registration] = &[
     crate::raster::line_spans::REGISTRATION,
     crate::raster::per_triangle::REGISTRATION,
     crate::raster::hybrid::REGISTRATION,
+    crate::raster::rays::REGISTRATION,
     crate::raster::cpu::REGISTRATION,
 ];
 

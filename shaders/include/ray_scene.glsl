@@ -1,0 +1,146 @@
+// The ray caster's scene buffers (Rust twins in src/raster/rays.rs), the
+// primary ray of a pixel, and the watertight triangle test in f64: shared
+// by ray_cast.comp and ray_shade.comp. RAY_BINDING is the first binding.
+
+struct RayTriangle {
+    dvec4 v0;
+    dvec4 v1;
+    dvec4 v2;
+    vec4 n0;
+    vec4 n1;
+    vec4 n2;
+    vec4 face;
+};
+
+// A primitive leaf: canonical space from camera-relative space (the
+// columns of the inverse of its placement), its parameters (torus: major,
+// minor) and the normal matrix back (columns).
+struct RayLeaf {
+    dvec4 inv0;
+    dvec4 inv1;
+    dvec4 inv2;
+    dvec4 inv3;
+    dvec4 params;
+    vec4 normal0;
+    vec4 normal1;
+    vec4 normal2;
+    vec4 pad;
+};
+
+// Pixel state between passes: the nearest hit's t and item.
+struct RayState {
+    double t;
+    uint item;
+    uint pad;
+};
+
+layout(std430, set = 0, binding = RAY_BINDING) readonly buffer RayParams {
+    dmat4 clip_to_relative; // inverse of clip_from_relative
+    dvec4 viewport;         // x, y, width, height
+};
+// x: RAY_ITEM_*, y: index in triangles or solids, z: object, w: material.
+layout(std430, set = 0, binding = RAY_BINDING + 1) readonly buffer RayItems {
+    uvec4 items[];
+};
+layout(std430, set = 0, binding = RAY_BINDING + 2) readonly buffer RayTriangles {
+    RayTriangle triangles[];
+};
+// x: first program node, y: node count.
+layout(std430, set = 0, binding = RAY_BINDING + 3) readonly buffer RaySolids {
+    uvec4 solids[];
+};
+// Post-order: x: RAY_LEAF_* (y: leaf index) or RAY_OP_*.
+layout(std430, set = 0, binding = RAY_BINDING + 4) readonly buffer RayProgram {
+    uvec4 program[];
+};
+layout(std430, set = 0, binding = RAY_BINDING + 5) readonly buffer RayLeaves {
+    RayLeaf leaves[];
+};
+
+layout(push_constant) uniform RayPush {
+    uint width;
+    uint height;
+    uint slice_row0;
+    uint slice_rows;
+    uint item_first;
+    uint item_count;
+    uint background; // RGBA8
+    uint first;      // 1 on the first cast dispatch of a slice
+} pc;
+
+#include "ray_solids.glsl"
+
+// The ray through framebuffer point (x, y): the inverse of the
+// rasterizers' mapping, t in [0, 1] spanning the view volume (ray::cast).
+DRay primary_ray(double x, double y) {
+    double ndc_x = (x - viewport.x) / viewport.z * 2.0LF - 1.0LF;
+    double ndc_y = 1.0LF - (y - viewport.y) / viewport.w * 2.0LF;
+    dvec4 near = clip_to_relative * dvec4(ndc_x, ndc_y, 1.0LF, 1.0LF);
+    dvec4 far = clip_to_relative * dvec4(ndc_x, ndc_y, 0.0LF, 1.0LF);
+    dvec3 o = near.xyz / near.w;
+    return DRay(o, far.xyz / far.w - o);
+}
+
+// A zero edge function becomes a tiny signed value by the edge's direction
+// (ray::triangle::tie).
+double edge_tie(double e, double xi, double yi, double xj, double yj) {
+    if (e != 0.0LF) {
+        return e;
+    }
+    double dx = xj - xi;
+    double dy = yj - yi;
+    bool owns = dy > 0.0LF || (dy == 0.0LF && dx < 0.0LF);
+    return owns ? 2.2250738585072014e-308LF : -2.2250738585072014e-308LF;
+}
+
+// Woop, Benthin & Wald's watertight test (ray::triangle::Sheared::hit):
+// t in (t_min, t_max) and the barycentric weights.
+bool triangle_hit(DRay r, dvec3 v[3], double t_min, double t_max, out double t, out dvec3 w) {
+    dvec3 a = abs(r.dir);
+    int kz = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
+    int kx = (kz + 1) % 3;
+    int ky = (kz + 2) % 3;
+    if (r.dir[kz] < 0.0LF) {
+        int tmp = kx;
+        kx = ky;
+        ky = tmp;
+    }
+    double sx = r.dir[kx] / r.dir[kz];
+    double sy = r.dir[ky] / r.dir[kz];
+    double sz = 1.0LF / r.dir[kz];
+    precise double x[3];
+    precise double y[3];
+    precise double z[3];
+    for (int i = 0; i < 3; ++i) {
+        precise dvec3 rel = v[i] - r.origin;
+        x[i] = rel[kx] - sx * rel[kz];
+        y[i] = rel[ky] - sy * rel[kz];
+        z[i] = sz * rel[kz];
+    }
+    precise double u = x[1] * y[2] - y[1] * x[2];
+    precise double w1 = x[2] * y[0] - y[2] * x[0];
+    precise double w2 = x[0] * y[1] - y[0] * x[1];
+    if (u == 0.0LF || w1 == 0.0LF || w2 == 0.0LF) {
+        u = edge_tie(u, x[1], y[1], x[2], y[2]);
+        w1 = edge_tie(w1, x[2], y[2], x[0], y[0]);
+        w2 = edge_tie(w2, x[0], y[0], x[1], y[1]);
+    }
+    if ((u < 0.0LF || w1 < 0.0LF || w2 < 0.0LF) && (u > 0.0LF || w1 > 0.0LF || w2 > 0.0LF)) {
+        return false;
+    }
+    precise double det = u + w1 + w2;
+    if (det == 0.0LF) {
+        return false;
+    }
+    precise double t_scaled = u * z[0] + w1 * z[1] + w2 * z[2];
+    t = t_scaled / det;
+    if (!(t > t_min && t < t_max)) {
+        return false;
+    }
+    w = dvec3(u / det, w1 / det, w2 / det);
+    return true;
+}
+
+dvec3[3] triangle_vertices(RayTriangle tri) {
+    return dvec3[3](tri.v0.xyz, tri.v1.xyz, tri.v2.xyz);
+}

@@ -1,0 +1,470 @@
+// Exact solids for the ray caster, in f64: the primitives' spans, the
+// torus's quartic by isolated roots, and CSG trees by Roth's classification
+// of interval lists. A port of src/ray/{poly,shape,csg}.rs, operation for
+// operation, so the host f64 oracle and this shader agree to rounding.
+// `precise` keeps the compiler from fusing what the host computes as
+// separate operations.
+//
+// Needs: RAY_* constants, and ray_scene.glsl's buffers.
+
+const double RAY_INF = 1.0e300LF;
+const double DBL_EPS = 2.220446049250313e-16LF;
+
+struct Span {
+    double t0;
+    double t1;
+    vec3 n0;
+    vec3 n1;
+};
+
+struct DRay {
+    dvec3 origin;
+    dvec3 dir;
+};
+
+dvec3 ray_at(DRay r, double t) {
+    return r.origin + r.dir * t;
+}
+
+// ---- polynomial roots (ray::poly) ----
+
+double poly_eval(double c[5], int deg, double t) {
+    precise double acc = 0.0LF;
+    for (int i = deg; i >= 0; --i) {
+        acc = acc * t + c[i];
+    }
+    return acc;
+}
+
+double poly_error(double c[5], int deg, double t) {
+    double at = abs(t);
+    precise double e = 0.0LF;
+    precise double p = 0.0LF;
+    for (int i = deg; i >= 0; --i) {
+        p = p * at + abs(c[i]);
+        e = e * at + p;
+    }
+    return 4.0LF * DBL_EPS * e;
+}
+
+double poly_bisect(double c[5], int deg, double a, double b, double fa) {
+    bool negative_at_a = fa < 0.0LF;
+    for (int k = 0; k < 200; ++k) {
+        double m = 0.5LF * (a + b);
+        if (m <= a || m >= b) {
+            break;
+        }
+        double fm = poly_eval(c, deg, m);
+        if (fm == 0.0LF) {
+            return m;
+        }
+        if ((fm < 0.0LF) == negative_at_a) {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    return 0.5LF * (a + b);
+}
+
+// The real roots in [lo, hi] of the degree-`deg` polynomial c (deg >= 2),
+// given the sorted roots `crit` of its derivative in [lo, hi].
+int poly_roots_level(double c[5], int deg, double lo, double hi, double crit[4], int ncrit,
+                     out double roots[4]) {
+    double points[6];
+    double values[6];
+    bool zero[6];
+    int n = ncrit + 2;
+    points[0] = lo;
+    for (int i = 0; i < ncrit; ++i) {
+        points[i + 1] = crit[i];
+    }
+    points[n - 1] = hi;
+    for (int i = 0; i < n; ++i) {
+        values[i] = poly_eval(c, deg, points[i]);
+    }
+    for (int i = 0; i < n; ++i) {
+        zero[i] = values[i] == 0.0LF
+            || (i > 0 && i < n - 1 && abs(values[i]) <= poly_error(c, deg, points[i]));
+    }
+    int count = 0;
+    for (int i = 0; i < n; ++i) {
+        if (zero[i] && (count == 0 || roots[count - 1] != points[i]) && count < 4) {
+            roots[count++] = points[i];
+        }
+        if (i < n - 1 && !zero[i] && !zero[i + 1] && (values[i] < 0.0LF) != (values[i + 1] < 0.0LF)) {
+            double r = poly_bisect(c, deg, points[i], points[i + 1], values[i]);
+            if ((count == 0 || roots[count - 1] != r) && count < 4) {
+                roots[count++] = r;
+            }
+        }
+    }
+    return count;
+}
+
+// The real roots in [lo, hi] of the monic quartic c, ascending.
+int quartic_roots(double c[5], double lo, double hi, out double roots[4]) {
+    double d3[5] = double[5](6.0LF * c[3], 24.0LF * c[4], 0.0LF, 0.0LF, 0.0LF);
+    double d2[5] = double[5](2.0LF * c[2], 6.0LF * c[3], 12.0LF * c[4], 0.0LF, 0.0LF);
+    double d1[5] = double[5](c[1], 2.0LF * c[2], 3.0LF * c[3], 4.0LF * c[4], 0.0LF);
+    double crit[4];
+    double next[4];
+    int n = 0;
+    double t = -d3[0] / d3[1];
+    if (t >= lo && t <= hi) {
+        crit[0] = t;
+        n = 1;
+    }
+    n = poly_roots_level(d2, 2, lo, hi, crit, n, next);
+    n = poly_roots_level(d1, 3, lo, hi, next, n, crit);
+    return poly_roots_level(c, 4, lo, hi, crit, n, roots);
+}
+
+// ---- primitives (ray::shape), in canonical space ----
+
+vec3 unit_or_zero(dvec3 v) {
+    double l = length(v);
+    return l > 0.0LF && l < RAY_INF ? vec3(v / l) : vec3(0.0);
+}
+
+// The outward normal of a quadric leaf at canonical point p.
+vec3 quadric_normal(dvec3 p, uint kind) {
+    if (kind == RAY_LEAF_SPHERE) {
+        return unit_or_zero(p);
+    }
+    if (kind == RAY_LEAF_CYLINDER) {
+        return unit_or_zero(dvec3(p.x, 0.0LF, p.z));
+    }
+    return unit_or_zero(dvec3(p.x, 0.5LF * (0.5LF * (1.0LF - p.y)), p.z));
+}
+
+// Spans where a t^2 + b t + c <= 0; `kind` picks the gradient.
+int quadric_spans(double a, double b, double c, DRay r, uint kind, out Span s[2]) {
+    if (a == 0.0LF) {
+        if (b == 0.0LF) {
+            if (c <= 0.0LF) {
+                s[0] = Span(-RAY_INF, RAY_INF, vec3(0.0), vec3(0.0));
+                return 1;
+            }
+            return 0;
+        }
+        double t = -c / b;
+        vec3 n = quadric_normal(ray_at(r, t), kind);
+        s[0] = b > 0.0LF ? Span(-RAY_INF, t, vec3(0.0), n) : Span(t, RAY_INF, n, vec3(0.0));
+        return 1;
+    }
+    precise double disc = b * b - 4.0LF * a * c;
+    if (disc <= 0.0LF) {
+        if (a < 0.0LF) {
+            s[0] = Span(-RAY_INF, RAY_INF, vec3(0.0), vec3(0.0));
+            return 1;
+        }
+        return 0;
+    }
+    double sg = b >= 0.0LF ? 1.0LF : -1.0LF;
+    precise double q = -0.5LF * (b + sg * sqrt(disc));
+    double t0 = q / a;
+    double t1 = c / q;
+    if (t0 > t1) {
+        double tmp = t0;
+        t0 = t1;
+        t1 = tmp;
+    }
+    vec3 m0 = quadric_normal(ray_at(r, t0), kind);
+    vec3 m1 = quadric_normal(ray_at(r, t1), kind);
+    if (a > 0.0LF) {
+        s[0] = Span(t0, t1, m0, m1);
+        return 1;
+    }
+    s[0] = Span(-RAY_INF, t0, vec3(0.0), m0);
+    s[1] = Span(t1, RAY_INF, m1, vec3(0.0));
+    return 2;
+}
+
+// The slab lo <= p[axis] <= hi; false when parallel and outside.
+bool slab(DRay r, int axis, double lo, double hi, out Span s) {
+    double o = r.origin[axis];
+    double d = r.dir[axis];
+    vec3 n = vec3(0.0);
+    n[axis] = 1.0;
+    if (d == 0.0LF) {
+        s = Span(-RAY_INF, RAY_INF, vec3(0.0), vec3(0.0));
+        return o >= lo && o <= hi;
+    }
+    double ta = (lo - o) / d;
+    double tb = (hi - o) / d;
+    s = ta < tb ? Span(ta, tb, -n, n) : Span(tb, ta, n, -n);
+    return true;
+}
+
+// The common part of two spans, if it has positive length; ties keep
+// `a`'s boundary.
+bool span_intersect(Span a, Span b, out Span o) {
+    o.t0 = a.t0 >= b.t0 ? a.t0 : b.t0;
+    o.n0 = a.t0 >= b.t0 ? a.n0 : b.n0;
+    o.t1 = a.t1 <= b.t1 ? a.t1 : b.t1;
+    o.n1 = a.t1 <= b.t1 ? a.n1 : b.n1;
+    return o.t0 < o.t1;
+}
+
+// The torus (|p|^2 + R^2 - r^2)^2 - 4 R^2 (x^2 + z^2) <= 0, reparametrised
+// from the point nearest its centre with a unit direction (see
+// ray::shape::torus_spans for why).
+double torus_f(dvec3 p, double big2, double r2) {
+    precise double s = dot(p, p) + big2 - r2;
+    return s * s - 4.0LF * big2 * (p.x * p.x + p.z * p.z);
+}
+
+vec3 torus_normal(dvec3 p, double big2, double r2) {
+    precise double s = dot(p, p) + big2 - r2;
+    return unit_or_zero(dvec3(4.0LF * p.x * (s - 2.0LF * big2), 4.0LF * p.y * s,
+                              4.0LF * p.z * (s - 2.0LF * big2)));
+}
+
+int torus_spans(DRay r, double major, double minor, out Span s[2]) {
+    double len = length(r.dir);
+    if (len == 0.0LF) {
+        return 0;
+    }
+    dvec3 d = r.dir / len;
+    double shift = -dot(r.origin, d);
+    dvec3 o = r.origin + d * shift;
+    double bound = major + minor;
+    precise double reach2 = bound * bound - dot(o, o);
+    if (reach2 <= 0.0LF) {
+        return 0;
+    }
+    double reach = sqrt(reach2) * (1.0LF + 1.0e-9LF) + 1.0e-12LF;
+    double r2 = minor * minor;
+    double big2 = major * major;
+    precise double k = dot(o, o) + big2 - r2;
+    double od = dot(o, d);
+    precise double dx2 = d.x * d.x + d.z * d.z;
+    precise double dxz = o.x * d.x + o.z * d.z;
+    precise double oxz = o.x * o.x + o.z * o.z;
+    precise double c0 = k * k - 4.0LF * big2 * oxz;
+    precise double c1 = 4.0LF * od * k - 8.0LF * big2 * dxz;
+    precise double c2 = 2.0LF * k + 4.0LF * od * od - 4.0LF * big2 * dx2;
+    double c[5] = double[5](c0, c1, c2, 4.0LF * od, 1.0LF);
+    double roots[4];
+    int n = quartic_roots(c, -reach, reach, roots);
+    int count = 0;
+    bool open = false;
+    double s0 = 0.0LF;
+    for (int i = 0; i < n; ++i) {
+        double sv = roots[i];
+        double next = i + 1 < n ? roots[i + 1] : reach;
+        bool inside_after = torus_f(o + d * (0.5LF * (sv + next)), big2, r2) < 0.0LF;
+        if (!open && inside_after) {
+            open = true;
+            s0 = sv;
+        } else if (open && !inside_after) {
+            if (count < 2) {
+                s[count++] = Span((s0 + shift) / len, (sv + shift) / len,
+                                  torus_normal(o + d * s0, big2, r2),
+                                  torus_normal(o + d * sv, big2, r2));
+            }
+            open = false;
+        }
+    }
+    return count;
+}
+
+// ---- CSG (ray::csg) ----
+
+Span stack_spans[RAY_STACK][RAY_SPANS];
+int stack_count[RAY_STACK];
+
+// Pushes the spans of leaf `leaf` (canonical ray `r`) onto slot `top`.
+void leaf_spans(uint kind, dvec2 params, DRay r, int top) {
+    Span s[2];
+    int n = 0;
+    dvec3 o = r.origin;
+    dvec3 d = r.dir;
+    if (kind == RAY_LEAF_SPHERE) {
+        n = quadric_spans(dot(d, d), 2.0LF * dot(o, d), dot(o, o) - 1.0LF, r, kind, s);
+    } else if (kind == RAY_LEAF_BOX) {
+        Span acc = Span(-RAY_INF, RAY_INF, vec3(0.0), vec3(0.0));
+        n = 1;
+        for (int axis = 0; axis < 3 && n == 1; ++axis) {
+            Span sl;
+            Span x;
+            if (!slab(r, axis, -1.0LF, 1.0LF, sl) || !span_intersect(acc, sl, x)) {
+                n = 0;
+            } else {
+                acc = x;
+            }
+        }
+        s[0] = acc;
+    } else if (kind == RAY_LEAF_CYLINDER || kind == RAY_LEAF_CONE) {
+        Span side[2];
+        int m;
+        if (kind == RAY_LEAF_CYLINDER) {
+            m = quadric_spans(d.x * d.x + d.z * d.z, 2.0LF * (o.x * d.x + o.z * d.z),
+                              o.x * o.x + o.z * o.z - 1.0LF, r, kind, side);
+        } else {
+            double ko = 0.5LF * (1.0LF - o.y);
+            double kd = -0.5LF * d.y;
+            m = quadric_spans(d.x * d.x + d.z * d.z - kd * kd,
+                              2.0LF * (o.x * d.x + o.z * d.z - ko * kd),
+                              o.x * o.x + o.z * o.z - ko * ko, r, kind, side);
+        }
+        Span by;
+        if (slab(r, 1, -1.0LF, 1.0LF, by)) {
+            for (int i = 0; i < m; ++i) {
+                Span x;
+                if (span_intersect(side[i], by, x)) {
+                    s[n++] = x;
+                }
+            }
+        }
+    } else if (kind == RAY_LEAF_HALF_SPACE) {
+        if (d.y == 0.0LF) {
+            if (o.y <= 0.0LF) {
+                s[0] = Span(-RAY_INF, RAY_INF, vec3(0.0), vec3(0.0));
+                n = 1;
+            }
+        } else {
+            double t = -o.y / d.y;
+            s[0] = d.y > 0.0LF ? Span(-RAY_INF, t, vec3(0.0), vec3(0.0, 1.0, 0.0))
+                               : Span(t, RAY_INF, vec3(0.0, 1.0, 0.0), vec3(0.0));
+            n = 1;
+        }
+    } else {
+        n = torus_spans(r, params.x, params.y, s);
+    }
+    for (int i = 0; i < n; ++i) {
+        stack_spans[top][i] = s[i];
+    }
+    stack_count[top] = n;
+}
+
+bool op_holds(uint op, bool a, bool b) {
+    return op == RAY_OP_UNION ? (a || b) : op == RAY_OP_INTERSECTION ? (a && b) : (a && !b);
+}
+
+// Roth's merge of slots `a` (left) and `a + 1` (right) into slot `a`.
+// Boundaries at equal t are applied together, the left operand's first; the
+// surface reported is the first of them whose own change, against the
+// other operand's state after the group, gives the result after it (the
+// host's rule); a subtracted solid's normals are turned round.
+double boundary_t(int slot, int idx) {
+    Span sp = stack_spans[slot][idx >> 1];
+    return (idx & 1) == 0 ? sp.t0 : sp.t1;
+}
+
+void combine(uint op, int a) {
+    Span out_spans[RAY_SPANS];
+    int out_n = 0;
+    int b = a + 1;
+    int end_a = 2 * stack_count[a];
+    int end_b = 2 * stack_count[b];
+    int ia = 0;
+    int ib = 0;
+    bool in_a = false;
+    bool in_b = false;
+    bool open = false;
+    double open_t = 0.0LF;
+    vec3 open_n = vec3(0.0);
+    while (ia < end_a || ib < end_b) {
+        double ta = ia < end_a ? boundary_t(a, ia) : 1.0e301LF;
+        double tb = ib < end_b ? boundary_t(b, ib) : 1.0e301LF;
+        double t = min(ta, tb);
+        bool before = op_holds(op, in_a, in_b);
+        // The group at t: at most an exit and an entry per operand.
+        bool g_left[4];
+        bool g_entering[4];
+        vec3 g_normal[4];
+        int g = 0;
+        while (ia < end_a && boundary_t(a, ia) == t) {
+            Span sp = stack_spans[a][ia >> 1];
+            g_left[g] = true;
+            g_entering[g] = (ia & 1) == 0;
+            g_normal[g] = g_entering[g] ? sp.n0 : sp.n1;
+            in_a = g_entering[g];
+            g++;
+            ia++;
+        }
+        while (ib < end_b && boundary_t(b, ib) == t) {
+            Span sp = stack_spans[b][ib >> 1];
+            g_left[g] = false;
+            g_entering[g] = (ib & 1) == 0;
+            g_normal[g] = g_entering[g] ? sp.n0 : sp.n1;
+            in_b = g_entering[g];
+            g++;
+            ib++;
+        }
+        bool after = op_holds(op, in_a, in_b);
+        if (before != after) {
+            int pick = 0;
+            for (int k = 0; k < g; ++k) {
+                bool ca = g_left[k] ? g_entering[k] : in_a;
+                bool cb = g_left[k] ? in_b : g_entering[k];
+                if (op_holds(op, ca, cb) == after) {
+                    pick = k;
+                    break;
+                }
+            }
+            vec3 n = g_normal[pick];
+            if (op == RAY_OP_DIFFERENCE && !g_left[pick]) {
+                n = -n;
+            }
+            if (after) {
+                open = true;
+                open_t = t;
+                open_n = n;
+            } else if (open) {
+                open = false;
+                if (open_t < t && out_n < RAY_SPANS) {
+                    out_spans[out_n++] = Span(open_t, t, open_n, n);
+                }
+            }
+        }
+    }
+    for (int i = 0; i < out_n; ++i) {
+        stack_spans[a][i] = out_spans[i];
+    }
+    stack_count[a] = out_n;
+}
+
+// The first crossing strictly after t_min of solid `solid` along the
+// camera-relative ray `r` (entering a span, or leaving one the ray starts
+// in), with its outward unit normal.
+bool solid_first_hit(uvec4 solid, DRay r, double t_min, out double t, out vec3 n) {
+    int top = 0;
+    for (uint k = 0u; k < solid.y; ++k) {
+        uvec4 node = program[solid.x + k];
+        if (node.x >= RAY_OP_UNION) {
+            combine(node.x, top - 2);
+            top -= 1;
+            continue;
+        }
+        RayLeaf leaf = leaves[node.y];
+        DRay local = DRay(
+            (leaf.inv0 * r.origin.x + leaf.inv1 * r.origin.y + leaf.inv2 * r.origin.z + leaf.inv3).xyz,
+            (leaf.inv0 * r.dir.x + leaf.inv1 * r.dir.y + leaf.inv2 * r.dir.z).xyz);
+        leaf_spans(node.x, leaf.params.xy, local, top);
+        mat3 to_parent = mat3(leaf.normal0.xyz, leaf.normal1.xyz, leaf.normal2.xyz);
+        for (int i = 0; i < stack_count[top]; ++i) {
+            vec3 a = to_parent * stack_spans[top][i].n0;
+            vec3 b = to_parent * stack_spans[top][i].n1;
+            stack_spans[top][i].n0 = length(a) > 0.0 ? normalize(a) : vec3(0.0);
+            stack_spans[top][i].n1 = length(b) > 0.0 ? normalize(b) : vec3(0.0);
+        }
+        top += 1;
+    }
+    for (int i = 0; i < stack_count[0]; ++i) {
+        Span sp = stack_spans[0][i];
+        if (sp.t0 > t_min) {
+            t = sp.t0;
+            n = sp.n0;
+            return true;
+        }
+        if (sp.t1 > t_min && sp.t1 < RAY_INF) {
+            t = sp.t1;
+            n = sp.n1;
+            return true;
+        }
+    }
+    return false;
+}

@@ -1,0 +1,510 @@
+//! The ray caster (`rays`): one primary ray per pixel centre, on the GPU,
+//! in f64, against every object's triangles (the watertight test of Woop,
+//! Benthin & Wald) and exact solids (primitives and CSG trees by Roth's
+//! classification of interval lists), lit by the shared lighting include.
+//!
+//! It is the device twin of the host oracle `ray::render` (same rays, same
+//! tests, same tie rule) rather than another rasterizer: it ignores the
+//! geometry stage's screen triangles and reads the scene itself, so exact
+//! shapes are drawn exactly while the rasterizers draw their tessellation.
+//! Its visibility therefore agrees with the rasterizers' only away from
+//! edges (they snap vertices to 1/256 px, rays do not), and it writes no
+//! visible-triangle ids.
+//!
+//! Pass 1 (`ray_cast.comp`) runs once per chunk of items, in scene order,
+//! keeping each pixel's nearest hit; chunks are sized by a loop-cost model
+//! so no invocation reaches lavapipe's loop limit (`LOOP_BUDGET`). Pass 2
+//! (`ray_shade.comp`) finds each pixel's winning item again for its normal
+//! and lights it. The scene's buffers stay resident while it is unchanged.
+
+use std::collections::HashMap;
+
+use ash::vk;
+use glam::{DMat3, DMat4, DVec3};
+
+use super::compute::{merge_by_pass, slice_rows};
+use super::strategy::{
+    Context, Drawn, Draws, Job, Lines, MeshJob, RasterStrategy, Registration, Runs, StrategyInfo,
+    TargetUse,
+};
+use super::PassTime;
+use crate::constants::*;
+use crate::gpu::descriptors::{FramePool, Resource};
+use crate::gpu::pipeline::{self, Pipeline};
+use crate::gpu::resident::{Resident, Scratch};
+use crate::gpu::shader::spirv;
+use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
+use crate::gpu::{Gpu, GpuError, GpuResult};
+use crate::ray::csg::{Csg, Op};
+use crate::ray::shape::Primitive;
+use crate::scene::space::Scene3D;
+use crate::shade::{pack, Effects};
+
+pub const REGISTRATION: Registration = Registration {
+    info: StrategyInfo {
+        name: "rays",
+        about: "compute ray casting in f64: one primary ray per pixel against triangles (watertight) and exact solids (CSG by interval classification); exact shapes drawn exactly",
+        draws: Draws {
+            lines: Lines::None,
+            polygons: false,
+            meshes: false,
+            msaa: false,
+            rays: true,
+        },
+        runs: Runs::Device,
+    },
+    make: |gpu| Ok(Box::new(Rays::new(gpu)?)),
+};
+
+/// Loop iterations the cost model charges (see `ray_solids.glsl`): a
+/// triangle, a non-torus leaf, a torus (three levels of root isolation with
+/// bisections capped at 200 steps), one CSG operation, a solid's fixed part.
+const COST_TRIANGLE: u64 = 4;
+const COST_LEAF: u64 = 24;
+const COST_TORUS: u64 = 2400;
+const COST_OP: u64 = 96;
+const COST_SOLID: u64 = 8;
+
+/// `ray_scene.glsl`'s `RayTriangle`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuRayTriangle {
+    v: [[f64; 4]; 3],
+    n: [[f32; 4]; 3],
+    face: [f32; 4],
+}
+
+/// `ray_scene.glsl`'s `RayLeaf`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuRayLeaf {
+    inverse: [[f64; 4]; 4],
+    params: [f64; 4],
+    normal: [[f32; 4]; 3],
+    pad: [f32; 4],
+}
+
+/// `ray_scene.glsl`'s `RayParams`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct GpuRayParams {
+    clip_to_relative: [[f64; 4]; 4],
+    viewport: [f64; 4],
+}
+
+/// `ray_scene.glsl`'s `RayPush`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct RayPush {
+    width: u32,
+    height: u32,
+    slice_row0: u32,
+    slice_rows: u32,
+    item_first: u32,
+    item_count: u32,
+    background: u32,
+    first: u32,
+}
+
+/// A scene packed for the ray caster.
+#[derive(Default)]
+pub struct Packed {
+    /// (RAY_ITEM_*, index, object, material), in scene order.
+    pub items: Vec<[u32; 4]>,
+    pub triangles: Vec<GpuRayTriangle>,
+    /// (first program node, node count, 0, 0).
+    pub solids: Vec<[u32; 4]>,
+    pub program: Vec<[u32; 4]>,
+    pub leaves: Vec<GpuRayLeaf>,
+    /// Loop cost of each item.
+    pub costs: Vec<u64>,
+}
+
+fn v4(v: DVec3, w: f64) -> [f64; 4] {
+    [v.x, v.y, v.z, w]
+}
+
+fn f4(v: DVec3) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, 0.0]
+}
+
+/// Packs every object of `scene`, camera-relative: triangles for meshes,
+/// a post-order CSG program for exact solids. Fails, naming the object,
+/// for a tree the shader's fixed lists could not hold.
+pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
+    let mut p = Packed::default();
+    for (k, object) in scene.objects.iter().enumerate() {
+        let m = scene.camera.relative_from(&object.transform);
+        if let Some(exact) = &object.exact {
+            let first = p.program.len() as u32;
+            let mut cost = COST_SOLID;
+            let mut depth = 0;
+            let mut max_depth = 0;
+            let spans = flatten(
+                &exact.solid,
+                m,
+                &mut p,
+                &mut cost,
+                &mut depth,
+                &mut max_depth,
+            );
+            let refuse = |why: String| GpuError::Unsupported {
+                strategy: "rays",
+                reason: format!("object `{}`: {why}", object.name),
+            };
+            if spans > RAY_SPANS as usize {
+                return Err(refuse(format!(
+                    "its CSG tree may cut a ray into {spans} intervals; the ray caster keeps {RAY_SPANS} per operand"
+                )));
+            }
+            if max_depth > RAY_STACK as usize {
+                return Err(refuse(format!(
+                    "its CSG tree needs {max_depth} operand lists at once; the ray caster keeps {RAY_STACK}"
+                )));
+            }
+            if cost > LOOP_BUDGET / 2 {
+                return Err(refuse(format!(
+                    "one ray through its CSG tree may take {cost} loop steps, past the budget of {}",
+                    LOOP_BUDGET / 2
+                )));
+            }
+            p.items.push([
+                RAY_ITEM_SOLID,
+                p.solids.len() as u32,
+                k as u32,
+                object.material,
+            ]);
+            p.solids.push([first, p.program.len() as u32 - first, 0, 0]);
+            p.costs.push(cost);
+            continue;
+        }
+        let normal = DMat3::from_mat4(m.inverse()).transpose();
+        let mesh = &object.mesh;
+        for t in &mesh.triangles {
+            let v = t
+                .positions
+                .map(|i| m.transform_point3(mesh.positions[i as usize]));
+            let n = t
+                .normals
+                .map(|i| (normal * mesh.normals[i as usize]).normalize_or_zero());
+            let face = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
+            p.items.push([
+                RAY_ITEM_TRIANGLE,
+                p.triangles.len() as u32,
+                k as u32,
+                object.material_of(t.material),
+            ]);
+            p.triangles.push(GpuRayTriangle {
+                v: v.map(|x| v4(x, 0.0)),
+                n: n.map(f4),
+                face: f4(face),
+            });
+            p.costs.push(COST_TRIANGLE);
+        }
+    }
+    Ok(p)
+}
+
+/// Appends `csg`'s post-order program under placement `m`; returns the
+/// most intervals its result can hold along one ray, tracking the cost and
+/// the operand stack's depth.
+fn flatten(
+    csg: &Csg,
+    m: DMat4,
+    p: &mut Packed,
+    cost: &mut u64,
+    depth: &mut usize,
+    max_depth: &mut usize,
+) -> usize {
+    match csg {
+        Csg::Leaf { primitive, .. } => {
+            let inverse = m.inverse();
+            let normal = DMat3::from_mat4(inverse).transpose();
+            let (code, params, spans) = match *primitive {
+                Primitive::Sphere => (RAY_LEAF_SPHERE, [0.0; 2], 1),
+                Primitive::Box => (RAY_LEAF_BOX, [0.0; 2], 1),
+                Primitive::Cylinder => (RAY_LEAF_CYLINDER, [0.0; 2], 1),
+                Primitive::Cone => (RAY_LEAF_CONE, [0.0; 2], 2),
+                Primitive::HalfSpace => (RAY_LEAF_HALF_SPACE, [0.0; 2], 1),
+                Primitive::Torus { major, minor } => (RAY_LEAF_TORUS, [major, minor], 2),
+            };
+            *cost += if code == RAY_LEAF_TORUS {
+                COST_TORUS
+            } else {
+                COST_LEAF
+            };
+            p.program.push([code, p.leaves.len() as u32, 0, 0]);
+            p.leaves.push(GpuRayLeaf {
+                inverse: inverse.to_cols_array_2d(),
+                params: [params[0], params[1], 0.0, 0.0],
+                normal: [normal.x_axis, normal.y_axis, normal.z_axis].map(f4),
+                pad: [0.0; 4],
+            });
+            *depth += 1;
+            *max_depth = (*max_depth).max(*depth);
+            spans
+        }
+        Csg::Transform(t) => flatten(&t.child, m * t.matrix, p, cost, depth, max_depth),
+        Csg::Node { op, left, right } => {
+            let a = flatten(left, m, p, cost, depth, max_depth);
+            let b = flatten(right, m, p, cost, depth, max_depth);
+            *cost += COST_OP;
+            *depth -= 1;
+            let code = match op {
+                Op::Union => RAY_OP_UNION,
+                Op::Intersection => RAY_OP_INTERSECTION,
+                Op::Difference => RAY_OP_DIFFERENCE,
+            };
+            p.program.push([code, 0, 0, 0]);
+            match op {
+                Op::Union | Op::Difference => a + b,
+                Op::Intersection => (a + b).saturating_sub(1),
+            }
+        }
+    }
+}
+
+/// Consecutive item ranges whose loop cost stays within the budget.
+pub fn chunks(costs: &[u64], budget: u64) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    let (mut first, mut sum) = (0usize, 0u64);
+    for (i, &c) in costs.iter().enumerate() {
+        if sum + c > budget && i > first {
+            out.push((first as u32, (i - first) as u32));
+            first = i;
+            sum = 0;
+        }
+        sum += c;
+    }
+    if first < costs.len() {
+        out.push((first as u32, (costs.len() - first) as u32));
+    }
+    out
+}
+
+struct Rays {
+    cast: Option<Pipeline>,
+    shades: HashMap<Effects, Pipeline>,
+    /// Params (per frame: the camera), lights (per frame), materials, items,
+    /// triangles, solids, program, leaves.
+    resident: Vec<Resident>,
+    states: Scratch,
+    pool: FramePool,
+}
+
+const SHADE_BINDINGS: usize = 10;
+
+impl Rays {
+    fn new(gpu: &Gpu) -> GpuResult<Rays> {
+        let sb = vk::DescriptorType::STORAGE_BUFFER;
+        let push = std::mem::size_of::<RayPush>() as u32;
+        let cast = if gpu.info.shader_float64 {
+            Some(pipeline::compute(
+                gpu,
+                &spirv("ray_cast.comp")?,
+                &[sb; 7],
+                push,
+            )?)
+        } else {
+            None
+        };
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let resident = vec![
+            Resident::per_frame("ray params", usage),
+            Resident::per_frame("ray lights", usage),
+            Resident::new("ray materials", usage),
+            Resident::new("ray items", usage),
+            Resident::new("ray triangles", usage),
+            Resident::new("ray solids", usage),
+            Resident::new("ray program", usage),
+            Resident::new("ray leaves", usage),
+        ];
+        Ok(Rays {
+            cast,
+            shades: HashMap::new(),
+            resident,
+            states: Scratch::new("ray pixel states", usage),
+            pool: FramePool::default(),
+        })
+    }
+
+    fn render(&mut self, cx: &mut Context, job: &MeshJob) -> GpuResult<Vec<PassTime>> {
+        let gpu = cx.gpu;
+        let scene = job.scene;
+        let Some(cast) = &self.cast else {
+            return Err(GpuError::MissingFeature {
+                device: gpu.info.name.clone(),
+                what: "shaderFloat64, which the ray caster (f64 throughout) needs".into(),
+            });
+        };
+        if let std::collections::hash_map::Entry::Vacant(slot) = self.shades.entry(job.effects) {
+            let code = job.effects.spirv(cx.compiler, "ray_shade.comp")?;
+            let sb = vk::DescriptorType::STORAGE_BUFFER;
+            let mut kinds = [sb; SHADE_BINDINGS];
+            kinds[SHADE_BINDINGS - 1] = vk::DescriptorType::STORAGE_IMAGE;
+            let push = std::mem::size_of::<RayPush>() as u32;
+            slot.insert(pipeline::compute(gpu, &code, &kinds, push)?);
+        }
+        let shade = &self.shades[&job.effects];
+        let packed = pack(scene)?;
+        let vp = scene.viewport;
+        let params = GpuRayParams {
+            clip_to_relative: scene
+                .camera
+                .clip_from_relative()
+                .inverse()
+                .to_cols_array_2d(),
+            viewport: [vp.x, vp.y, vp.width, vp.height],
+        };
+        // Empty lists still bind a buffer.
+        fn bytes<T: bytemuck::Pod>(v: &[T]) -> Vec<u8> {
+            let b = bytemuck::cast_slice(v).to_vec();
+            if b.is_empty() {
+                vec![0; 16]
+            } else {
+                b
+            }
+        }
+        let lists = [
+            bytemuck::bytes_of(&params).to_vec(),
+            pack::lights(scene),
+            bytes(&pack::materials(scene)),
+            bytes(&packed.items),
+            bytes(&packed.triangles),
+            bytes(&packed.solids),
+            bytes(&packed.program),
+            bytes(&packed.leaves),
+        ];
+        for (r, b) in self.resident.iter_mut().zip(&lists) {
+            cx.hold(r, b)?;
+        }
+        let (w, h) = (scene.width, scene.height);
+        let rows = slice_rows(gpu, w, h, 16);
+        self.states
+            .ensure(gpu, u64::from(rows) * u64::from(w) * 16)?;
+        let chunks = chunks(&packed.costs, LOOP_BUDGET - 1000);
+        let pool = self.pool.begin(gpu, 2)?;
+        let r = &self.resident;
+        let scene_buffers = || r[3..].iter().map(|x| Resource::Buffer(x.buffer()));
+        let mut cast_res = vec![Resource::Buffer(r[0].buffer())];
+        cast_res.extend(scene_buffers());
+        cast_res.push(Resource::Buffer(self.states.buffer()));
+        let cast_set = pool.set(gpu, cast.set_layout, &cast_res)?;
+        let mut shade_res = vec![
+            Resource::Buffer(r[1].buffer()),
+            Resource::Buffer(r[2].buffer()),
+            Resource::Buffer(r[0].buffer()),
+        ];
+        shade_res.extend(scene_buffers());
+        shade_res.push(Resource::Buffer(self.states.buffer()));
+        shade_res.push(Resource::StorageImage(cx.target.color.view));
+        let shade_set = pool.set(gpu, shade.set_layout, &shade_res)?;
+        let slices = h.div_ceil(rows);
+        cx.timer.ensure_capacity(gpu, 2 + 2 * slices)?;
+        let target = cx.target;
+        let d = &gpu.device;
+        let compute = Access::COMPUTE_RW_BUFFER;
+        let stage = vk::ShaderStageFlags::COMPUTE;
+        let background = u32::from_le_bytes(scene.background);
+        cx.submit(|cmd, timer| {
+            timer.reset(gpu, cmd);
+            timer.mark(gpu, cmd, "start")?;
+            barrier(
+                d,
+                cmd,
+                &[],
+                &[image_barrier(
+                    target.color.raw,
+                    vk::ImageAspectFlags::COLOR,
+                    Access::NONE,
+                    Access::COMPUTE_RW,
+                )],
+            );
+            let mut row0 = 0;
+            while row0 < h {
+                let push = |first: u32, count: u32, initial: bool| RayPush {
+                    width: w,
+                    height: h,
+                    slice_row0: row0,
+                    slice_rows: rows.min(h - row0),
+                    item_first: first,
+                    item_count: count,
+                    background,
+                    first: u32::from(initial),
+                };
+                let groups = (w.div_ceil(8), rows.min(h - row0).div_ceil(8));
+                cast.bind(gpu, cmd, Some(cast_set));
+                // An empty scene still clears the states once.
+                let runs = if chunks.is_empty() {
+                    vec![(0, 0)]
+                } else {
+                    chunks.clone()
+                };
+                for (i, &(first, count)) in runs.iter().enumerate() {
+                    if i > 0 {
+                        barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+                    }
+                    cast.push(gpu, cmd, stage, &push(first, count, i == 0));
+                    // SAFETY: recording state; bound compute pipeline and set.
+                    unsafe { d.cmd_dispatch(cmd, groups.0, groups.1, 1) };
+                }
+                timer.mark(gpu, cmd, "cast")?;
+                barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+                shade.bind(gpu, cmd, Some(shade_set));
+                shade.push(gpu, cmd, stage, &push(0, 0, false));
+                // SAFETY: as above.
+                unsafe { d.cmd_dispatch(cmd, groups.0, groups.1, 1) };
+                timer.mark(gpu, cmd, "shade")?;
+                row0 += rows;
+                if row0 < h {
+                    barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+                }
+            }
+            Ok(TargetUse {
+                color: Access::COMPUTE_RW,
+                ids: None,
+            })
+        })?;
+        Ok(merge_by_pass(cx.timer.passes(gpu)?))
+    }
+}
+
+impl RasterStrategy for Rays {
+    fn draw(&mut self, cx: &mut Context<'_>, job: &Job<'_>) -> GpuResult<Drawn> {
+        match job {
+            Job::Mesh(m) => Ok(Drawn::Target(self.render(cx, m)?)),
+            Job::Flat { .. } => Err(GpuError::Unsupported {
+                strategy: "rays",
+                reason: "casts rays through 3D scenes only".into(),
+            }),
+        }
+    }
+
+    fn destroy(self: Box<Self>, gpu: &Gpu) {
+        let me = *self;
+        for r in me.resident {
+            r.destroy(gpu);
+        }
+        me.states.destroy(gpu);
+        me.pool.destroy(gpu);
+        if let Some(c) = me.cast {
+            c.destroy(gpu);
+        }
+        for (_, s) in me.shades {
+            s.destroy(gpu);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chunks_stay_within_the_budget_and_cover_every_item_in_order() {
+        let costs = [4, 4, 2400, 4, 30000, 30000, 4];
+        let c = chunks(&costs, 30004);
+        assert_eq!(c, vec![(0, 4), (4, 1), (5, 2)]);
+        assert!(chunks(&[], 10).is_empty());
+    }
+}
