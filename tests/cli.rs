@@ -419,9 +419,9 @@ fn compare_leaves_out_a_strategy_that_cannot_draw_the_scene() {
         .as_str()
         .unwrap()
         .contains("16384"));
-    // Every pair of the others, exact; none with graphics.
+    // Every pair of the others that draw polygons, exact; none with graphics.
     let pairs = v["pairs"].as_array().unwrap();
-    let others = BUILTIN.len() - 1;
+    let others = BUILTIN.iter().filter(|r| r.info.draws.polygons).count() - 1;
     assert_eq!(pairs.len(), others * (others - 1) / 2, "{v}");
     assert!(pair_names(&v).contains(&("compute".into(), "cpu".into())));
     for p in pairs {
@@ -617,7 +617,10 @@ fn bench_writes_the_sweep_and_times_one_scene() {
     assert_eq!(code, 0, "{stdout} {err}");
     let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
     let timings = v["timings"].as_array().unwrap();
-    assert_eq!(timings.len(), BUILTIN.len(), "{v}");
+    let drawing = BUILTIN.iter().filter(|r| r.info.draws.polygons).count();
+    assert_eq!(timings.len(), drawing, "{v}");
+    // The ray caster draws no 2D scenes and says so.
+    assert_eq!(v["skipped"].as_array().unwrap().len(), BUILTIN.len() - drawing, "{v}");
     for t in timings {
         assert_eq!(t["frames"], 2, "{t}");
         assert!(t["median_ms"].as_f64().unwrap() >= 0.0, "{t}");
