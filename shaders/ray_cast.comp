@@ -12,7 +12,7 @@
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(std430, set = 0, binding = 6) buffer States {
+layout(std430, set = 0, binding = 7) buffer States {
     RayState states[];
 };
 
@@ -36,7 +36,12 @@ void main() {
         uvec4 it = items[item];
         double limit = s.item == 0xffffffffu ? past_one : s.t;
         double t;
-        if (it.x == RAY_ITEM_TRIANGLE) {
+        if (it.x == RAY_ITEM_BOUNDS) {
+            // Skip what the box holds when the ray misses it.
+            if (!box_hit(r, it.y, limit)) {
+                k += min(it.w, pc.item_count - 1u - k);
+            }
+        } else if (it.x == RAY_ITEM_TRIANGLE) {
             dvec3 w;
             if (triangle_hit(r, triangle_vertices(triangles[it.y]), 0.0LF, limit, t, w)) {
                 s.t = t;

@@ -11,10 +11,10 @@
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(std430, set = 0, binding = 8) readonly buffer States {
+layout(std430, set = 0, binding = 9) readonly buffer States {
     RayState states[];
 };
-layout(set = 0, binding = 9, rgba8) uniform writeonly image2D target;
+layout(set = 0, binding = 10, rgba8) uniform writeonly image2D target;
 
 void main() {
     uvec2 g = gl_GlobalInvocationID.xy;

@@ -125,9 +125,13 @@ pub const GEOMETRY_ERROR_SUBGROUPS: u32 = 4;
 /// more are refused on the host (`raster::rays`), never cut short.
 pub const RAY_SPANS: u32 = 8;
 pub const RAY_STACK: u32 = 8;
-/// Ray-caster item kinds: a triangle, or a solid (a CSG program).
+/// Ray-caster item kinds: a triangle, a solid (a CSG program), or a box
+/// bounding the items that follow it (skipped together when a ray misses).
 pub const RAY_ITEM_TRIANGLE: u32 = 0;
 pub const RAY_ITEM_SOLID: u32 = 1;
+pub const RAY_ITEM_BOUNDS: u32 = 2;
+/// Consecutive triangles of one mesh under one ray-caster box.
+pub const RAY_GROUP: usize = 32;
 /// CSG program codes: a primitive leaf, or an operation on the top two
 /// lists of the stack.
 pub const RAY_LEAF_SPHERE: u32 = 0;
@@ -194,6 +198,7 @@ pub fn glsl_header() -> String {
         ("RAY_STACK", RAY_STACK as i64),
         ("RAY_ITEM_TRIANGLE", RAY_ITEM_TRIANGLE as i64),
         ("RAY_ITEM_SOLID", RAY_ITEM_SOLID as i64),
+        ("RAY_ITEM_BOUNDS", RAY_ITEM_BOUNDS as i64),
         ("RAY_LEAF_SPHERE", RAY_LEAF_SPHERE as i64),
         ("RAY_LEAF_BOX", RAY_LEAF_BOX as i64),
         ("RAY_LEAF_CYLINDER", RAY_LEAF_CYLINDER as i64),

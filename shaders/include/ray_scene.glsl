@@ -38,7 +38,8 @@ layout(std430, set = 0, binding = RAY_BINDING) readonly buffer RayParams {
     dmat4 clip_to_relative; // inverse of clip_from_relative
     dvec4 viewport;         // x, y, width, height
 };
-// x: RAY_ITEM_*, y: index in triangles or solids, z: object, w: material.
+// x: RAY_ITEM_*, y: index in triangles, solids or boxes, z: object, w:
+// material (a box: how many items after it it bounds).
 layout(std430, set = 0, binding = RAY_BINDING + 1) readonly buffer RayItems {
     uvec4 items[];
 };
@@ -55,6 +56,10 @@ layout(std430, set = 0, binding = RAY_BINDING + 4) readonly buffer RayProgram {
 };
 layout(std430, set = 0, binding = RAY_BINDING + 5) readonly buffer RayLeaves {
     RayLeaf leaves[];
+};
+// Boxes: lo, hi (already padded on the host).
+layout(std430, set = 0, binding = RAY_BINDING + 6) readonly buffer RayBoxes {
+    dvec4 boxes[];
 };
 
 layout(push_constant) uniform RayPush {
@@ -143,4 +148,28 @@ bool triangle_hit(DRay r, dvec3 v[3], double t_min, double t_max, out double t, 
 
 dvec3[3] triangle_vertices(RayTriangle tri) {
     return dvec3[3](tri.v0.xyz, tri.v1.xyz, tri.v2.xyz);
+}
+
+// Whether the ray meets box `b` at some t in [0, limit] (slabs; a ray
+// parallel to a slab meets it only from inside).
+bool box_hit(DRay r, uint b, double limit) {
+    dvec3 lo = boxes[2u * b].xyz;
+    dvec3 hi = boxes[2u * b + 1u].xyz;
+    double t0 = 0.0LF;
+    double t1 = limit;
+    for (int a = 0; a < 3; ++a) {
+        double o = r.origin[a];
+        double d = r.dir[a];
+        if (d == 0.0LF) {
+            if (o < lo[a] || o > hi[a]) {
+                return false;
+            }
+            continue;
+        }
+        double ta = (lo[a] - o) / d;
+        double tb = (hi[a] - o) / d;
+        t0 = max(t0, min(ta, tb));
+        t1 = min(t1, max(ta, tb));
+    }
+    return t0 <= t1;
 }

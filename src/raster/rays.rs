@@ -64,6 +64,7 @@ const COST_LEAF: u64 = 24;
 const COST_TORUS: u64 = 2400;
 const COST_OP: u64 = 96;
 const COST_SOLID: u64 = 8;
+const COST_BOX: u64 = 6;
 
 /// `ray_scene.glsl`'s `RayTriangle`.
 #[repr(C)]
@@ -116,6 +117,8 @@ pub struct Packed {
     pub solids: Vec<[u32; 4]>,
     pub program: Vec<[u32; 4]>,
     pub leaves: Vec<GpuRayLeaf>,
+    /// Two (lo, hi) per box, padded outward.
+    pub boxes: Vec<[f64; 4]>,
     /// Loop cost of each item.
     pub costs: Vec<u64>,
 }
@@ -128,14 +131,51 @@ fn f4(v: DVec3) -> [f32; 4] {
     [v.x as f32, v.y as f32, v.z as f32, 0.0]
 }
 
-/// Packs every object of `scene`, camera-relative: triangles for meshes,
-/// a post-order CSG program for exact solids. Fails, naming the object,
-/// for a tree the shader's fixed lists could not hold.
+impl Packed {
+    /// Appends a box around `points` bounding the next `skip` items; its
+    /// faces are moved out by a relative 1e-9 so rounding in the ray's box
+    /// test never loses a hit on a face.
+    fn bound(&mut self, points: impl Iterator<Item = DVec3>, object: u32, skip: usize) {
+        let (lo, hi) = points.fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| {
+            (a.min(p), b.max(p))
+        });
+        if !(lo.is_finite() && hi.is_finite()) {
+            return;
+        }
+        let pad = 1e-9 * ((hi - lo).max_element() + lo.abs().max(hi.abs()).max_element()) + 1e-300;
+        self.items.push([
+            RAY_ITEM_BOUNDS,
+            (self.boxes.len() / 2) as u32,
+            object,
+            skip as u32,
+        ]);
+        self.boxes.push(v4(lo - DVec3::splat(pad), 0.0));
+        self.boxes.push(v4(hi + DVec3::splat(pad), 0.0));
+        self.costs.push(COST_BOX);
+    }
+}
+
+/// Packs every object of `scene`, camera-relative: triangles for meshes
+/// (under a box per object and one per RAY_GROUP consecutive triangles, so
+/// a ray that misses a box skips what it holds), a post-order CSG program
+/// for exact solids (under their box when bounded). Fails, naming the
+/// object, for a tree the shader's fixed lists could not hold.
 pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
     let mut p = Packed::default();
     for (k, object) in scene.objects.iter().enumerate() {
         let m = scene.camera.relative_from(&object.transform);
         if let Some(exact) = &object.exact {
+            let (lo, hi) = exact.solid.bounds();
+            let corners = (0..8).map(|c| {
+                m.transform_point3(DVec3::new(
+                    if c & 1 == 0 { lo.x } else { hi.x },
+                    if c & 2 == 0 { lo.y } else { hi.y },
+                    if c & 4 == 0 { lo.z } else { hi.z },
+                ))
+            });
+            if lo.is_finite() && hi.is_finite() {
+                p.bound(corners, k as u32, 1);
+            }
             let first = p.program.len() as u32;
             let mut cost = COST_SOLID;
             let mut depth = 0;
@@ -180,10 +220,23 @@ pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
         }
         let normal = DMat3::from_mat4(m.inverse()).transpose();
         let mesh = &object.mesh;
-        for t in &mesh.triangles {
-            let v = t
-                .positions
-                .map(|i| m.transform_point3(mesh.positions[i as usize]));
+        let placed = |t: &crate::scene::mesh::MeshTriangle| {
+            t.positions
+                .map(|i| m.transform_point3(mesh.positions[i as usize]))
+        };
+        let n = mesh.triangles.len();
+        let groups = n.div_ceil(RAY_GROUP);
+        p.bound(
+            mesh.triangles.iter().flat_map(placed),
+            k as u32,
+            n + groups,
+        );
+        for (g, t) in mesh.triangles.iter().enumerate() {
+            if g % RAY_GROUP == 0 {
+                let group = &mesh.triangles[g..(g + RAY_GROUP).min(n)];
+                p.bound(group.iter().flat_map(placed), k as u32, group.len());
+            }
+            let v = placed(t);
             let n = t
                 .normals
                 .map(|i| (normal * mesh.normals[i as usize]).normalize_or_zero());
@@ -286,13 +339,13 @@ struct Rays {
     cast: Option<Pipeline>,
     shades: HashMap<Effects, Pipeline>,
     /// Params (per frame: the camera), lights (per frame), materials, items,
-    /// triangles, solids, program, leaves.
+    /// triangles, solids, program, leaves, boxes.
     resident: Vec<Resident>,
     states: Scratch,
     pool: FramePool,
 }
 
-const SHADE_BINDINGS: usize = 10;
+const SHADE_BINDINGS: usize = 11;
 
 impl Rays {
     fn new(gpu: &Gpu) -> GpuResult<Rays> {
@@ -318,6 +371,7 @@ impl Rays {
             Resident::new("ray solids", usage),
             Resident::new("ray program", usage),
             Resident::new("ray leaves", usage),
+            Resident::new("ray boxes", usage),
         ];
         Ok(Rays {
             cast,
@@ -374,6 +428,7 @@ impl Rays {
             bytes(&packed.solids),
             bytes(&packed.program),
             bytes(&packed.leaves),
+            bytes(&packed.boxes),
         ];
         for (r, b) in self.resident.iter_mut().zip(&lists) {
             cx.hold(r, b)?;
