@@ -43,6 +43,7 @@ pub mod geom;
 pub mod gpu;
 pub mod orbit;
 pub mod output;
+pub mod patch;
 pub mod raster;
 pub mod ray;
 pub mod render;
