@@ -6,6 +6,10 @@
 //! columns index `c` (the `.bpt` order). Its four edges are cubic Bézier
 //! curves whose control points are the patch's border control points, so
 //! two patches that share border control points share the edge exactly.
+//!
+//! Orientation: the front (outward) side is the side of Qv × Qu, the
+//! convention of the `.bpt` teapot (its control points run clockwise seen
+//! from outside when `u` is taken first).
 
 use glam::DVec3;
 
@@ -119,7 +123,7 @@ impl Patch {
         (hi - lo).length()
     }
 
-    /// The unit normal Qu × Qv at (u, v).
+    /// The unit outward normal Qv × Qu at (u, v).
     ///
     /// Where that cross product vanishes (a border collapsed to a point, as
     /// at the teapot's lid top and bottom centre, or parallel derivatives)
@@ -137,7 +141,7 @@ impl Patch {
         // are rounding noise.
         let tiny = scale * scale * 1e-12;
         let (qu, qv) = (self.du(u, v), self.dv(u, v));
-        let n = qu.cross(qv);
+        let n = qv.cross(qu);
         if n.length() > tiny {
             return n.normalize();
         }
@@ -148,25 +152,25 @@ impl Patch {
         let quv = self.combine(bernstein_d(u), bernstein_d(v));
         let qu1 = quu * a + quv * b; // d(Qu) along (a, b)
         let qv1 = quv * a + qvv * b; // d(Qv) along (a, b)
-        let n1 = qu1.cross(qv) + qu.cross(qv1);
+        let n1 = qv.cross(qu1) + qv1.cross(qu);
         if n1.length() > tiny {
             return n1.normalize();
         }
-        let n2 = qu1.cross(qv1);
+        let n2 = qv1.cross(qu1);
         if n2.length() > tiny {
             return n2.normalize();
         }
         for k in 1..=12 {
             let t = 0.5f64.powi(40 - 3 * k);
             let (uu, vv) = (u + a * t, v + b * t);
-            let n = self.du(uu, vv).cross(self.dv(uu, vv));
+            let n = self.dv(uu, vv).cross(self.du(uu, vv));
             if n.length() > tiny {
                 return n.normalize();
             }
         }
         let p = &self.p;
-        (p[3][3] - p[0][0])
-            .cross(p[0][3] - p[3][0])
+        (p[0][3] - p[3][0])
+            .cross(p[3][3] - p[0][0])
             .try_normalize()
             .unwrap_or(DVec3::Z)
     }

@@ -12,7 +12,9 @@
 //! Catmull-Rom cubic (one-sided at the ends), whose Bézier points are the
 //! rows of one patch per span: consecutive patches share their border row
 //! exactly and join C1 along the path, so the net tessellates without
-//! cracks. Exact in s; in t the surface interpolates the stations and
+//! cracks. Rows run along the path (u = t), columns along the section
+//! (v = s), so a section running counter-clockwise about the path's
+//! direction faces outward. Exact in s; in t the surface interpolates the stations and
 //! approximates the frame's motion between them.
 //!
 //! The sweep meshes of [`crate::scene::mesh::sweep`] follow a polyline path

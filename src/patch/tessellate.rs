@@ -321,12 +321,14 @@ pub fn tessellate(
                     .rev()
                     .map(|v| [u0, v]),
             );
+            // The ring runs counter-clockwise in (u, v), which is clockwise
+            // seen from the front (Qv × Qu): emit each triangle reversed.
             let tris: Vec<[[u32; 2]; 3]> = if ring.len() == 4 {
-                vec![[ring[0], ring[1], ring[2]], [ring[0], ring[2], ring[3]]]
+                vec![[ring[0], ring[2], ring[1]], [ring[0], ring[3], ring[2]]]
             } else {
                 let c = [(u0 + u1) / 2, (v0 + v1) / 2];
                 (0..ring.len())
-                    .map(|i| [c, ring[i], ring[(i + 1) % ring.len()]])
+                    .map(|i| [c, ring[(i + 1) % ring.len()], ring[i]])
                     .collect()
             };
             out.leaves += 1;

@@ -66,6 +66,11 @@ pub const EXAMPLES: &[Example] = &[
         include_str!("../../assets/spheres-gouraud.toml"),
     ),
     shipped(
+        "swept-patches.toml",
+        include_str!("../../assets/swept-patches.toml"),
+    ),
+    shipped("teapot.toml", include_str!("../../assets/teapot.toml")),
+    shipped(
         "wireframe.toml",
         include_str!("../../assets/wireframe.toml"),
     ),

@@ -136,9 +136,12 @@ struct RawMaterial {
 struct RawObject {
     name: Option<String>,
     material: Option<String>,
+    /// Exactly one of `mesh`, `shape` and `patches`.
     mesh: Option<RawMesh>,
     /// An exact primitive or CSG tree ([`shape`]), instead of `mesh`.
     shape: Option<shape::RawShape>,
+    /// Bicubic patches ([`super::patches`]), tessellated at load.
+    patches: Option<super::patches::RawPatches>,
     #[serde(default)]
     transforms: Vec<RawTransform>,
 }
@@ -342,7 +345,7 @@ impl Checker<'_> {
         let mut triangles = 0usize;
         for (i, o) in raw.objects.into_iter().enumerate() {
             let path = format!("objects[{i}]");
-            let object = self.object(&path, o, &names, &mut materials)?;
+            let object = self.object(&path, o, &names, &mut materials, (&camera, &viewport))?;
             triangles += object.mesh.triangles.len();
             if triangles > MAX_TRIANGLES {
                 return Err(self.invalid(
@@ -622,24 +625,8 @@ impl Checker<'_> {
         o: RawObject,
         names: &BTreeMap<String, u32>,
         materials: &mut Vec<Material>,
+        view: (&crate::geom::camera::Camera, &Viewport),
     ) -> Result<Object, SceneError> {
-        let (mesh, obj_materials, exact) = match (&o.mesh, &o.shape) {
-            (Some(m), None) => {
-                let (mesh, materials) = self.mesh(&format!("{path}.mesh"), m)?;
-                (mesh, materials, None)
-            }
-            (None, Some(s)) => {
-                let (mesh, exact) = self.shape(&format!("{path}.shape"), s)?;
-                (mesh, Vec::new(), Some(exact))
-            }
-            (Some(_), Some(_)) => {
-                return Err(self.invalid(
-                    format!("{path}.shape"),
-                    "give either `mesh` (triangles) or `shape` (an exact solid), not both",
-                ))
-            }
-            (None, None) => return Err(self.invalid(path, "missing `mesh` or `shape`")),
-        };
         let mut list = Vec::new();
         for (i, t) in o.transforms.iter().enumerate() {
             list.push(self.transform(&format!("{path}.transforms[{i}]"), t)?);
@@ -652,6 +639,44 @@ impl Checker<'_> {
                 "the composed transform is singular (a zero scale?)",
             ));
         }
+        if o.patches.is_some() && (o.mesh.is_some() || o.shape.is_some()) {
+            let other = if o.mesh.is_some() { "mesh" } else { "shape" };
+            return Err(self.invalid(
+                format!("{path}.patches"),
+                format!("give `{other}` or `patches`, not both"),
+            ));
+        }
+        let (mesh, obj_materials, exact) = match (&o.mesh, &o.shape, &o.patches) {
+            (None, None, Some(p)) => {
+                let mesh = super::patches::mesh(
+                    self.file,
+                    self.dir,
+                    &format!("{path}.patches"),
+                    p,
+                    &transform,
+                    view.0,
+                    view.1,
+                )?;
+                (mesh, Vec::new(), None)
+            }
+            (Some(m), None, _) => {
+                let (mesh, materials) = self.mesh(&format!("{path}.mesh"), m)?;
+                (mesh, materials, None)
+            }
+            (None, Some(s), _) => {
+                let (mesh, exact) = self.shape(&format!("{path}.shape"), s)?;
+                (mesh, Vec::new(), Some(exact))
+            }
+            (Some(_), Some(_), _) => {
+                return Err(self.invalid(
+                    format!("{path}.shape"),
+                    "give either `mesh` (triangles) or `shape` (an exact solid), not both",
+                ))
+            }
+            (None, None, None) => {
+                return Err(self.invalid(path, "missing `mesh`, `shape` or `patches`"))
+            }
+        };
         let named = match &o.material {
             Some(name) => Some(*names.get(name).ok_or_else(|| {
                 self.invalid(

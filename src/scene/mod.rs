@@ -12,6 +12,7 @@ pub mod load;
 pub mod mesh;
 pub mod normals;
 pub mod obj;
+pub mod patches;
 pub mod polygon;
 pub mod settings;
 pub mod source;
