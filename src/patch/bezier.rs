@@ -43,8 +43,13 @@ pub fn bernstein_dd(t: f64) -> [f64; 4] {
 
 /// A cubic Bézier curve at `t`. At t = 0 and t = 1 it returns the end
 /// control points exactly (the other weights are exact zeros), so patch
-/// corners computed from any edge agree bit for bit.
+/// corners computed from any edge agree bit for bit. A curve collapsed to
+/// one point returns that point (the weights' rounded sum is not exactly 1,
+/// and a collapsed border must stay a single vertex).
 pub fn curve(c: &[DVec3; 4], t: f64) -> DVec3 {
+    if c[1] == c[0] && c[2] == c[0] && c[3] == c[0] {
+        return c[0];
+    }
     let b = bernstein(t);
     c[0] * b[0] + c[1] * b[1] + c[2] * b[2] + c[3] * b[3]
 }

@@ -97,6 +97,8 @@ pub struct Tessellated {
     pub leaves: usize,
     /// Deepest subdivision reached.
     pub depth: u32,
+    /// Shallowest leaf.
+    pub min_depth: u32,
 }
 
 /// A sub-patch's parameter rectangle: u0, u1, v0, v1 in grid units.
@@ -167,6 +169,7 @@ pub fn tessellate(
     // Phase 1: the quadtree leaves of every patch.
     let mut leaves: Vec<Vec<Rect>> = Vec::with_capacity(patches.len());
     let mut depth = 0;
+    let mut min_depth = u32::MAX;
     let mut count = 0usize;
     for p in patches {
         let mut out = Vec::new();
@@ -178,6 +181,7 @@ pub fn tessellate(
             };
             if !split {
                 depth = depth.max(d);
+                min_depth = min_depth.min(d);
                 out.push(rect);
                 continue;
             }
@@ -252,6 +256,7 @@ pub fn tessellate(
     // Phase 3: vertices and fans.
     let mut out = Tessellated {
         depth,
+        min_depth: min_depth.min(depth),
         ..Default::default()
     };
     let mut positions: HashMap<[u64; 3], u32> = HashMap::new();

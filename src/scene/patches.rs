@@ -166,13 +166,13 @@ pub fn build(
                 bpt::read(&full, f).map_err(|e| invalid("file", e.to_string()))
             }
             (None, Some(pts)) => {
+                let q = points(file, &format!("{path}.points"), pts)?;
                 if pts.is_empty() || pts.len() % 16 != 0 {
                     return Err(invalid(
                         "points",
                         format!("expected 16 control points per patch, got {}", pts.len()),
                     ));
                 }
-                let q = points(file, &format!("{path}.points"), pts)?;
                 Ok(q.chunks(16).map(Patch::from_points).collect())
             }
         },
