@@ -687,6 +687,8 @@ fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
         "max_move_subpx",
         "wrong_px",
         "contested_px",
+        "wang_bound",
+        "wang_uniform_triangles",
     ] {
         assert!(header.iter().any(|h| h == column), "{column}: {header:?}");
     }
@@ -702,6 +704,7 @@ fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
         "tessellation",
         "geometry-precision",
         "depth",
+        "patches",
     ] {
         assert!(rows.iter().any(|r| &r[col("knob")] == knob), "{knob}");
     }
@@ -739,6 +742,7 @@ fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
         "## tessellation",
         "## geometry-precision",
         "## depth",
+        "## patches",
         "## Notes",
     ] {
         assert!(md.contains(heading), "{heading}: {md}");
@@ -752,6 +756,7 @@ fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
         "tessellation",
         "geometry-precision",
         "depth",
+        "patches",
         "overall",
     ] {
         let svg = std::fs::read_to_string(dir.join(format!("{plot}.svg"))).unwrap();

@@ -15,7 +15,9 @@
 //! line algorithms against the ideal line), [`shading`] (flat, Gouraud and
 //! Phong against per-pixel f64 lighting of the analytic surface),
 //! [`tessellation`] (sphere and torus segment counts against the analytic
-//! surface), [`precision`] (the GPU geometry stage in f32 against f64) and
+//! surface), [`patches`] (the teapot's bicubic patches, adaptive
+//! tolerances and uniform levels, against the exact surface and Wang's
+//! bound), [`precision`] (the GPU geometry stage in f32 against f64) and
 //! [`depth`] (standard against reversed Z). [`metrics`] measures image
 //! error; [`output`] writes the CSV, the Markdown, the plots and the image
 //! strips.
@@ -25,6 +27,7 @@ pub mod depth;
 pub mod lines;
 pub mod metrics;
 pub mod output;
+pub mod patches;
 pub mod precision;
 pub mod scenes;
 pub mod shading;
@@ -58,6 +61,11 @@ pub struct Plan {
     pub segments: Vec<u32>,
     /// Gaps between the depth scene's planes, relative to their distance.
     pub depth_gaps: Vec<f64>,
+    /// Adaptive patch tolerances in world units, and in pixels.
+    pub patch_tolerances: Vec<f64>,
+    pub patch_pixel_tolerances: Vec<f64>,
+    /// Uniform patch levels (2^level quads per patch side).
+    pub patch_levels: Vec<u32>,
     /// Timed repetitions per setting (the median is kept).
     pub runs: usize,
 }
@@ -76,6 +84,9 @@ impl Plan {
             shading_segments: vec![12, 48],
             segments: vec![6, 8, 12, 16, 24, 32, 48, 64, 96, 128],
             depth_gaps: vec![1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8],
+            patch_tolerances: vec![0.1, 0.03, 0.01, 0.003],
+            patch_pixel_tolerances: vec![2.0, 0.5, 0.125],
+            patch_levels: vec![1, 2, 3, 4, 5],
             runs: 5,
         }
     }
@@ -93,6 +104,9 @@ impl Plan {
             shading_segments: vec![12],
             segments: vec![8, 24],
             depth_gaps: vec![1e-3, 1e-6],
+            patch_tolerances: vec![0.1, 0.01],
+            patch_pixel_tolerances: vec![0.5],
+            patch_levels: vec![1, 3],
             runs: 1,
         }
     }
@@ -102,7 +116,7 @@ impl Plan {
 #[derive(Clone, Debug)]
 pub struct Row {
     /// The knob family (`aa-2d`, `aa-3d`, `flicker`, `lines`, `shading`,
-    /// `tessellation`, `geometry-precision`, `depth`).
+    /// `tessellation`, `geometry-precision`, `depth`, `patches`).
     pub knob: &'static str,
     pub scene: String,
     pub setting: String,
@@ -216,6 +230,9 @@ fn steps(plan: &Plan) -> usize {
         + 2 * plan.segments.len()
         + precision::SCENES
         + plan.depth_gaps.len()
+        + plan.patch_tolerances.len()
+        + plan.patch_pixel_tolerances.len()
+        + plan.patch_levels.len()
 }
 
 /// Runs every knob family of `plan`. `progress(done, total, what)` is called
@@ -261,6 +278,7 @@ pub fn run(
     tessellation::run(renderer, plan, &mut c)?;
     precision::run(renderer, plan, &mut c)?;
     depth::run(renderer, plan, &mut c)?;
+    patches::run(renderer, plan, &mut c)?;
     let mut report = c.report;
     report.wall_s = start.elapsed().as_secs_f64();
     (c.progress)(total, total, "done");

@@ -348,6 +348,21 @@ pub fn markdown(report: &Report) -> String {
         "Depth mapping: wrong visibility decisions against the f64 oracle",
         &[("wrong px", "wrong_px"), ("contested px", "contested_px")],
     );
+    generic_table(
+        &mut s,
+        report,
+        "patches",
+        "Bicubic patches (the teapot) against the exact surface and Wang's bound (world units)",
+        &[
+            ("triangles", "triangles"),
+            ("depths", "min_depth"),
+            ("to", "max_depth"),
+            ("tolerance (world)", "tolerance_world"),
+            ("Wang uniform triangles", "wang_uniform_triangles"),
+            ("Wang bound", "wang_bound"),
+            ("host tessellation ms", "host_tessellation_ms"),
+        ],
+    );
     let _ = writeln!(s, "## Plots\n");
     for (file, what) in PLOTS {
         let _ = writeln!(s, "- [{file}]({file}): {what}");
@@ -713,6 +728,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
         "tessellation",
         "geometry-precision",
         "depth",
+        "patches",
     ] {
         let p = points(report, knob);
         let fastest = p.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
@@ -811,6 +827,7 @@ pub fn write_all(dir: &Path, report: &Report) -> Result<String, ReportError> {
     std::fs::create_dir_all(dir).map_err(|e| write_error(dir, e))?;
     write_csv(&dir.join("accuracy.csv"), report)?;
     write_plots(dir, report)?;
+    super::patches::write_plot(dir, report)?;
     for s in &report.strips {
         let path = dir.join(format!("{}.png", s.name));
         s.image.save(&path).map_err(|e| write_error(&path, e))?;
