@@ -45,7 +45,11 @@ fn scene(text: &str) -> Scene3D {
 fn scene_error(text: &str, dir: &Path) -> String {
     match file3d::parse(text, "test.toml", dir, &LIMITS) {
         Ok(_) => panic!("expected an error for:\n{text}"),
-        Err(e) => e.to_string(),
+        Err(e) => {
+            let e = e.to_string();
+            assert!(!e.contains('\n'), "{e}");
+            e
+        }
     }
 }
 
@@ -169,11 +173,8 @@ fn cube_sphere() -> Vec<Patch> {
                 }
             }
             if patch.normal(0.5, 0.5).dot(patch.eval(0.5, 0.5)) < 0.0 {
-                for r in 0..4 {
-                    for c in 0..4 {
-                        patch.p[r][c] = p[c][r];
-                    }
-                }
+                let q = patch.p;
+                patch.p = std::array::from_fn(|r| std::array::from_fn(|c| q[c][r]));
             }
             out.push(patch);
         }
@@ -446,9 +447,6 @@ fn bad_patch_input_is_a_one_line_error() {
         e.contains("patches.file: does not apply to section patches"),
         "{e}"
     );
-    for e in [&e] {
-        assert!(!e.contains('\n'));
-    }
     // And on the command line: exit 2, one line.
     std::fs::write(dir.join("scene.toml"), with(r#"{ file = "bad.bpt" }"#)).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_trazo"))

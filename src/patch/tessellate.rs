@@ -76,7 +76,8 @@ impl View {
         let m = &self.clip_from_object;
         let c = *m * DVec4::new(p.x, p.y, p.z, 1.0);
         let w_row = m.row(3).truncate();
-        if !(c.w > 1e-12 * (w_row.length() * p.length() + m.row(3).w.abs())) {
+        let eye_plane = 1e-12 * (w_row.length() * p.length() + m.row(3).w.abs());
+        if c.w.is_nan() || c.w <= eye_plane {
             return f64::INFINITY;
         }
         let jx = (m.row(0).truncate() - w_row * (c.x / c.w)) * (0.5 * self.viewport[0] / c.w);
@@ -236,8 +237,7 @@ pub fn tessellate(
     };
     let mut shared: HashMap<EdgeKey, BTreeSet<u32>> = HashMap::new();
     for (pi, l) in lines.iter().enumerate() {
-        for side in 0..4 {
-            let (key, rev) = keys[pi][side];
+        for (side, &(key, rev)) in keys[pi].iter().enumerate() {
             let entry = shared.entry(key).or_default();
             for k in side_set(l, side) {
                 entry.insert(if rev { R - k } else { k });
@@ -245,8 +245,7 @@ pub fn tessellate(
         }
     }
     for (pi, (rows, cols)) in lines.iter_mut().enumerate() {
-        for side in 0..4 {
-            let (key, rev) = keys[pi][side];
+        for (side, &(key, rev)) in keys[pi].iter().enumerate() {
             let set = rows_or_cols(rows, cols, side);
             for &t in &shared[&key] {
                 set.insert(if rev { R - t } else { t });

@@ -48,6 +48,7 @@ pub fn teapot() -> Vec<Patch> {
 pub fn second_derivative_bounds(p: &Patch) -> (f64, f64, f64) {
     let (mut uu, mut uv, mut vv) = (0.0f64, 0.0f64, 0.0f64);
     let q = &p.p;
+    #[allow(clippy::needless_range_loop)] // rows and columns alike
     for a in 0..4 {
         for b in 0..2 {
             uu = uu.max((q[b + 2][a] - q[b + 1][a] * 2.0 + q[b][a]).length());
