@@ -281,6 +281,15 @@ fn culling_changes_only_the_work_on_closed_meshes() {
         if base.wireframe.is_some() {
             continue;
         }
+        // Open surfaces show their back faces: only the patch examples
+        // (the teapot's open rim, a swept ribbon) have them.
+        if base.objects.iter().any(|o| !o.mesh.is_closed()) {
+            assert!(
+                ["teapot", "swept-patches"].contains(&name.as_str()),
+                "{name}: an example with an open mesh"
+            );
+            continue;
+        }
         let mut images = Vec::new();
         for culling in [Culling::None, Culling::Camera, Culling::Screen] {
             let mut s = base.clone();
