@@ -359,10 +359,7 @@ pub fn free_background(lines: &Scene2D) -> [u8; 3] {
     let used: std::collections::HashSet<[u8; 3]> = lines
         .shapes
         .iter()
-        .map(|s| match s {
-            Shape::Line(l) => l.color,
-            Shape::Polygon(p) => p.color,
-        })
+        .map(Shape::color)
         .collect();
     (0u32..)
         .map(|n| [(n >> 16) as u8, (n >> 8) as u8, n as u8])

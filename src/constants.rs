@@ -120,6 +120,13 @@ pub const GEOMETRY_ERROR_RECOUNT: u32 = 2;
 /// prefix sums assume they do).
 pub const GEOMETRY_ERROR_SUBGROUPS: u32 = 4;
 
+/// Circle algorithms (`CircleAlgorithm::code`).
+pub const CIRCLE_EXPLICIT: u32 = 0;
+pub const CIRCLE_DDA: u32 = 1;
+pub const CIRCLE_MIDPOINT: u32 = 2;
+/// Fractional bits of the DDA circle's fixed-point position.
+pub const CIRCLE_DDA_BITS: u32 = 16;
+
 /// The `#define` block for GLSL: one line per constant above.
 pub fn glsl_header() -> String {
     let items: &[(&str, i64)] = &[
@@ -168,6 +175,10 @@ pub fn glsl_header() -> String {
         ("GEOMETRY_ERROR_CLIP", GEOMETRY_ERROR_CLIP as i64),
         ("GEOMETRY_ERROR_RECOUNT", GEOMETRY_ERROR_RECOUNT as i64),
         ("GEOMETRY_ERROR_SUBGROUPS", GEOMETRY_ERROR_SUBGROUPS as i64),
+        ("CIRCLE_EXPLICIT", CIRCLE_EXPLICIT as i64),
+        ("CIRCLE_DDA", CIRCLE_DDA as i64),
+        ("CIRCLE_MIDPOINT", CIRCLE_MIDPOINT as i64),
+        ("CIRCLE_DDA_BITS", CIRCLE_DDA_BITS as i64),
     ];
     let mut s = String::from("// Generated from src/constants.rs; do not edit.\n");
     for (name, value) in items {

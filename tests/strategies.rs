@@ -42,6 +42,7 @@ const HOST_COPY: StrategyInfo = StrategyInfo {
         polygons: true,
         meshes: false,
         msaa: false,
+        circles: false,
     },
     runs: Runs::Device,
 };

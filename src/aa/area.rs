@@ -178,6 +178,8 @@ fn regions(scene: &Scene2D) -> (Vec<Region>, Vec<Rgb>) {
                 Some(p) => p,
                 None => continue,
             },
+            // refused before (aa::render::flat): circles are pixel algorithms
+            Shape::Circle(_) => continue,
         };
         polys.push(Region {
             points: p

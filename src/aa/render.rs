@@ -19,7 +19,7 @@ use crate::gpu::{GpuError, GpuResult};
 use crate::raster::strategy::{Runs, StrategyInfo};
 use crate::raster::Frame;
 use crate::scene::space::Scene3D;
-use crate::scene::{LineAlgorithm, Scene2D};
+use crate::scene::{LineAlgorithm, Scene2D, Shape};
 
 /// Bytes per target pixel: RGBA8 colour, R32 ids, D32S8 depth/stencil (as
 /// 8), plus the readback's 4.
@@ -339,6 +339,14 @@ pub fn flat(
         return Err(GpuError::Unsupported {
             strategy: info.name,
             reason: format!("antialias {aa}: {reason}"),
+        });
+    }
+    if scene.shapes.iter().any(|s| matches!(s, Shape::Circle(_))) {
+        return Err(GpuError::Unsupported {
+            strategy: info.name,
+            reason: format!(
+                "antialias {aa}: circles are drawn by pixel algorithms, which have no region to sample"
+            ),
         });
     }
     match aa.method {

@@ -75,6 +75,8 @@ pub fn lines_as_regions(scene: &Scene2D) -> Scene2D {
         .filter_map(|s| match s {
             Shape::Line(l) => line_region(l).map(Shape::Polygon),
             Shape::Polygon(p) => Some(Shape::Polygon(p.clone())),
+            // refused before (aa::render::flat): circles are pixel algorithms
+            Shape::Circle(_) => None,
         })
         .collect();
     out
@@ -94,7 +96,9 @@ pub fn shifted(scene: &Scene2D, dx: f64, dy: f64) -> Scene2D {
                     *q = [q[0] - sx, q[1] - sy];
                 }
             }
-            Shape::Line(_) => unreachable!("lines are regions before sampling"),
+            Shape::Line(_) | Shape::Circle(_) => {
+                unreachable!("lines are regions and circles refused before sampling")
+            }
         }
     }
     out

@@ -12,6 +12,8 @@ pub mod cull;
 pub mod depth;
 pub mod stage;
 pub mod transform;
+pub mod transform2d;
+pub mod viewport;
 
 pub use camera::{Camera, CameraSpec, LookAt, Phigs, Projection, Viewer, Window};
 pub use clip::{

@@ -752,6 +752,12 @@ impl Binned {
                     colors.push(pack(l.color));
                     lines.push(gpu_line(index, l, lines_as, self.loop_budget)?);
                 }
+                Shape::Circle(_) => {
+                    return Err(GpuError::Unsupported {
+                        strategy: "binned",
+                        reason: "draws no circles".into(),
+                    })
+                }
                 Shape::Polygon(p) => {
                     colors.push(pack(p.color));
                     let rect = tile_rect(&p.points, w, h, clip);
@@ -1101,7 +1107,10 @@ pub const REGISTRATION: Registration = Registration {
     info: StrategyInfo {
         name: "binned",
         about: "compute shaders: primitives binned into 8x8-pixel tiles (count, prefix sum, scatter), then per-pixel integer edge functions per tile (after Laine & Karras 2011); lines by the compute line pass",
-        draws: Draws::EVERYTHING,
+        draws: Draws {
+            circles: false,
+            ..Draws::EVERYTHING
+        },
         runs: Runs::Device,
     },
     make: |gpu| Ok(Box::new(Binned::new(gpu)?)),

@@ -33,7 +33,8 @@ use crate::gpu::shader::spirv;
 use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
 use crate::gpu::target::Target;
 use crate::gpu::{Gpu, GpuError, GpuResult};
-use crate::scene::{Line, LineAlgorithm, Polygon, Scene2D, Shape};
+use crate::raster::cpu::circle;
+use crate::scene::{Circle, Line, LineAlgorithm, Polygon, Scene2D, Shape};
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -55,6 +56,47 @@ pub(super) struct GpuPolygon {
     pub id: u32,
 }
 const _: () = assert!(std::mem::size_of::<GpuPolygon>() == 16);
+
+/// Mirrors `GpuCircle` in `shaders/include/circle.glsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(super) struct GpuCircle {
+    pub dda_start: [i64; 2],
+    pub center: [i32; 2],
+    pub radius: i32,
+    pub algorithm: u32,
+    pub id: u32,
+    pub arcs: u32,
+    pub dda_shift: u32,
+    pub dda_steps: u32,
+    pub dirs: [[i32; 2]; 5],
+}
+const _: () = assert!(std::mem::size_of::<GpuCircle>() == 88);
+
+/// Shape `index`, a circle, as the circle pass reads it; an error if it
+/// needs more than `budget` loop iterations in one invocation.
+pub(super) fn gpu_circle(index: usize, c: &Circle, budget: u64) -> GpuResult<GpuCircle> {
+    let s = circle::setup(c);
+    let cost = circle::circle_iterations(c, &s) + u64::from(SENTINEL_PASSES) + 1;
+    if cost > budget {
+        return Err(GpuError::Limit(format!(
+            "shape {index}, a circle of radius {} ({}), needs up to {cost} loop iterations in one invocation, more than the {budget} it may run (lavapipe cuts loops after 65535)",
+            c.radius,
+            c.algorithm.name()
+        )));
+    }
+    Ok(GpuCircle {
+        dda_start: s.dda_start,
+        center: c.center,
+        radius: c.radius,
+        algorithm: c.algorithm.code(),
+        id: index as u32 + 1,
+        arcs: s.arcs,
+        dda_shift: s.dda_shift,
+        dda_steps: s.dda_steps,
+        dirs: s.dirs,
+    })
+}
 
 /// Mirrors `shaders/include/compute_push.glsl`.
 #[repr(C)]
@@ -80,6 +122,7 @@ const _: () = assert!(std::mem::size_of::<Push>() == 48);
 /// What the compute shaders read, flattened from a scene.
 struct Batches {
     lines: Vec<GpuLine>,
+    circles: Vec<GpuCircle>,
     polygons: Vec<GpuPolygon>,
     points: Vec<[i32; 2]>,
     items: Vec<[u32; 4]>,
@@ -238,13 +281,14 @@ fn flatten(
         .iter()
         .filter_map(|s| match s {
             Shape::Polygon(p) => Some(p.points.len() as u64),
-            Shape::Line(_) => None,
+            Shape::Line(_) | Shape::Circle(_) => None,
         })
         .max()
         .unwrap_or(0);
     let band = rows_per_item(max_points, budget);
     let mut b = Batches {
         lines: Vec::new(),
+        circles: Vec::new(),
         polygons: Vec::new(),
         points: Vec::new(),
         items: Vec::new(),
@@ -259,6 +303,10 @@ fn flatten(
             Shape::Line(line) => {
                 b.colors.push(pack(line.color));
                 b.lines.push(gpu_line(index, line, lines_as, budget)?);
+            }
+            Shape::Circle(c) => {
+                b.colors.push(pack(c.color));
+                b.circles.push(gpu_circle(index, c, budget)?);
             }
             Shape::Polygon(poly) => {
                 b.colors.push(pack(poly.color));
@@ -309,13 +357,14 @@ pub(super) fn push_polygon(
 
 pub struct ComputeRaster {
     lines: Pipeline,
+    circles: Pipeline,
     polygons: Pipeline,
     /// The per-triangle pass, when the routing sends triangles there.
     triangles: Option<Pipeline>,
     resolve: Pipeline,
     routing: Routing,
     /// The flattened scene, resident while it is unchanged.
-    inputs: [Resident; 6],
+    inputs: [Resident; 7],
     ids: Scratch,
     completion: Option<Completion>,
     pool: FramePool,
@@ -343,6 +392,16 @@ impl ComputeRaster {
                 return Err(e);
             }
         };
+        let circles = match spirv("raster_circles.comp")
+            .and_then(|code| pipeline::compute(gpu, &code, &[sb, sb, sb], push))
+        {
+            Ok(p) => p,
+            Err(e) => {
+                lines.destroy(gpu);
+                polygons.destroy(gpu);
+                return Err(e);
+            }
+        };
         let resolve = match pipeline::compute(
             gpu,
             &spirv("resolve.comp")?,
@@ -353,6 +412,7 @@ impl ComputeRaster {
             Err(e) => {
                 lines.destroy(gpu);
                 polygons.destroy(gpu);
+                circles.destroy(gpu);
                 return Err(e);
             }
         };
@@ -364,6 +424,7 @@ impl ComputeRaster {
                 Err(e) => {
                     lines.destroy(gpu);
                     polygons.destroy(gpu);
+                    circles.destroy(gpu);
                     resolve.destroy(gpu);
                     return Err(e);
                 }
@@ -374,6 +435,7 @@ impl ComputeRaster {
         let sb = vk::BufferUsageFlags::STORAGE_BUFFER;
         Ok(ComputeRaster {
             lines,
+            circles,
             polygons,
             triangles,
             resolve,
@@ -385,6 +447,7 @@ impl ComputeRaster {
                 Resident::new("compute band items", sb),
                 Resident::new("compute colours", sb),
                 Resident::new("compute triangle tiles", sb),
+                Resident::new("compute circles", sb),
             ],
             ids: Scratch::new("compute id buffer", sb | vk::BufferUsageFlags::TRANSFER_DST),
             completion: None,
@@ -404,6 +467,7 @@ impl ComputeRaster {
         }
         self.pool.destroy(gpu);
         self.lines.destroy(gpu);
+        self.circles.destroy(gpu);
         self.polygons.destroy(gpu);
         if let Some(t) = self.triangles {
             t.destroy(gpu);
@@ -432,6 +496,7 @@ impl ComputeRaster {
             bytemuck::cast_slice(&batches.items),
             bytemuck::cast_slice(&batches.colors),
             bytemuck::cast_slice(&batches.tiles),
+            bytemuck::cast_slice(&batches.circles),
         ]) {
             cx.hold(resident, bytes)?;
         }
@@ -441,10 +506,10 @@ impl ComputeRaster {
         Completion::reuse(
             &mut self.completion,
             gpu,
-            &["lines", "polygons", "triangles"],
+            &["lines", "polygons", "triangles", "circles"],
             self.sentinel_passes,
         )?;
-        self.pool.begin(gpu, 4)?;
+        self.pool.begin(gpu, 5)?;
         self.record_and_run(cx, scene, &batches)
     }
 
@@ -458,7 +523,7 @@ impl ComputeRaster {
         let completion = self.completion.as_ref().expect("made by render");
         let pool = self.pool.current();
         let target = cx.target;
-        let [lines, polygons, points, items, colors, tiles] =
+        let [lines, polygons, points, items, colors, tiles, circles] =
             self.inputs.each_ref().map(Resident::buffer);
         let ids = self.ids.buffer();
         let line_set = pool.set(
@@ -466,6 +531,15 @@ impl ComputeRaster {
             self.lines.set_layout,
             &[
                 Resource::Buffer(lines),
+                Resource::Buffer(ids),
+                completion.resource(),
+            ],
+        )?;
+        let circle_set = pool.set(
+            gpu,
+            self.circles.set_layout,
+            &[
+                Resource::Buffer(circles),
                 Resource::Buffer(ids),
                 completion.resource(),
             ],
@@ -506,8 +580,8 @@ impl ComputeRaster {
             rows,
             clip: scene.clip_rect(),
         };
-        // start, five passes per slice, readback
-        cx.timer.ensure_capacity(gpu, 2 + 5 * h.div_ceil(rows))?;
+        // start, six passes per slice, readback
+        cx.timer.ensure_capacity(gpu, 2 + 6 * h.div_ceil(rows))?;
         let stage = vk::ShaderStageFlags::COMPUTE;
         let max_groups = gpu.info.max_compute_work_group_count;
         cx.submit(|cmd, timer| {
@@ -527,6 +601,12 @@ impl ComputeRaster {
                         poly_set,
                         batches.items.len() as u32,
                         "polygons",
+                    ),
+                    (
+                        &self.circles,
+                        circle_set,
+                        batches.circles.len() as u32,
+                        "circles",
                     ),
                 ]
                 .into_iter()
@@ -550,6 +630,7 @@ impl ComputeRaster {
             slices * batches.lines.len() as u64,
             slices * batches.items.len() as u64,
             slices * batches.tiles.len() as u64,
+            slices * batches.circles.len() as u64,
         ])?;
         Ok(merge_by_pass(cx.timer.passes(gpu)?))
     }

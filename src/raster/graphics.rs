@@ -48,6 +48,7 @@ pub const REGISTRATION: Registration = Registration {
             polygons: true,
             meshes: true,
             msaa: true,
+            circles: false,
         },
         runs: Runs::Device,
     },
@@ -554,6 +555,8 @@ fn build(scene: &Scene2D) -> (Vec<Vertex>, Vec<Draw>) {
                 });
             }
             Shape::Polygon(_) => {} // fewer than 3 points: rejected by the loader
+            // refused by `Draws::refuses` (circles: false) before a frame
+            Shape::Circle(_) => {}
         }
     }
     (vertices, draws)

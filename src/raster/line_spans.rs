@@ -139,7 +139,7 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>, budget: u64) -> Gpu
         .iter()
         .filter_map(|s| match s {
             Shape::Polygon(p) => Some(p.points.len() as u64),
-            Shape::Line(_) => None,
+            Shape::Line(_) | Shape::Circle(_) => None,
         })
         .max()
         .unwrap_or(0);
@@ -215,6 +215,12 @@ fn flatten(scene: &Scene2D, lines_as: Option<LineAlgorithm>, budget: u64) -> Gpu
                     let pixels = (last - first + 1) as u32;
                     span_keys.push(algorithm.code() * (LINE_SPAN + 1) + (LINE_SPAN - pixels));
                 }
+            }
+            Shape::Circle(_) => {
+                return Err(GpuError::Unsupported {
+                    strategy: "spans",
+                    reason: "draws no circles".into(),
+                })
             }
             Shape::Polygon(poly) => {
                 b.colors.push(pack(poly.color));
@@ -478,6 +484,7 @@ pub const REGISTRATION: Registration = Registration {
             polygons: true,
             meshes: true,
             msaa: false,
+            circles: false,
         },
         runs: Runs::Device,
     },

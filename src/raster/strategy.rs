@@ -50,6 +50,8 @@ pub struct Draws {
     pub meshes: bool,
     /// Multisampled targets (`Context::msaa` > 1): anti-aliasing by MSAA.
     pub msaa: bool,
+    /// 2D circles and arcs (every `CircleAlgorithm`).
+    pub circles: bool,
 }
 
 impl Draws {
@@ -58,6 +60,7 @@ impl Draws {
         polygons: true,
         meshes: true,
         msaa: false,
+        circles: true,
     };
 
     /// Why this strategy cannot draw `job`, if it cannot.
@@ -69,10 +72,15 @@ impl Draws {
                     .iter()
                     .filter(|s| matches!(s, Shape::Line(_)))
                     .count();
-                let polygons = scene.shapes.len() - lines;
+                let circles = scene
+                    .shapes
+                    .iter()
+                    .filter(|s| matches!(s, Shape::Circle(_)))
+                    .count();
+                let polygons = scene.shapes.len() - lines - circles;
                 let non_bresenham = scene.shapes.iter().any(|s| match s {
                     Shape::Line(l) => lines_as.unwrap_or(l.algorithm) != LineAlgorithm::Bresenham,
-                    Shape::Polygon(_) => false,
+                    Shape::Polygon(_) | Shape::Circle(_) => false,
                 });
                 if lines > 0 && self.lines == Lines::None {
                     Some(format!("draws no lines (the scene has {lines})"))
@@ -80,6 +88,8 @@ impl Draws {
                     Some("draws Bresenham lines only".into())
                 } else if polygons > 0 && !self.polygons {
                     Some(format!("draws no polygons (the scene has {polygons})"))
+                } else if circles > 0 && !self.circles {
+                    Some(format!("draws no circles (the scene has {circles})"))
                 } else {
                     None
                 }
@@ -98,6 +108,9 @@ impl Draws {
         }
         if self.polygons {
             parts.push("polygons");
+        }
+        if self.circles {
+            parts.push("circles");
         }
         if self.meshes {
             parts.push("3D meshes");

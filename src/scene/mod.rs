@@ -99,11 +99,76 @@ pub struct Polygon {
     pub color: Rgb,
 }
 
+/// Which circle algorithm draws a circle (see `raster::cpu::circle`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CircleAlgorithm {
+    /// Sampling the explicit function y = ±√(r² − x²) once per column: gaps
+    /// where the slope is steeper than 1.
+    Explicit,
+    /// Euler's method on x' = −y, y' = x in fixed point, step 2^−n with
+    /// 2^(n−1) <= r < 2^n: the incremental (DDA) circle, which spirals out.
+    Dda,
+    /// The midpoint (Bresenham) circle in integers, one octant mirrored 8 ways.
+    Midpoint,
+}
+
+impl CircleAlgorithm {
+    pub const ALL: [CircleAlgorithm; 3] = [
+        CircleAlgorithm::Explicit,
+        CircleAlgorithm::Dda,
+        CircleAlgorithm::Midpoint,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            CircleAlgorithm::Explicit => "explicit",
+            CircleAlgorithm::Dda => "dda",
+            CircleAlgorithm::Midpoint => "midpoint",
+        }
+    }
+
+    /// The code the circle shader switches on.
+    pub fn code(self) -> u32 {
+        use crate::constants::*;
+        match self {
+            CircleAlgorithm::Explicit => CIRCLE_EXPLICIT,
+            CircleAlgorithm::Dda => CIRCLE_DDA,
+            CircleAlgorithm::Midpoint => CIRCLE_MIDPOINT,
+        }
+    }
+}
+
+/// A circle or arc of whole-pixel radius about a pixel (its pixels are the
+/// centre's index plus integer offsets).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Circle {
+    pub center: [i32; 2],
+    /// `1..=MAX_CIRCLE_RADIUS`.
+    pub radius: i32,
+    pub algorithm: CircleAlgorithm,
+    /// `[start, end]` in degrees from +x toward +y (y down: clockwise on
+    /// screen), `start < end <= start + 360`; None: the whole circle.
+    pub arc: Option<[f64; 2]>,
+    pub color: Rgb,
+}
+
 /// One drawable, in drawing order.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
     Line(Line),
     Polygon(Polygon),
+    Circle(Circle),
+}
+
+impl Shape {
+    pub fn color(&self) -> Rgb {
+        match self {
+            Shape::Line(l) => l.color,
+            Shape::Polygon(p) => p.color,
+            Shape::Circle(c) => c.color,
+        }
+    }
 }
 
 /// A validated 2D scene: later shapes are drawn over earlier ones.
@@ -170,6 +235,11 @@ impl Scene2D {
 /// vertices and the target must fit in one maxViewportDimensions-sized
 /// viewport, or it reports an error rather than rasterize inexactly.)
 pub const COORD_MARGIN: i32 = 8192;
+
+/// The largest circle radius (pixels): the compute pass draws a circle in
+/// one invocation, and the DDA's 2π·2^n steps must stay within its loop
+/// budget (about 25 700 steps at this radius).
+pub const MAX_CIRCLE_RADIUS: i32 = 2048;
 
 /// Rounds to the fixed-point grid, half to even. Every path then receives
 /// these exact values, so no driver rounds a polygon vertex again.

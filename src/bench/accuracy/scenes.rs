@@ -188,7 +188,7 @@ pub fn flicker_frames(frames: u32) -> (Vec<Scene2D>, f64) {
         .collect();
     let area = match &scenes[0].shapes[0] {
         Shape::Polygon(p) => shoelace(&p.points),
-        Shape::Line(_) => 0.0,
+        Shape::Line(_) | Shape::Circle(_) => 0.0,
     };
     (scenes, area)
 }

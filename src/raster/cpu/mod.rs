@@ -2,9 +2,10 @@
 //!
 //! Plain Rust, integer arithmetic except where an algorithm is defined in
 //! f32, and then written one IEEE operation at a time so the compute shaders
-//! can repeat it bit for bit. Each algorithm emits pixels (lines, unclipped)
-//! or spans (polygons, clipped); [`render`] composites them in scene order.
+//! can repeat it bit for bit. Each algorithm emits pixels (lines and circles,
+//! unclipped) or spans (polygons, clipped); [`render`] composites them in scene order.
 
+pub mod circle;
 pub mod explain;
 pub mod line;
 pub mod mesh;
@@ -77,6 +78,11 @@ pub fn for_each_pixel(scene: &Scene2D, mut out: impl FnMut(u32, u32, usize)) {
                     out(x as u32, y as u32, index);
                 }
             }),
+            Shape::Circle(c) => circle::circle_pixels(c, &mut |x, y| {
+                if inside(i64::from(x), i64::from(y)) {
+                    out(x as u32, y as u32, index);
+                }
+            }),
         }
     }
 }
@@ -86,10 +92,7 @@ pub fn render(scene: &Scene2D) -> RgbaImage {
     let rgba = |c: [u8; 3]| Rgba([c[0], c[1], c[2], 255]);
     let mut image = RgbaImage::from_pixel(scene.width, scene.height, rgba(scene.background));
     for_each_pixel(scene, |x, y, i| {
-        let color = match &scene.shapes[i] {
-            Shape::Line(l) => l.color,
-            Shape::Polygon(p) => p.color,
-        };
+        let color = scene.shapes[i].color();
         image.put_pixel(x, y, rgba(color));
     });
     image
