@@ -16,6 +16,8 @@
 
 use std::path::Path;
 
+mod toolbox;
+
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 
@@ -43,6 +45,7 @@ pub fn parse(text: &str, file: &str, limits: &Limits) -> Result<Scene2D, SceneEr
     Checker {
         file,
         extent: [0, 0],
+        window: None,
     }
     .scene(raw, limits)
 }
@@ -64,6 +67,10 @@ struct RawScene {
     lines: Option<Vec<RawLine>>,
     polygons: Option<Vec<RawPolygon>>,
     shapes: Option<Vec<RawShape>>,
+    /// 2D toolbox: circles, and a world window shown in a viewport.
+    circles: Option<Vec<toolbox::RawCircle>>,
+    window: Option<Vec<Num>>,
+    viewport: Option<Vec<Num>>,
     /// Render settings, read by `settings`.
     #[allow(dead_code)]
     antialias: Option<serde::de::IgnoredAny>,
@@ -78,6 +85,7 @@ struct RawLine {
     to: Point,
     algorithm: Option<LineAlgorithm>,
     color: Option<Color>,
+    transform: Option<Vec<toolbox::RawTransform>>,
 }
 
 #[derive(Deserialize)]
@@ -86,6 +94,7 @@ struct RawPolygon {
     points: Vec<Point>,
     rule: Option<FillRule>,
     color: Option<Color>,
+    transform: Option<Vec<toolbox::RawTransform>>,
 }
 
 /// A `[[shapes]]` entry: the union of line and polygon keys; which ones are
@@ -96,10 +105,14 @@ struct RawShape {
     kind: ShapeKind,
     from: Option<Point>,
     to: Option<Point>,
-    algorithm: Option<LineAlgorithm>,
+    algorithm: Option<toolbox::AnyAlgorithm>,
     points: Option<Vec<Point>>,
     rule: Option<FillRule>,
     color: Option<Color>,
+    transform: Option<Vec<toolbox::RawTransform>>,
+    center: Option<Point>,
+    radius: Option<Num>,
+    arc: Option<Vec<Num>>,
 }
 
 #[derive(Clone, Copy, Deserialize)]
@@ -107,6 +120,7 @@ struct RawShape {
 enum ShapeKind {
     Line,
     Polygon,
+    Circle,
 }
 
 /// A TOML number, kept as written so errors can echo it exactly.
@@ -249,6 +263,9 @@ struct Checker<'a> {
     /// The target's width and height, once checked (coordinates are
     /// checked against the target they are drawn into).
     extent: [u32; 2],
+    /// The scene's world window, once checked: coordinates are then world
+    /// coordinates.
+    window: Option<crate::geom::viewport::WindowMap>,
 }
 
 impl Checker<'_> {
@@ -259,33 +276,46 @@ impl Checker<'_> {
     fn scene(&self, raw: RawScene, limits: &Limits) -> Result<Scene2D, SceneError> {
         let [width, height] = target_size(self.file, raw.width, raw.height, limits)?;
 
-        let c = Checker {
+        let mut c = Checker {
             file: self.file,
             extent: [width, height],
+            window: None,
         };
+        c.window = c.window_map(raw.window, raw.viewport)?;
         let mut shapes = Vec::new();
         match raw.shapes {
             Some(list) => {
-                if raw.lines.is_some() || raw.polygons.is_some() {
+                if raw.lines.is_some() || raw.polygons.is_some() || raw.circles.is_some() {
                     return Err(self.invalid(
                         "shapes",
-                        "cannot be combined with [[lines]] or [[polygons]]; \
+                        "cannot be combined with [[lines]], [[polygons]] or [[circles]]; \
                          list every shape under [[shapes]] to interleave them",
                     ));
                 }
                 for (i, s) in list.into_iter().enumerate() {
-                    shapes.push(c.shape(&format!("shapes[{i}]"), s)?);
+                    shapes.extend(c.shape(&format!("shapes[{i}]"), s)?);
                 }
             }
             None => {
                 for (i, l) in raw.lines.into_iter().flatten().enumerate() {
-                    let line =
-                        c.line(&format!("lines[{i}]"), l.from, l.to, l.algorithm, l.color)?;
-                    shapes.push(Shape::Line(line));
+                    let path = format!("lines[{i}]");
+                    let line = match (&l.transform, c.window) {
+                        (None, None) => Some(c.line(&path, l.from, l.to, l.algorithm, l.color)?),
+                        _ => c.placed_line(&path, l.from, l.to, l.transform, l.algorithm, l.color)?,
+                    };
+                    shapes.extend(line.map(Shape::Line));
                 }
                 for (i, p) in raw.polygons.into_iter().flatten().enumerate() {
-                    let poly = c.polygon(&format!("polygons[{i}]"), p.points, p.rule, p.color)?;
-                    shapes.push(Shape::Polygon(poly));
+                    let path = format!("polygons[{i}]");
+                    let poly = match (&p.transform, c.window) {
+                        (None, None) => Some(c.polygon(&path, p.points, p.rule, p.color)?),
+                        _ => c.placed_polygon(&path, p.points, p.transform, p.rule, p.color)?,
+                    };
+                    shapes.extend(poly.map(Shape::Polygon));
+                }
+                for (i, k) in raw.circles.into_iter().flatten().enumerate() {
+                    let circle = c.circle(&format!("circles[{i}]"), k)?;
+                    shapes.push(Shape::Circle(circle));
                 }
             }
         }
@@ -295,25 +325,47 @@ impl Checker<'_> {
             height,
             background: rgb(raw.background, DEFAULT_BACKGROUND),
             shapes,
-            clip: None,
+            clip: c.window.map(|w| w.clip()),
         })
     }
 
-    fn shape(&self, path: &str, s: RawShape) -> Result<Shape, SceneError> {
-        // Keys that belong to the other kind.
-        let (kind, allowed, foreign): (&str, &str, &[(&str, bool)]) = match s.kind {
+    fn shape(&self, path: &str, s: RawShape) -> Result<Option<Shape>, SceneError> {
+        // Keys that belong to the other kinds.
+        let circle_keys = [
+            ("center", s.center.is_some()),
+            ("radius", s.radius.is_some()),
+            ("arc", s.arc.is_some()),
+        ];
+        let (kind, allowed, foreign): (&str, &str, Vec<(&str, bool)>) = match s.kind {
             ShapeKind::Line => (
                 "line",
-                "kind, from, to, algorithm, color",
-                &[("points", s.points.is_some()), ("rule", s.rule.is_some())],
+                "kind, from, to, algorithm, color, transform",
+                [("points", s.points.is_some()), ("rule", s.rule.is_some())]
+                    .into_iter()
+                    .chain(circle_keys)
+                    .collect(),
             ),
             ShapeKind::Polygon => (
                 "polygon",
-                "kind, points, rule, color",
-                &[
+                "kind, points, rule, color, transform",
+                [
                     ("from", s.from.is_some()),
                     ("to", s.to.is_some()),
                     ("algorithm", s.algorithm.is_some()),
+                ]
+                .into_iter()
+                .chain(circle_keys)
+                .collect(),
+            ),
+            ShapeKind::Circle => (
+                "circle",
+                "kind, center, radius, algorithm, arc, color",
+                vec![
+                    ("from", s.from.is_some()),
+                    ("to", s.to.is_some()),
+                    ("points", s.points.is_some()),
+                    ("rule", s.rule.is_some()),
+                    ("transform", s.transform.is_some()),
                 ],
             ),
         };
@@ -333,17 +385,30 @@ impl Checker<'_> {
             ShapeKind::Line => {
                 let from = s.from.ok_or_else(|| missing("from"))?;
                 let to = s.to.ok_or_else(|| missing("to"))?;
-                Ok(Shape::Line(self.line(
-                    path,
-                    from,
-                    to,
-                    s.algorithm,
-                    s.color,
-                )?))
+                let algorithm = self.line_algorithm(path, s.algorithm)?;
+                Ok(match (&s.transform, self.window) {
+                    (None, None) => Some(self.line(path, from, to, algorithm, s.color)?),
+                    _ => self.placed_line(path, from, to, s.transform, algorithm, s.color)?,
+                }
+                .map(Shape::Line))
             }
             ShapeKind::Polygon => {
                 let points = s.points.ok_or_else(|| missing("points"))?;
-                Ok(Shape::Polygon(self.polygon(path, points, s.rule, s.color)?))
+                Ok(match (&s.transform, self.window) {
+                    (None, None) => Some(self.polygon(path, points, s.rule, s.color)?),
+                    _ => self.placed_polygon(path, points, s.transform, s.rule, s.color)?,
+                }
+                .map(Shape::Polygon))
+            }
+            ShapeKind::Circle => {
+                let circle = toolbox::RawCircle {
+                    center: s.center.ok_or_else(|| missing("center"))?,
+                    radius: s.radius.ok_or_else(|| missing("radius"))?,
+                    algorithm: self.circle_algorithm(path, s.algorithm)?,
+                    arc: s.arc,
+                    color: s.color,
+                };
+                Ok(Some(Shape::Circle(self.circle(path, circle)?)))
             }
         }
     }
