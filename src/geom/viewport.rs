@@ -114,11 +114,20 @@ fn gcd(mut a: u64, mut b: u64) -> u64 {
 /// (pixels) of a closed polygon in fixed point (`FIXED_ONE` per pixel). The
 /// result is closed, its edges are pieces of the input's edges, and its
 /// vertices lie inside or just outside the rectangle's pixel centres (see
-/// the module docs); fewer than 3 points when nothing of it is left.
+/// the module docs); fewer than 3 points when nothing of it is left. A
+/// polygon wholly inside the rectangle (its edges included) is returned
+/// as it is.
 pub fn clip_polygon_to_pixels(points: &[[i64; 2]], rect: [i64; 4]) -> Vec<[i64; 2]> {
     let one = i64::from(FIXED_ONE);
     let half = one / 2;
     let [x0, y0, x1, y1] = rect;
+    // Trivially inside (the rectangle's own edges included): nothing to cut.
+    let within = |p: &[i64; 2]| {
+        (x0 * one..=x1 * one).contains(&p[0]) && (y0 * one..=y1 * one).contains(&p[1])
+    };
+    if points.iter().all(within) {
+        return points.to_vec();
+    }
     let stages = [
         Keep {
             axis: 0,
