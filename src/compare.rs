@@ -356,11 +356,7 @@ impl MeshComparison {
 /// A background colour that no line of `lines` uses, so a wireframe's
 /// coverage can be read from its colours.
 pub fn free_background(lines: &Scene2D) -> [u8; 3] {
-    let used: std::collections::HashSet<[u8; 3]> = lines
-        .shapes
-        .iter()
-        .map(Shape::color)
-        .collect();
+    let used: std::collections::HashSet<[u8; 3]> = lines.shapes.iter().map(Shape::color).collect();
     (0u32..)
         .map(|n| [(n >> 16) as u8, (n >> 8) as u8, n as u8])
         .find(|c| !used.contains(c))

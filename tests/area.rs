@@ -390,7 +390,7 @@ fn conflation_bleeds_background_along_the_seam_and_area_sampling_does_not() {
             .iter()
             .map(|q| [f64::from(q[0]) / 256.0, f64::from(q[1]) / 256.0])
             .collect::<Vec<_>>(),
-        Shape::Line(_) => unreachable!(),
+        Shape::Line(_) | Shape::Circle(_) => unreachable!(),
     };
     let a = polygon_coverage(&pts(&s.shapes[0]), FillRule::NonZero, s.width, s.height);
     let b = polygon_coverage(&pts(&s.shapes[1]), FillRule::NonZero, s.width, s.height);

@@ -228,13 +228,37 @@ fn default_render_and_compare_every_example() {
                 assert!(p["rule"].is_string(), "{p}");
             }
         } else {
-            let n = BUILTIN.len();
+            // Only circles may leave a strategy out (graphics, binned and
+            // spans draw none); every other pair is compared.
+            let skipped: Vec<&str> = v["skipped"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|s| {
+                    let reason = s["reason"].as_str().unwrap();
+                    assert!(
+                        reason.starts_with("draws no circles"),
+                        "{}: {s}",
+                        scene.display()
+                    );
+                    s["strategy"].as_str().unwrap()
+                })
+                .collect();
+            let n = BUILTIN.len() - skipped.len();
             assert_eq!(pairs.len(), n * (n - 1) / 2);
             for p in pairs {
                 assert_eq!(p["differing_pixels"], 0, "{}: {p}", scene.display());
             }
         }
-        for k in BUILTIN.iter().map(|r| r.info.name) {
+        let skipped: Vec<&str> = v["skipped"]
+            .as_array()
+            .map(|a| a.iter().filter_map(|s| s["strategy"].as_str()).collect())
+            .unwrap_or_default();
+        for k in BUILTIN
+            .iter()
+            .map(|r| r.info.name)
+            .filter(|k| !skipped.contains(k))
+        {
             assert!(
                 v["timings_ms"][k].as_f64().is_some(),
                 "{}: timing {k}",
@@ -689,6 +713,8 @@ fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
         "contested_px",
         "wang_bound",
         "wang_uniform_triangles",
+        "max_radial_px",
+        "gaps",
     ] {
         assert!(header.iter().any(|h| h == column), "{column}: {header:?}");
     }
@@ -705,6 +731,7 @@ fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
         "geometry-precision",
         "depth",
         "patches",
+        "circles",
     ] {
         assert!(rows.iter().any(|r| &r[col("knob")] == knob), "{knob}");
     }
@@ -743,6 +770,7 @@ fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
         "## geometry-precision",
         "## depth",
         "## patches",
+        "## circles",
         "## Notes",
     ] {
         assert!(md.contains(heading), "{heading}: {md}");
@@ -757,6 +785,7 @@ fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
         "geometry-precision",
         "depth",
         "patches",
+        "circles",
         "overall",
     ] {
         let svg = std::fs::read_to_string(dir.join(format!("{plot}.svg"))).unwrap();

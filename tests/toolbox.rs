@@ -118,9 +118,7 @@ fn composition_applies_in_written_order_and_order_matters() {
             },
         ];
         let p = DVec2::new(r.random_range(-9.0..9.0), r.random_range(-9.0..9.0));
-        let step = list
-            .iter()
-            .fold(p, |q, t| apply(&t.matrix().unwrap(), q));
+        let step = list.iter().fold(p, |q, t| apply(&t.matrix().unwrap(), q));
         assert!((apply(&compose2(&list).unwrap(), p) - step).length() < 100.0 * F64_TOL);
     }
 }
@@ -160,15 +158,24 @@ fn transform_errors_name_the_field() {
     let m = load_err(&format!(
         "{head}[[polygons]]\npoints = [[0, 0], [1, 0], [0, 1]]\ntransform = [{{ translate = [1, 1], rotate = 3 }}]\n"
     ));
-    assert!(m.starts_with("toolbox.toml: polygons[0].transform[0]: give exactly one"), "{m}");
+    assert!(
+        m.starts_with("toolbox.toml: polygons[0].transform[0]: give exactly one"),
+        "{m}"
+    );
     let m = load_err(&format!(
         "{head}[[lines]]\nfrom = [1, 1]\nto = [2, 2]\ntransform = [{{ rotate = nan }}]\n"
     ));
-    assert!(m.starts_with("toolbox.toml: lines[0].transform[0].rotate: "), "{m}");
+    assert!(
+        m.starts_with("toolbox.toml: lines[0].transform[0].rotate: "),
+        "{m}"
+    );
     let m = load_err(&format!(
         "{head}[[lines]]\nfrom = [1, 1]\nto = [2, 2]\ntransform = [{{ translate = [100000, 0] }}]\n"
     ));
-    assert!(m.starts_with("toolbox.toml: lines[0].transform: moves `from`"), "{m}");
+    assert!(
+        m.starts_with("toolbox.toml: lines[0].transform: moves `from`"),
+        "{m}"
+    );
 }
 
 // --- window to viewport ------------------------------------------------------
@@ -213,7 +220,12 @@ fn window_corners_map_to_viewport_corners_exactly() {
     pts.sort();
     assert_eq!(
         pts,
-        vec![[5 * 256, 4 * 256], [5 * 256, 23 * 256], [28 * 256, 4 * 256], [28 * 256, 23 * 256]]
+        vec![
+            [5 * 256, 4 * 256],
+            [5 * 256, 23 * 256],
+            [28 * 256, 4 * 256],
+            [28 * 256, 23 * 256]
+        ]
     );
     let counts = coverage_counts(&s);
     for (i, &c) in counts.iter().enumerate() {
@@ -227,17 +239,50 @@ fn window_corners_map_to_viewport_corners_exactly() {
 fn degenerate_windows_are_errors_naming_the_field() {
     let head = "width = 32\nheight = 32\n";
     for (keys, want) in [
-        ("window = [0, 0, 0, 1]", "toolbox.toml: window: u_max (0) must be greater than u_min (0)"),
-        ("window = [0, 2, 1, 1]", "toolbox.toml: window: v_max (1) must be greater than v_min (2)"),
-        ("window = [0, nan, 1, 1]", "toolbox.toml: window[1]: coordinate is NaN"),
-        ("window = [0, 0, inf, 1]", "toolbox.toml: window[2]: coordinate is infinite"),
-        ("window = [-1e308, 0, 1e308, 1]", "toolbox.toml: window: its u extent"),
-        ("window = [0, 0, 1]", "toolbox.toml: window: expected [u_min, v_min, u_max, v_max]"),
-        ("window = [0, 0, 1, 1]\nviewport = [0, 0, 0, 8]", "toolbox.toml: viewport[2]: 0 is not a valid viewport width"),
-        ("window = [0, 0, 1, 1]\nviewport = [0, 0, 8, -3]", "toolbox.toml: viewport[3]: -3 is not a valid viewport height"),
-        ("window = [0, 0, 1, 1]\nviewport = [30, 0, 8, 8]", "toolbox.toml: viewport: [30, 0, 8, 8] reaches outside the 32x32 target"),
-        ("window = [0, 0, 1, 1]\nviewport = [0.5, 0, 8, 8]", "toolbox.toml: viewport[0]: 0.5 is not an integer"),
-        ("viewport = [0, 0, 8, 8]", "toolbox.toml: viewport: needs a `window`"),
+        (
+            "window = [0, 0, 0, 1]",
+            "toolbox.toml: window: u_max (0) must be greater than u_min (0)",
+        ),
+        (
+            "window = [0, 2, 1, 1]",
+            "toolbox.toml: window: v_max (1) must be greater than v_min (2)",
+        ),
+        (
+            "window = [0, nan, 1, 1]",
+            "toolbox.toml: window[1]: coordinate is NaN",
+        ),
+        (
+            "window = [0, 0, inf, 1]",
+            "toolbox.toml: window[2]: coordinate is infinite",
+        ),
+        (
+            "window = [-1e308, 0, 1e308, 1]",
+            "toolbox.toml: window: its u extent",
+        ),
+        (
+            "window = [0, 0, 1]",
+            "toolbox.toml: window: expected [u_min, v_min, u_max, v_max]",
+        ),
+        (
+            "window = [0, 0, 1, 1]\nviewport = [0, 0, 0, 8]",
+            "toolbox.toml: viewport[2]: 0 is not a valid viewport width",
+        ),
+        (
+            "window = [0, 0, 1, 1]\nviewport = [0, 0, 8, -3]",
+            "toolbox.toml: viewport[3]: -3 is not a valid viewport height",
+        ),
+        (
+            "window = [0, 0, 1, 1]\nviewport = [30, 0, 8, 8]",
+            "toolbox.toml: viewport: [30, 0, 8, 8] reaches outside the 32x32 target",
+        ),
+        (
+            "window = [0, 0, 1, 1]\nviewport = [0.5, 0, 8, 8]",
+            "toolbox.toml: viewport[0]: 0.5 is not an integer",
+        ),
+        (
+            "viewport = [0, 0, 8, 8]",
+            "toolbox.toml: viewport: needs a `window`",
+        ),
     ] {
         let m = load_err(&format!("{head}{keys}\n"));
         assert!(m.starts_with(want), "{keys}: {m}");
@@ -256,7 +301,10 @@ fn degenerate_window_exits_2() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.toml: window[3]: coordinate is NaN"), "{err}");
+    assert!(
+        err.contains("bad.toml: window[3]: coordinate is NaN"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -494,7 +542,10 @@ fn explicit_circle_has_gaps_exactly_where_predicted() {
         // the derivation's bounds: none while the slope stays within 1 ...
         let f = |x: i32| (f64::from(r * r - x * x)).sqrt();
         for &(x, _) in &seen {
-            assert!(f64::from(x + 1) > f64::from(r) / 2f64.sqrt(), "r = {r}, x = {x}");
+            assert!(
+                f64::from(x + 1) > f64::from(r) / 2f64.sqrt(),
+                "r = {r}, x = {x}"
+            );
         }
         // ... and one wherever the function falls by 2 or more
         for x in 0..r {
@@ -587,11 +638,9 @@ fn compute_and_cpu_draw_every_circle_algorithm_identically() {
 fn strategies_without_circles_refuse_them() {
     let s = circles_scene();
     let mut g = common::gpu();
-    let e = g
-        .inner()
-        .render("graphics", &s, None)
-        .err()
-        .expect("graphics draws no circles");
+    let Err(e) = g.inner().render("graphics", &s, None) else {
+        panic!("graphics draws no circles")
+    };
     assert!(e.to_string().contains("draws no circles"), "{e}");
 }
 
@@ -624,7 +673,10 @@ fn windowed_arcs_turn_over_with_the_y_axis() {
     let Shape::Circle(c) = &s.shapes[0] else {
         panic!("not a circle")
     };
-    assert_eq!((c.center, c.radius, c.arc), ([16, 16], 12, Some([-90.0, 0.0])));
+    assert_eq!(
+        (c.center, c.radius, c.arc),
+        ([16, 16], 12, Some([-90.0, 0.0]))
+    );
     let set = offsets(c);
     assert!(set.contains(&[12, 0]) && set.contains(&[0, -12]));
     assert!(set.iter().all(|p| p[0] >= 0 && p[1] <= 0), "{set:?}");

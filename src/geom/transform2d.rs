@@ -84,11 +84,7 @@ pub fn translate(d: DVec2) -> DMat3 {
 /// Rotation by `rad` from +x toward +y about the origin.
 pub fn rotation(rad: f64) -> DMat3 {
     let (s, c) = rad.sin_cos();
-    DMat3::from_cols(
-        DVec3::new(c, s, 0.0),
-        DVec3::new(-s, c, 0.0),
-        DVec3::Z,
-    )
+    DMat3::from_cols(DVec3::new(c, s, 0.0), DVec3::new(-s, c, 0.0), DVec3::Z)
 }
 
 /// Reflection in the line through the origin at `rad` to the x axis, as the
@@ -129,7 +125,10 @@ mod tests {
                 DVec3::new(a.sin(), -a.cos(), 0.0),
                 DVec3::Z,
             );
-            assert!(close(householder(f64::to_radians(deg)), want, 1e-15), "{deg}");
+            assert!(
+                close(householder(f64::to_radians(deg)), want, 1e-15),
+                "{deg}"
+            );
         }
     }
 

@@ -65,6 +65,7 @@ pub const EXAMPLES: &[Example] = &[
         "spheres-gouraud.toml",
         include_str!("../../assets/spheres-gouraud.toml"),
     ),
+    shipped("toolbox.toml", include_str!("../../assets/toolbox.toml")),
     shipped(
         "swept-patches.toml",
         include_str!("../../assets/swept-patches.toml"),

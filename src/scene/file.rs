@@ -301,7 +301,9 @@ impl Checker<'_> {
                     let path = format!("lines[{i}]");
                     let line = match (&l.transform, c.window) {
                         (None, None) => Some(c.line(&path, l.from, l.to, l.algorithm, l.color)?),
-                        _ => c.placed_line(&path, l.from, l.to, l.transform, l.algorithm, l.color)?,
+                        _ => {
+                            c.placed_line(&path, l.from, l.to, l.transform, l.algorithm, l.color)?
+                        }
                     };
                     shapes.extend(line.map(Shape::Line));
                 }

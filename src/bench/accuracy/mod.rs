@@ -18,11 +18,13 @@
 //! surface), [`patches`] (the teapot's bicubic patches, adaptive
 //! tolerances and uniform levels, against the exact surface and Wang's
 //! bound), [`precision`] (the GPU geometry stage in f32 against f64) and
-//! [`depth`] (standard against reversed Z). [`metrics`] measures image
+//! [`depth`] (standard against reversed Z), [`circles`] (the explicit,
+//! DDA and midpoint circles against the ideal circle). [`metrics`] measures image
 //! error; [`output`] writes the CSV, the Markdown, the plots and the image
 //! strips.
 
 pub mod antialias;
+pub mod circles;
 pub mod depth;
 pub mod lines;
 pub mod metrics;
@@ -116,7 +118,7 @@ impl Plan {
 #[derive(Clone, Debug)]
 pub struct Row {
     /// The knob family (`aa-2d`, `aa-3d`, `flicker`, `lines`, `shading`,
-    /// `tessellation`, `geometry-precision`, `depth`, `patches`).
+    /// `tessellation`, `geometry-precision`, `depth`, `patches`, `circles`).
     pub knob: &'static str,
     pub scene: String,
     pub setting: String,
@@ -233,6 +235,7 @@ fn steps(plan: &Plan) -> usize {
         + plan.patch_tolerances.len()
         + plan.patch_pixel_tolerances.len()
         + plan.patch_levels.len()
+        + 1
 }
 
 /// Runs every knob family of `plan`. `progress(done, total, what)` is called
@@ -279,6 +282,7 @@ pub fn run(
     precision::run(renderer, plan, &mut c)?;
     depth::run(renderer, plan, &mut c)?;
     patches::run(renderer, plan, &mut c)?;
+    circles::run(renderer, plan, &mut c)?;
     let mut report = c.report;
     report.wall_s = start.elapsed().as_secs_f64();
     (c.progress)(total, total, "done");

@@ -363,6 +363,17 @@ pub fn markdown(report: &Report) -> String {
             ("host tessellation ms", "host_tessellation_ms"),
         ],
     );
+    generic_table(
+        &mut s,
+        report,
+        "circles",
+        "Circle algorithms against the ideal circle (radial error in px; gaps: breaks in the curve; time: one circle, the compute pass alone or the cpu frame)",
+        &[
+            ("max radial", "max_radial_px"),
+            ("gaps", "gaps"),
+            ("drawn px", "drawn_pixels"),
+        ],
+    );
     let _ = writeln!(s, "## Plots\n");
     for (file, what) in PLOTS {
         let _ = writeln!(s, "- [{file}]({file}): {what}");
@@ -484,7 +495,7 @@ fn generic_table(s: &mut String, report: &Report, knob: &str, title: &str, extra
 pub const PLOT_COUNT: usize = PLOTS.len();
 
 /// The plots, and what each shows.
-const PLOTS: [(&str, &str); 9] = [
+const PLOTS: [(&str, &str); 10] = [
     ("aa-2d.svg", "anti-aliasing on the 2D scenes: mean RMSE against summed raster time, per method and strategy"),
     ("aa-3d.svg", "the same on the 3D scenes"),
     ("flicker.svg", "flicker (std of total intensity / area) against time per frame"),
@@ -493,6 +504,7 @@ const PLOTS: [(&str, &str); 9] = [
     ("tessellation.svg", "tessellation: mean normal error against time"),
     ("geometry-precision.svg", "geometry stage f32 and f64: image RMSE against the stage's time"),
     ("depth.svg", "depth mapping on the device: wrong decisions against time"),
+    ("circles.svg", "circle algorithms: radial error against time, per radius"),
     ("overall.svg", "every knob, error over the knob's largest against time over the knob's fastest"),
 ];
 
@@ -516,10 +528,12 @@ fn points(report: &Report, knob: &str) -> Vec<Point> {
                 let t = r.time_ms.filter(|&t| t > 0.0)?;
                 let label = match knob {
                     "flicker" | "lines" => r.setting.clone(),
+                    "circles" => format!("{} {}", r.setting, r.scene),
                     _ => format!("{} {}", r.scene, r.setting),
                 };
                 let series = match knob {
                     "tessellation" => format!("{} {}", r.scene, r.strategy),
+                    "circles" => format!("{} {}", r.setting, r.strategy),
                     _ => r.strategy.clone(),
                 };
                 Some(Point {
@@ -729,6 +743,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
         "geometry-precision",
         "depth",
         "patches",
+        "circles",
     ] {
         let p = points(report, knob);
         let fastest = p.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
@@ -750,7 +765,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
 pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
     let device = &report.device;
     let time = "time (ms, log)";
-    let jobs: [(&str, &str, &str, bool); 8] = [
+    let jobs: [(&str, &str, &str, bool); 9] = [
         (
             "aa-2d",
             "anti-aliasing, 2D scenes",
@@ -797,6 +812,12 @@ pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
             "depth",
             "reversed Z on the device",
             "wrong decisions / contested pixels (log)",
+            false,
+        ),
+        (
+            "circles",
+            "circle algorithms vs the ideal circle",
+            "mean radial error (px, log)",
             false,
         ),
     ];

@@ -75,7 +75,10 @@ pub fn setup(c: &Circle) -> CircleSetup {
     CircleSetup {
         arcs,
         dirs,
-        dda_start: [(r * co * fixed).round() as i64, (r * s * fixed).round() as i64],
+        dda_start: [
+            (r * co * fixed).round() as i64,
+            (r * s * fixed).round() as i64,
+        ],
         dda_shift: shift,
         dda_steps: steps,
     }

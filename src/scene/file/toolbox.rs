@@ -18,13 +18,12 @@ use serde::Deserialize;
 
 use super::{rgb, Checker, Color, Num, Point, SceneError, DEFAULT_COLOR, DEFAULT_RULE};
 use crate::constants::{FIXED_ONE, MAX_POLYGON_POINTS};
+use crate::geom::cohen_sutherland;
 use crate::geom::transform2d::{apply, compose2, Transform2};
 use crate::geom::viewport::{clip_polygon_to_pixels, WindowMap};
-use crate::geom::cohen_sutherland;
 use crate::scene::source::show;
 use crate::scene::{
-    Circle, CircleAlgorithm, FillRule, Line, LineAlgorithm, Polygon,
-    MAX_CIRCLE_RADIUS,
+    Circle, CircleAlgorithm, FillRule, Line, LineAlgorithm, Polygon, MAX_CIRCLE_RADIUS,
 };
 
 /// One entry of a `transform` list: exactly one of `translate`, `scale`,
@@ -149,7 +148,7 @@ impl Checker<'_> {
             self.finite(&format!("window[{i}]"), w[i])?;
         }
         for (axis, (lo, hi)) in [("u", (w[0], w[2])), ("v", (w[1], w[3]))] {
-            if !(hi > lo) {
+            if hi <= lo {
                 return Err(self.invalid(
                     "window",
                     format!(
@@ -253,10 +252,9 @@ impl Checker<'_> {
                 t.reflect.is_some(),
             ];
             if ops.iter().filter(|&&o| o).count() != 1 {
-                return Err(self.invalid(
-                    at,
-                    "give exactly one of translate, scale, rotate, reflect",
-                ));
+                return Err(
+                    self.invalid(at, "give exactly one of translate, scale, rotate, reflect")
+                );
             }
             let fixed = |key: &str, p: Option<Point>| match p {
                 Some(p) => self.point(&format!("{at}.{key}"), p),
@@ -306,7 +304,10 @@ impl Checker<'_> {
         if !q.is_finite() {
             return Err(self.invalid(
                 at,
-                format!("moves `{key}` to a point that is not finite ({}, {})", q.x, q.y),
+                format!(
+                    "moves `{key}` to a point that is not finite ({}, {})",
+                    q.x, q.y
+                ),
             ));
         }
         let mut out = [0; 2];
@@ -531,7 +532,7 @@ impl Checker<'_> {
                 let (a, b) = (num(v[0]), num(v[1]));
                 self.finite(&format!("{path}.arc[0]"), a)?;
                 self.finite(&format!("{path}.arc[1]"), b)?;
-                if !(b > a && b - a <= 360.0) || a.abs() > 1e6 || b.abs() > 1e6 {
+                if b <= a || b - a > 360.0 || a.abs() > 1e6 || b.abs() > 1e6 {
                     return Err(self.invalid(
                         format!("{path}.arc"),
                         format!(
