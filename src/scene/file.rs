@@ -946,9 +946,11 @@ color = [9, 8, 7]
             "{m}"
         );
         assert!(m.contains("non-zero"), "{m}");
-        let m = err(&with_head("[[shapes]]\nkind = \"circle\"\n"));
+        let m = err(&with_head("[[shapes]]\nkind = \"ellipse\"\n"));
         assert!(
-            m.starts_with("scene.toml: line 4, column 8: shapes[0].kind: unknown variant `circle`"),
+            m.starts_with(
+                "scene.toml: line 4, column 8: shapes[0].kind: unknown variant `ellipse`"
+            ),
             "{m}"
         );
     }
