@@ -401,7 +401,12 @@ impl Renderer {
             let frame = self.render(name, &lines, None)?;
             return Ok(MeshFrame::wireframe(frame, geometry_ms, effects, &lines));
         }
-        if self.geometry == GeometryStage::Gpu && self.takes_device_geometry(name) {
+        // The GPU geometry stage does not partition transparent triangles
+        // (see `shade::transparency`), so such scenes take the host's.
+        if self.geometry == GeometryStage::Gpu
+            && self.takes_device_geometry(name)
+            && !effects.transparency()
+        {
             return self.render_mesh_on_device_geometry(name, scene, effects, info.runs);
         }
         let (geometry, geometry_ms) = timed(|| stage::run(scene));

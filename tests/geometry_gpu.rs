@@ -291,6 +291,7 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
         kd: DVec3::splat(0.7),
         ks: DVec3::splat(0.2),
         ns: 10.0,
+        transmission: None,
     };
     Scene3D {
         width,
@@ -311,6 +312,7 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
         lights: Vec::new(),
         materials: vec![material.clone(), material.clone(), material],
         objects,
+        transparency_layers: 8,
     }
 }
 

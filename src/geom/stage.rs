@@ -88,7 +88,9 @@ const CHUNK: usize = 2048;
 ///
 /// Chunks of each object's triangles run in parallel (rayon); their
 /// outputs are concatenated in order, so the result is the same as one
-/// thread's, triangle order included.
+/// thread's, triangle order included. Triangles of transparent materials
+/// then move after the opaque ones, each group keeping its order
+/// (`shade::transparency::partition`; a no-op without transparency).
 pub fn run(scene: &Scene3D) -> Geometry {
     let mut out = Geometry::default();
     for object in &scene.objects {
@@ -121,6 +123,9 @@ pub fn run(scene: &Scene3D) -> Geometry {
         }
     }
     out.stats.output = out.triangles.len();
+    if scene.materials.iter().any(|m| m.transmission.is_some()) {
+        crate::shade::transparency::partition(scene, &mut out.triangles);
+    }
     out
 }
 

@@ -17,7 +17,8 @@ use super::mesh::{self, Mesh, MeshMaterial};
 use super::normals::DEFAULT_CREASE_DEGREES;
 use super::source::{read_text, show, target_size, toml_error, Limits, SceneError};
 use super::space::{
-    Culling, Light, LightKind, Material, Object, Scene3D, ShadingModel, SpecularForm, Viewport,
+    Culling, Light, LightKind, Material, Object, Scene3D, ShadingModel, SpecularForm, Transmission,
+    TransparencyForm, Viewport,
 };
 use super::{gltf, obj};
 use super::{LineAlgorithm, COORD_MARGIN};
@@ -56,6 +57,7 @@ struct RawScene {
     #[allow(dead_code)]
     seed: Option<serde::de::IgnoredAny>,
     ambient: Option<V3>,
+    transparency_layers: Option<i64>,
     #[serde(default)]
     lights: Vec<RawLight>,
     #[serde(default)]
@@ -129,6 +131,9 @@ struct RawMaterial {
     kd: Option<V3>,
     ks: Option<V3>,
     ns: Option<f64>,
+    kt: Option<f64>,
+    ot: Option<V3>,
+    transparency: Option<TransparencyForm>,
 }
 
 #[derive(Deserialize)]
@@ -369,6 +374,13 @@ impl Checker<'_> {
             lights,
             materials,
             objects,
+            transparency_layers: self.count(
+                "transparency_layers",
+                raw.transparency_layers,
+                i64::from(crate::shade::transparency::DEFAULT_LAYERS),
+                1,
+                i64::from(crate::shade::transparency::MAX_LAYERS),
+            )?,
         })
     }
 
@@ -604,7 +616,54 @@ impl Checker<'_> {
             kd: get("kd", m.kd, 0.8)?,
             ks: get("ks", m.ks, 0.0)?,
             ns: self.ns(&format!("{path}.ns"), m.ns.unwrap_or(1.0))?,
+            transmission: self.transmission(path, m)?,
         })
+    }
+
+    /// `kt`, `ot` and `transparency`: Kt in [0, 1] (0 is opaque), Ot in
+    /// [0, 1] per channel and only with the filtered form (which it tints).
+    fn transmission(&self, path: &str, m: &RawMaterial) -> Result<Option<Transmission>, SceneError> {
+        let Some(kt) = m.kt else {
+            return match (m.transparency, m.ot) {
+                (Some(_), _) => Err(self.invalid(
+                    format!("{path}.transparency"),
+                    "needs `kt`, the transmission coefficient",
+                )),
+                (None, Some(_)) => Err(self.invalid(
+                    format!("{path}.ot"),
+                    "needs `kt` and transparency = \"filtered\"",
+                )),
+                (None, None) => Ok(None),
+            };
+        };
+        let kt = self.finite(&format!("{path}.kt"), kt)?;
+        if !(0.0..=1.0).contains(&kt) {
+            return Err(self.invalid(
+                format!("{path}.kt"),
+                format!("{} is outside 0..=1", show(kt)),
+            ));
+        }
+        let form = m.transparency.unwrap_or(TransparencyForm::Interpolated);
+        let ot = match m.ot {
+            Some(_) if form != TransparencyForm::Filtered => {
+                return Err(self.invalid(
+                    format!("{path}.ot"),
+                    "only the filtered form reads `ot` (set transparency = \"filtered\")",
+                ))
+            }
+            Some(v) => {
+                let ot = self.non_negative3(&format!("{path}.ot"), v)?;
+                if let Some(i) = v.iter().position(|c| *c > 1.0) {
+                    return Err(self.invalid(
+                        format!("{path}.ot[{i}]"),
+                        format!("{} is above 1", show(v[i])),
+                    ));
+                }
+                ot
+            }
+            None => DVec3::ONE,
+        };
+        Ok((kt > 0.0).then_some(Transmission { form, kt, ot }))
     }
 
     fn ns(&self, path: &str, ns: f64) -> Result<f64, SceneError> {
@@ -693,6 +752,7 @@ impl Checker<'_> {
                 kd: DVec3::splat(0.8),
                 ks: DVec3::ZERO,
                 ns: 1.0,
+                transmission: None,
             });
             materials.len() as u32 - 1
         };
@@ -712,6 +772,7 @@ impl Checker<'_> {
                         kd: chk("Kd", m.kd, 0.8)?,
                         ks: chk("Ks", m.ks, 0.0)?,
                         ns,
+                        transmission: None,
                     };
                     materials.push(material);
                     map.push(materials.len() as u32 - 1);

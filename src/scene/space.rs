@@ -53,6 +53,28 @@ pub struct Material {
     pub kd: DVec3,
     pub ks: DVec3,
     pub ns: f64,
+    /// None: opaque (also for `kt = 0`).
+    pub transmission: Option<Transmission>,
+}
+
+/// How a transparent surface lets through I2, what lies behind it
+/// (`crate::shade::transparency`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TransparencyForm {
+    /// I = (1 - Kt) I1 + Kt I2.
+    Interpolated,
+    /// I = I1 + Kt Ot I2.
+    Filtered,
+}
+
+/// A transparent material's transmission: Kt in (0, 1], Ot per channel in
+/// [0, 1] (only read by the filtered form).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transmission {
+    pub form: TransparencyForm,
+    pub kt: f64,
+    pub ot: DVec3,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -162,4 +184,7 @@ pub struct Scene3D {
     pub lights: Vec<Light>,
     pub materials: Vec<Material>,
     pub objects: Vec<Object>,
+    /// Most transparent layers resolved per pixel (`transparency_layers`);
+    /// farther ones are counted, not drawn.
+    pub transparency_layers: u32,
 }

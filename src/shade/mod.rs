@@ -7,11 +7,12 @@
 
 pub mod model;
 pub mod pack;
+pub mod transparency;
 
 use crate::constants::{
     SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG, SPECULAR_BLINN, SPECULAR_PHONG,
 };
-use crate::scene::space::{LightKind, Scene3D, ShadingModel, SpecularForm};
+use crate::scene::space::{LightKind, Scene3D, ShadingModel, SpecularForm, TransparencyForm};
 
 /// The effects one shader variant holds. Two scenes with equal `Effects`
 /// share every compiled shader and pipeline.
@@ -28,6 +29,11 @@ pub struct Effects {
     pub attenuation: bool,
     /// false: the all-effects variant, which ignores the flags above.
     pub specialised: bool,
+    /// Some material in use is transparent, interpolated / filtered: the
+    /// layer passes run (see `transparency`). These pick passes, not
+    /// shader code, so the all-effects variant keeps them as they are.
+    pub interpolated: bool,
+    pub filtered: bool,
 }
 
 /// The materials some object can draw with (unused `[materials]` entries
@@ -38,6 +44,14 @@ fn used_materials(scene: &Scene3D) -> impl Iterator<Item = u32> + '_ {
             .iter()
             .copied()
             .chain(std::iter::once(o.material))
+    })
+}
+
+fn form_in_use(scene: &Scene3D, form: TransparencyForm) -> bool {
+    used_materials(scene).any(|m| {
+        scene.materials[m as usize]
+            .transmission
+            .is_some_and(|t| t.form == form)
     })
 }
 
@@ -55,7 +69,14 @@ impl Effects {
                 .any(|m| scene.materials[m as usize].ks.max_element() > 0.0),
             attenuation: scene.lights.iter().any(|l| l.attenuates()),
             specialised: true,
+            interpolated: form_in_use(scene, TransparencyForm::Interpolated),
+            filtered: form_in_use(scene, TransparencyForm::Filtered),
         }
+    }
+
+    /// Whether the layer passes run.
+    pub fn transparency(&self) -> bool {
+        self.interpolated || self.filtered
     }
 
     /// Every effect compiled in, for the same shading model and specular form.
@@ -136,8 +157,14 @@ impl Effects {
             SpecularForm::Blinn => "blinn",
             SpecularForm::Phong => "phong",
         };
+        let layers = match (self.interpolated, self.filtered) {
+            (false, false) => "",
+            (true, false) => " + interpolated transparency",
+            (false, true) => " + filtered transparency",
+            (true, true) => " + interpolated and filtered transparency",
+        };
         if !self.specialised {
-            return format!("{model}/{form}: all effects");
+            return format!("{model}/{form}: all effects{layers}");
         }
         let names: Vec<&str> = [
             (self.directional, "directional"),
@@ -151,9 +178,9 @@ impl Effects {
         .map(|(_, n)| *n)
         .collect();
         if names.is_empty() {
-            format!("{model}/{form}: ambient only")
+            format!("{model}/{form}: ambient only{layers}")
         } else {
-            format!("{model}/{form}: {}", names.join(" "))
+            format!("{model}/{form}: {}{layers}", names.join(" "))
         }
     }
 }

@@ -11,10 +11,11 @@
 
 use glam::DVec3;
 
-use super::mesh::{visibility, weights, Visibility};
+use super::mesh::{layer_ties, visibility, weights, Visibility};
 use crate::geom::stage::ScreenTriangle;
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::shade::model::discontinuity_distance_relative;
+use crate::shade::transparency;
 
 /// How close (in cosine units) to a lighting discontinuity a surface point
 /// must be for a colour difference there to count as explained. The GPU
@@ -42,6 +43,8 @@ pub struct Oracle<'a> {
     scene: &'a Scene3D,
     triangles: &'a [ScreenTriangle],
     pub visibility: Visibility,
+    /// Pixels whose transparent layers are depth ties (`mesh::layer_ties`).
+    layer_ties: Vec<bool>,
 }
 
 impl<'a> Oracle<'a> {
@@ -49,13 +52,20 @@ impl<'a> Oracle<'a> {
         Oracle {
             scene,
             triangles,
-            visibility: visibility(triangles, scene.width, scene.height),
+            // Transparent triangles are layers, not visible triangles.
+            visibility: visibility(
+                &triangles[..transparency::split(scene, triangles)],
+                scene.width,
+                scene.height,
+            ),
+            layer_ties: layer_ties(scene, triangles),
         }
     }
 
-    /// Whether row-major pixel `i` is covered and a depth tie.
+    /// Whether row-major pixel `i` is covered and a depth tie, or its
+    /// transparent layers are.
     pub fn tie(&self, i: usize) -> bool {
-        self.visibility.covered(i) && self.visibility.tie(i)
+        (self.visibility.covered(i) && self.visibility.tie(i)) || self.layer_ties[i]
     }
 
     /// The nearest lighting discontinuity of pixel `i`'s surface point(s)

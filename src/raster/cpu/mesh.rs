@@ -8,6 +8,12 @@
 //! triangle covering the pixel lies within the f32 error bounds of both
 //! planes ([`DepthPlane::error_bound`]): there the GPU paths' f32 depths
 //! may legitimately pick either, and comparisons say so.
+//!
+//! Transparent triangles (the partitioned suffix, see
+//! `shade::transparency`) are not visible triangles: every one of their
+//! fragments nearer than the pixel's opaque surface is kept, all of them
+//! sorted per pixel in f64 (depth, then index), shaded, and folded front to
+//! back over the opaque pixel's 8-bit colour, as the GPU paths fold theirs.
 
 use glam::DVec3;
 use image::{Rgba, Rgba32FImage, RgbaImage};
@@ -19,6 +25,7 @@ use crate::geom::stage::ScreenTriangle;
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::scene::{FillRule, Polygon};
 use crate::shade::model::light_point_relative;
+use crate::shade::transparency;
 
 /// Per pixel, row-major: the winning triangle (u32::MAX for none), its
 /// depth, and whether that pixel is a depth tie.
@@ -168,41 +175,135 @@ pub(crate) fn quantise(color: DVec3) -> Rgba<u8> {
     Rgba([c.x.round() as u8, c.y.round() as u8, c.z.round() as u8, 255])
 }
 
+/// Every transparent fragment (depth, triangle index) of each pixel nearer
+/// than its opaque surface (`depth`, NEG_INFINITY for none), sorted front
+/// to back: larger depth first, the lower index on an exact tie.
+pub fn layers(
+    triangles: &[ScreenTriangle],
+    split: usize,
+    width: u32,
+    height: u32,
+    depth: &[f64],
+) -> Vec<Vec<(f64, u32)>> {
+    let mut out: Vec<Vec<(f64, u32)>> = vec![Vec::new(); depth.len()];
+    for (index, t) in triangles.iter().enumerate().skip(split) {
+        fragments(t, width, height, &mut |x, y, z| {
+            let i = (y * width + x) as usize;
+            if z > depth[i] {
+                out[i].push((z, index as u32));
+            }
+        });
+    }
+    for l in &mut out {
+        l.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    }
+    out
+}
+
+/// Per pixel, whether the f32 paths may order its transparent layers (or a
+/// layer and the opaque surface) differently from the oracle: two of them
+/// lie within the sum of their planes' f32 error bounds.
+pub fn layer_ties(scene: &Scene3D, triangles: &[ScreenTriangle]) -> Vec<bool> {
+    let (w, h) = (scene.width, scene.height);
+    let split = transparency::split(scene, triangles);
+    let n = w as usize * h as usize;
+    if split == triangles.len() {
+        return vec![false; n];
+    }
+    let (winner, depth) = nearest(&triangles[..split], w, h);
+    // Every fragment from the opaque one's bound on, so a layer just behind
+    // the opaque surface counts too.
+    let mut all: Vec<Vec<(f64, u32)>> = vec![Vec::new(); n];
+    for (index, t) in triangles.iter().enumerate().skip(split) {
+        fragments(t, w, h, &mut |x, y, z| {
+            all[(y * w + x) as usize].push((z, index as u32));
+        });
+    }
+    let mut ties = vec![false; n];
+    for (i, frags) in all.iter_mut().enumerate() {
+        if frags.is_empty() {
+            continue;
+        }
+        let (x, y) = ((i % w as usize) as u32, (i / w as usize) as u32);
+        if winner[i] != u32::MAX {
+            frags.push((depth[i], winner[i]));
+        }
+        frags.sort_by(|a, b| b.0.total_cmp(&a.0));
+        ties[i] = frags.windows(2).any(|p| {
+            let slack =
+                bound(&triangles[p[0].1 as usize], x, y) + bound(&triangles[p[1].1 as usize], x, y);
+            p[0].0 - p[1].0 <= slack
+        });
+    }
+    ties
+}
+
 /// Lights every pixel a triangle is seen at, calling `put(x, y, colour)`
-/// with the f64 colour, and returns the visible triangle of every pixel.
+/// with the f64 colour, and returns the visible (opaque) triangle of every
+/// pixel; transparent layers fold over it.
 fn shade(
     scene: &Scene3D,
     triangles: &[ScreenTriangle],
     mut put: impl FnMut(u32, u32, DVec3),
 ) -> Vec<u32> {
+    let split = transparency::split(scene, triangles);
     // Shading needs only the winners, not the ties.
-    let (winner, _) = nearest(triangles, scene.width, scene.height);
+    let (winner, depth) = nearest(&triangles[..split], scene.width, scene.height);
     // Vertices are relative to the camera's origin, and so is the lighting.
     let lit = |t: &ScreenTriangle, k: usize| {
         let v = &t.v[k];
         light_point_relative(scene, v.world, v.normal, t.face, t.material)
     };
+    let color_at = |t: &ScreenTriangle, x: u32, y: u32| match scene.shading {
+        ShadingModel::Flat => lit(t, 0),
+        ShadingModel::Gouraud => {
+            let w = weights(t, x, y);
+            (0..3).map(|k| lit(t, k) * w[k]).sum::<DVec3>()
+        }
+        ShadingModel::Phong => {
+            let w = weights(t, x, y);
+            let world: DVec3 = (0..3).map(|k| t.v[k].world * w[k]).sum();
+            let normal: DVec3 = (0..3).map(|k| t.v[k].normal * w[k]).sum();
+            light_point_relative(scene, world, normal, t.face, t.material)
+        }
+    };
+    let layers = if split < triangles.len() {
+        layers(triangles, split, scene.width, scene.height, &depth)
+    } else {
+        Vec::new()
+    };
+    let background = DVec3::new(
+        f64::from(scene.background[0]),
+        f64::from(scene.background[1]),
+        f64::from(scene.background[2]),
+    ) / 255.0;
     for y in 0..scene.height {
         for x in 0..scene.width {
             let i = (y * scene.width + x) as usize;
-            if winner[i] == u32::MAX {
-                continue;
+            let opaque = (winner[i] != u32::MAX).then(|| color_at(&triangles[winner[i] as usize], x, y));
+            match layers.get(i).filter(|l| !l.is_empty()) {
+                None => {
+                    if let Some(c) = opaque {
+                        put(x, y, c);
+                    }
+                }
+                Some(l) => {
+                    // What the opaque pass shows, in 8 bits, as on the GPU.
+                    let back = opaque.map_or(background, |c| {
+                        let q = quantise(c);
+                        DVec3::new(f64::from(q[0]), f64::from(q[1]), f64::from(q[2])) / 255.0
+                    });
+                    let folded = transparency::composite(
+                        scene,
+                        l.iter().map(|&(_, k)| {
+                            let t = &triangles[k as usize];
+                            (color_at(t, x, y), t.material)
+                        }),
+                        back,
+                    );
+                    put(x, y, folded);
+                }
             }
-            let t = &triangles[winner[i] as usize];
-            let color = match scene.shading {
-                ShadingModel::Flat => lit(t, 0),
-                ShadingModel::Gouraud => {
-                    let w = weights(t, x, y);
-                    (0..3).map(|k| lit(t, k) * w[k]).sum::<DVec3>()
-                }
-                ShadingModel::Phong => {
-                    let w = weights(t, x, y);
-                    let world: DVec3 = (0..3).map(|k| t.v[k].world * w[k]).sum();
-                    let normal: DVec3 = (0..3).map(|k| t.v[k].normal * w[k]).sum();
-                    light_point_relative(scene, world, normal, t.face, t.material)
-                }
-            };
-            put(x, y, color);
         }
     }
     winner
