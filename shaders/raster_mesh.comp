@@ -9,6 +9,13 @@
 // Coverage is the shared scanline fill, so it is exactly the 2D polygon
 // rule (top-left, half-open). One dispatch draws one batch of triangles,
 // whose ids start at pc.id_base.
+//
+// With PEEL defined it finds one transparent layer instead (see
+// src/raster/peel.rs): binding 3 is that layer's buffer, and a fragment
+// counts only when it is strictly nearer than the pixel's opaque surface
+// (binding 6, the opaque visibility buffer: the graphics path's GREATER
+// test) and its key is greater than the previous layer's (binding 7), so
+// the minimum is the next layer front to back.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
@@ -28,6 +35,14 @@ layout(std430, set = 0, binding = 4) readonly buffer Planes {
     vec4 planes[];
 };
 #include "compute_push.glsl"
+#ifdef PEEL
+layout(std430, set = 0, binding = 6) readonly buffer Opaque {
+    uint64_t opaque[];
+};
+layout(std430, set = 0, binding = 7) readonly buffer Previous {
+    uint64_t previous[];
+};
+#endif
 #define COMPLETION_BINDING 5
 #define COMPLETION_SLOT 0
 #include "completion.glsl"
@@ -51,7 +66,16 @@ void fill(uint row, int x0, int x1, uint id) {
             continue;
         }
         uint key = ~floatBitsToUint(z);
-        atomicMin(vis[srow * int(pc.width) + x], (uint64_t(key) << 32) | tri);
+        int i = srow * int(pc.width) + x;
+        uint64_t word = (uint64_t(key) << 32) | tri;
+#ifdef PEEL
+        // No opaque surface: its word is all ones, ~ of which is depth 0.
+        float opaque_z = uintBitsToFloat(~uint(opaque[i] >> 32));
+        if (!(z > opaque_z) || word <= previous[i]) {
+            continue;
+        }
+#endif
+        atomicMin(vis[i], word);
     }
 }
 

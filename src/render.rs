@@ -348,6 +348,7 @@ impl Renderer {
             uploads: &mut parts.uploads,
             readback,
             msaa: self.msaa,
+            layers: None,
         };
         Ok(match strategy.draw(&mut cx, job)? {
             Drawn::Target(passes) => {
@@ -357,7 +358,9 @@ impl Renderer {
                     image::RgbaImage::new(0, 0)
                 };
                 let visible = (ids && readback).then(|| target.read_ids());
-                (Frame::new(image, passes), visible)
+                let mut frame = Frame::new(image, passes);
+                frame.layers = cx.layers;
+                (frame, visible)
             }
             Drawn::Host { image, ms, visible } => (Frame::wall_clock(image, ms), visible),
         })

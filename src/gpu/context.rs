@@ -103,6 +103,9 @@ pub struct DeviceInfo {
     pub buffer_copy_row_pitch_alignment: u64,
     pub shader_buffer_int64_atomics: bool,
     pub shader_float64: bool,
+    /// Storage writes and atomics in fragment shaders (enabled when
+    /// present: the pipeline's transparency layers use them).
+    pub fragment_stores_and_atomics: bool,
     /// Whether the validation layer is on for this device.
     pub validation: bool,
     /// Whether it is installed (on or not).
@@ -485,6 +488,7 @@ fn device_info(
     let p = props2.properties;
     let l = p.limits;
     let shader_float64 = features2.features.shader_float64 == vk::TRUE;
+    let fragment_stores_and_atomics = features2.features.fragment_stores_and_atomics == vk::TRUE;
     // SAFETY: enumerated from this instance.
     let families = unsafe { instance.get_physical_device_queue_family_properties(physical) };
     let timestamp_valid_bits = families
@@ -519,6 +523,7 @@ fn device_info(
         buffer_copy_row_pitch_alignment: l.optimal_buffer_copy_row_pitch_alignment.max(4),
         shader_buffer_int64_atomics: f12.shader_buffer_int64_atomics == vk::TRUE,
         shader_float64,
+        fragment_stores_and_atomics,
         validation,
         validation_installed,
         sample_counts: SampleCounts {
@@ -588,7 +593,8 @@ fn create_device(
     // f64 lets the compute path reproduce fused f32 depth arithmetic exactly.
     let features = vk::PhysicalDeviceFeatures::default()
         .shader_int64(true)
-        .shader_float64(base.shader_float64 == vk::TRUE);
+        .shader_float64(base.shader_float64 == vk::TRUE)
+        .fragment_stores_and_atomics(base.fragment_stores_and_atomics == vk::TRUE);
     let priorities = [1.0f32];
     let queues = [vk::DeviceQueueCreateInfo::default()
         .queue_family_index(queue_family)

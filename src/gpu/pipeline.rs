@@ -62,7 +62,7 @@ impl Pipeline {
     }
 }
 
-fn layout(
+pub(crate) fn layout(
     gpu: &Gpu,
     bindings: &[vk::DescriptorType],
     stages: vk::ShaderStageFlags,

@@ -25,6 +25,7 @@ use super::compute::{
     dispatch_1d, merge_by_pass, push_items, rows_per_item, slice_rows, GpuPolygon, Push,
 };
 use super::mesh::{push_vertices, GpuVertex};
+use super::peel::{transparent_split, Finder, Peel, STATE_BYTES_PER_PIXEL};
 use super::per_triangle::{check_target, order_tiles, push_tiles, tile_shape, Routing};
 use super::strategy::{Context, MeshJob, TargetUse};
 use super::PassTime;
@@ -149,6 +150,8 @@ pub struct ComputeMesh {
     /// Passes of the completion sentinel (SENTINEL_PASSES; others only to
     /// test that truncation is detected).
     pub(crate) sentinel_passes: u32,
+    /// The transparent layers, for scenes that have them.
+    peel: Peel,
 }
 
 /// One batch of consecutive triangles, small enough that every buffer it
@@ -356,6 +359,7 @@ impl ComputeMesh {
             completion: None,
             pool: FramePool::default(),
             sentinel_passes: SENTINEL_PASSES,
+            peel: Peel::default(),
         })
     }
 
@@ -371,6 +375,7 @@ impl ComputeMesh {
             c.destroy(gpu);
         }
         self.pool.destroy(gpu);
+        self.peel.destroy(gpu);
         if let Some(r) = self.raster {
             r.destroy(gpu);
         }
@@ -406,12 +411,21 @@ impl ComputeMesh {
         if self.routing.uses_triangle_pass() {
             check_target(scene.width, scene.height)?;
         }
-        let batches = batches(triangles, scene.width, scene.height, range, &self.routing);
+        // Transparent triangles (a partitioned suffix) are peeled after the
+        // opaque ones are drawn.
+        let split = transparent_split(scene, triangles);
+        let opaque = &triangles[..split.unwrap_or(triangles.len())];
+        let batches = batches(opaque, scene.width, scene.height, range, &self.routing);
         let lights = pack::lights(scene);
         let materials = pack::materials(scene);
         cx.hold(&mut self.shared[0], &lights)?;
         cx.hold(&mut self.shared[1], bytemuck::cast_slice(&materials))?;
-        let rows = slice_rows(gpu, scene.width, scene.height, 8);
+        let per_pixel = if split.is_some() {
+            STATE_BYTES_PER_PIXEL
+        } else {
+            8
+        };
+        let rows = slice_rows(gpu, scene.width, scene.height, per_pixel);
         self.vis
             .ensure(gpu, u64::from(rows) * u64::from(scene.width) * 8)?;
         while self.per_batch.len() < batches.len() {
@@ -426,8 +440,23 @@ impl ComputeMesh {
             &["visibility", "triangles"],
             self.sentinel_passes,
         )?;
+        if let Some(split) = split {
+            self.peel.prepare(
+                cx,
+                scene,
+                triangles,
+                split,
+                effects,
+                rows,
+                Finder::Compute {
+                    opaque: self.vis.buffer(),
+                },
+                [self.shared[0].buffer(), self.shared[1].buffer()],
+            )?;
+        }
         let pool = self.pool.begin(gpu, 4 * batches.len() as u32)?;
-        record_and_run(
+        let peel = split.map(|_| &self.peel);
+        let passes = record_and_run(
             cx,
             (raster, self.triangles.as_ref()),
             variant,
@@ -443,8 +472,14 @@ impl ComputeMesh {
                 per_batch: &self.per_batch[..batches.len()],
                 completion,
                 pool,
+                peel: peel.map(|p| (p, effects)),
             },
-        )
+        )?;
+        if let Some(p) = peel {
+            let slices = u64::from(scene.height.div_ceil(rows));
+            cx.layers = Some(p.finish(scene, slices)?);
+        }
+        Ok(passes)
     }
 }
 
@@ -493,6 +528,8 @@ struct Run<'a> {
     per_batch: &'a [BatchBuffers],
     completion: &'a Completion,
     pool: &'a DescriptorPool,
+    /// The transparent layers and the variant that shades them.
+    peel: Option<(&'a Peel, Effects)>,
 }
 
 /// The descriptor sets of one batch: raster (scanline and per-triangle),
@@ -522,6 +559,7 @@ fn record_and_run(
         per_batch,
         completion,
         pool,
+        peel,
     } = run;
     let vis = shared[2];
     let mut sets = Vec::with_capacity(per_batch.len());
@@ -567,7 +605,8 @@ fn record_and_run(
     }
     let (w, h) = (scene.width, scene.height);
     let rows = slice_rows(gpu, w, h, 8);
-    cx.timer.ensure_capacity(gpu, 4 + 3 * h.div_ceil(rows))?;
+    let per_slice = if peel.is_some() { 5 } else { 3 };
+    cx.timer.ensure_capacity(gpu, 4 + per_slice * h.div_ceil(rows))?;
     let d = &gpu.device;
     let stage = vk::ShaderStageFlags::COMPUTE;
     let (transfer, compute) = (Access::TRANSFER_WRITE_BUFFER, Access::COMPUTE_RW_BUFFER);
@@ -652,6 +691,10 @@ fn record_and_run(
                 runs.map(|(b, set)| (set.shade, push(0, row0, Some(b)))),
             );
             timer.mark(gpu, cmd, "shade")?;
+            if let Some((p, effects)) = peel {
+                barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+                p.record_compute_slice(gpu, cmd, timer, scene, effects, row0)?;
+            }
             row0 += rows;
             if row0 < h {
                 barrier(d, cmd, &[memory_barrier(compute, transfer)], &[]);

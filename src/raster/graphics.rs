@@ -337,6 +337,9 @@ pub(super) struct Attachments<'a> {
     ids: Option<&'a Image>,
     /// Under MSAA: the target's colour image, resolved into.
     resolve: Option<&'a Image>,
+    /// Store the depth for later passes (transparent layers test against
+    /// it); otherwise it is discarded.
+    pub(super) keep_depth: bool,
 }
 
 impl<'a> Attachments<'a> {
@@ -350,6 +353,7 @@ impl<'a> Attachments<'a> {
                 depth: &target.depth,
                 ids: ids.then_some(&target.ids),
                 resolve: None,
+                keep_depth: false,
             });
         }
         let refuse = |reason: String| GpuError::Unsupported {
@@ -372,6 +376,7 @@ impl<'a> Attachments<'a> {
             depth: &m.depth,
             ids: None,
             resolve: Some(&target.color),
+            keep_depth: false,
         })
     }
 }
@@ -395,6 +400,7 @@ pub(super) fn begin_rendering(
         depth,
         ids,
         resolve,
+        keep_depth,
     } = *attachments;
     let ds_aspect = vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL;
     let to_attachment = |image: &Image| {
@@ -450,7 +456,11 @@ pub(super) fn begin_rendering(
         .image_view(depth.view)
         .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
         .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .store_op(if keep_depth {
+            vk::AttachmentStoreOp::STORE
+        } else {
+            vk::AttachmentStoreOp::DONT_CARE
+        })
         .clear_value(vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
                 depth: 0.0,

@@ -19,6 +19,7 @@ use ash::vk;
 use super::geometry::DRAW_INDIRECT_OFFSET;
 use super::graphics::{begin_rendering, viewport_push, Attachments, Push};
 use super::mesh::{vertices, GpuVertex};
+use super::peel::{transparent_split, Finder, Peel, PeelPush};
 use super::strategy::{Context, MeshJob, TargetUse};
 use super::PassTime;
 use crate::gpu::descriptors::{FramePool, Resource};
@@ -27,7 +28,7 @@ use crate::gpu::pipeline::{self, GraphicsDesc, Pipeline, StencilMode};
 use crate::gpu::resident::Resident;
 use crate::gpu::shader::ShaderCompiler;
 use crate::gpu::sync::Access;
-use crate::gpu::{Gpu, GpuResult};
+use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::scene::snap;
 use crate::scene::space::ShadingModel;
 use crate::shade::{pack, Effects};
@@ -66,6 +67,8 @@ pub struct GraphicsMesh {
     /// Vertices, lights, materials: resident while the scene is unchanged.
     inputs: [Resident; 3],
     pool: FramePool,
+    /// The transparent layers, for scenes that have them.
+    peel: Peel,
 }
 
 impl Default for GraphicsMesh {
@@ -79,6 +82,7 @@ impl Default for GraphicsMesh {
                 Resident::new("mesh materials", sb),
             ],
             pool: FramePool::default(),
+            peel: Peel::default(),
         }
     }
 }
@@ -89,6 +93,7 @@ impl GraphicsMesh {
             r.destroy(gpu);
         }
         self.pool.destroy(gpu);
+        self.peel.destroy(gpu);
         for (_, p) in self.variants {
             p.destroy(gpu);
         }
@@ -146,11 +151,21 @@ impl GraphicsMesh {
             effects,
             ids,
         } = *job;
+        // Transparent triangles (a partitioned suffix of the host stage's
+        // output) are peeled after the opaque ones are drawn.
+        let split = transparent_split(scene, triangles);
+        if effects.transparency() && (device_geometry.is_some() || cx.msaa > 1) {
+            return Err(GpuError::Unsupported {
+                strategy: super::graphics::REGISTRATION.info.name,
+                reason: "draws transparent layers only from the host geometry stage and without MSAA".into(),
+            });
+        }
         self.variant(gpu, cx.compiler, effects, cx.msaa)?;
         // Without MSAA the pipeline always writes ids (the renderer reads
         // them back only when the job asks); under MSAA it writes none.
         let write_ids = cx.msaa <= 1;
-        let attachments = Attachments::of(cx.target, cx.msaa, write_ids)?;
+        let mut attachments = Attachments::of(cx.target, cx.msaa, write_ids)?;
+        attachments.keep_depth = split.is_some();
         let [vbuf, lbuf, mbuf] = &mut self.inputs;
         // The vertex buffer: the CPU stage's triangles, uploaded while they
         // change, or the GPU stage's output where it lies, drawn with the
@@ -165,11 +180,8 @@ impl GraphicsMesh {
                     triangles.iter().flat_map(|t| t.v.iter().map(|v| v.fixed)),
                 )?;
                 cx.hold(vbuf, bytemuck::cast_slice(&verts))?;
-                (
-                    push,
-                    viewport,
-                    Draw::Direct(vbuf.buffer().raw, verts.len() as u32),
-                )
+                let opaque = 3 * split.unwrap_or(triangles.len()) as u32;
+                (push, viewport, Draw::Direct(vbuf.buffer().raw, opaque))
             }
             Some(g) => {
                 // Clipped vertices lie in the scene's viewport (a fixed-point
@@ -192,6 +204,25 @@ impl GraphicsMesh {
         let materials = pack::materials(scene);
         cx.hold(lbuf, &lights)?;
         cx.hold(mbuf, bytemuck::cast_slice(&materials))?;
+        if let Some(split) = split {
+            self.peel.prepare(
+                cx,
+                scene,
+                triangles,
+                split,
+                effects,
+                scene.height,
+                Finder::Graphics,
+                [lbuf.buffer(), mbuf.buffer()],
+            )?;
+            cx.timer.ensure_capacity(gpu, 4)?;
+        }
+        let peel = split.map(|_| &self.peel);
+        let peel_push = {
+            let mut words: [u32; 4] = bytemuck::cast(push);
+            words[3] = scene.width;
+            bytemuck::cast::<[u32; 4], PeelPush>(words)
+        };
         let pipe = &self.variants[&(effects, cx.msaa)];
         let pool = self.pool.begin(gpu, 1)?;
         {
@@ -204,6 +235,7 @@ impl GraphicsMesh {
                 ],
             )?;
             let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+            let target = cx.target;
             cx.submit(|cmd, timer| {
                 timer.reset(gpu, cmd);
                 timer.mark(gpu, cmd, "start")?;
@@ -234,11 +266,21 @@ impl GraphicsMesh {
                     gpu.device.cmd_end_rendering(cmd);
                 }
                 timer.mark(gpu, cmd, "draw")?;
+                let mut color = Access::COLOR_ATTACHMENT;
+                if let (Some(p), Draw::Direct(buffer, _)) = (peel, draw) {
+                    p.record_graphics(
+                        gpu, cmd, timer, scene, effects, target, viewport, peel_push, buffer,
+                    )?;
+                    color = Access::COMPUTE_RW;
+                }
                 Ok(TargetUse {
-                    color: Access::COLOR_ATTACHMENT,
+                    color,
                     ids: (ids && write_ids).then_some(Access::COLOR_ATTACHMENT),
                 })
             })?;
+        }
+        if let Some(p) = peel {
+            cx.layers = Some(p.finish(scene, 1)?);
         }
         cx.timer.passes(gpu)
     }

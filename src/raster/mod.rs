@@ -16,6 +16,7 @@ pub mod graphics_mesh;
 pub mod hybrid;
 pub mod line_spans;
 pub mod mesh;
+pub mod peel;
 pub mod per_triangle;
 pub mod strategy;
 
@@ -32,6 +33,8 @@ pub struct Frame {
     /// Raster time (readback excluded): GPU timestamps for the GPU paths,
     /// wall clock for the CPU path.
     pub total_ms: f64,
+    /// 3D frames with transparent layers: what the layer passes found.
+    pub layers: Option<peel::LayerStats>,
 }
 
 impl Frame {
@@ -44,6 +47,7 @@ impl Frame {
                 ms,
             }],
             total_ms: ms,
+            layers: None,
         }
     }
 
@@ -59,6 +63,7 @@ impl Frame {
             image,
             passes,
             total_ms,
+            layers: None,
         }
     }
 }

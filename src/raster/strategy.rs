@@ -241,6 +241,8 @@ pub struct Context<'a> {
     /// Samples per pixel of the colour it draws: 1, or the MSAA count for a
     /// strategy whose `Draws::msaa` is true (the renderer checks).
     pub msaa: u32,
+    /// Set by a strategy that drew transparent layers: what they found.
+    pub layers: Option<crate::raster::peel::LayerStats>,
 }
 
 /// How the target's images were last used when a recording ends.

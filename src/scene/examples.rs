@@ -71,6 +71,10 @@ pub const EXAMPLES: &[Example] = &[
     ),
     shipped("teapot.toml", include_str!("../../assets/teapot.toml")),
     shipped(
+        "transparency.toml",
+        include_str!("../../assets/transparency.toml"),
+    ),
+    shipped(
         "wireframe.toml",
         include_str!("../../assets/wireframe.toml"),
     ),
