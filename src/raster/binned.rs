@@ -41,6 +41,7 @@ use super::compute::{
 };
 use super::compute_mesh::{make_variant, pack_rgba, LightInputs, Variant};
 use super::mesh::{push_vertices, GpuVertex};
+use super::peel::{transparent_split, Finder, Peel, STATE_BYTES_PER_PIXEL};
 use super::strategy::{
     Context, Drawn, Draws, Job, MeshJob, RasterStrategy, Registration, Runs, StrategyInfo,
     TargetUse,
@@ -417,6 +418,8 @@ pub struct Binned {
     /// Runs the fine work items are dealt into (INTERLEAVE; 1 turns the
     /// interleaving off, to measure what it does).
     pub interleave: u32,
+    /// The transparent layers, for scenes that have them.
+    peel: Peel,
 }
 
 impl Binned {
@@ -489,10 +492,12 @@ impl Binned {
             loop_budget: LOOP_BUDGET,
             sentinel_passes: SENTINEL_PASSES,
             interleave: INTERLEAVE,
+            peel: Peel::default(),
         })
     }
 
     pub fn destroy(self, gpu: &Gpu) {
+        self.peel.destroy(gpu);
         for p in [
             self.count,
             self.scan_blocks,
@@ -915,16 +920,39 @@ impl Binned {
             slot.insert(make_variant(gpu, cx.compiler, effects)?);
         }
         let (w, h) = (scene.width, scene.height);
-        let batches = mesh_batches(gpu, triangles, w, h);
+        // Transparent triangles (a partitioned suffix) are peeled after the
+        // opaque ones are drawn.
+        let split = transparent_split(scene, triangles);
+        let opaque = &triangles[..split.unwrap_or(triangles.len())];
+        let batches = mesh_batches(gpu, opaque, w, h);
         cx.hold(&mut self.shared[2], &shade_pack::lights(scene))?;
         cx.hold(
             &mut self.shared[3],
             bytemuck::cast_slice(&shade_pack::materials(scene)),
         )?;
-        let slicing = Slicing::new(gpu, w, h, 8);
+        let per_pixel = if split.is_some() {
+            STATE_BYTES_PER_PIXEL
+        } else {
+            8
+        };
+        let slicing = Slicing::new(gpu, w, h, per_pixel);
         self.vis
             .ensure(gpu, u64::from(slicing.rows) * u64::from(w) * 8)?;
         self.prepare(cx, &batches, &slicing)?;
+        if let Some(split) = split {
+            self.peel.prepare(
+                cx,
+                scene,
+                triangles,
+                split,
+                effects,
+                slicing.rows,
+                Finder::Compute {
+                    opaque: self.vis.buffer(),
+                },
+                [self.shared[2].buffer(), self.shared[3].buffer()],
+            )?;
+        }
         let chunk = fine_chunk(None, self.loop_budget, self.sentinel_passes);
         let completion = Completion::new(gpu, PASSES, self.sentinel_passes)?;
         let result = (|| {
@@ -938,6 +966,7 @@ impl Binned {
                     batches: &batches,
                     slicing,
                     chunk,
+                    peel: split.is_some(),
                 },
                 &completion,
                 &pool,
@@ -946,6 +975,10 @@ impl Binned {
             r
         })();
         completion.destroy(gpu);
+        if split.is_some() && result.is_ok() {
+            let slices = u64::from(h.div_ceil(slicing.rows));
+            cx.layers = Some(self.peel.finish(scene, slices)?);
+        }
         result
     }
 
@@ -978,7 +1011,9 @@ impl Binned {
         let (w, h) = (slicing.width, slicing.height);
         let slices = h.div_ceil(slicing.rows);
         let runs = slices * m.batches.len() as u32;
-        cx.timer.ensure_capacity(gpu, 3 + 2 * slices + 4 * runs)?;
+        let layer_marks = if m.peel { 2 * slices } else { 0 };
+        cx.timer
+            .ensure_capacity(gpu, 3 + 2 * slices + 4 * runs + layer_marks)?;
         let d = &gpu.device;
         let per_vertex = m.scene.shading != ShadingModel::Phong;
         let fused = if host_fuses() { DEPTH_FLAG_FUSED } else { 0 };
@@ -1049,6 +1084,11 @@ impl Binned {
                     runs.map(|(b, &(_, _, shade))| (shade, shade_push(0, row0, rows, b))),
                 );
                 timer.mark(gpu, cmd, "shade")?;
+                if m.peel {
+                    barrier(d, cmd, &[memory_barrier(COMPUTE, COMPUTE)], &[]);
+                    self.peel
+                        .record_compute_slice(gpu, cmd, timer, m.scene, m.effects, row0)?;
+                }
             }
             completion.record_host_read(gpu, cmd);
             Ok(TargetUse {
@@ -1079,6 +1119,8 @@ struct Mesh<'a> {
     batches: &'a [Batch],
     slicing: Slicing,
     chunk: u32,
+    /// Fold the transparent layers (`Binned::peel`) after each slice.
+    peel: bool,
 }
 
 /// The geometry stage's triangles in batches; triangle ids stay global
