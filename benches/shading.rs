@@ -105,6 +105,7 @@ fn summary() {
             );
         }
     }
+    transparency_cost(&mut r, &limits);
     // What the shading model costs (same scene, same lights).
     let (_, base) = examples(&limits)
         .into_iter()
@@ -137,6 +138,51 @@ fn summary() {
             med[1] / med[0],
             med[2],
             med[2] / med[0]
+        );
+    }
+}
+
+/// What transparency costs: the transparent example as it is, and with
+/// every material made opaque (the same triangles, no layer passes).
+fn transparency_cost(r: &mut Renderer, limits: &Limits) {
+    let Some((_, s)) = examples(limits)
+        .into_iter()
+        .find(|(n, _)| n == "transparency")
+    else {
+        return;
+    };
+    let mut opaque = s.clone();
+    for m in &mut opaque.materials {
+        m.transmission = None;
+    }
+    println!(
+        "transparency (assets/transparency.toml at 2x, bound {} layers): with its layers, and every material opaque",
+        s.transparency_layers
+    );
+    for kind in ["compute", "graphics"] {
+        let mut t = [Vec::new(), Vec::new(), Vec::new()];
+        for run in 0..=RUNS {
+            let f = r
+                .render_mesh(kind, &s, Variant::Specialised)
+                .expect("render")
+                .frame;
+            let layers: f64 = f
+                .passes
+                .iter()
+                .filter(|p| p.pass.contains("layers"))
+                .map(|p| p.ms)
+                .sum();
+            let o = frame_ms(r, kind, &opaque, Variant::Specialised).0;
+            if run > 0 {
+                t[0].push(f.total_ms);
+                t[1].push(layers);
+                t[2].push(o);
+            }
+        }
+        let [with, layers, without] = t.map(median);
+        println!(
+            "  {kind:<9} transparent {with:.3} ms (layer passes {layers:.3} ms), opaque {without:.3} ms: x{:.2}",
+            with / without
         );
     }
 }

@@ -631,6 +631,12 @@ fn print_mesh_stats(m: &MeshFrame, runs: Runs) {
                 "geometry ({stage}): {} triangles in, {} degenerate, {} culled, {} outside, {} clipped, {} vanished on the pixel grid, {} drawn",
                 s.input, s.degenerate, s.culled, s.outside, s.clipped, s.vanished, s.output
             );
+            if let Some(l) = m.frame.layers {
+                println!(
+                    "transparency: {} transparent triangles peeled, up to {} layers per pixel; {} pixels had more (their farther layers not drawn)",
+                    l.triangles, l.bound, l.overflowed
+                );
+            }
         }
     }
 }

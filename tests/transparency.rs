@@ -187,7 +187,10 @@ fn shuffling_the_objects_gives_an_identical_image_on_every_path() {
         for (name, want) in names.iter().zip(&reference) {
             let got = render(&mut g, name, &s);
             let differ = differing_pixels(want, &got);
-            assert!(differ.is_empty(), "{name}, shuffle {round}: {differ:?} differ");
+            assert!(
+                differ.is_empty(),
+                "{name}, shuffle {round}: {differ:?} differ"
+            );
         }
     }
 }
@@ -195,11 +198,20 @@ fn shuffling_the_objects_gives_an_identical_image_on_every_path() {
 #[test]
 fn the_paths_agree_with_each_other_and_the_oracle() {
     let mut g = gpu();
-    for (what, scene) in [("quads", mesh_scene(&quads(None))), ("asset", small_asset())] {
+    for (what, scene) in [
+        ("quads", mesh_scene(&quads(None))),
+        ("asset", small_asset()),
+    ] {
         let c = compare_mesh(g.inner(), &scene).unwrap_or_else(|e| panic!("{what}: {e}"));
         assert!(c.skipped.is_empty(), "{what}: {:?}", c.skipped);
         for p in &c.pairs {
-            assert!(p.pass, "{what}: {} vs {}: {}", p.a, p.b, p.figures.summary());
+            assert!(
+                p.pass,
+                "{what}: {} vs {}: {}",
+                p.a,
+                p.b,
+                p.figures.summary()
+            );
         }
         // The two GPU paths fold with the same passes: identical on lavapipe.
         let pair = c
@@ -207,14 +219,25 @@ fn the_paths_agree_with_each_other_and_the_oracle() {
             .iter()
             .find(|p| p.a == "graphics" && p.b == "compute")
             .expect("graphics vs compute");
-        assert_eq!(pair.figures.differing, 0, "{what}: {}", pair.figures.summary());
+        assert_eq!(
+            pair.figures.differing,
+            0,
+            "{what}: {}",
+            pair.figures.summary()
+        );
     }
 }
 
 #[test]
 fn an_opaque_scene_runs_no_layer_passes() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/oblique.toml");
-    let scene = file3d::load(&path, &Limits { max_dimension: 4096 }).unwrap();
+    let scene = file3d::load(
+        &path,
+        &Limits {
+            max_dimension: 4096,
+        },
+    )
+    .unwrap();
     assert!(!Effects::of(&scene).transparency());
     let mut g = gpu();
     for name in g.device_strategies() {
@@ -234,7 +257,14 @@ fn error(material: &str) -> String {
         &format!("[materials.bad]\n{material}\n\n[materials.back]"),
     );
     let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
-    match file3d::parse(&text, "t.toml", &assets, &Limits { max_dimension: 4096 }) {
+    match file3d::parse(
+        &text,
+        "t.toml",
+        &assets,
+        &Limits {
+            max_dimension: 4096,
+        },
+    ) {
         Ok(_) => panic!("expected an error for {material}"),
         Err(e) => e.to_string(),
     }
@@ -246,8 +276,16 @@ fn bad_transparency_keys_name_the_file_and_field() {
         ("kt = 1.5", "materials.bad.kt", "outside 0..=1"),
         ("kt = -0.1", "materials.bad.kt", "outside 0..=1"),
         ("kt = nan", "materials.bad.kt", "not a finite number"),
-        ("transparency = \"filtered\"", "materials.bad.transparency", "needs `kt`"),
-        ("kt = 0.5\not = [1.0, 1.0, 1.0]", "materials.bad.ot", "only the filtered form"),
+        (
+            "transparency = \"filtered\"",
+            "materials.bad.transparency",
+            "needs `kt`",
+        ),
+        (
+            "kt = 0.5\not = [1.0, 1.0, 1.0]",
+            "materials.bad.ot",
+            "only the filtered form",
+        ),
         (
             "kt = 0.5\ntransparency = \"filtered\"\not = [1.0, 2.0, 1.0]",
             "materials.bad.ot[1]",
@@ -258,7 +296,11 @@ fn bad_transparency_keys_name_the_file_and_field() {
             "materials.bad.ot[1]",
             "negative",
         ),
-        ("kt = 0.5\ntransparency = \"frosted\"", "transparency", "unknown variant"),
+        (
+            "kt = 0.5\ntransparency = \"frosted\"",
+            "transparency",
+            "unknown variant",
+        ),
     ];
     for (keys, field, message) in cases {
         let e = error(keys);
@@ -267,9 +309,15 @@ fn bad_transparency_keys_name_the_file_and_field() {
     }
     let bound = quads(Some(0));
     let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
-    let e = file3d::parse(&bound, "t.toml", &assets, &Limits { max_dimension: 4096 })
-        .err()
-        .expect("an error for 0 layers")
-        .to_string();
+    let e = file3d::parse(
+        &bound,
+        "t.toml",
+        &assets,
+        &Limits {
+            max_dimension: 4096,
+        },
+    )
+    .expect_err("an error for 0 layers")
+    .to_string();
     assert!(e.contains("transparency_layers"), "{e}");
 }

@@ -606,7 +606,8 @@ fn record_and_run(
     let (w, h) = (scene.width, scene.height);
     let rows = slice_rows(gpu, w, h, 8);
     let per_slice = if peel.is_some() { 5 } else { 3 };
-    cx.timer.ensure_capacity(gpu, 4 + per_slice * h.div_ceil(rows))?;
+    cx.timer
+        .ensure_capacity(gpu, 4 + per_slice * h.div_ceil(rows))?;
     let d = &gpu.device;
     let stage = vk::ShaderStageFlags::COMPUTE;
     let (transfer, compute) = (Access::TRANSFER_WRITE_BUFFER, Access::COMPUTE_RW_BUFFER);

@@ -157,7 +157,9 @@ impl GraphicsMesh {
         if effects.transparency() && (device_geometry.is_some() || cx.msaa > 1) {
             return Err(GpuError::Unsupported {
                 strategy: super::graphics::REGISTRATION.info.name,
-                reason: "draws transparent layers only from the host geometry stage and without MSAA".into(),
+                reason:
+                    "draws transparent layers only from the host geometry stage and without MSAA"
+                        .into(),
             });
         }
         self.variant(gpu, cx.compiler, effects, cx.msaa)?;

@@ -36,11 +36,11 @@ use crate::geom::stage::ScreenTriangle;
 use crate::gpu::buffer::Buffer;
 use crate::gpu::commands::Timer;
 use crate::gpu::descriptors::{FramePool, Resource};
+use crate::gpu::error::VkContext;
 use crate::gpu::pipeline::{self, Pipeline};
 use crate::gpu::resident::{Resident, Scratch};
 use crate::gpu::sync::{barrier, memory_barrier, Access};
 use crate::gpu::target::DEPTH_FORMAT;
-use crate::gpu::error::VkContext;
 use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::scene::space::Scene3D;
 use crate::shade::{transparency, Effects};
@@ -232,10 +232,7 @@ impl Peel {
             )));
         }
         let [factors, verts, polys, pts, its, pls] = &mut self.inputs;
-        cx.hold(
-            factors,
-            bytemuck::cast_slice(&transparency::pack(scene)),
-        )?;
+        cx.hold(factors, bytemuck::cast_slice(&transparency::pack(scene)))?;
         cx.hold(verts, bytemuck::cast_slice(&vertices))?;
         if compute {
             cx.hold(polys, bytemuck::cast_slice(&polygons))?;
@@ -340,7 +337,9 @@ impl Peel {
         let sb = vk::DescriptorType::STORAGE_BUFFER;
         let push = std::mem::size_of::<Push>() as u32;
         if compute && self.find.is_none() {
-            let code = compiler.compile("raster_mesh.comp", &[("PEEL", None)])?.to_vec();
+            let code = compiler
+                .compile("raster_mesh.comp", &[("PEEL", None)])?
+                .to_vec();
             self.find = Some(pipeline::compute(gpu, &code, &[sb; 8], push)?);
         }
         if !compute && self.draw.is_none() {
@@ -410,9 +409,7 @@ impl Peel {
         );
         // SAFETY: recording state; a transfer destination, ordered by the
         // barriers around it.
-        unsafe {
-            d.cmd_fill_buffer(cmd, self.state[1].buffer().raw, 0, vk::WHOLE_SIZE, u32::MAX)
-        };
+        unsafe { d.cmd_fill_buffer(cmd, self.state[1].buffer().raw, 0, vk::WHOLE_SIZE, u32::MAX) };
         barrier(
             d,
             cmd,
@@ -421,7 +418,14 @@ impl Peel {
         );
     }
 
-    fn record_shade(&self, gpu: &Gpu, cmd: vk::CommandBuffer, f: &FrameSets, p: &Push, effects: Effects) {
+    fn record_shade(
+        &self,
+        gpu: &Gpu,
+        cmd: vk::CommandBuffer,
+        f: &FrameSets,
+        p: &Push,
+        effects: Effects,
+    ) {
         let shade = &self.shade[&effects];
         shade.bind(gpu, cmd, Some(f.shade));
         shade.push(gpu, cmd, vk::ShaderStageFlags::COMPUTE, p);
@@ -459,14 +463,24 @@ impl Peel {
         let find = self.find.as_ref().expect("made");
         let compute = Access::COMPUTE_RW_BUFFER;
         let d = &gpu.device;
-        barrier(d, cmd, &[memory_barrier(compute, Access::TRANSFER_WRITE_BUFFER)], &[]);
+        barrier(
+            d,
+            cmd,
+            &[memory_barrier(compute, Access::TRANSFER_WRITE_BUFFER)],
+            &[],
+        );
         self.record_clear(gpu, cmd, compute);
         let max_groups = gpu.info.max_compute_work_group_count[0];
         // The bound's layers, then one more find pass to count the rest.
         for k in 0..=f.layers {
             self.record_layer_reset(gpu, cmd, compute, compute);
             find.bind(gpu, cmd, Some(f.find));
-            find.push(gpu, cmd, vk::ShaderStageFlags::COMPUTE, &self.push(f, scene, f.items, row0));
+            find.push(
+                gpu,
+                cmd,
+                vk::ShaderStageFlags::COMPUTE,
+                &self.push(f, scene, f.items, row0),
+            );
             dispatch_1d(gpu, cmd, f.items.div_ceil(WORKGROUP_SIZE), max_groups);
             barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
             if k < f.layers {
@@ -474,7 +488,12 @@ impl Peel {
             }
         }
         timer.mark(gpu, cmd, "transparent layers")?;
-        barrier(d, cmd, &[memory_barrier(Access::COMPUTE_RW, Access::COMPUTE_RW)], &[]);
+        barrier(
+            d,
+            cmd,
+            &[memory_barrier(Access::COMPUTE_RW, Access::COMPUTE_RW)],
+            &[],
+        );
         self.record_resolve(gpu, cmd, f, &self.push(f, scene, 0, row0));
         timer.mark(gpu, cmd, "resolve layers")?;
         Ok(())
@@ -645,7 +664,12 @@ fn peel_pipeline(
     }
 }
 
-fn build(gpu: &Gpu, layout: vk::PipelineLayout, vert: &[u32], frag: &[u32]) -> GpuResult<vk::Pipeline> {
+fn build(
+    gpu: &Gpu,
+    layout: vk::PipelineLayout,
+    vert: &[u32],
+    frag: &[u32],
+) -> GpuResult<vk::Pipeline> {
     let v = crate::gpu::shader::create_module(gpu, vert)?;
     let f = match crate::gpu::shader::create_module(gpu, frag) {
         Ok(f) => f,

@@ -622,7 +622,11 @@ impl Checker<'_> {
 
     /// `kt`, `ot` and `transparency`: Kt in [0, 1] (0 is opaque), Ot in
     /// [0, 1] per channel and only with the filtered form (which it tints).
-    fn transmission(&self, path: &str, m: &RawMaterial) -> Result<Option<Transmission>, SceneError> {
+    fn transmission(
+        &self,
+        path: &str,
+        m: &RawMaterial,
+    ) -> Result<Option<Transmission>, SceneError> {
         let Some(kt) = m.kt else {
             return match (m.transparency, m.ot) {
                 (Some(_), _) => Err(self.invalid(

@@ -17,8 +17,9 @@
 //! [`tessellation`] (sphere and torus segment counts against the analytic
 //! surface), [`patches`] (the teapot's bicubic patches, adaptive
 //! tolerances and uniform levels, against the exact surface and Wang's
-//! bound), [`precision`] (the GPU geometry stage in f32 against f64) and
-//! [`depth`] (standard against reversed Z). [`metrics`] measures image
+//! bound), [`precision`] (the GPU geometry stage in f32 against f64),
+//! [`depth`] (standard against reversed Z) and [`transparency`] (depth
+//! peeling at a layer bound against the f64 oracle). [`metrics`] measures image
 //! error; [`output`] writes the CSV, the Markdown, the plots and the image
 //! strips.
 
@@ -32,6 +33,7 @@ pub mod precision;
 pub mod scenes;
 pub mod shading;
 pub mod tessellation;
+pub mod transparency;
 
 use image::RgbaImage;
 
@@ -66,6 +68,8 @@ pub struct Plan {
     pub patch_pixel_tolerances: Vec<f64>,
     /// Uniform patch levels (2^level quads per patch side).
     pub patch_levels: Vec<u32>,
+    /// Pane counts of the transparency knob.
+    pub transparency_panes: Vec<u32>,
     /// Timed repetitions per setting (the median is kept).
     pub runs: usize,
 }
@@ -87,6 +91,7 @@ impl Plan {
             patch_tolerances: vec![0.1, 0.03, 0.01, 0.003],
             patch_pixel_tolerances: vec![2.0, 0.5, 0.125],
             patch_levels: vec![1, 2, 3, 4, 5],
+            transparency_panes: vec![2, 4, 8, 16],
             runs: 5,
         }
     }
@@ -107,6 +112,7 @@ impl Plan {
             patch_tolerances: vec![0.1, 0.01],
             patch_pixel_tolerances: vec![0.5],
             patch_levels: vec![1, 3],
+            transparency_panes: vec![2, 4],
             runs: 1,
         }
     }
@@ -233,6 +239,7 @@ fn steps(plan: &Plan) -> usize {
         + plan.patch_tolerances.len()
         + plan.patch_pixel_tolerances.len()
         + plan.patch_levels.len()
+        + 2 * plan.transparency_panes.len()
 }
 
 /// Runs every knob family of `plan`. `progress(done, total, what)` is called
@@ -279,6 +286,7 @@ pub fn run(
     precision::run(renderer, plan, &mut c)?;
     depth::run(renderer, plan, &mut c)?;
     patches::run(renderer, plan, &mut c)?;
+    transparency::run(renderer, plan, &mut c)?;
     let mut report = c.report;
     report.wall_s = start.elapsed().as_secs_f64();
     (c.progress)(total, total, "done");

@@ -363,6 +363,18 @@ pub fn markdown(report: &Report) -> String {
             ("host tessellation ms", "host_tessellation_ms"),
         ],
     );
+    generic_table(
+        &mut s,
+        report,
+        "transparency",
+        "Transparency: depth peeling at a layer bound against the f64 oracle's sorted fragments",
+        &[
+            ("bound", "bound"),
+            ("mean diff", "mean_diff"),
+            ("differing px", "differing_px"),
+            ("overflowed px", "overflowed_px"),
+        ],
+    );
     let _ = writeln!(s, "## Plots\n");
     for (file, what) in PLOTS {
         let _ = writeln!(s, "- [{file}]({file}): {what}");

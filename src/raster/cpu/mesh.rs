@@ -280,7 +280,8 @@ fn shade(
     for y in 0..scene.height {
         for x in 0..scene.width {
             let i = (y * scene.width + x) as usize;
-            let opaque = (winner[i] != u32::MAX).then(|| color_at(&triangles[winner[i] as usize], x, y));
+            let opaque =
+                (winner[i] != u32::MAX).then(|| color_at(&triangles[winner[i] as usize], x, y));
             match layers.get(i).filter(|l| !l.is_empty()) {
                 None => {
                     if let Some(c) = opaque {
