@@ -496,7 +496,7 @@ fn generic_table(s: &mut String, report: &Report, knob: &str, title: &str, extra
 pub const PLOT_COUNT: usize = PLOTS.len();
 
 /// The plots, and what each shows.
-const PLOTS: [(&str, &str); 9] = [
+const PLOTS: [(&str, &str); 10] = [
     ("aa-2d.svg", "anti-aliasing on the 2D scenes: mean RMSE against summed raster time, per method and strategy"),
     ("aa-3d.svg", "the same on the 3D scenes"),
     ("flicker.svg", "flicker (std of total intensity / area) against time per frame"),
@@ -505,6 +505,7 @@ const PLOTS: [(&str, &str); 9] = [
     ("tessellation.svg", "tessellation: mean normal error against time"),
     ("geometry-precision.svg", "geometry stage f32 and f64: image RMSE against the stage's time"),
     ("depth.svg", "depth mapping on the device: wrong decisions against time"),
+    ("transparency.svg", "transparency: largest error against the f64 oracle against time, per pane count and layer bound"),
     ("overall.svg", "every knob, error over the knob's largest against time over the knob's fastest"),
 ];
 
@@ -741,6 +742,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
         "geometry-precision",
         "depth",
         "patches",
+        "transparency",
     ] {
         let p = points(report, knob);
         let fastest = p.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
@@ -762,7 +764,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
 pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
     let device = &report.device;
     let time = "time (ms, log)";
-    let jobs: [(&str, &str, &str, bool); 8] = [
+    let jobs: [(&str, &str, &str, bool); 9] = [
         (
             "aa-2d",
             "anti-aliasing, 2D scenes",
@@ -809,6 +811,12 @@ pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
             "depth",
             "reversed Z on the device",
             "wrong decisions / contested pixels (log)",
+            false,
+        ),
+        (
+            "transparency",
+            "depth peeling at a layer bound",
+            "largest channel error vs the f64 oracle (0..255, log)",
             false,
         ),
     ];

@@ -3,7 +3,8 @@
 //!
 //! The scene: `n` transparent panes (alternately interpolated and
 //! filtered, tinted differently) stacked in depth over an opaque back
-//! plate, each shifted so the stack has 1..=n layers across the image. It
+//! plate, each shifted so the stack has 1..=n layers across the image
+//! (all n in the middle). It
 //! is drawn on `compute` and `graphics` with the layer bound at n (exact:
 //! the error is f32 against f64 only) and at half of n (pixels past the
 //! bound lose their farther layers: the error that costs, with the pixels
@@ -62,7 +63,8 @@ transforms = [{{ translate = [0.0, 0.0, -2.0] }}]
                 format!("ot = [{:.3}, {:.3}, 0.6]\n", 1.0 - 0.5 * f, 0.4 + 0.5 * f),
             )
         };
-        let shift = -1.2 + 2.4 * f;
+        // Shifted by less than their width, so the middle has all n.
+        let shift = -0.6 + 1.2 * f;
         text.push_str(&format!(
             r#"
 [materials.pane{k}]
@@ -75,7 +77,7 @@ transparency = "{form}"
 {extra}
 [[objects]]
 material = "pane{k}"
-mesh = {{ type = "box", size = [2.4, 2.4, 0.02] }}
+mesh = {{ type = "box", size = [2.0, 2.0, 0.02] }}
 transforms = [{{ rotate_y = 15 }}, {{ translate = [{shift:.3}, {sy:.3}, {z:.3}] }}]
 "#,
             r = 0.2 + 0.6 * f,
