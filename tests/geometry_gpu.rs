@@ -461,6 +461,17 @@ fn the_pipeline_draws_the_gpu_stage_output_as_the_cpu_stage_render() {
         let on_device = g.render_mesh("graphics", &scene, Variant::Specialised);
         g.inner().set_geometry(GeometryStage::Cpu).unwrap();
         assert_eq!(cpu.geometry, GeometryStage::Cpu);
+        if on_device.effects.transparency() {
+            // The GPU stage does not partition transparent triangles, so
+            // such a scene takes the host stage (docs/transparency.md).
+            assert_eq!(on_device.geometry, GeometryStage::Cpu, "{name}");
+            assert_same(
+                &format!("geometry-gpu-{name}"),
+                ("cpu-stage", &cpu.frame.image),
+                ("gpu-stage setting", &on_device.frame.image),
+            );
+            continue;
+        }
         assert_eq!(on_device.geometry, GeometryStage::Gpu, "{name}");
         assert!(
             on_device
