@@ -481,6 +481,20 @@ fn every_example_renders_with_msaa() {
             AnyScene::Flat(s) => {
                 r.render_aa("graphics", s, Some(LineAlgorithm::Bresenham), &msaa())
             }
+            // The pipeline peels transparent layers at one sample per pixel
+            // only, and says so (docs/transparency.md).
+            AnyScene::Space(s) if trazo::shade::Effects::of(s).transparency() => {
+                let e = r
+                    .render_mesh_aa("graphics", s, Variant::Specialised, &msaa())
+                    .err()
+                    .unwrap_or_else(|| panic!("{name}: transparency under MSAA drew"));
+                assert!(
+                    matches!(e, GpuError::Unsupported { .. }) && e.to_string().contains("MSAA"),
+                    "{name}: {e}"
+                );
+                drop(g);
+                continue;
+            }
             AnyScene::Space(s) => {
                 let mut s = (**s).clone();
                 if s.wireframe.is_some() {

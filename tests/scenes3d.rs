@@ -306,6 +306,26 @@ fn culling_changes_only_the_work_on_closed_meshes() {
             );
             images.push((culling, render("compute", &s), render("graphics", &s)));
         }
+        if trazo::shade::Effects::of(&base).transparency() {
+            // A transparent closed mesh's back faces are layers seen through
+            // its front: culling them changes the image, the same way for
+            // both culling tests.
+            let differ =
+                |a: &RgbaImage, b: &RgbaImage| !trazo::compare::differing_pixels(a, b).is_empty();
+            assert!(differ(&images[0].1, &images[1].1), "{name}: compute");
+            assert!(differ(&images[0].2, &images[1].2), "{name}: graphics");
+            assert_same(
+                &format!("{name}-culling-camera-screen-compute"),
+                ("camera", &images[1].1),
+                ("screen", &images[2].1),
+            );
+            assert_same(
+                &format!("{name}-culling-camera-screen-graphics"),
+                ("camera", &images[1].2),
+                ("screen", &images[2].2),
+            );
+            continue;
+        }
         for (culling, c, gr) in &images[1..] {
             assert_same(
                 &format!("{name}-culling-{culling:?}-compute"),
