@@ -348,6 +348,7 @@ impl Renderer {
             uploads: &mut parts.uploads,
             readback,
             msaa: self.msaa,
+            layers: None,
         };
         Ok(match strategy.draw(&mut cx, job)? {
             Drawn::Target(passes) => {
@@ -357,7 +358,9 @@ impl Renderer {
                     image::RgbaImage::new(0, 0)
                 };
                 let visible = (ids && readback).then(|| target.read_ids());
-                (Frame::new(image, passes), visible)
+                let mut frame = Frame::new(image, passes);
+                frame.layers = cx.layers;
+                (frame, visible)
             }
             Drawn::Host { image, ms, visible } => (Frame::wall_clock(image, ms), visible),
         })
@@ -401,7 +404,12 @@ impl Renderer {
             let frame = self.render(name, &lines, None)?;
             return Ok(MeshFrame::wireframe(frame, geometry_ms, effects, &lines));
         }
-        if self.geometry == GeometryStage::Gpu && self.takes_device_geometry(name) {
+        // The GPU geometry stage does not partition transparent triangles
+        // (see `shade::transparency`), so such scenes take the host's.
+        if self.geometry == GeometryStage::Gpu
+            && self.takes_device_geometry(name)
+            && !effects.transparency()
+        {
             return self.render_mesh_on_device_geometry(name, scene, effects, info.runs);
         }
         let (geometry, geometry_ms) = timed(|| stage::run(scene));

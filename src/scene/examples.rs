@@ -72,6 +72,10 @@ pub const EXAMPLES: &[Example] = &[
     shipped("teapot.toml", include_str!("../../assets/teapot.toml")),
     shipped("toolbox.toml", include_str!("../../assets/toolbox.toml")),
     shipped(
+        "transparency.toml",
+        include_str!("../../assets/transparency.toml"),
+    ),
+    shipped(
         "wireframe.toml",
         include_str!("../../assets/wireframe.toml"),
     ),

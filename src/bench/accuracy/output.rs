@@ -374,6 +374,18 @@ pub fn markdown(report: &Report) -> String {
             ("drawn px", "drawn_pixels"),
         ],
     );
+    generic_table(
+        &mut s,
+        report,
+        "transparency",
+        "Transparency: depth peeling at a layer bound against the f64 oracle's sorted fragments",
+        &[
+            ("bound", "bound"),
+            ("mean diff", "mean_diff"),
+            ("differing px", "differing_px"),
+            ("overflowed px", "overflowed_px"),
+        ],
+    );
     let _ = writeln!(s, "## Plots\n");
     for (file, what) in PLOTS {
         let _ = writeln!(s, "- [{file}]({file}): {what}");
@@ -495,7 +507,7 @@ fn generic_table(s: &mut String, report: &Report, knob: &str, title: &str, extra
 pub const PLOT_COUNT: usize = PLOTS.len();
 
 /// The plots, and what each shows.
-const PLOTS: [(&str, &str); 10] = [
+const PLOTS: [(&str, &str); 11] = [
     ("aa-2d.svg", "anti-aliasing on the 2D scenes: mean RMSE against summed raster time, per method and strategy"),
     ("aa-3d.svg", "the same on the 3D scenes"),
     ("flicker.svg", "flicker (std of total intensity / area) against time per frame"),
@@ -505,6 +517,7 @@ const PLOTS: [(&str, &str); 10] = [
     ("geometry-precision.svg", "geometry stage f32 and f64: image RMSE against the stage's time"),
     ("depth.svg", "depth mapping on the device: wrong decisions against time"),
     ("circles.svg", "circle algorithms: radial error against time, per radius"),
+    ("transparency.svg", "transparency: largest error against the f64 oracle against time, per pane count and layer bound"),
     ("overall.svg", "every knob, error over the knob's largest against time over the knob's fastest"),
 ];
 
@@ -744,6 +757,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
         "depth",
         "patches",
         "circles",
+        "transparency",
     ] {
         let p = points(report, knob);
         let fastest = p.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
@@ -765,7 +779,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
 pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
     let device = &report.device;
     let time = "time (ms, log)";
-    let jobs: [(&str, &str, &str, bool); 9] = [
+    let jobs: [(&str, &str, &str, bool); 10] = [
         (
             "aa-2d",
             "anti-aliasing, 2D scenes",
@@ -818,6 +832,12 @@ pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
             "circles",
             "circle algorithms vs the ideal circle",
             "mean radial error (px, log)",
+            false,
+        ),
+        (
+            "transparency",
+            "depth peeling at a layer bound",
+            "largest channel error vs the f64 oracle (0..255, log)",
             false,
         ),
     ];
