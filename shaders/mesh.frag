@@ -3,11 +3,25 @@
 // (Gouraud: interpolated, flat: the provoking, i.e. first, vertex's).
 #version 460
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "trazo_constants.glsl"
 #include "lighting.glsl"
 
 #ifndef SHADING_MODEL
 #define SHADING_MODEL SHADING_PHONG
+#endif
+
+// Textures: the triangle's vertices as a storage buffer, so the texture
+// coordinates come from its exact edge functions as on the compute path.
+#if EFFECT_TEXTURES && SHADING_MODEL == SHADING_PHONG
+#define SAMPLES_TEXTURES 1
+#include "mesh_vertex.glsl"
+layout(std430, set = 0, binding = 2) readonly buffer Vertices {
+    MeshVertex vertices[];
+};
+#define TEX_INFO_BINDING 3
+#define TEXELS_BINDING 4
+#include "texture.glsl"
 #endif
 
 #if SHADING_MODEL == SHADING_PHONG
@@ -25,8 +39,10 @@ layout(location = 6) flat in vec3 v_flat;
 
 layout(location = 0) out vec4 out_color;
 // NO_IDS (MSAA): no id attachment, so no visible-triangle output.
-#ifndef NO_IDS
+#if !defined(NO_IDS) || defined(SAMPLES_TEXTURES)
 layout(location = 7) flat in uint v_triangle;
+#endif
+#ifndef NO_IDS
 layout(location = 1) out uint out_triangle;
 #endif
 
@@ -37,6 +53,15 @@ void main() {
     vec3 color = v_color / v_inv_w;
 #else
     float w = 1.0 / v_inv_w;
+#ifdef SAMPLES_TEXTURES
+    if (tex_info[v_material].x != 0xffffffffu) {
+        uint first = 3u * v_triangle;
+        // Under MSAA the shader runs once per pixel, at its centre.
+        ivec2 px = ivec2(floor(gl_FragCoord.xy));
+        surface_texel = sample_material(v_material,
+            surface_uv(px, vertices[first], vertices[first + 1u], vertices[first + 2u]));
+    }
+#endif
     vec3 color = light_point(v_world * w, v_normal * w, v_face, v_material);
 #endif
     out_color = vec4(clamp(color, 0.0, 1.0), 1.0);

@@ -31,6 +31,12 @@ layout(std430, set = 0, binding = 4) readonly buffer Colors {
 };
 layout(set = 0, binding = 5, rgba8) uniform writeonly image2D target;
 layout(set = 0, binding = 6, r32ui) uniform writeonly uimage2D ids;
+// Textures (only a Phong variant that samples them binds 7 and 8).
+#if EFFECT_TEXTURES && SHADING_MODEL == SHADING_PHONG
+#define TEX_INFO_BINDING 7
+#define TEXELS_BINDING 8
+#include "texture.glsl"
+#endif
 #include "compute_push.glsl"
 
 int64_t edge(ivec2 a, ivec2 b, ivec2 p) {
@@ -87,6 +93,12 @@ void main() {
 #else
     vec3 world = w0 * v0.world.xyz + w1 * v1.world.xyz + w2 * v2.world.xyz;
     vec3 normal = w0 * v0.normal.xyz + w1 * v1.normal.xyz + w2 * v2.normal.xyz;
+#if EFFECT_TEXTURES
+    uint material = floatBitsToUint(v0.world.w);
+    if (tex_info[material].x != 0xffffffffu) {
+        surface_texel = sample_material(material, surface_uv(px, v0, v1, v2));
+    }
+#endif
     vec3 color = light_point(world, normal, v0.face.xyz, floatBitsToUint(v0.world.w));
 #endif
 #endif

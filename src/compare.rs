@@ -148,6 +148,8 @@ pub struct MeshFigures {
     pub explained_tie: usize,
     /// by a lighting discontinuity (only under [`Rule::Oracle`]),
     pub explained_lighting: usize,
+    /// by a nearest-sampled texel edge (only against the oracle),
+    pub explained_texel: usize,
     /// and by nothing (any one fails the lit-scene rules).
     pub unexplained: usize,
     /// Largest channel difference at an unexplained pixel.
@@ -190,8 +192,12 @@ impl MeshFigures {
             Some(n) => format!(", visible triangle differs at {n}"),
             None => String::new(),
         };
+        let texel = match self.explained_texel {
+            0 => String::new(),
+            n => format!(", texel edge {n}"),
+        };
         format!(
-            "coverage mismatch {}, differing {} ({:.4}%), max diff {}/255, beyond {}/255: {} (depth tie {}, lighting discontinuity {}, unexplained {}){ids}",
+            "coverage mismatch {}, differing {} ({:.4}%), max diff {}/255, beyond {}/255: {} (depth tie {}, lighting discontinuity {}{texel}, unexplained {}){ids}",
             self.coverage_mismatch,
             self.differing,
             100.0 * self.differing_share(),
@@ -246,6 +252,7 @@ pub fn mesh_figures_with(
             match explain(i) {
                 Some(Explanation::DepthTie) => f.explained_tie += 1,
                 Some(Explanation::Lighting) => f.explained_lighting += 1,
+                Some(Explanation::Texel) => f.explained_texel += 1,
                 None => {
                     f.unexplained += 1;
                     f.max_unexplained_diff = f.max_unexplained_diff.max(d);
@@ -547,9 +554,10 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
             continue;
         };
         let mut figures = mesh_figures_with(&fa.frame.image, &fb.frame.image, coverage, |i| {
-            oracle
-                .as_ref()
-                .and_then(|o| o.explain(i, rule.lighting_explains()))
+            oracle.as_ref().and_then(|o| match rule {
+                Rule::Oracle => o.explain_against_oracle(i),
+                _ => o.explain(i, rule.lighting_explains()),
+            })
         });
         // Reported for every pair; only a GPU pair fails on it.
         figures.visibility_mismatch =

@@ -83,6 +83,11 @@ pub const SPECULAR_PHONG: u32 = 1;
 /// own bindings follow.
 pub const LIGHTS_BINDING: u32 = 0;
 pub const MATERIALS_BINDING: u32 = 1;
+/// Texture sampling (`texture.glsl`): a material without a texture (GLSL:
+/// `0xffffffffu`), and the mode bits of one with a texture.
+pub const TEXTURE_NONE: u32 = u32::MAX;
+pub const TEXTURE_BILINEAR: u32 = 1;
+pub const TEXTURE_MIPMAPS: u32 = 2;
 /// Push-constant flag of the 3D compute passes: the depth plane's
 /// multiply-adds are fused, as llvmpipe fuses them on an FMA host.
 pub const DEPTH_FLAG_FUSED: u32 = 1;
@@ -155,6 +160,8 @@ pub fn glsl_header() -> String {
         ("SPECULAR_PHONG", SPECULAR_PHONG as i64),
         ("LIGHTS_BINDING", LIGHTS_BINDING as i64),
         ("MATERIALS_BINDING", MATERIALS_BINDING as i64),
+        ("TEXTURE_BILINEAR", TEXTURE_BILINEAR as i64),
+        ("TEXTURE_MIPMAPS", TEXTURE_MIPMAPS as i64),
         ("DEPTH_FLAG_FUSED", DEPTH_FLAG_FUSED as i64),
         ("FLAG_WRITE_IDS", FLAG_WRITE_IDS as i64),
         ("CULL_NONE", CULL_NONE as i64),

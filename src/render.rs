@@ -469,6 +469,13 @@ impl Renderer {
         effects: Effects,
         runs: Runs,
     ) -> GpuResult<MeshFrame> {
+        if Effects::of(scene).textures {
+            // The GPU stage carries no texture coordinates.
+            return Err(GpuError::Unsupported {
+                strategy: "graphics",
+                reason: "takes no textured scene from the GPU geometry stage (it carries no texture coordinates); use --geometry cpu".into(),
+            });
+        }
         let gpu = &self.gpu;
         let parts = self.parts.as_mut().expect("parts live until drop");
         let stage = parts.gpu_geometry.as_ref().expect("made by set_geometry");

@@ -234,6 +234,7 @@ fn random_mesh(rng: &mut Pcg64, triangles: usize) -> Mesh {
         positions,
         normals,
         triangles: tris,
+        uvs: Vec::new(),
     }
 }
 
@@ -291,6 +292,7 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
         kd: DVec3::splat(0.7),
         ks: DVec3::splat(0.2),
         ns: 10.0,
+        texture: None,
     };
     Scene3D {
         width,
@@ -311,6 +313,7 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
         lights: Vec::new(),
         materials: vec![material.clone(), material.clone(), material],
         objects,
+        textures: Vec::new(),
     }
 }
 
@@ -506,6 +509,7 @@ fn output_past_the_first_capacity_grows_the_buffers() {
             normals: [0, 1, 2],
             material: 0,
         }],
+        uvs: Vec::new(),
     };
     scene.objects.truncate(1);
     scene.objects[0].mesh = mesh;

@@ -16,6 +16,7 @@
 #define EFFECT_SPOT 1
 #define EFFECT_SPECULAR 1
 #define EFFECT_ATTENUATION 1
+#define EFFECT_TEXTURES 1
 #endif
 #ifndef EFFECT_DIRECTIONAL
 #define EFFECT_DIRECTIONAL 0
@@ -31,6 +32,9 @@
 #endif
 #ifndef EFFECT_ATTENUATION
 #define EFFECT_ATTENUATION 0
+#endif
+#ifndef EFFECT_TEXTURES
+#define EFFECT_TEXTURES 0
 #endif
 #ifndef SPECULAR_FORM
 #define SPECULAR_FORM SPECULAR_BLINN
@@ -62,6 +66,13 @@ layout(std430, set = 0, binding = LIGHTS_BINDING) readonly buffer Lights {
 layout(std430, set = 0, binding = MATERIALS_BINDING) readonly buffer Materials {
     Material materials[];
 };
+
+#if EFFECT_TEXTURES
+// The texel colour at the point light_point lights next: a shader that
+// samples textures (texture.glsl) sets it first; it multiplies Ka and Kd.
+// 1 elsewhere, which changes nothing (x * 1 = x exactly).
+vec3 surface_texel = vec3(1.0);
+#endif
 
 vec3 toward_viewer(vec3 p) {
     if (viewer.w == 0.0) {
@@ -100,6 +111,10 @@ float specular(vec3 n, vec3 l, vec3 v, float ns) {
 // facing away from the viewer is turned round.
 vec3 light_point(vec3 p, vec3 n_in, vec3 face, uint m) {
     Material mat = materials[m];
+#if EFFECT_TEXTURES
+    mat.ka.rgb *= surface_texel;
+    mat.kd.rgb *= surface_texel;
+#endif
     vec3 v = toward_viewer(p);
     float len = length(n_in);
     vec3 n = len > 0.0 ? n_in / len : face;

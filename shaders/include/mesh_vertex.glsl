@@ -9,9 +9,10 @@ struct MeshVertex {
     vec4 pos;
     // xyz: world position (flat shading: the face's centroid); w: material.
     vec4 world;
-    // xyz: shading normal in world space (flat: the face normal).
+    // xyz: shading normal in world space (flat: the face normal); w: the
+    // texture coordinate u (0 unless the material has a texture).
     vec4 normal;
     // xyz: unit geometric face normal, the fallback where an interpolated
-    // normal vanishes.
+    // normal vanishes; w: the texture coordinate v.
     vec4 face;
 };

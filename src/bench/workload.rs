@@ -85,6 +85,7 @@ pub fn grid_mesh(count: usize, area: f64, width: u32, height: u32) -> Result<Sce
         positions: Vec::new(),
         normals: vec![DVec3::Z],
         triangles: Vec::with_capacity(count),
+        uvs: Vec::new(),
     };
     'layers: for layer in 0..layers {
         // Farther layers first; each is nudged so edges do not line up.

@@ -19,7 +19,7 @@ use rayon::prelude::*;
 
 use super::depth::DepthPlane;
 
-use super::clip::{clip_polygon, clip_segment_depth, cohen_sutherland, ClipVertex, Rect};
+use super::clip::{clip_polygon, clip_segment_depth, cohen_sutherland, ClipVertex, Lerp, Rect};
 use super::cull::{faces_viewer, front_facing_on_screen};
 use super::transform::normal_matrix;
 use crate::scene::mesh::{Mesh, MeshTriangle};
@@ -40,6 +40,9 @@ pub struct ScreenVertex {
     /// centroid, face normal).
     pub world: DVec3,
     pub normal: DVec3,
+    /// Texture coordinates; (0, 0) unless the triangle's material has a
+    /// texture (so untextured scenes hand on exactly what they did before).
+    pub uv: DVec2,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -77,8 +80,24 @@ pub struct Geometry {
     pub stats: GeometryStats,
 }
 
-/// World position and normal, carried through clipping.
-type Attr = (DVec3, DVec3);
+/// World position, normal and texture coordinates, carried through
+/// clipping (interpolated linearly in clip space, like the position).
+#[derive(Clone, Copy, Debug)]
+struct Attr {
+    world: DVec3,
+    normal: DVec3,
+    uv: DVec2,
+}
+
+impl Lerp for Attr {
+    fn lerp(a: &Self, b: &Self, t: f64) -> Self {
+        Attr {
+            world: <DVec3 as Lerp>::lerp(&a.world, &b.world, t),
+            normal: <DVec3 as Lerp>::lerp(&a.normal, &b.normal, t),
+            uv: <DVec2 as Lerp>::lerp(&a.uv, &b.uv, t),
+        }
+    }
+}
 
 /// Mesh triangles per rayon task: enough to amortise a task, few enough
 /// that two cores share even a small mesh.
@@ -105,10 +124,11 @@ pub fn run(scene: &Scene3D) -> Geometry {
             .mesh
             .triangles
             .par_chunks(CHUNK)
-            .map(|chunk| {
+            .enumerate()
+            .map(|(c, chunk)| {
                 let mut part = Geometry::default();
-                for tri in chunk {
-                    job.triangle(tri, &mut part);
+                for (i, tri) in chunk.iter().enumerate() {
+                    job.triangle(tri, c * CHUNK + i, &mut part);
                 }
                 part
             })
@@ -148,8 +168,9 @@ struct ObjectJob<'a> {
 }
 
 impl ObjectJob<'_> {
-    /// Runs one mesh triangle through the stage into `out`.
-    fn triangle(&self, tri: &MeshTriangle, out: &mut Geometry) {
+    /// Runs mesh triangle `tri` (number `index` of its mesh) through the
+    /// stage into `out`.
+    fn triangle(&self, tri: &MeshTriangle, index: usize, out: &mut Geometry) {
         let scene = self.scene;
         let mesh = &self.object.mesh;
         out.stats.input += 1;
@@ -161,7 +182,12 @@ impl ObjectJob<'_> {
             out.stats.culled += 1;
             return;
         }
-        let attrs: [Attr; 3] = match scene.shading {
+        let material = self.object.material_of(tri.material);
+        let uv: [DVec2; 3] = match mesh.uvs.get(index) {
+            Some(t) if scene.materials[material as usize].texture.is_some() => order.map(|k| t[k]),
+            _ => [DVec2::ZERO; 3],
+        };
+        let wn: [(DVec3, DVec3); 3] = match scene.shading {
             ShadingModel::Flat => {
                 let c = (p[0] + p[1] + p[2]) / 3.0;
                 [(c, face); 3]
@@ -183,6 +209,11 @@ impl ObjectJob<'_> {
                 [(p[0], n[0]), (p[1], n[1]), (p[2], n[2])]
             }
         };
+        let attrs: [Attr; 3] = std::array::from_fn(|k| Attr {
+            world: wn[k].0,
+            normal: wn[k].1,
+            uv: uv[k],
+        });
         let poly: [ClipVertex<Attr>; 3] = std::array::from_fn(|k| ClipVertex {
             clip: self.clip_from_world * p[k].extend(1.0),
             attr: attrs[k],
@@ -195,7 +226,6 @@ impl ObjectJob<'_> {
         if clipped.len() != 3 || clipped.iter().zip(&poly).any(|(a, b)| a.clip != b.clip) {
             out.stats.clipped += 1;
         }
-        let material = self.object.material_of(tri.material);
         let screen: Vec<(DVec2, ScreenVertex)> =
             clipped.iter().map(|v| to_screen(scene, v)).collect();
         for k in 1..screen.len() - 1 {
@@ -252,8 +282,9 @@ fn to_screen(scene: &Scene3D, v: &ClipVertex<Attr>) -> (DVec2, ScreenVertex) {
         fixed: [snap(fb.x), snap(fb.y)],
         depth: (c.z * inv_w).clamp(0.0, 1.0) as f32,
         inv_w: inv_w as f32,
-        world: v.attr.0,
-        normal: v.attr.1,
+        world: v.attr.world,
+        normal: v.attr.normal,
+        uv: v.attr.uv,
     };
     (fb, vertex)
 }

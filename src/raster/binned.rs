@@ -45,6 +45,7 @@ use super::strategy::{
     Context, Drawn, Draws, Job, MeshJob, RasterStrategy, Registration, Runs, StrategyInfo,
     TargetUse,
 };
+use super::textures::TextureBuffers;
 use super::PassTime;
 use crate::constants::{
     BIN_GRID_FINE_ITEMS, BIN_GRID_OVERFLOW, BIN_GRID_RUN_WORDS, BIN_GRID_WORDS, BIN_ITEM_TILES,
@@ -405,6 +406,7 @@ pub struct Binned {
     batches: Vec<BatchBuffers>,
     /// 2D: lines and colours; 3D: lights and materials.
     shared: [Resident; 4],
+    textures: TextureBuffers,
     tiles: Tiles,
     ids: Scratch,
     vis: Scratch,
@@ -476,6 +478,7 @@ impl Binned {
                 Resident::per_frame("binned lights", usage),
                 Resident::new("binned materials", usage),
             ],
+            textures: TextureBuffers::default(),
             tiles: Tiles::new(),
             ids: Scratch::new(
                 "binned id buffer",
@@ -517,6 +520,7 @@ impl Binned {
         for r in self.shared {
             r.destroy(gpu);
         }
+        self.textures.destroy(gpu);
         self.tiles.destroy(gpu);
         self.ids.destroy(gpu);
         self.vis.destroy(gpu);
@@ -921,6 +925,9 @@ impl Binned {
             &mut self.shared[3],
             bytemuck::cast_slice(&shade_pack::materials(scene)),
         )?;
+        if self.variants[&effects].textures {
+            self.textures.hold(cx, scene)?;
+        }
         let slicing = Slicing::new(gpu, w, h, 8);
         self.vis
             .ensure(gpu, u64::from(slicing.rows) * u64::from(w) * 8)?;
@@ -970,6 +977,7 @@ impl Binned {
                 shared: [lights, materials, vis],
                 vertices: bb.vertices.buffer(),
                 colors: bb.colors.buffer(),
+                textures: variant.textures.then(|| self.textures.buffers()),
             };
             let (light, shade) = variant.sets(gpu, pool, target, inputs)?;
             sets.push((bin, light, shade));

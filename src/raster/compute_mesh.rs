@@ -27,6 +27,7 @@ use super::compute::{
 use super::mesh::{push_vertices, GpuVertex};
 use super::per_triangle::{check_target, order_tiles, push_tiles, tile_shape, Routing};
 use super::strategy::{Context, MeshJob, TargetUse};
+use super::textures::TextureBuffers;
 use super::PassTime;
 use crate::constants::{
     DEPTH_FLAG_FUSED, FLAG_WRITE_IDS, LOOP_BUDGET, RULE_NON_ZERO, WORKGROUP_SIZE,
@@ -48,6 +49,8 @@ use crate::shade::{pack, Effects};
 pub(super) struct Variant {
     pub(super) light: Pipeline,
     pub(super) shade: Pipeline,
+    /// The shade pass binds the texture buffers (7, 8).
+    pub(super) textures: bool,
 }
 
 /// What one batch's lighting passes read, besides the variant.
@@ -57,6 +60,8 @@ pub(super) struct LightInputs<'a> {
     pub(super) vertices: &'a Buffer,
     /// The lit vertex colours, written by the light pass.
     pub(super) colors: &'a Buffer,
+    /// The texture table and texels, for a variant that samples textures.
+    pub(super) textures: Option<[&'a Buffer; 2]>,
 }
 
 impl Variant {
@@ -80,19 +85,22 @@ impl Variant {
                 Resource::Buffer(inputs.colors),
             ],
         )?;
-        let shade = pool.set(
-            gpu,
-            self.shade.set_layout,
-            &[
-                Resource::Buffer(lights),
-                Resource::Buffer(materials),
-                Resource::Buffer(vis),
-                Resource::Buffer(inputs.vertices),
-                Resource::Buffer(inputs.colors),
-                Resource::StorageImage(target.color.view),
-                Resource::StorageImage(target.ids.view),
-            ],
-        )?;
+        let mut resources = vec![
+            Resource::Buffer(lights),
+            Resource::Buffer(materials),
+            Resource::Buffer(vis),
+            Resource::Buffer(inputs.vertices),
+            Resource::Buffer(inputs.colors),
+            Resource::StorageImage(target.color.view),
+            Resource::StorageImage(target.ids.view),
+        ];
+        if self.textures {
+            let [info, texels] = inputs
+                .textures
+                .ok_or_else(|| GpuError::Limit("the texture buffers were not held".into()))?;
+            resources.extend([Resource::Buffer(info), Resource::Buffer(texels)]);
+        }
+        let shade = pool.set(gpu, self.shade.set_layout, &resources)?;
         Ok((light, shade))
     }
 
@@ -142,6 +150,7 @@ pub struct ComputeMesh {
     variants: HashMap<Effects, Variant>,
     /// Lights, materials; the visibility buffer.
     shared: [Resident; 2],
+    textures: TextureBuffers,
     vis: Scratch,
     per_batch: Vec<BatchBuffers>,
     completion: Option<Completion>,
@@ -348,6 +357,7 @@ impl ComputeMesh {
                 Resident::per_frame("mesh lights", usage),
                 Resident::new("mesh materials", usage),
             ],
+            textures: TextureBuffers::default(),
             vis: Scratch::new(
                 "mesh visibility buffer",
                 usage | vk::BufferUsageFlags::TRANSFER_DST,
@@ -363,6 +373,7 @@ impl ComputeMesh {
         for r in self.shared {
             r.destroy(gpu);
         }
+        self.textures.destroy(gpu);
         self.vis.destroy(gpu);
         for b in self.per_batch {
             b.destroy(gpu);
@@ -411,6 +422,9 @@ impl ComputeMesh {
         let materials = pack::materials(scene);
         cx.hold(&mut self.shared[0], &lights)?;
         cx.hold(&mut self.shared[1], bytemuck::cast_slice(&materials))?;
+        if variant.textures {
+            self.textures.hold(cx, scene)?;
+        }
         let rows = slice_rows(gpu, scene.width, scene.height, 8);
         self.vis
             .ensure(gpu, u64::from(rows) * u64::from(scene.width) * 8)?;
@@ -441,6 +455,7 @@ impl ComputeMesh {
                     self.vis.buffer(),
                 ],
                 per_batch: &self.per_batch[..batches.len()],
+                textures: variant.textures.then(|| self.textures.buffers()),
                 completion,
                 pool,
             },
@@ -459,27 +474,24 @@ pub(super) fn make_variant(
     let light_spv = effects.spirv(compiler, "light_vertices.comp")?;
     let shade_spv = effects.spirv(compiler, "shade_mesh.comp")?;
     let light = pipeline::compute(gpu, &light_spv, &[sb, sb, sb, sb], push)?;
-    let shade = match pipeline::compute(
-        gpu,
-        &shade_spv,
-        &[
-            sb,
-            sb,
-            sb,
-            sb,
-            sb,
-            vk::DescriptorType::STORAGE_IMAGE,
-            vk::DescriptorType::STORAGE_IMAGE,
-        ],
-        push,
-    ) {
+    let image = vk::DescriptorType::STORAGE_IMAGE;
+    let textures = effects.samples_textures();
+    let mut bindings = vec![sb, sb, sb, sb, sb, image, image];
+    if textures {
+        bindings.extend([sb, sb]);
+    }
+    let shade = match pipeline::compute(gpu, &shade_spv, &bindings, push) {
         Ok(p) => p,
         Err(e) => {
             light.destroy(gpu);
             return Err(e);
         }
     };
-    Ok(Variant { light, shade })
+    Ok(Variant {
+        light,
+        shade,
+        textures,
+    })
 }
 
 /// What one frame's recording reads.
@@ -491,6 +503,7 @@ struct Run<'a> {
     /// Lights, materials, the visibility buffer.
     shared: [&'a Buffer; 3],
     per_batch: &'a [BatchBuffers],
+    textures: Option<[&'a Buffer; 2]>,
     completion: &'a Completion,
     pool: &'a DescriptorPool,
 }
@@ -520,6 +533,7 @@ fn record_and_run(
         batches,
         shared,
         per_batch,
+        textures,
         completion,
         pool,
     } = run;
@@ -530,6 +544,7 @@ fn record_and_run(
             shared,
             vertices: bb.vertices.buffer(),
             colors: bb.colors.buffer(),
+            textures,
         };
         let (light, shade) = variant.sets(gpu, pool, target, inputs)?;
         let triangles = match triangles {

@@ -20,6 +20,7 @@ use super::geometry::DRAW_INDIRECT_OFFSET;
 use super::graphics::{begin_rendering, viewport_push, Attachments, Push};
 use super::mesh::{vertices, GpuVertex};
 use super::strategy::{Context, MeshJob, TargetUse};
+use super::textures::TextureBuffers;
 use super::PassTime;
 use crate::gpu::descriptors::{FramePool, Resource};
 use crate::gpu::multisample;
@@ -65,6 +66,7 @@ pub struct GraphicsMesh {
     variants: HashMap<(Effects, u32), Pipeline>,
     /// Vertices, lights, materials: resident while the scene is unchanged.
     inputs: [Resident; 3],
+    textures: TextureBuffers,
     pool: FramePool,
 }
 
@@ -74,10 +76,16 @@ impl Default for GraphicsMesh {
         GraphicsMesh {
             variants: HashMap::new(),
             inputs: [
-                Resident::new("mesh vertex buffer", vk::BufferUsageFlags::VERTEX_BUFFER),
+                // Also a storage buffer: a fragment shader that samples
+                // textures reads its triangle's vertices.
+                Resident::new(
+                    "mesh vertex buffer",
+                    vk::BufferUsageFlags::VERTEX_BUFFER | sb,
+                ),
                 Resident::per_frame("mesh lights", sb),
                 Resident::new("mesh materials", sb),
             ],
+            textures: TextureBuffers::default(),
             pool: FramePool::default(),
         }
     }
@@ -88,6 +96,7 @@ impl GraphicsMesh {
         for r in self.inputs {
             r.destroy(gpu);
         }
+        self.textures.destroy(gpu);
         self.pool.destroy(gpu);
         for (_, p) in self.variants {
             p.destroy(gpu);
@@ -114,6 +123,12 @@ impl GraphicsMesh {
             let no_ids: &[(&str, Option<&str>)] = if write_ids { &[] } else { &[("NO_IDS", None)] };
             let frag = effects.spirv_with(compiler, "mesh.frag", no_ids)?;
             let sb = vk::DescriptorType::STORAGE_BUFFER;
+            // Textures: the vertices, the texture table, the texels.
+            let bindings: &[vk::DescriptorType] = if effects.samples_textures() {
+                &[sb; 5]
+            } else {
+                &[sb; 2]
+            };
             let p = pipeline::graphics(
                 gpu,
                 &GraphicsDesc {
@@ -123,7 +138,7 @@ impl GraphicsMesh {
                     attributes: &ATTRIBUTES[..vertex_inputs(effects)],
                     stride: std::mem::size_of::<GpuVertex>() as u32,
                     stencil: StencilMode::Off,
-                    bindings: &[sb, sb],
+                    bindings,
                     depth_test: true,
                     write_ids,
                     cull_back: false,
@@ -192,17 +207,39 @@ impl GraphicsMesh {
         let materials = pack::materials(scene);
         cx.hold(lbuf, &lights)?;
         cx.hold(mbuf, bytemuck::cast_slice(&materials))?;
+        let textures = effects.samples_textures();
+        // Whether some material in use has a texture (the all-effects
+        // variant samples textures on any scene).
+        let textured = Effects::of(scene).textures;
+        if textures {
+            if textured && device_geometry.is_some() {
+                return Err(crate::gpu::GpuError::Unsupported {
+                    strategy: "graphics",
+                    reason: "samples no textures on the GPU geometry stage's output (it carries no texture coordinates)".into(),
+                });
+            }
+            self.textures.hold(cx, scene)?;
+        }
         let pipe = &self.variants[&(effects, cx.msaa)];
         let pool = self.pool.begin(gpu, 1)?;
         {
-            let set = pool.set(
-                gpu,
-                pipe.set_layout,
-                &[
-                    Resource::Buffer(lbuf.buffer()),
-                    Resource::Buffer(mbuf.buffer()),
-                ],
-            )?;
+            let mut resources = vec![
+                Resource::Buffer(lbuf.buffer()),
+                Resource::Buffer(mbuf.buffer()),
+            ];
+            if textures {
+                let [info, texels] = self.textures.buffers();
+                // The shader reads vertices only for a textured material;
+                // without one any buffer fills the binding (the table), so
+                // a large untextured scene needs no vertex binding in range.
+                let verts = if textured { vbuf.buffer() } else { info };
+                resources.extend([
+                    Resource::Buffer(verts),
+                    Resource::Buffer(info),
+                    Resource::Buffer(texels),
+                ]);
+            }
+            let set = pool.set(gpu, pipe.set_layout, &resources)?;
             let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
             cx.submit(|cmd, timer| {
                 timer.reset(gpu, cmd);

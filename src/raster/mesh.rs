@@ -40,8 +40,18 @@ pub fn push_vertices(out: &mut Vec<GpuVertex>, t: &ScreenTriangle) {
                 v.world.z as f32,
                 material,
             ],
-            normal: [v.normal.x as f32, v.normal.y as f32, v.normal.z as f32, 0.0],
-            face: [t.face.x as f32, t.face.y as f32, t.face.z as f32, 0.0],
+            normal: [
+                v.normal.x as f32,
+                v.normal.y as f32,
+                v.normal.z as f32,
+                v.uv.x as f32,
+            ],
+            face: [
+                t.face.x as f32,
+                t.face.y as f32,
+                t.face.z as f32,
+                v.uv.y as f32,
+            ],
         });
     }
 }

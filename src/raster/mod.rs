@@ -18,6 +18,7 @@ pub mod line_spans;
 pub mod mesh;
 pub mod per_triangle;
 pub mod strategy;
+pub mod textures;
 
 use image::RgbaImage;
 

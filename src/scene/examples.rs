@@ -65,6 +65,7 @@ pub const EXAMPLES: &[Example] = &[
         "spheres-gouraud.toml",
         include_str!("../../assets/spheres-gouraud.toml"),
     ),
+    shipped("textured.toml", include_str!("../../assets/textured.toml")),
     shipped(
         "swept-patches.toml",
         include_str!("../../assets/swept-patches.toml"),

@@ -9,6 +9,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::{DMat4, DVec2, DVec3};
 use serde::Deserialize;
@@ -19,6 +20,7 @@ use super::source::{read_text, show, target_size, toml_error, Limits, SceneError
 use super::space::{
     Culling, Light, LightKind, Material, Object, Scene3D, ShadingModel, SpecularForm, Viewport,
 };
+use super::texture::{Filter, MaterialTexture, Texture};
 use super::{gltf, obj};
 use super::{LineAlgorithm, COORD_MARGIN};
 use crate::geom::camera::{CameraSpec, LookAt, Phigs, Projection, Window};
@@ -129,6 +131,10 @@ struct RawMaterial {
     kd: Option<V3>,
     ks: Option<V3>,
     ns: Option<f64>,
+    /// An image file (relative to the scene file) multiplying Ka and Kd.
+    texture: Option<String>,
+    filter: Option<Filter>,
+    mipmaps: Option<bool>,
 }
 
 #[derive(Deserialize)]
@@ -212,12 +218,20 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Scene3D, SceneError> {
 /// relative OBJ paths start.
 pub fn parse(text: &str, file: &str, dir: &Path, limits: &Limits) -> Result<Scene3D, SceneError> {
     let raw: RawScene = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
-    Checker { file, dir }.scene(raw, limits)
+    Checker {
+        file,
+        dir,
+        textures: Default::default(),
+    }
+    .scene(raw, limits)
 }
 
 struct Checker<'a> {
     file: &'a str,
     dir: &'a Path,
+    /// Textures read so far, and each file's index among them (a file
+    /// named by several materials is read once).
+    textures: std::cell::RefCell<(Vec<Arc<Texture>>, BTreeMap<PathBuf, u32>)>,
 }
 
 impl Checker<'_> {
@@ -355,13 +369,26 @@ impl Checker<'_> {
             }
             objects.push(object);
         }
+        let shading = raw.shading.unwrap_or(ShadingModel::Phong);
+        let textured = objects.iter().any(|o: &Object| {
+            o.materials
+                .iter()
+                .chain(std::iter::once(&o.material))
+                .any(|&m| materials[m as usize].texture.is_some())
+        });
+        if textured && shading != ShadingModel::Phong && raw.wireframe.is_none() {
+            return Err(self.invalid(
+                "shading",
+                "textured materials need shading = \"phong\" (flat and Gouraud light the vertices, not the texels)",
+            ));
+        }
         Ok(Scene3D {
             width,
             height,
             background,
             camera,
             viewport,
-            shading: raw.shading.unwrap_or(ShadingModel::Phong),
+            shading,
             specular: raw.specular.unwrap_or(SpecularForm::Blinn),
             culling: raw.culling.unwrap_or(Culling::Camera),
             wireframe: raw.wireframe,
@@ -369,6 +396,7 @@ impl Checker<'_> {
             lights,
             materials,
             objects,
+            textures: self.textures.take().0,
         })
     }
 
@@ -599,11 +627,62 @@ impl Checker<'_> {
             Some(v) => self.non_negative3(&format!("{path}.{key}"), v),
             None => Ok(DVec3::splat(default)),
         };
+        let texture = match &m.texture {
+            Some(file) => Some(self.texture(
+                &format!("{path}.texture"),
+                &self.dir.join(file),
+                m.filter,
+                m.mipmaps,
+            )?),
+            None => {
+                for (key, set) in [
+                    ("filter", m.filter.is_some()),
+                    ("mipmaps", m.mipmaps.is_some()),
+                ] {
+                    if set {
+                        return Err(self.invalid(
+                            format!("{path}.{key}"),
+                            "applies only to a material with a texture",
+                        ));
+                    }
+                }
+                None
+            }
+        };
         Ok(Material {
             ka: get("ka", m.ka, 0.2)?,
             kd: get("kd", m.kd, 0.8)?,
             ks: get("ks", m.ks, 0.0)?,
             ns: self.ns(&format!("{path}.ns"), m.ns.unwrap_or(1.0))?,
+            texture,
+        })
+    }
+
+    /// Reads (once per file) the texture at `file` for the field `path`;
+    /// bilinear without mipmaps unless the material says otherwise.
+    fn texture(
+        &self,
+        path: &str,
+        file: &Path,
+        filter: Option<Filter>,
+        mipmaps: Option<bool>,
+    ) -> Result<MaterialTexture, SceneError> {
+        let mut table = self.textures.borrow_mut();
+        let index = match table.1.get(file) {
+            Some(&i) => i,
+            None => {
+                let t = Texture::load(file)
+                    .map_err(|e| self.invalid(path, format!("{}: {e}", file.display())))?;
+                let i = table.0.len() as u32;
+                table.0.push(Arc::new(t));
+                table.1.insert(file.to_path_buf(), i);
+                i
+            }
+        };
+        Ok(MaterialTexture {
+            texture: index,
+            filter: filter.unwrap_or(Filter::Bilinear),
+            mipmaps: mipmaps.unwrap_or(false),
         })
     }
 
@@ -693,6 +772,7 @@ impl Checker<'_> {
                 kd: DVec3::splat(0.8),
                 ks: DVec3::ZERO,
                 ns: 1.0,
+                texture: None,
             });
             materials.len() as u32 - 1
         };
@@ -707,11 +787,21 @@ impl Checker<'_> {
                         let v = v.unwrap_or(DVec3::splat(d));
                         self.non_negative3(&format!("{mp}.{key}"), v.to_array())
                     };
+                    let texture = match &m.texture {
+                        Some(file) => Some(self.texture(
+                            &format!("{mp}.map_Kd"),
+                            Path::new(file),
+                            None,
+                            None,
+                        )?),
+                        None => None,
+                    };
                     let material = Material {
                         ka: chk("Ka", m.ka, 0.2)?,
                         kd: chk("Kd", m.kd, 0.8)?,
                         ks: chk("Ks", m.ks, 0.0)?,
                         ns,
+                        texture,
                     };
                     materials.push(material);
                     map.push(materials.len() as u32 - 1);

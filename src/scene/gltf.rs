@@ -511,6 +511,7 @@ impl Loader {
                 kd: None,
                 ks: None,
                 ns: None,
+                texture: None,
             });
         };
         let Some(m) = self.document.materials().nth(i) else {
@@ -546,6 +547,7 @@ impl Loader {
             kd: Some(kd),
             ks: Some(ks),
             ns: Some(ns),
+            texture: None,
         })
     }
 

@@ -91,6 +91,9 @@ pub struct MeshMaterial {
     pub ks: Option<DVec3>,
     /// Specular exponent (`Ns`).
     pub ns: Option<f64>,
+    /// Diffuse texture file (MTL `map_Kd`), relative to the working
+    /// directory (the loader joins it to the MTL file's folder).
+    pub texture: Option<String>,
 }
 
 /// Indexed triangle mesh. Triangles are counter-clockwise seen from outside
@@ -107,6 +110,11 @@ pub struct Mesh {
     pub normals: Vec<DVec3>,
     /// Triangles, indexing `positions` and `normals` separately.
     pub triangles: Vec<MeshTriangle>,
+    /// Texture coordinates (u, v) of each triangle's corners, parallel to
+    /// `triangles`; empty for a mesh without them (they then read as 0).
+    /// Per corner rather than indexed, so a seam (u = 0 and 1 at one
+    /// position) needs no duplicated positions.
+    pub uvs: Vec<[DVec2; 3]>,
 }
 
 /// One triangle of a [`Mesh`]: three position indices, three normal indices, a material.
@@ -247,25 +255,44 @@ pub fn sphere(radius: f64, segments: u32, rings: u32) -> Result<Mesh, MeshError>
     // Ring `i` (1..rings) counts from the north pole.
     let ring = |i: usize, j: usize| (1 + (i - 1) * seg + j % seg) as u32;
     let mut triangles = Vec::with_capacity(2 * seg * (rings - 1));
-    let mut push = |p: [u32; 3]| triangles.push(triangle(p, p));
+    let mut uvs = Vec::with_capacity(2 * seg * (rings - 1));
+    // Longitude and latitude: u = j / segments, v = i / rings (0 at the
+    // north pole); a pole corner takes its triangle's middle u.
+    let uv = |i: usize, j: f64| DVec2::new(j / seg as f64, i as f64 / rings as f64);
+    let mut push = |p: [u32; 3], t: [DVec2; 3]| {
+        triangles.push(triangle(p, p));
+        uvs.push(t);
+    };
     for j in 0..seg {
-        push([0, ring(1, j + 1), ring(1, j)]);
+        let f = j as f64;
+        push(
+            [0, ring(1, j + 1), ring(1, j)],
+            [uv(0, f + 0.5), uv(1, f + 1.0), uv(1, f)],
+        );
     }
     for i in 1..rings - 1 {
         for j in 0..seg {
             let (a, b) = (ring(i, j), ring(i, j + 1));
             let (c, d) = (ring(i + 1, j + 1), ring(i + 1, j));
-            push([a, b, c]);
-            push([a, c, d]);
+            let f = j as f64;
+            let (ta, tb) = (uv(i, f), uv(i, f + 1.0));
+            let (tc, td) = (uv(i + 1, f + 1.0), uv(i + 1, f));
+            push([a, b, c], [ta, tb, tc]);
+            push([a, c, d], [ta, tc, td]);
         }
     }
     for j in 0..seg {
-        push([ring(rings - 1, j), ring(rings - 1, j + 1), south]);
+        let f = j as f64;
+        push(
+            [ring(rings - 1, j), ring(rings - 1, j + 1), south],
+            [uv(rings - 1, f), uv(rings - 1, f + 1.0), uv(rings, f + 0.5)],
+        );
     }
     Ok(Mesh {
         positions: dirs.iter().map(|&d| d * radius).collect(),
         normals: dirs,
         triangles,
+        uvs,
     })
 }
 
@@ -288,6 +315,7 @@ pub fn cuboid(size: DVec3) -> Result<Mesh, MeshError> {
     let axes = [DVec3::X, DVec3::Y, DVec3::Z];
     let mut normals = Vec::with_capacity(6);
     let mut triangles = Vec::with_capacity(12);
+    let mut uvs = Vec::with_capacity(12);
     for axis in 0..3 {
         for sign in [1.0, -1.0] {
             let n = axes[axis] * sign;
@@ -298,12 +326,18 @@ pub fn cuboid(size: DVec3) -> Result<Mesh, MeshError> {
             normals.push(n);
             triangles.push(triangle([quad[0], quad[1], quad[2]], [ni; 3]));
             triangles.push(triangle([quad[0], quad[2], quad[3]], [ni; 3]));
+            // Each face the whole unit square, u along `u`, v along `v`.
+            let [a, b, c, d] =
+                [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)].map(|(x, y)| DVec2::new(x, y));
+            uvs.push([a, b, c]);
+            uvs.push([a, c, d]);
         }
     }
     Ok(Mesh {
         positions,
         normals,
         triangles,
+        uvs,
     })
 }
 
@@ -508,23 +542,41 @@ pub fn revolution(profile: &[DVec2], segments: u32) -> Result<Mesh, MeshError> {
     }
 
     let mut triangles = Vec::with_capacity(2 * seg * nseg);
+    let mut uvs = Vec::with_capacity(2 * seg * nseg);
     for lo in 0..nseg {
         let hi = (lo + 1) % n;
         let (pl, ph, nl, nh) = (at_point[lo], at_point[hi], above[lo], below[hi]);
+        // u = azimuth step / segments, v = profile segment / segments of the
+        // profile (an axis corner takes its triangle's middle u).
+        let uv = |point: usize, step: f64, r: Around| {
+            let step = if matches!(r, Around::Ring(_)) {
+                step
+            } else {
+                step + 0.5
+            };
+            DVec2::new(step / seg as f64, point as f64 / nseg as f64)
+        };
         for j in 0..seg {
             let corner = |r: Around, k: usize| r.at(k, j, seg);
+            let f = j as f64;
             // Quad (U_j, U_j+1, L_j+1, L_j); a pole collapses one of its halves.
             if matches!(ph, Around::Ring(_)) {
                 triangles.push(triangle(
                     [corner(ph, j), corner(ph, j + 1), corner(pl, j + 1)],
                     [corner(nh, j), corner(nh, j + 1), corner(nl, j + 1)],
                 ));
+                uvs.push([
+                    uv(lo + 1, f, ph),
+                    uv(lo + 1, f + 1.0, ph),
+                    uv(lo, f + 1.0, pl),
+                ]);
             }
             if matches!(pl, Around::Ring(_)) {
                 triangles.push(triangle(
                     [corner(ph, j), corner(pl, j + 1), corner(pl, j)],
                     [corner(nh, j), corner(nl, j + 1), corner(nl, j)],
                 ));
+                uvs.push([uv(lo + 1, f, ph), uv(lo, f + 1.0, pl), uv(lo, f, pl)]);
             }
         }
     }
@@ -532,6 +584,7 @@ pub fn revolution(profile: &[DVec2], segments: u32) -> Result<Mesh, MeshError> {
         positions,
         normals,
         triangles,
+        uvs,
     })
 }
 
@@ -722,26 +775,43 @@ fn sweep_shape(
     }
     let ring = |i: usize, k: usize| (i * sides + k % sides) as u32;
     let mut triangles = Vec::with_capacity(2 * sides * (nseg + 1));
+    let mut uvs = Vec::with_capacity(2 * sides * (nseg + 1));
+    // u along the path (segment / segments), v around the tube (side /
+    // sides); a cap is the disc u, v = 0.5 + 0.5 (cos, sin) of the side.
+    let tube = |s: usize, k: usize| DVec2::new(s as f64 / nseg as f64, k as f64 / sides as f64);
     for s in 0..nseg {
         let (i, j) = (s, (s + 1) % n);
         for k in 0..sides {
             let (a, b, c, d) = (ring(i, k), ring(i, k + 1), ring(j, k + 1), ring(j, k));
             triangles.push(triangle([a, b, c], [a, b, c]));
             triangles.push(triangle([a, c, d], [a, c, d]));
+            let (ta, tb, tc, td) = (
+                tube(s, k),
+                tube(s, k + 1),
+                tube(s + 1, k + 1),
+                tube(s + 1, k),
+            );
+            uvs.push([ta, tb, tc]);
+            uvs.push([ta, tc, td]);
         }
     }
     if !closed {
+        let disc = |k: usize| {
+            let (c, s) = turn(k as f64, sides);
+            DVec2::new(0.5 + 0.5 * c, 0.5 + 0.5 * s)
+        };
         for (i, outward, flip) in [(0, -tangents[0], true), (n - 1, tangents[n - 1], false)] {
             let centre = positions.len() as u32;
             positions.push(pts[i].1);
             normals.push(outward);
             for k in 0..sides {
-                let (a, b) = if flip {
-                    (ring(i, k + 1), ring(i, k))
+                let ((a, ta), (b, tb)) = if flip {
+                    ((ring(i, k + 1), disc(k + 1)), (ring(i, k), disc(k)))
                 } else {
-                    (ring(i, k), ring(i, k + 1))
+                    ((ring(i, k), disc(k)), (ring(i, k + 1), disc(k + 1)))
                 };
                 triangles.push(triangle([centre, a, b], [centre; 3]));
+                uvs.push([DVec2::splat(0.5), ta, tb]);
             }
         }
     }
@@ -749,6 +819,7 @@ fn sweep_shape(
         positions,
         normals,
         triangles,
+        uvs,
     })
 }
 

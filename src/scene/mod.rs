@@ -17,6 +17,7 @@ pub mod polygon;
 pub mod settings;
 pub mod source;
 pub mod space;
+pub mod texture;
 
 /// An 8-bit sRGB-less colour; alpha is always opaque.
 pub type Rgb = [u8; 3];

@@ -13,7 +13,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use super::mesh::{Mesh, MeshError, MeshMaterial, MeshTriangle, MAX_COORDINATE};
 use super::normals::{corner_normals, Faces, Smoothing};
@@ -37,8 +37,10 @@ use super::polygon::triangulate;
 /// - `triangle.material` indexes the returned materials; faces without
 ///   `usemtl` use one extra material with an empty name and no values,
 ///   appended last only when needed.
-/// - Points, lines (`p`, `l`, faces with 1–2 vertices), texture coordinates,
-///   groups and display statements are ignored; zero-area faces are kept.
+/// - Texture coordinates (`vt` u v) go to [`Mesh::uvs`], per corner (0, 0
+///   where a face names none); MTL `map_Kd` names a material's texture.
+/// - Points, lines (`p`, `l`, faces with 1–2 vertices), groups and display
+///   statements are ignored; zero-area faces are kept.
 /// - Errors: an unreadable OBJ or MTL file (with the OS error), an
 ///   unrecognised or free-form statement, a malformed number or `s` group,
 ///   a coordinate that is not finite or beyond 1e12, an index of 0 or out
@@ -111,7 +113,6 @@ fn split_keyword(line: &str) -> (&str, &str) {
 
 /// OBJ statements that describe nothing this loader uses.
 const OBJ_IGNORED: &[&str] = &[
-    "vt",
     "vp",
     "o",
     "g",
@@ -154,12 +155,16 @@ struct ObjScan {
     canonical: Vec<u32>,
     /// `vn` records as written.
     normals: Vec<DVec3>,
-    texcoords: usize,
+    /// `vt` records (u, v; a third coordinate is ignored).
+    texcoords: Vec<DVec2>,
     faces: Vec<Face>,
     /// 0-based position index per face corner.
     corner_positions: Vec<u32>,
     /// 0-based normal index per face corner; `NO_NORMAL` where none is named.
     corner_normals: Vec<u32>,
+    /// 0-based texture coordinate index per face corner; `NO_NORMAL` where
+    /// none is named.
+    corner_texcoords: Vec<u32>,
     /// The file has an `s` statement.
     smoothing: bool,
     /// `(line, name)` of each `mtllib` and `usemtl`.
@@ -230,8 +235,9 @@ fn parse_normal(rest: &str) -> Result<DVec3, String> {
 }
 
 /// One face corner `v`, `v/vt`, `v//vn` or `v/vt/vn`, checked against the
-/// counts so far: its 0-based position and normal indices.
-fn parse_corner(token: &str, counts: [usize; 3]) -> Result<(u32, u32), String> {
+/// counts so far: its 0-based position, texture coordinate and normal
+/// indices.
+fn parse_corner(token: &str, counts: [usize; 3]) -> Result<[u32; 3], String> {
     const KINDS: [(&str, &str); 3] = [
         ("vertex", "vertices"),
         ("texture coordinate", "texture coordinates"),
@@ -265,7 +271,24 @@ fn parse_corner(token: &str, counts: [usize; 3]) -> Result<(u32, u32), String> {
         // Negative indices count back from the last one defined (-1).
         *out = if index > 0 { index - 1 } else { count + index } as u32;
     }
-    Ok((resolved[0], resolved[2]))
+    Ok(resolved)
+}
+
+/// A `vt` record: `u`, `u v` or `u v w` (w is ignored; v defaults to 0).
+fn parse_texcoord(rest: &str) -> Result<DVec2, String> {
+    let tokens: Vec<&str> = rest.split_whitespace().collect();
+    if !(1..=3).contains(&tokens.len()) {
+        return Err(format!(
+            "expected u, u v or u v w, got {} numbers",
+            tokens.len()
+        ));
+    }
+    let mut uv = [0.0; 3];
+    for (token, out) in tokens.iter().zip(&mut uv) {
+        [*out] = numbers::<1>(&[token], "texture coordinate")?;
+    }
+    check_coordinates(uv, "texture coordinate")?;
+    Ok(DVec2::new(uv[0], uv[1]))
 }
 
 /// Coordinates as a hash key, with -0.0 and 0.0 equal.
@@ -282,10 +305,11 @@ fn scan_obj(obj: &str, file: &str) -> Result<ObjScan, MeshError> {
         positions: Vec::new(),
         canonical: Vec::new(),
         normals: Vec::new(),
-        texcoords: 0,
+        texcoords: Vec::new(),
         faces: Vec::new(),
         corner_positions: Vec::new(),
         corner_normals: Vec::new(),
+        corner_texcoords: Vec::new(),
         smoothing: false,
         mtllibs: Vec::new(),
         usemtls: Vec::new(),
@@ -317,19 +341,29 @@ fn scan_obj(obj: &str, file: &str) -> Result<ObjScan, MeshError> {
                 }
                 scan.normals.push(value);
             }
-            "vt" => scan.texcoords += 1,
+            "vt" => {
+                let number = scan.texcoords.len() + 1;
+                let value = parse_texcoord(rest)
+                    .map_err(|m| fail(format!("texture coordinate {number}: {m}")))?;
+                scan.texcoords.push(value);
+            }
             "f" => {
                 faces += 1;
                 let corners: Vec<&str> = rest.split_whitespace().collect();
                 if corners.is_empty() {
                     return Err(fail(format!("face {faces}: no vertices")));
                 }
-                let counts = [scan.positions.len(), scan.texcoords, scan.normals.len()];
+                let counts = [
+                    scan.positions.len(),
+                    scan.texcoords.len(),
+                    scan.normals.len(),
+                ];
                 let start = scan.corner_positions.len();
                 for corner in &corners {
-                    let (p, n) = parse_corner(corner, counts)
+                    let [p, t, n] = parse_corner(corner, counts)
                         .map_err(|m| fail(format!("face {faces}: {m}")))?;
                     scan.corner_positions.push(p);
+                    scan.corner_texcoords.push(t);
                     scan.corner_normals.push(n);
                 }
                 if corners.len() >= 3 {
@@ -344,6 +378,7 @@ fn scan_obj(obj: &str, file: &str) -> Result<ObjScan, MeshError> {
                     // Points and lines are not drawn.
                     scan.corner_positions.truncate(start);
                     scan.corner_normals.truncate(start);
+                    scan.corner_texcoords.truncate(start);
                 }
             }
             "s" => {
@@ -406,12 +441,24 @@ fn clean_mtl(file: &str, text: &str) -> Result<String, MeshError> {
             "kd" => "Kd",
             "ks" => "Ks",
             "ns" => "Ns",
+            "map_kd" => "map_Kd",
             _ => "",
         };
         match canonical {
             "newmtl" if rest.is_empty() => return Err(fail("newmtl needs a name".into())),
             "newmtl" => {
                 clean.push_str("newmtl ");
+                clean.push_str(rest);
+            }
+            "map_Kd" if rest.is_empty() => return Err(fail("map_Kd needs a file name".into())),
+            "map_Kd" if rest.starts_with('-') => {
+                return Err(fail(format!(
+                    "map_Kd: options such as {} are not supported",
+                    quote(tokens[0])
+                )))
+            }
+            "map_Kd" => {
+                clean.push_str("map_Kd ");
                 clean.push_str(rest);
             }
             "Ka" | "Kd" | "Ks" | "Ns" => {
@@ -483,7 +530,7 @@ fn load_libraries(
         let clean = clean_mtl(&shown, &text)?;
         let (loaded, names) =
             tobj::load_mtl_buf(&mut clean.as_bytes()).map_err(|e| MeshError::Mtl {
-                file: shown,
+                file: shown.clone(),
                 message: format!("MTL reader: {e}"),
             })?;
         libraries.push(Library {
@@ -492,12 +539,20 @@ fn load_libraries(
             names: names.into_iter().collect(),
         });
         let colour = |c: [f32; 3]| DVec3::from_array(c.map(decimal));
-        materials.extend(loaded.iter().map(|m| MeshMaterial {
-            name: m.name.clone(),
-            ka: m.ambient.map(colour),
-            kd: m.diffuse.map(colour),
-            ks: m.specular.map(colour),
-            ns: m.shininess.map(decimal),
+        // Texture files are relative to the MTL file's folder.
+        let folder = Path::new(&shown).parent().unwrap_or(Path::new(""));
+        materials.extend(loaded.iter().map(|m| {
+            MeshMaterial {
+                name: m.name.clone(),
+                ka: m.ambient.map(colour),
+                kd: m.diffuse.map(colour),
+                ks: m.specular.map(colour),
+                ns: m.shininess.map(decimal),
+                texture: m
+                    .diffuse_texture
+                    .as_ref()
+                    .map(|t| folder.join(t).display().to_string()),
+            }
         }));
     }
     Ok((materials, libraries))
@@ -574,6 +629,7 @@ fn parse_obj_with(
     normals.extend(computed);
 
     let mut triangles = Vec::new();
+    let mut uvs = Vec::new();
     let mut need_default = false;
     let mut next_computed = 0;
     for face in &scan.faces {
@@ -601,7 +657,12 @@ fn parse_obj_with(
                 default_material
             }
         };
+        let texcoord = |k: usize| match scan.corner_texcoords[corners.start + k] {
+            NO_NORMAL => DVec2::ZERO,
+            t => scan.texcoords[t as usize],
+        };
         for t in cut {
+            uvs.push(t.map(texcoord));
             triangles.push(MeshTriangle {
                 positions: t
                     .map(|k| scan.canonical[scan.corner_positions[corners.start + k] as usize]),
@@ -617,6 +678,7 @@ fn parse_obj_with(
             kd: None,
             ks: None,
             ns: None,
+            texture: None,
         });
     }
     Ok((
@@ -624,6 +686,12 @@ fn parse_obj_with(
             positions: scan.positions,
             normals,
             triangles,
+            // No `vt` on any face: no texture coordinates at all.
+            uvs: if scan.corner_texcoords.iter().all(|&t| t == NO_NORMAL) {
+                Vec::new()
+            } else {
+                uvs
+            },
         },
         materials,
     ))

@@ -8,6 +8,7 @@
 use glam::{DMat4, DVec3};
 
 use super::mesh::Mesh;
+use super::texture::{MaterialTexture, Texture};
 use super::LineAlgorithm;
 use crate::geom::camera::Camera;
 use crate::ray::csg::Csg;
@@ -53,6 +54,8 @@ pub struct Material {
     pub kd: DVec3,
     pub ks: DVec3,
     pub ns: f64,
+    /// Multiplies Ka and Kd per pixel (Phong shading only).
+    pub texture: Option<MaterialTexture>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -162,4 +165,15 @@ pub struct Scene3D {
     pub lights: Vec<Light>,
     pub materials: Vec<Material>,
     pub objects: Vec<Object>,
+    /// The images materials' `texture` indexes (shared, so copies of a
+    /// scene are cheap).
+    pub textures: Vec<std::sync::Arc<Texture>>,
+}
+
+impl Scene3D {
+    /// The texture of material `m`, if it has one.
+    pub fn texture_of(&self, m: u32) -> Option<(&Texture, MaterialTexture)> {
+        let t = self.materials[m as usize].texture?;
+        Some((&self.textures[t.texture as usize], t))
+    }
 }

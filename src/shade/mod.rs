@@ -7,6 +7,7 @@
 
 pub mod model;
 pub mod pack;
+pub mod texture;
 
 use crate::constants::{
     SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG, SPECULAR_BLINN, SPECULAR_PHONG,
@@ -26,6 +27,9 @@ pub struct Effects {
     pub specular: bool,
     /// Some point or spot light has a0 != 1 or a1, a2 != 0.
     pub attenuation: bool,
+    /// Some material in use has a texture (Phong shading only: flat and
+    /// Gouraud scenes cannot have one).
+    pub textures: bool,
     /// false: the all-effects variant, which ignores the flags above.
     pub specialised: bool,
 }
@@ -54,6 +58,8 @@ impl Effects {
             specular: used_materials(scene)
                 .any(|m| scene.materials[m as usize].ks.max_element() > 0.0),
             attenuation: scene.lights.iter().any(|l| l.attenuates()),
+            textures: scene.shading == ShadingModel::Phong
+                && used_materials(scene).any(|m| scene.materials[m as usize].texture.is_some()),
             specialised: true,
         }
     }
@@ -66,9 +72,17 @@ impl Effects {
             spot: true,
             specular: true,
             attenuation: true,
+            textures: true,
             specialised: false,
             ..self
         }
+    }
+
+    /// Whether this variant's shading passes sample textures, and so bind
+    /// the texture buffers (`texture.glsl`): a Phong variant that has
+    /// them, or the all-effects one.
+    pub fn samples_textures(&self) -> bool {
+        self.model == ShadingModel::Phong && (self.textures || !self.specialised)
     }
 
     /// The shaderc `#define`s of this variant.
@@ -94,6 +108,7 @@ impl Effects {
                 (self.spot, "EFFECT_SPOT"),
                 (self.specular, "EFFECT_SPECULAR"),
                 (self.attenuation, "EFFECT_ATTENUATION"),
+                (self.textures, "EFFECT_TEXTURES"),
             ] {
                 d.push((name, Some(u8::from(on).to_string())));
             }
@@ -145,6 +160,7 @@ impl Effects {
             (self.spot, "spot"),
             (self.specular, "specular"),
             (self.attenuation, "attenuation"),
+            (self.textures, "textures"),
         ]
         .iter()
         .filter(|(on, _)| *on)

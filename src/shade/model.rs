@@ -47,7 +47,15 @@ impl Space {
 /// Intensity (unclamped RGB) at world point `p` with shading normal `n_in`
 /// (`face` where it vanishes) and scene material `material`.
 pub fn light_point(scene: &Scene3D, p: DVec3, n_in: DVec3, face: DVec3, material: u32) -> DVec3 {
-    light_in(scene, Space::world(scene), p, n_in, face, material)
+    light_in(
+        scene,
+        Space::world(scene),
+        p,
+        n_in,
+        face,
+        material,
+        DVec3::ONE,
+    )
 }
 
 /// [`light_point`] at `p` relative to the camera's origin (world minus
@@ -59,7 +67,36 @@ pub fn light_point_relative(
     face: DVec3,
     material: u32,
 ) -> DVec3 {
-    light_in(scene, Space::relative(scene), p, n_in, face, material)
+    light_in(
+        scene,
+        Space::relative(scene),
+        p,
+        n_in,
+        face,
+        material,
+        DVec3::ONE,
+    )
+}
+
+/// [`light_point_relative`] with Ka and Kd multiplied by `texel` (the
+/// material's texture colour at the point).
+pub fn light_point_relative_textured(
+    scene: &Scene3D,
+    p: DVec3,
+    n_in: DVec3,
+    face: DVec3,
+    material: u32,
+    texel: DVec3,
+) -> DVec3 {
+    light_in(
+        scene,
+        Space::relative(scene),
+        p,
+        n_in,
+        face,
+        material,
+        texel,
+    )
 }
 
 /// The unit vector from `p` toward the viewer, and the unit shading normal
@@ -92,13 +129,15 @@ fn light_in(
     n_in: DVec3,
     face: DVec3,
     material: u32,
+    texel: DVec3,
 ) -> DVec3 {
     let mat = &scene.materials[material as usize];
+    let (ka, kd) = (mat.ka * texel, mat.kd * texel);
     let (v, mut n) = view_and_normal(space, p, n_in, face);
     if n.dot(v) < 0.0 {
         n = -n;
     }
-    let mut color = mat.ka * scene.ambient;
+    let mut color = ka * scene.ambient;
     for light in &scene.lights {
         let (l, distance) = toward_light(space, light, p, n);
         let mut f = 1.0;
@@ -128,7 +167,7 @@ fn light_in(
             SpecularForm::Blinn => (l + v).try_normalize().map_or(0.0, |h| n.dot(h)),
             SpecularForm::Phong => (2.0 * n.dot(l) * n - l).dot(v),
         };
-        let term = mat.kd * ndl + mat.ks * power(c.min(1.0), mat.ns);
+        let term = kd * ndl + mat.ks * power(c.min(1.0), mat.ns);
         color += f * light.intensity * term;
     }
     color

@@ -59,6 +59,7 @@ pub fn triangles(out: &GpuGeometryOutput) -> Vec<ScreenTriangle> {
                 inv_w: g[k].pos[3],
                 world: v3(g[k].world),
                 normal: v3(g[k].normal),
+                uv: glam::DVec2::new(f64::from(g[k].normal[3]), f64::from(g[k].face[3])),
             });
             let [dzdx, dzdy, a0, _] = out.planes[t];
             let [dzdx_terms, dzdy_terms] = out.plane_terms[t];

@@ -15,6 +15,7 @@ use super::mesh::{visibility, weights, Visibility};
 use crate::geom::stage::ScreenTriangle;
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::shade::model::discontinuity_distance_relative;
+use crate::shade::texture;
 
 /// How close (in cosine units) to a lighting discontinuity a surface point
 /// must be for a colour difference there to count as explained. The GPU
@@ -27,6 +28,16 @@ use crate::shade::model::discontinuity_distance_relative;
 /// and at 1x only 63 of 156 658 covered pixels lie within it.
 pub const LIGHTING_MARGIN: f64 = 1e-4;
 
+/// How close (in texels) to a nearest-sampling texel edge a pixel's
+/// texture coordinates must lie for a colour difference there to count as
+/// explained: the GPU paths compute uv in f32, the oracle in f64, from the
+/// same f32 vertex data, so a point on an edge may pick either texel.
+/// (The two GPU paths compute uv with the same code and agree bit for
+/// bit, so this explains only differences against the oracle.) Measured
+/// on lavapipe with `tests/textures.rs`'s steep checkerboard: see
+/// docs/textures.md.
+pub const TEXEL_MARGIN: f64 = 1e-3;
+
 /// Why a pixel may differ beyond the shading bound.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Explanation {
@@ -34,6 +45,9 @@ pub enum Explanation {
     DepthTie,
     /// The pixel's lighting is within [`LIGHTING_MARGIN`] of a discontinuity.
     Lighting,
+    /// Its nearest-sampled texture coordinates lie within [`TEXEL_MARGIN`]
+    /// of a texel edge (against the oracle only).
+    Texel,
 }
 
 /// The oracle's view of one scene: visibility plus what it needs to find
@@ -83,6 +97,31 @@ impl<'a> Oracle<'a> {
         } else {
             None
         }
+    }
+
+    /// How far (in texels of the levels sampled) pixel `i`'s texture
+    /// coordinates lie from the nearest texel edge, where nearest sampling
+    /// jumps; `INFINITY` where nothing is drawn or the sampling has no
+    /// jumps (no texture, bilinear).
+    pub fn texel_edge_distance(&self, i: usize) -> f64 {
+        if !self.visibility.covered(i) {
+            return f64::INFINITY;
+        }
+        let w = self.scene.width as usize;
+        let (x, y) = ((i % w) as u32, (i / w) as u32);
+        let t = &self.triangles[self.visibility.winner[i] as usize];
+        match self.scene.texture_of(t.material) {
+            Some((texture, mt)) if self.scene.shading == ShadingModel::Phong => {
+                texture::nearest_edge_distance(texture, mt, &texture::surface_uv(t, x, y))
+            }
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// [`Oracle::explain`], or against the oracle also a texel edge.
+    pub fn explain_against_oracle(&self, i: usize) -> Option<Explanation> {
+        self.explain(i, true)
+            .or_else(|| (self.texel_edge_distance(i) <= TEXEL_MARGIN).then_some(Explanation::Texel))
     }
 }
 

@@ -18,7 +18,8 @@ use crate::geom::depth::exact_depth;
 use crate::geom::stage::ScreenTriangle;
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::scene::{FillRule, Polygon};
-use crate::shade::model::light_point_relative;
+use crate::shade::model::{light_point_relative, light_point_relative_textured};
+use crate::shade::texture;
 
 /// Per pixel, row-major: the winning triangle (u32::MAX for none), its
 /// depth, and whether that pixel is a depth tie.
@@ -199,7 +200,8 @@ fn shade(
                     let w = weights(t, x, y);
                     let world: DVec3 = (0..3).map(|k| t.v[k].world * w[k]).sum();
                     let normal: DVec3 = (0..3).map(|k| t.v[k].normal * w[k]).sum();
-                    light_point_relative(scene, world, normal, t.face, t.material)
+                    let texel = texture::texel_at(scene, t, x, y);
+                    light_point_relative_textured(scene, world, normal, t.face, t.material, texel)
                 }
             };
             put(x, y, color);
