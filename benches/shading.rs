@@ -1,6 +1,7 @@
 //! What simulating only the needed effects saves: every 3D example scene
 //! lit by its specialised shader variant and by the all-effects variant, on
-//! both GPU paths, plus the three shading models on the default scene. GPU
+//! both GPU paths, plus the three shading models on the default scene and
+//! what textures cost on the textured example (each filter, and none). GPU
 //! time comes from timestamp queries (criterion's `iter_custom` is fed GPU
 //! time). See benches/README.md.
 
@@ -138,6 +139,68 @@ fn summary() {
             med[2],
             med[2] / med[0]
         );
+    }
+    texture_costs(&mut r, &limits);
+}
+
+/// What textures cost: the textured example as it is, with each filter
+/// setting on all its textured materials, and with the textures taken out
+/// (what leaving the effect out saves), on both paths.
+fn texture_costs(r: &mut Renderer, limits: &Limits) {
+    use trazo::scene::texture::Filter;
+    let Some((_, base)) = examples(limits).into_iter().find(|(n, _)| n == "textured") else {
+        return;
+    };
+    let with = |filter: Option<(Filter, bool)>| {
+        let mut s = base.clone();
+        for m in &mut s.materials {
+            m.texture = match (m.texture, filter) {
+                (Some(t), Some((filter, mipmaps))) => {
+                    Some(trazo::scene::texture::MaterialTexture {
+                        filter,
+                        mipmaps,
+                        ..t
+                    })
+                }
+                _ => None,
+            };
+        }
+        s
+    };
+    let cases = [
+        ("no textures", with(None)),
+        ("nearest", with(Some((Filter::Nearest, false)))),
+        ("bilinear", with(Some((Filter::Bilinear, false)))),
+        ("trilinear", with(Some((Filter::Bilinear, true)))),
+    ];
+    println!("textures on the textured example (ratios to no textures; 'lighting' as above):");
+    for kind in ["compute", "graphics"] {
+        let mut t = vec![Vec::new(); cases.len()];
+        let mut l = vec![Vec::new(); cases.len()];
+        for run in 0..=RUNS {
+            for (i, (_, s)) in cases.iter().enumerate() {
+                let (ms, light) = frame_ms(r, kind, s, Variant::Specialised);
+                if run > 0 {
+                    t[i].push(ms);
+                    l[i].push(light);
+                }
+            }
+        }
+        let med: Vec<f64> = t.into_iter().map(median).collect();
+        let light: Vec<f64> = l.into_iter().map(median).collect();
+        let parts: Vec<String> = cases
+            .iter()
+            .enumerate()
+            .map(|(i, (n, _))| {
+                format!(
+                    "{n} {:.3} ms (x{:.2}, lighting x{:.2})",
+                    med[i],
+                    med[i] / med[0],
+                    light[i] / light[0]
+                )
+            })
+            .collect();
+        println!("  {kind:<9} {}", parts.join(", "));
     }
 }
 

@@ -134,7 +134,12 @@ fn examples() -> Vec<(String, Scene3D)> {
     for path in names {
         let text = std::fs::read_to_string(&path).unwrap();
         if file3d::is_3d(&text) {
-            let scene = file3d::load(&path, &LIMITS).unwrap_or_else(|e| panic!("{e}"));
+            let mut scene = file3d::load(&path, &LIMITS).unwrap_or_else(|e| panic!("{e}"));
+            // The GPU stage carries no texture coordinates (a textured scene
+            // is refused there): its geometry is compared untextured.
+            for m in &mut scene.materials {
+                m.texture = None;
+            }
             out.push((
                 path.file_stem().unwrap().to_string_lossy().into_owned(),
                 scene,

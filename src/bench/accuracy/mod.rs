@@ -17,8 +17,10 @@
 //! [`tessellation`] (sphere and torus segment counts against the analytic
 //! surface), [`patches`] (the teapot's bicubic patches, adaptive
 //! tolerances and uniform levels, against the exact surface and Wang's
-//! bound), [`precision`] (the GPU geometry stage in f32 against f64) and
-//! [`depth`] (standard against reversed Z). [`metrics`] measures image
+//! bound), [`precision`] (the GPU geometry stage in f32 against f64),
+//! [`depth`] (standard against reversed Z) and [`textures`] (nearest,
+//! bilinear and mipmapped sampling against a supersampled reference).
+//! [`metrics`] measures image
 //! error; [`output`] writes the CSV, the Markdown, the plots and the image
 //! strips.
 
@@ -32,6 +34,7 @@ pub mod precision;
 pub mod scenes;
 pub mod shading;
 pub mod tessellation;
+pub mod textures;
 
 use image::RgbaImage;
 
@@ -233,6 +236,7 @@ fn steps(plan: &Plan) -> usize {
         + plan.patch_tolerances.len()
         + plan.patch_pixel_tolerances.len()
         + plan.patch_levels.len()
+        + 1
 }
 
 /// Runs every knob family of `plan`. `progress(done, total, what)` is called
@@ -279,6 +283,7 @@ pub fn run(
     precision::run(renderer, plan, &mut c)?;
     depth::run(renderer, plan, &mut c)?;
     patches::run(renderer, plan, &mut c)?;
+    textures::run(renderer, plan, &mut c)?;
     let mut report = c.report;
     report.wall_s = start.elapsed().as_secs_f64();
     (c.progress)(total, total, "done");

@@ -363,6 +363,17 @@ pub fn markdown(report: &Report) -> String {
             ("host tessellation ms", "host_tessellation_ms"),
         ],
     );
+    generic_table(
+        &mut s,
+        report,
+        "textures",
+        "Texture filtering on a steep checker plane against a supersampled f64 reference (covered pixels)",
+        &[
+            ("max R", "max_r"),
+            ("edge RMSE", "edge_rmse"),
+            ("compared px", "pixels"),
+        ],
+    );
     let _ = writeln!(s, "## Plots\n");
     for (file, what) in PLOTS {
         let _ = writeln!(s, "- [{file}]({file}): {what}");
@@ -484,7 +495,7 @@ fn generic_table(s: &mut String, report: &Report, knob: &str, title: &str, extra
 pub const PLOT_COUNT: usize = PLOTS.len();
 
 /// The plots, and what each shows.
-const PLOTS: [(&str, &str); 9] = [
+const PLOTS: [(&str, &str); 10] = [
     ("aa-2d.svg", "anti-aliasing on the 2D scenes: mean RMSE against summed raster time, per method and strategy"),
     ("aa-3d.svg", "the same on the 3D scenes"),
     ("flicker.svg", "flicker (std of total intensity / area) against time per frame"),
@@ -493,6 +504,7 @@ const PLOTS: [(&str, &str); 9] = [
     ("tessellation.svg", "tessellation: mean normal error against time"),
     ("geometry-precision.svg", "geometry stage f32 and f64: image RMSE against the stage's time"),
     ("depth.svg", "depth mapping on the device: wrong decisions against time"),
+    ("textures.svg", "texture filtering on a steep plane: RMSE against time"),
     ("overall.svg", "every knob, error over the knob's largest against time over the knob's fastest"),
 ];
 
@@ -729,6 +741,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
         "geometry-precision",
         "depth",
         "patches",
+        "textures",
     ] {
         let p = points(report, knob);
         let fastest = p.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
@@ -811,6 +824,14 @@ pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
             front,
         )?;
     }
+    plot(
+        &dir.join("textures.svg"),
+        &format!("texture filtering on a steep plane ({device})"),
+        time,
+        "RMSE vs supersampled f64 (0..255, log)",
+        &points(report, "textures"),
+        false,
+    )?;
     plot(
         &dir.join("overall.svg"),
         &format!("every knob ({device}): each knob's fronts"),

@@ -33,9 +33,11 @@ pub const LIGHTING_MARGIN: f64 = 1e-4;
 /// explained: the GPU paths compute uv in f32, the oracle in f64, from the
 /// same f32 vertex data, so a point on an edge may pick either texel.
 /// (The two GPU paths compute uv with the same code and agree bit for
-/// bit, so this explains only differences against the oracle.) Measured
-/// on lavapipe with `tests/textures.rs`'s steep checkerboard: see
-/// docs/textures.md.
+/// bit, so this explains only differences against the oracle.) uv's f32
+/// error is a few ulp of its terms, far below the margin for textures up
+/// to 4096 texels repeated a few hundred times; on lavapipe no pixel
+/// needed it yet (0 flips on `tests/textures.rs`'s steep 64 x 64-texel
+/// floor and on the textured example at 640 x 480).
 pub const TEXEL_MARGIN: f64 = 1e-3;
 
 /// Why a pixel may differ beyond the shading bound.
