@@ -231,8 +231,11 @@ struct Checker<'a> {
     dir: &'a Path,
     /// Textures read so far, and each file's index among them (a file
     /// named by several materials is read once).
-    textures: std::cell::RefCell<(Vec<Arc<Texture>>, BTreeMap<PathBuf, u32>)>,
+    textures: std::cell::RefCell<TextureTable>,
 }
+
+/// The textures read, and each file's index among them.
+type TextureTable = (Vec<Arc<Texture>>, BTreeMap<PathBuf, u32>);
 
 impl Checker<'_> {
     fn invalid(&self, path: impl Into<String>, message: impl Into<String>) -> SceneError {

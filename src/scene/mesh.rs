@@ -997,6 +997,57 @@ mod tests {
     }
 
     #[test]
+    fn generated_meshes_have_texture_coordinates_at_every_corner() {
+        let meshes = [
+            ("sphere", sphere(1.0, 8, 4).unwrap()),
+            ("box", cuboid(DVec3::ONE).unwrap()),
+            ("torus", torus(1.0, 0.25, 8, 6).unwrap()),
+            (
+                "tube",
+                sweep(
+                    &[DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0)],
+                    false,
+                    0.1,
+                    6,
+                )
+                .unwrap(),
+            ),
+            (
+                "revolution",
+                revolution(
+                    &[
+                        DVec2::new(0.0, 0.0),
+                        DVec2::new(1.0, 0.0),
+                        DVec2::new(1.0, 1.0),
+                        DVec2::new(0.0, 1.0),
+                    ],
+                    8,
+                )
+                .unwrap(),
+            ),
+        ];
+        for (name, m) in meshes {
+            assert_eq!(m.uvs.len(), m.triangles.len(), "{name}");
+            for uv in m.uvs.iter().flatten() {
+                assert!(
+                    (0.0..=1.0).contains(&uv.x) && (0.0..=1.0).contains(&uv.y),
+                    "{name}: {uv}"
+                );
+            }
+        }
+        // The sphere's seam: the last segment runs to u = 1, not back to 0.
+        let s = sphere(1.0, 8, 4).unwrap();
+        assert!(s.uvs.iter().flatten().any(|uv| uv.x == 1.0));
+        // Latitude: v = 0 at the north pole (+y), 1 at the south.
+        for (t, uv) in s.triangles.iter().zip(&s.uvs) {
+            for k in 0..3 {
+                let y = s.positions[t.positions[k] as usize].y.clamp(-1.0, 1.0);
+                assert!((uv[k].y - y.acos() / PI).abs() < 1e-9, "{y} {}", uv[k]);
+            }
+        }
+    }
+
+    #[test]
     fn sphere_is_closed_outward_and_converges() {
         let r = 1.7;
         let exact = 4.0 / 3.0 * PI * r * r * r;

@@ -450,7 +450,8 @@ fn clean_mtl(file: &str, text: &str) -> Result<String, MeshError> {
                 clean.push_str("newmtl ");
                 clean.push_str(rest);
             }
-            "map_Kd" if rest.is_empty() => return Err(fail("map_Kd needs a file name".into())),
+            // A `map_Kd` naming no file names no texture.
+            "map_Kd" if rest.is_empty() => {}
             "map_Kd" if rest.starts_with('-') => {
                 return Err(fail(format!(
                     "map_Kd: options such as {} are not supported",
@@ -763,6 +764,46 @@ Kd 0.5
 
     fn tetra_mtl(name: &str) -> Option<String> {
         (name == "tetra.mtl").then(|| TETRA_MTL.to_owned())
+    }
+
+    #[test]
+    fn texture_coordinates_and_map_kd() {
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 2 0\nvt 2 3 0\n\
+                   usemtl t\nf 1/1 2/2 3/3 4\n";
+        let mtl = |_: &str| Some("newmtl t\nKd 1 1 1\nmap_Kd tex/wood.png\n".to_owned());
+        let (m, mats) = parse_obj(obj, "q.obj", &mtl, CREASE).unwrap();
+        assert_eq!(m.uvs.len(), m.triangles.len());
+        // Each corner keeps its own vt; the corner without one reads (0, 0).
+        let mut seen: Vec<(u32, DVec2)> = Vec::new();
+        for (t, uv) in m.triangles.iter().zip(&m.uvs) {
+            for k in 0..3 {
+                seen.push((t.positions[k], uv[k]));
+            }
+        }
+        let uv_of = |p: u32| seen.iter().find(|s| s.0 == p).unwrap().1;
+        assert_eq!(uv_of(1), DVec2::new(2.0, 0.0));
+        assert_eq!(uv_of(2), DVec2::new(2.0, 3.0));
+        assert_eq!(uv_of(3), DVec2::ZERO);
+        assert_eq!(mats[0].texture.as_deref(), Some("tex/wood.png"));
+        // No vt at all: no texture coordinates.
+        let (plain, _) = parse_obj(
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            "p.obj",
+            &no_mtl,
+            CREASE,
+        )
+        .unwrap();
+        assert!(plain.uvs.is_empty());
+        // Malformed vt and map_Kd options are errors naming the record.
+        let e = parse_obj("vt 0 x\n", "p.obj", &no_mtl, CREASE)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("texture coordinate 1"), "{e}");
+        let opts = |_: &str| Some("newmtl t\nmap_Kd -s 2 2 wood.png\n".to_owned());
+        let e = parse_obj("mtllib m.mtl\n", "p.obj", &opts, CREASE)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("map_Kd: options"), "{e}");
     }
 
     #[test]
@@ -1129,7 +1170,7 @@ f 4 5 1
             let err = parse_obj("mtllib bad.mtl\n", "box.obj", &source, CREASE).unwrap_err();
             assert_eq!(err.to_string(), expected);
         }
-        // Other statements (textures, PBR extensions, garbage) are ignored.
+        // Other statements (an empty map_Kd, PBR extensions, garbage) are ignored.
         let lenient =
             |_: &str| Some("newmtl a\nmap_Kd\nPr 0.5\nillum x\nwhatever\nkd 1 0 0\n".to_owned());
         let (_, mats) = parse_obj("mtllib x.mtl\n", "box.obj", &lenient, CREASE).unwrap();

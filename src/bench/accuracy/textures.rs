@@ -50,7 +50,7 @@ fn plane_uv(x: f64, z: f64) -> DVec2 {
 pub fn checker() -> Texture {
     let texels = (0..64 * 64)
         .map(|k: u32| {
-            if ((k % 64) / 2 + (k / 64) / 2) % 2 == 0 {
+            if ((k % 64) / 2 + (k / 64) / 2).is_multiple_of(2) {
                 [240, 200, 60, 255]
             } else {
                 [30, 60, 160, 255]
