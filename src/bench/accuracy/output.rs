@@ -174,7 +174,8 @@ const DEFINITIONS: &str = "## What is measured\n\n\
 - Shading: against f64 lighting (the oracle's model) of the exact sphere where each pixel's ray meets it, over the pixels both cover.\n\
 - Tessellation: parallel views whose projected areas are closed forms (sphere: pi r², torus along its axis: 4 pi R r); the normal error is the angle between the interpolated normal and the exact normal where the pixel's ray meets the exact surface.\n\
 - Geometry precision: the GPU geometry stage's f32 variant against its f64 one (bit-identical to the host stage): snapped vertices that move, and the image the oracle draws from each.\n\
-- Depth: wrong visible surface against exact f64 depth planes, over pixels both planes cover; standard Z exists only as a host model of lavapipe's f32 depth arithmetic; the notes say how the same model's reversed-Z decisions compare with the device's.\n\n";
+- Depth: wrong visible surface against exact f64 depth planes, over pixels both planes cover; standard Z exists only as a host model of lavapipe's f32 depth arithmetic; the notes say how the same model's reversed-Z decisions compare with the device's.\n\
+- Textures: a steep plane under a fine checker, lit by the ambient term alone (Ka = 1), against the mean of 16x16 rays per pixel each reading the texture bilinearly in f64 (the box-filtered continuous texture), over the pixels both cover.\n\n";
 
 /// The methods the headline table shows (every method is in report.md).
 const HEADLINE: [&str; 15] = [

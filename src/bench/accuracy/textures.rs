@@ -201,8 +201,7 @@ pub fn run(renderer: &mut Renderer, plan: &Plan, c: &mut Collector) -> GpuResult
                 .map(|(p, &c)| c && p[3] == 255.0)
                 .collect();
             let e = image_error(&image, &truth_values, &edges, Some(&both));
-            let mut metrics = vec![("compared_px", both.iter().filter(|&&b| b).count() as f64)];
-            metrics.extend(e.metrics());
+            let metrics = e.metrics();
             c.row(Row {
                 knob: "textures",
                 scene: "steep checker plane".into(),
