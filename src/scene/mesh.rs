@@ -548,17 +548,17 @@ pub fn revolution(profile: &[DVec2], segments: u32) -> Result<Mesh, MeshError> {
         let (pl, ph, nl, nh) = (at_point[lo], at_point[hi], above[lo], below[hi]);
         // u = azimuth step / segments, v = profile segment / segments of the
         // profile (an axis corner takes its triangle's middle u).
-        let uv = |point: usize, step: f64, r: Around| {
-            let step = if matches!(r, Around::Ring(_)) {
-                step
-            } else {
-                step + 0.5
-            };
-            DVec2::new(step / seg as f64, point as f64 / nseg as f64)
-        };
         for j in 0..seg {
             let corner = |r: Around, k: usize| r.at(k, j, seg);
             let f = j as f64;
+            let uv = |point: usize, step: f64, r: Around| {
+                let step = if matches!(r, Around::Ring(_)) {
+                    step
+                } else {
+                    f + 0.5
+                };
+                DVec2::new(step / seg as f64, point as f64 / nseg as f64)
+            };
             // Quad (U_j, U_j+1, L_j+1, L_j); a pole collapses one of its halves.
             if matches!(ph, Around::Ring(_)) {
                 triangles.push(triangle(
