@@ -65,12 +65,12 @@ pub const EXAMPLES: &[Example] = &[
         "spheres-gouraud.toml",
         include_str!("../../assets/spheres-gouraud.toml"),
     ),
-    shipped("textured.toml", include_str!("../../assets/textured.toml")),
     shipped(
         "swept-patches.toml",
         include_str!("../../assets/swept-patches.toml"),
     ),
     shipped("teapot.toml", include_str!("../../assets/teapot.toml")),
+    shipped("textured.toml", include_str!("../../assets/textured.toml")),
     shipped(
         "wireframe.toml",
         include_str!("../../assets/wireframe.toml"),

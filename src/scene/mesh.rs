@@ -1040,9 +1040,9 @@ mod tests {
         assert!(s.uvs.iter().flatten().any(|uv| uv.x == 1.0));
         // Latitude: v = 0 at the north pole (+y), 1 at the south.
         for (t, uv) in s.triangles.iter().zip(&s.uvs) {
-            for k in 0..3 {
-                let y = s.positions[t.positions[k] as usize].y.clamp(-1.0, 1.0);
-                assert!((uv[k].y - y.acos() / PI).abs() < 1e-9, "{y} {}", uv[k]);
+            for (&p, c) in t.positions.iter().zip(uv) {
+                let y = s.positions[p as usize].y.clamp(-1.0, 1.0);
+                assert!((c.y - y.acos() / PI).abs() < 1e-9, "{y} {c}");
             }
         }
     }

@@ -776,9 +776,7 @@ Kd 0.5
         // Each corner keeps its own vt; the corner without one reads (0, 0).
         let mut seen: Vec<(u32, DVec2)> = Vec::new();
         for (t, uv) in m.triangles.iter().zip(&m.uvs) {
-            for k in 0..3 {
-                seen.push((t.positions[k], uv[k]));
-            }
+            seen.extend(t.positions.iter().copied().zip(uv.iter().copied()));
         }
         let uv_of = |p: u32| seen.iter().find(|s| s.0 == p).unwrap().1;
         assert_eq!(uv_of(1), DVec2::new(2.0, 0.0));
