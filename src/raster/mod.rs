@@ -19,6 +19,7 @@ pub mod mesh;
 pub mod peel;
 pub mod per_triangle;
 pub mod strategy;
+pub mod textures;
 
 use image::RgbaImage;
 

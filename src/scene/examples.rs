@@ -70,6 +70,7 @@ pub const EXAMPLES: &[Example] = &[
         include_str!("../../assets/swept-patches.toml"),
     ),
     shipped("teapot.toml", include_str!("../../assets/teapot.toml")),
+    shipped("textured.toml", include_str!("../../assets/textured.toml")),
     shipped("toolbox.toml", include_str!("../../assets/toolbox.toml")),
     shipped(
         "transparency.toml",

@@ -8,6 +8,7 @@
 use glam::{DMat4, DVec3};
 
 use super::mesh::Mesh;
+use super::texture::{MaterialTexture, Texture};
 use super::LineAlgorithm;
 use crate::geom::camera::Camera;
 use crate::ray::csg::Csg;
@@ -55,6 +56,8 @@ pub struct Material {
     pub ns: f64,
     /// None: opaque (also for `kt = 0`).
     pub transmission: Option<Transmission>,
+    /// Multiplies Ka and Kd per pixel (Phong shading only).
+    pub texture: Option<MaterialTexture>,
 }
 
 /// How a transparent surface lets through I2, what lies behind it
@@ -187,4 +190,15 @@ pub struct Scene3D {
     /// Most transparent layers resolved per pixel (`transparency_layers`);
     /// farther ones are counted, not drawn.
     pub transparency_layers: u32,
+    /// The images materials' `texture` indexes (shared, so copies of a
+    /// scene are cheap).
+    pub textures: Vec<std::sync::Arc<Texture>>,
+}
+
+impl Scene3D {
+    /// The texture of material `m`, if it has one.
+    pub fn texture_of(&self, m: u32) -> Option<(&Texture, MaterialTexture)> {
+        let t = self.materials[m as usize].texture?;
+        Some((&self.textures[t.texture as usize], t))
+    }
 }

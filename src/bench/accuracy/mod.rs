@@ -19,9 +19,10 @@
 //! tolerances and uniform levels, against the exact surface and Wang's
 //! bound), [`precision`] (the GPU geometry stage in f32 against f64),
 //! [`depth`] (standard against reversed Z), [`circles`] (the explicit,
-//! DDA and midpoint circles against the ideal circle) and [`transparency`]
-//! (depth peeling at a layer bound against the f64 oracle). [`metrics`]
-//! measures image
+//! DDA and midpoint circles against the ideal circle), [`transparency`]
+//! (depth peeling at a layer bound against the f64 oracle) and [`textures`]
+//! (nearest, bilinear and mipmapped sampling against a supersampled
+//! reference). [`metrics`] measures image
 //! error; [`output`] writes the CSV, the Markdown, the plots and the image
 //! strips.
 
@@ -37,6 +38,7 @@ pub mod scenes;
 pub mod shading;
 pub mod tessellation;
 pub mod transparency;
+pub mod textures;
 
 use image::RgbaImage;
 
@@ -292,6 +294,7 @@ pub fn run(
     patches::run(renderer, plan, &mut c)?;
     circles::run(renderer, plan, &mut c)?;
     transparency::run(renderer, plan, &mut c)?;
+    textures::run(renderer, plan, &mut c)?;
     let mut report = c.report;
     report.wall_s = start.elapsed().as_secs_f64();
     (c.progress)(total, total, "done");

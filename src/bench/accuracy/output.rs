@@ -174,7 +174,8 @@ const DEFINITIONS: &str = "## What is measured\n\n\
 - Shading: against f64 lighting (the oracle's model) of the exact sphere where each pixel's ray meets it, over the pixels both cover.\n\
 - Tessellation: parallel views whose projected areas are closed forms (sphere: pi r², torus along its axis: 4 pi R r); the normal error is the angle between the interpolated normal and the exact normal where the pixel's ray meets the exact surface.\n\
 - Geometry precision: the GPU geometry stage's f32 variant against its f64 one (bit-identical to the host stage): snapped vertices that move, and the image the oracle draws from each.\n\
-- Depth: wrong visible surface against exact f64 depth planes, over pixels both planes cover; standard Z exists only as a host model of lavapipe's f32 depth arithmetic; the notes say how the same model's reversed-Z decisions compare with the device's.\n\n";
+- Depth: wrong visible surface against exact f64 depth planes, over pixels both planes cover; standard Z exists only as a host model of lavapipe's f32 depth arithmetic; the notes say how the same model's reversed-Z decisions compare with the device's.\n\
+- Textures: a steep plane under a fine checker, lit by the ambient term alone (Ka = 1), against the mean of 16x16 rays per pixel each reading the texture bilinearly in f64 (the box-filtered continuous texture), over the pixels both cover.\n\n";
 
 /// The methods the headline table shows (every method is in report.md).
 const HEADLINE: [&str; 15] = [
@@ -386,6 +387,17 @@ pub fn markdown(report: &Report) -> String {
             ("overflowed px", "overflowed_px"),
         ],
     );
+    generic_table(
+        &mut s,
+        report,
+        "textures",
+        "Texture filtering on a steep checker plane against a supersampled f64 reference (covered pixels)",
+        &[
+            ("max R", "max_r"),
+            ("edge RMSE", "edge_rmse"),
+            ("compared px", "pixels"),
+        ],
+    );
     let _ = writeln!(s, "## Plots\n");
     for (file, what) in PLOTS {
         let _ = writeln!(s, "- [{file}]({file}): {what}");
@@ -507,7 +519,7 @@ fn generic_table(s: &mut String, report: &Report, knob: &str, title: &str, extra
 pub const PLOT_COUNT: usize = PLOTS.len();
 
 /// The plots, and what each shows.
-const PLOTS: [(&str, &str); 11] = [
+const PLOTS: [(&str, &str); 12] = [
     ("aa-2d.svg", "anti-aliasing on the 2D scenes: mean RMSE against summed raster time, per method and strategy"),
     ("aa-3d.svg", "the same on the 3D scenes"),
     ("flicker.svg", "flicker (std of total intensity / area) against time per frame"),
@@ -518,6 +530,7 @@ const PLOTS: [(&str, &str); 11] = [
     ("depth.svg", "depth mapping on the device: wrong decisions against time"),
     ("circles.svg", "circle algorithms: radial error against time, per radius"),
     ("transparency.svg", "transparency: largest error against the f64 oracle against time, per pane count and layer bound"),
+    ("textures.svg", "texture filtering on a steep plane: RMSE against time"),
     ("overall.svg", "every knob, error over the knob's largest against time over the knob's fastest"),
 ];
 
@@ -758,6 +771,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
         "patches",
         "circles",
         "transparency",
+        "textures",
     ] {
         let p = points(report, knob);
         let fastest = p.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
@@ -852,6 +866,14 @@ pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
             front,
         )?;
     }
+    plot(
+        &dir.join("textures.svg"),
+        &format!("texture filtering on a steep plane ({device})"),
+        time,
+        "RMSE vs supersampled f64 (0..255, log)",
+        &points(report, "textures"),
+        false,
+    )?;
     plot(
         &dir.join("overall.svg"),
         &format!("every knob ({device}): each knob's fronts"),
