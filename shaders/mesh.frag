@@ -3,8 +3,19 @@
 // (Gouraud: interpolated, flat: the provoking, i.e. first, vertex's).
 #version 460
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "trazo_constants.glsl"
+#include "mesh_vertex.glsl"
+// Shadows: the triangle soup as a storage buffer too, so the shadow test's
+// point is computed from the same vertices and edge functions as on the
+// compute path (`shadow.glsl`).
+#define SHADOWS_BINDING 3
 #include "lighting.glsl"
+#if TRAZO_SHADOWS
+layout(std430, set = 0, binding = 2) readonly buffer Vertices {
+    MeshVertex vertices[];
+};
+#endif
 
 #ifndef SHADING_MODEL
 #define SHADING_MODEL SHADING_PHONG
@@ -25,8 +36,10 @@ layout(location = 6) flat in vec3 v_flat;
 
 layout(location = 0) out vec4 out_color;
 // NO_IDS (MSAA): no id attachment, so no visible-triangle output.
-#ifndef NO_IDS
+#if !defined(NO_IDS) || TRAZO_SHADOWS
 layout(location = 7) flat in uint v_triangle;
+#endif
+#ifndef NO_IDS
 layout(location = 1) out uint out_triangle;
 #endif
 
@@ -37,7 +50,14 @@ void main() {
     vec3 color = v_color / v_inv_w;
 #else
     float w = 1.0 / v_inv_w;
+#if TRAZO_SHADOWS
+    uint first = 3u * v_triangle;
+    vec3 sp = shadow_position(ivec2(gl_FragCoord.xy), vertices[first], vertices[first + 1u],
+                              vertices[first + 2u]);
+    vec3 color = light_point_shadowed(v_world * w, v_normal * w, v_face, v_material, sp);
+#else
     vec3 color = light_point(v_world * w, v_normal * w, v_face, v_material);
+#endif
 #endif
     out_color = vec4(clamp(color, 0.0, 1.0), 1.0);
 #ifndef NO_IDS

@@ -11,6 +11,7 @@
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "trazo_constants.glsl"
 #include "mesh_vertex.glsl"
+#define SHADOWS_BINDING 7
 #include "lighting.glsl"
 
 #ifndef SHADING_MODEL
@@ -87,7 +88,12 @@ void main() {
 #else
     vec3 world = w0 * v0.world.xyz + w1 * v1.world.xyz + w2 * v2.world.xyz;
     vec3 normal = w0 * v0.normal.xyz + w1 * v1.normal.xyz + w2 * v2.normal.xyz;
+#if TRAZO_SHADOWS
+    vec3 sp = shadow_position(px, v0, v1, v2);
+    vec3 color = light_point_shadowed(world, normal, v0.face.xyz, floatBitsToUint(v0.world.w), sp);
+#else
     vec3 color = light_point(world, normal, v0.face.xyz, floatBitsToUint(v0.world.w));
+#endif
 #endif
 #endif
     imageStore(target, px, vec4(clamp(color, 0.0, 1.0), 1.0));

@@ -49,3 +49,4 @@ pub mod render;
 pub mod scene;
 pub mod shade;
 mod shader_compile;
+pub mod shadow;

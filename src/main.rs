@@ -98,6 +98,13 @@ enum Command {
         /// Print the built-in and shipped example scenes, and exit.
         #[arg(long, conflicts_with = "scene")]
         list_examples: bool,
+        /// 3D scenes: render N frames of the scene's `[animation]` (the
+        /// camera orbiting; a scene without one stays still), written as
+        /// numbered files beside -o (out.png -> out-0000.png, ...). Shadow
+        /// maps are rendered once while their lights and casters stay put;
+        /// --stats counts them per frame.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100000))]
+        frames: Option<u32>,
     },
     /// Render with every registered strategy and compare every pair.
     #[command(after_help = "Example:\n  trazo compare assets/default.toml --json")]
@@ -228,6 +235,7 @@ fn main() -> ExitCode {
             geometry,
             aa,
             list_examples: false,
+            frames,
         } => render(
             scene.as_deref(),
             &output,
@@ -237,6 +245,7 @@ fn main() -> ExitCode {
                 all_effects,
                 gpu_geometry: geometry == "gpu",
                 aa,
+                frames,
             },
             &mut device,
         ),
@@ -358,6 +367,7 @@ struct RenderOptions {
     all_effects: bool,
     gpu_geometry: bool,
     aa: AaArgs,
+    frames: Option<u32>,
 }
 
 fn render(
@@ -372,10 +382,31 @@ fn render(
         all_effects,
         gpu_geometry,
         aa,
+        frames,
     } = options;
     let info = strategy::builtin(raster)
         .map(|r| r.info)
         .ok_or_else(|| Failure::Input(format!("--raster: no strategy called '{raster}'")))?;
+    if let Some(n) = frames {
+        if aa.aa.is_some() {
+            return Err(Failure::Input(
+                "--frames: not with --aa (frames are rendered without anti-aliasing)".into(),
+            ));
+        }
+        let variant = if all_effects {
+            Variant::AllEffects
+        } else {
+            Variant::Specialised
+        };
+        return render_frames(
+            path,
+            output,
+            (raster, info.runs),
+            n,
+            (variant, stats, gpu_geometry),
+            device,
+        );
+    }
     // Before any work: a file that cannot be written fails now.
     let out = Output::create(output)?;
     // The oracle needs no device.
@@ -480,6 +511,90 @@ fn render(
         size.1,
         raster
     );
+    Ok(0)
+}
+
+/// The file of frame `k` of an animation written to `output`:
+/// `out.png` -> `out-0007.png`.
+fn numbered(output: &Path, k: u32) -> PathBuf {
+    let stem = output
+        .file_stem()
+        .map_or("out".into(), |s| s.to_string_lossy().into_owned());
+    let ext = output
+        .extension()
+        .map_or(String::new(), |e| format!(".{}", e.to_string_lossy()));
+    output.with_file_name(format!("{stem}-{k:04}{ext}"))
+}
+
+/// `render --frames N`: the scene's animation, frame by frame, each to its
+/// numbered file; with --stats, what each frame did with the shadow maps.
+fn render_frames(
+    path: Option<&Path>,
+    output: &Path,
+    (raster, runs): (&str, Runs),
+    n: u32,
+    (variant, stats, gpu_geometry): (Variant, bool, bool),
+    device: &mut Device,
+) -> Result<u8, Failure> {
+    // Every file checked before any work.
+    let outs = (0..n)
+        .map(|k| Output::create(&numbered(output, k)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut renderer = if runs == Runs::Oracle {
+        None
+    } else {
+        Some(device.renderer()?)
+    };
+    let (scene, _) = load(path, &limits(renderer.as_ref()))?;
+    let AnyScene::Space(mut scene) = scene else {
+        return Err(Failure::Input(
+            "--frames: only 3D scenes animate; this one is 2D".into(),
+        ));
+    };
+    if gpu_geometry {
+        if let Some(r) = renderer.as_mut() {
+            r.set_geometry(GeometryStage::Gpu)?;
+        }
+    }
+    if scene.animation.is_none() {
+        eprintln!("trazo: note: the scene declares no [animation]; every frame is the same view");
+    }
+    let camera = scene.camera;
+    for (k, out) in outs.into_iter().enumerate() {
+        if let Some(a) = &scene.animation {
+            scene.camera = trazo::orbit::turned(&camera, a, k);
+        }
+        let before = renderer.as_ref().map(|r| r.shadow_stats());
+        let m = match renderer.as_mut() {
+            Some(r) => r
+                .render_mesh(raster, &scene, variant)
+                .map_err(|e| in_scene(path, e))?,
+            None => trazo::render::cpu_mesh(&scene, variant),
+        };
+        let file = out.path().to_path_buf();
+        finish(out, device, &m.frame.image, None)?;
+        if stats {
+            match (renderer.as_ref(), before) {
+                (Some(r), Some(b)) => {
+                    let d = r.shadow_stats().since(&b);
+                    println!(
+                        "frame {k}: {:.3} ms (GPU), shadow maps: {} rendered, {} reused",
+                        m.frame.total_ms, d.rendered, d.reused
+                    );
+                }
+                _ => println!(
+                    "frame {k}: {:.3} ms (wall clock), shadows by rays (no maps)",
+                    m.frame.total_ms
+                ),
+            }
+        }
+        println!(
+            "wrote {} ({}x{}, {raster} raster)",
+            file.display(),
+            scene.width,
+            scene.height
+        );
+    }
     Ok(0)
 }
 

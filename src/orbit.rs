@@ -10,16 +10,16 @@
 //! frame's GPU time is the sum of its timestamped passes (geometry stage
 //! included, readback excluded).
 
-use glam::{DMat3, DVec3};
+use glam::{DMat3, DMat4, DVec3};
 use image::RgbaImage;
 
-use crate::geom::camera::{CameraSpec, LookAt, Projection, Window};
+use crate::geom::camera::{Camera, CameraSpec, LookAt, Projection, Viewer, Window};
 use crate::geom::GeomError;
 use crate::gpu::GpuError;
 use crate::raster::geometry::GeometryStage;
 use crate::raster::PassTime;
 use crate::render::{Renderer, UploadStats, Variant};
-use crate::scene::space::Scene3D;
+use crate::scene::space::{Animation, Scene3D};
 
 /// A look-at camera circling its centre about its up axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,4 +129,33 @@ pub fn run(
     })();
     renderer.set_geometry(before)?;
     result
+}
+
+/// The camera of frame `frame` of a scene's `[animation] orbit`: `camera`
+/// turned about the axis through `a.center` by `frame` times
+/// `a.degrees_per_frame`, whatever kind of camera it is (the view is
+/// composed with the inverse turn; the projection is unchanged). Frame 0
+/// is `camera` exactly.
+pub fn turned(camera: &Camera, a: &Animation, frame: usize) -> Camera {
+    if frame == 0 {
+        return *camera;
+    }
+    let angle = (a.degrees_per_frame * frame as f64).to_radians();
+    let turn = DMat3::from_axis_angle(a.axis, angle);
+    let turn4 = DMat4::from_mat3(turn);
+    let origin = a.center + turn * (camera.origin - a.center);
+    let rotation = camera.rotation * turn4.transpose();
+    let viewer = |v: Viewer, relative: bool| match v {
+        Viewer::Point(p) if relative => Viewer::Point(turn * p),
+        Viewer::Point(p) => Viewer::Point(a.center + turn * (p - a.center)),
+        Viewer::Direction(d) => Viewer::Direction(turn * d),
+    };
+    Camera {
+        view: rotation * DMat4::from_translation(-origin),
+        projection: camera.projection,
+        viewer: viewer(camera.viewer, false),
+        origin,
+        rotation,
+        relative_viewer: viewer(camera.relative_viewer, true),
+    }
 }

@@ -25,6 +25,8 @@ use crate::raster::{cpu, Frame, PassTime};
 use crate::scene::space::Scene3D;
 use crate::scene::{LineAlgorithm, Scene2D};
 use crate::shade::Effects;
+use crate::shadow::maps::{self, MapCache, ShadowStats};
+use crate::shadow::{pack, view};
 
 /// Timestamps a render starts with; the compute path asks for more when it
 /// draws a large target in many id-buffer slices.
@@ -38,6 +40,10 @@ pub struct Renderer {
     visibility: bool,
     /// MSAA samples for the next frame (only while `render_aa` draws one).
     msaa: u32,
+    /// Shadow maps kept between frames, and their counters.
+    shadow_maps: MapCache,
+    /// The shadow buffer the next 3D frame binds (`shadow::pack`).
+    frame_shadows: Vec<u8>,
     gpu: Gpu,
 }
 
@@ -177,6 +183,8 @@ impl Renderer {
             geometry: GeometryStage::Cpu,
             visibility: false,
             msaa: 1,
+            shadow_maps: MapCache::default(),
+            frame_shadows: pack::none(),
             gpu,
         })
     }
@@ -348,6 +356,7 @@ impl Renderer {
             uploads: &mut parts.uploads,
             readback,
             msaa: self.msaa,
+            shadows: &self.frame_shadows,
         };
         Ok(match strategy.draw(&mut cx, job)? {
             Drawn::Target(passes) => {
@@ -404,6 +413,7 @@ impl Renderer {
         if self.geometry == GeometryStage::Gpu && self.takes_device_geometry(name) {
             return self.render_mesh_on_device_geometry(name, scene, effects, info.runs);
         }
+        let shadow_ms = self.prepare_shadows(name, scene, info.runs)?;
         let (geometry, geometry_ms) = timed(|| stage::run(scene));
         let job = Job::Mesh(MeshJob {
             scene,
@@ -412,7 +422,10 @@ impl Renderer {
             effects,
             ids: self.visibility || info.runs == Runs::Oracle,
         });
-        let (mut frame, visible) = self.draw(name, &job, true)?;
+        let drawn = self.draw(name, &job, true);
+        self.frame_shadows = pack::none();
+        let (mut frame, visible) = drawn?;
+        with_shadow_pass(&mut frame, shadow_ms);
         with_geometry_pass(&mut frame, geometry_ms);
         Ok(MeshFrame {
             frame,
@@ -426,6 +439,118 @@ impl Renderer {
 }
 
 impl Renderer {
+    /// Shadow-map faces rendered and reused so far (counters only grow):
+    /// an unchanged light over unchanged casters renders its maps once,
+    /// however the camera moves.
+    pub fn shadow_stats(&self) -> ShadowStats {
+        self.shadow_maps.stats
+    }
+
+    /// The depths of face `face` of light `light`'s map as `strategy` last
+    /// rendered it (the nearest caster's distance along the face's axis per
+    /// texel, row by row; f32::MAX where none is), if it has.
+    pub fn shadow_map(&self, strategy: &str, light: usize, face: usize) -> Option<&[f32]> {
+        self.shadow_maps.peek(strategy, light, face)
+    }
+
+    /// Makes the shadow buffer for a frame of `scene` on `name`: each face
+    /// of each shadowing light from the cache, or rendered with `name`'s own
+    /// visibility pass when its key changed. The GPU time of the faces
+    /// rendered (None when the frame needs no maps). The oracle needs none:
+    /// it casts shadow rays.
+    fn prepare_shadows(
+        &mut self,
+        name: &str,
+        scene: &Scene3D,
+        runs: Runs,
+    ) -> GpuResult<Option<f64>> {
+        self.frame_shadows = pack::none();
+        let wanted = Effects::of(scene).shadows();
+        if runs == Runs::Oracle || !wanted {
+            return Ok(None);
+        }
+        let bounds = view::object_bounds(scene);
+        let all = bounds.iter().fold(view::Bounds::empty(), |a, b| a.union(b));
+        let faces: Vec<Vec<view::Face>> =
+            scene.lights.iter().map(|l| view::faces(l, &all)).collect();
+        let count: usize = faces.iter().map(Vec::len).sum();
+        let texels: u64 = faces
+            .iter()
+            .flatten()
+            .map(|f| u64::from(f.size).pow(2))
+            .sum();
+        let bytes = 16
+            * (1 + 2 * scene.lights.len() as u64 + pack::FACE_WORDS as u64 * count as u64)
+            + 4 * texels;
+        let range = u64::from(self.gpu.info.max_storage_buffer_range);
+        if bytes > range {
+            return Err(GpuError::Limit(format!(
+                "shadow maps: {count} faces of {texels} texels in all need {bytes} bytes, more than one storage buffer holds here ({range}, maxStorageBufferRange); lower shadow_map"
+            )));
+        }
+        self.shadow_maps.forget_beyond(scene.lights.len());
+        let msaa = std::mem::replace(&mut self.msaa, 1);
+        let mut ms = 0.0;
+        let mut result = Ok(());
+        'all: for (i, light_faces) in faces.iter().enumerate() {
+            for (f, face) in light_faces.iter().enumerate() {
+                let key = maps::key(scene, &scene.lights[i], face, &bounds);
+                if self.shadow_maps.get(name, i, f, key).is_some() {
+                    continue;
+                }
+                match self.render_shadow_face(name, scene, face) {
+                    Ok((depths, face_ms)) => {
+                        ms += face_ms;
+                        self.shadow_maps.put(name, i, f, key, depths);
+                    }
+                    Err(e) => {
+                        result = Err(e);
+                        break 'all;
+                    }
+                }
+            }
+        }
+        self.msaa = msaa;
+        result?;
+        let cache = &self.shadow_maps;
+        let depths: Vec<Vec<&[f32]>> = faces
+            .iter()
+            .enumerate()
+            .map(|(i, fs)| (0..fs.len()).map(|f| cache.depths(name, i, f)).collect())
+            .collect();
+        self.frame_shadows = pack::pack(scene, &faces, &depths);
+        Ok(Some(ms))
+    }
+
+    /// One face's map, rendered by `name`'s z-buffer: the geometry stage
+    /// with the light's camera, the strategy's visibility pass with ids.
+    fn render_shadow_face(
+        &mut self,
+        name: &str,
+        scene: &Scene3D,
+        face: &view::Face,
+    ) -> GpuResult<(Vec<f32>, f64)> {
+        let light_scene = face.scene(scene);
+        let geometry = stage::run(&light_scene);
+        let job = Job::Mesh(MeshJob {
+            scene: &light_scene,
+            triangles: &geometry.triangles,
+            device_geometry: None,
+            effects: Effects::of(&light_scene),
+            ids: true,
+        });
+        let (frame, visible) = self.draw(name, &job, true)?;
+        let visible = visible.ok_or_else(|| {
+            GpuError::Limit(format!(
+                "shadow maps: the {name} strategy does not report visible triangles"
+            ))
+        })?;
+        Ok((
+            maps::depths(face, &geometry.triangles, &visible),
+            frame.total_ms,
+        ))
+    }
+
     /// Where 3D renders run the geometry stage: on the host (the default),
     /// or as compute passes in f64 whose output is bit-identical to the
     /// host's and which strategies that take it (the pipeline) draw where
@@ -469,6 +594,7 @@ impl Renderer {
         effects: Effects,
         runs: Runs,
     ) -> GpuResult<MeshFrame> {
+        let shadow_ms = self.prepare_shadows(name, scene, runs)?;
         let gpu = &self.gpu;
         let parts = self.parts.as_mut().expect("parts live until drop");
         let stage = parts.gpu_geometry.as_ref().expect("made by set_geometry");
@@ -493,11 +619,13 @@ impl Renderer {
             ids: self.visibility || runs == Runs::Oracle,
         });
         let drawn = self.draw(name, &job, true);
+        self.frame_shadows = pack::none();
         self.parts
             .as_mut()
             .expect("parts live until drop")
             .geometry_held = Some(buffers);
         let (mut frame, visible) = drawn?;
+        with_shadow_pass(&mut frame, shadow_ms);
         frame.total_ms += stage_passes.iter().map(|p| p.ms).sum::<f64>();
         frame.passes.splice(0..0, stage_passes);
         Ok(MeshFrame {
@@ -582,6 +710,21 @@ impl MeshFrame {
             visible: None,
             geometry: GeometryStage::Cpu,
         }
+    }
+}
+
+/// Lists the shadow-map renders of the frame (their GPU time, counted in
+/// its total), when it had any.
+fn with_shadow_pass(frame: &mut Frame, ms: Option<f64>) {
+    if let Some(ms) = ms {
+        frame.total_ms += ms;
+        frame.passes.insert(
+            0,
+            PassTime {
+                pass: "shadow maps".into(),
+                ms,
+            },
+        );
     }
 }
 

@@ -16,6 +16,9 @@
 #define EFFECT_SPOT 1
 #define EFFECT_SPECULAR 1
 #define EFFECT_ATTENUATION 1
+#define EFFECT_SHADOW_DIRECTIONAL 1
+#define EFFECT_SHADOW_POINT 1
+#define EFFECT_SHADOW_SPOT 1
 #endif
 #ifndef EFFECT_DIRECTIONAL
 #define EFFECT_DIRECTIONAL 0
@@ -31,6 +34,22 @@
 #endif
 #ifndef EFFECT_ATTENUATION
 #define EFFECT_ATTENUATION 0
+#endif
+#ifndef EFFECT_SHADOW_DIRECTIONAL
+#define EFFECT_SHADOW_DIRECTIONAL 0
+#endif
+#ifndef EFFECT_SHADOW_POINT
+#define EFFECT_SHADOW_POINT 0
+#endif
+#ifndef EFFECT_SHADOW_SPOT
+#define EFFECT_SHADOW_SPOT 0
+#endif
+// Shadows: only shaders that light per pixel and bind the maps (they
+// define SHADOWS_BINDING and include mesh_vertex.glsl first) look them up.
+#if defined(SHADOWS_BINDING) && (EFFECT_SHADOW_DIRECTIONAL || EFFECT_SHADOW_POINT || EFFECT_SHADOW_SPOT)
+#define TRAZO_SHADOWS 1
+#else
+#define TRAZO_SHADOWS 0
 #endif
 #ifndef SPECULAR_FORM
 #define SPECULAR_FORM SPECULAR_BLINN
@@ -95,10 +114,15 @@ float specular(vec3 n, vec3 l, vec3 v, float ns) {
 }
 #endif
 
+#if TRAZO_SHADOWS
+#include "shadow.glsl"
+#endif
+
 // Intensity at world point p with shading normal n_in (face: the unit face
 // normal, used where n_in vanishes) and material m. Two-sided: a normal
-// facing away from the viewer is turned round.
-vec3 light_point(vec3 p, vec3 n_in, vec3 face, uint m) {
+// facing away from the viewer is turned round. sp: the point the shadow
+// maps are tested at (`shadow_position`; unused without shadows).
+vec3 light_point_shadowed(vec3 p, vec3 n_in, vec3 face, uint m, vec3 sp) {
     Material mat = materials[m];
     vec3 v = toward_viewer(p);
     float len = length(n_in);
@@ -149,6 +173,12 @@ vec3 light_point(vec3 p, vec3 n_in, vec3 face, uint m) {
         if (ndl <= 0.0) {
             continue;
         }
+#if TRAZO_SHADOWS
+        {
+            vec3 sl = kind == LIGHT_DIRECTIONAL ? -li.direction.xyz : normalize(li.position.xyz - sp);
+            f *= shadow_visibility(i, kind, sp, face, sl, li.position.xyz);
+        }
+#endif
         vec3 term = mat.kd.rgb * ndl;
 #if EFFECT_SPECULAR
         term += mat.ks.rgb * specular(n, l, v, mat.ks.w);
@@ -156,4 +186,8 @@ vec3 light_point(vec3 p, vec3 n_in, vec3 face, uint m) {
         color += f * li.intensity.rgb * term;
     }
     return color;
+}
+
+vec3 light_point(vec3 p, vec3 n_in, vec3 face, uint m) {
+    return light_point_shadowed(p, n_in, face, m, p);
 }

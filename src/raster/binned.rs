@@ -405,6 +405,8 @@ pub struct Binned {
     batches: Vec<BatchBuffers>,
     /// 2D: lines and colours; 3D: lights and materials.
     shared: [Resident; 4],
+    /// 3D: the shadow maps and their lookup data.
+    shadows: Resident,
     tiles: Tiles,
     ids: Scratch,
     vis: Scratch,
@@ -476,6 +478,7 @@ impl Binned {
                 Resident::per_frame("binned lights", usage),
                 Resident::new("binned materials", usage),
             ],
+            shadows: Resident::per_frame("binned shadows", usage),
             tiles: Tiles::new(),
             ids: Scratch::new(
                 "binned id buffer",
@@ -517,6 +520,7 @@ impl Binned {
         for r in self.shared {
             r.destroy(gpu);
         }
+        self.shadows.destroy(gpu);
         self.tiles.destroy(gpu);
         self.ids.destroy(gpu);
         self.vis.destroy(gpu);
@@ -921,6 +925,8 @@ impl Binned {
             &mut self.shared[3],
             bytemuck::cast_slice(&shade_pack::materials(scene)),
         )?;
+        let shadows = cx.shadows;
+        cx.hold(&mut self.shadows, shadows)?;
         let slicing = Slicing::new(gpu, w, h, 8);
         self.vis
             .ensure(gpu, u64::from(slicing.rows) * u64::from(w) * 8)?;
@@ -970,6 +976,7 @@ impl Binned {
                 shared: [lights, materials, vis],
                 vertices: bb.vertices.buffer(),
                 colors: bb.colors.buffer(),
+                shadows: self.shadows.buffer(),
             };
             let (light, shade) = variant.sets(gpu, pool, target, inputs)?;
             sets.push((bin, light, shade));

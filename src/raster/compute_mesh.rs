@@ -57,6 +57,8 @@ pub(super) struct LightInputs<'a> {
     pub(super) vertices: &'a Buffer,
     /// The lit vertex colours, written by the light pass.
     pub(super) colors: &'a Buffer,
+    /// The shadow maps and their lookup data (`shadow::pack`).
+    pub(super) shadows: &'a Buffer,
 }
 
 impl Variant {
@@ -91,6 +93,7 @@ impl Variant {
                 Resource::Buffer(inputs.colors),
                 Resource::StorageImage(target.color.view),
                 Resource::StorageImage(target.ids.view),
+                Resource::Buffer(inputs.shadows),
             ],
         )?;
         Ok((light, shade))
@@ -142,6 +145,8 @@ pub struct ComputeMesh {
     variants: HashMap<Effects, Variant>,
     /// Lights, materials; the visibility buffer.
     shared: [Resident; 2],
+    /// The shadow maps and their lookup data (per frame: camera-relative).
+    shadows: Resident,
     vis: Scratch,
     per_batch: Vec<BatchBuffers>,
     completion: Option<Completion>,
@@ -348,6 +353,7 @@ impl ComputeMesh {
                 Resident::per_frame("mesh lights", usage),
                 Resident::new("mesh materials", usage),
             ],
+            shadows: Resident::per_frame("mesh shadows", usage),
             vis: Scratch::new(
                 "mesh visibility buffer",
                 usage | vk::BufferUsageFlags::TRANSFER_DST,
@@ -363,6 +369,7 @@ impl ComputeMesh {
         for r in self.shared {
             r.destroy(gpu);
         }
+        self.shadows.destroy(gpu);
         self.vis.destroy(gpu);
         for b in self.per_batch {
             b.destroy(gpu);
@@ -411,6 +418,8 @@ impl ComputeMesh {
         let materials = pack::materials(scene);
         cx.hold(&mut self.shared[0], &lights)?;
         cx.hold(&mut self.shared[1], bytemuck::cast_slice(&materials))?;
+        let shadows = cx.shadows;
+        cx.hold(&mut self.shadows, shadows)?;
         let rows = slice_rows(gpu, scene.width, scene.height, 8);
         self.vis
             .ensure(gpu, u64::from(rows) * u64::from(scene.width) * 8)?;
@@ -440,6 +449,7 @@ impl ComputeMesh {
                     self.shared[1].buffer(),
                     self.vis.buffer(),
                 ],
+                shadows: self.shadows.buffer(),
                 per_batch: &self.per_batch[..batches.len()],
                 completion,
                 pool,
@@ -470,6 +480,7 @@ pub(super) fn make_variant(
             sb,
             vk::DescriptorType::STORAGE_IMAGE,
             vk::DescriptorType::STORAGE_IMAGE,
+            sb,
         ],
         push,
     ) {
@@ -490,6 +501,7 @@ struct Run<'a> {
     batches: &'a [Batch],
     /// Lights, materials, the visibility buffer.
     shared: [&'a Buffer; 3],
+    shadows: &'a Buffer,
     per_batch: &'a [BatchBuffers],
     completion: &'a Completion,
     pool: &'a DescriptorPool,
@@ -519,6 +531,7 @@ fn record_and_run(
         scene,
         batches,
         shared,
+        shadows,
         per_batch,
         completion,
         pool,
@@ -530,6 +543,7 @@ fn record_and_run(
             shared,
             vertices: bb.vertices.buffer(),
             colors: bb.colors.buffer(),
+            shadows,
         };
         let (light, shade) = variant.sets(gpu, pool, target, inputs)?;
         let triangles = match triangles {

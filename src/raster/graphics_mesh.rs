@@ -65,6 +65,8 @@ pub struct GraphicsMesh {
     variants: HashMap<(Effects, u32), Pipeline>,
     /// Vertices, lights, materials: resident while the scene is unchanged.
     inputs: [Resident; 3],
+    /// The shadow maps and their lookup data (`shadow::pack`).
+    shadows: Resident,
     pool: FramePool,
 }
 
@@ -74,10 +76,14 @@ impl Default for GraphicsMesh {
         GraphicsMesh {
             variants: HashMap::new(),
             inputs: [
-                Resident::new("mesh vertex buffer", vk::BufferUsageFlags::VERTEX_BUFFER),
+                Resident::new(
+                    "mesh vertex buffer",
+                    vk::BufferUsageFlags::VERTEX_BUFFER | sb,
+                ),
                 Resident::per_frame("mesh lights", sb),
                 Resident::new("mesh materials", sb),
             ],
+            shadows: Resident::per_frame("mesh shadows", sb),
             pool: FramePool::default(),
         }
     }
@@ -88,6 +94,7 @@ impl GraphicsMesh {
         for r in self.inputs {
             r.destroy(gpu);
         }
+        self.shadows.destroy(gpu);
         self.pool.destroy(gpu);
         for (_, p) in self.variants {
             p.destroy(gpu);
@@ -123,7 +130,9 @@ impl GraphicsMesh {
                     attributes: &ATTRIBUTES[..vertex_inputs(effects)],
                     stride: std::mem::size_of::<GpuVertex>() as u32,
                     stencil: StencilMode::Off,
-                    bindings: &[sb, sb],
+                    // Lights, materials; the vertices again and the shadow
+                    // maps, for the shadow test (`shadow.glsl`).
+                    bindings: &[sb, sb, sb, sb],
                     depth_test: true,
                     write_ids,
                     cull_back: false,
@@ -192,6 +201,12 @@ impl GraphicsMesh {
         let materials = pack::materials(scene);
         cx.hold(lbuf, &lights)?;
         cx.hold(mbuf, bytemuck::cast_slice(&materials))?;
+        let shadows = cx.shadows;
+        cx.hold(&mut self.shadows, shadows)?;
+        let soup = match device_geometry {
+            Some(g) => g.vertices(),
+            None => vbuf.buffer(),
+        };
         let pipe = &self.variants[&(effects, cx.msaa)];
         let pool = self.pool.begin(gpu, 1)?;
         {
@@ -201,6 +216,8 @@ impl GraphicsMesh {
                 &[
                     Resource::Buffer(lbuf.buffer()),
                     Resource::Buffer(mbuf.buffer()),
+                    Resource::Buffer(soup),
+                    Resource::Buffer(self.shadows.buffer()),
                 ],
             )?;
             let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;

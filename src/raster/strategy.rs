@@ -241,6 +241,9 @@ pub struct Context<'a> {
     /// Samples per pixel of the colour it draws: 1, or the MSAA count for a
     /// strategy whose `Draws::msaa` is true (the renderer checks).
     pub msaa: u32,
+    /// The bytes of the shadow-map buffer a 3D frame's shading binds
+    /// (`shadow::pack`; a header saying "no shadows" when none is cast).
+    pub shadows: &'a [u8],
 }
 
 /// How the target's images were last used when a recording ends.

@@ -56,6 +56,7 @@ pub const EXAMPLES: &[Example] = &[
         "revolution.toml",
         include_str!("../../assets/revolution.toml"),
     ),
+    shipped("shadows.toml", include_str!("../../assets/shadows.toml")),
     Example {
         file: "shapes.toml",
         text: super::file::SHAPES_SCENE,

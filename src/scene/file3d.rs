@@ -17,7 +17,8 @@ use super::mesh::{self, Mesh, MeshMaterial};
 use super::normals::DEFAULT_CREASE_DEGREES;
 use super::source::{read_text, show, target_size, toml_error, Limits, SceneError};
 use super::space::{
-    Culling, Light, LightKind, Material, Object, Scene3D, ShadingModel, SpecularForm, Viewport,
+    Animation, Culling, Light, LightKind, Material, Object, Scene3D, ShadingModel, Shadow,
+    SpecularForm, Viewport,
 };
 use super::{gltf, obj};
 use super::{LineAlgorithm, COORD_MARGIN};
@@ -62,6 +63,21 @@ struct RawScene {
     materials: BTreeMap<String, RawMaterial>,
     #[serde(default)]
     objects: Vec<RawObject>,
+    animation: Option<RawAnimation>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAnimation {
+    orbit: RawOrbit,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOrbit {
+    center: V3,
+    axis: Option<V3>,
+    degrees_per_frame: f64,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq, Eq)]
@@ -120,6 +136,11 @@ struct RawLight {
     attenuation: Option<V3>,
     exponent: Option<f64>,
     cutoff: Option<f64>,
+    shadows: Option<bool>,
+    shadow_map: Option<i64>,
+    shadow_bias: Option<f64>,
+    shadow_slope_bias: Option<f64>,
+    pcf: Option<i64>,
 }
 
 #[derive(Deserialize)]
@@ -352,13 +373,26 @@ impl Checker<'_> {
             }
             objects.push(object);
         }
+        let shading = raw.shading.unwrap_or(ShadingModel::Phong);
+        if let Some(i) = lights.iter().position(|l: &Light| l.shadow.is_some()) {
+            if shading != ShadingModel::Phong || raw.wireframe.is_some() {
+                return Err(self.invalid(
+                    format!("lights[{i}].shadows"),
+                    "shadows need shading = \"phong\" and no wireframe (flat and Gouraud light per vertex)",
+                ));
+            }
+        }
+        let animation = match raw.animation {
+            Some(a) => Some(self.animation(&a.orbit)?),
+            None => None,
+        };
         Ok(Scene3D {
             width,
             height,
             background,
             camera,
             viewport,
-            shading: raw.shading.unwrap_or(ShadingModel::Phong),
+            shading,
             specular: raw.specular.unwrap_or(SpecularForm::Blinn),
             culling: raw.culling.unwrap_or(Culling::Camera),
             wireframe: raw.wireframe,
@@ -366,7 +400,66 @@ impl Checker<'_> {
             lights,
             materials,
             objects,
+            animation,
         })
+    }
+
+    fn animation(&self, o: &RawOrbit) -> Result<Animation, SceneError> {
+        let center = self.vec3("animation.orbit.center", o.center)?;
+        let axis = self.unit("animation.orbit.axis", o.axis.unwrap_or([0.0, 1.0, 0.0]))?;
+        let degrees_per_frame =
+            self.finite("animation.orbit.degrees_per_frame", o.degrees_per_frame)?;
+        Ok(Animation {
+            center,
+            axis,
+            degrees_per_frame,
+        })
+    }
+
+    /// A light's shadow keys: all but `shadows` need `shadows = true`.
+    fn shadow(&self, path: &str, l: &RawLight) -> Result<Option<Shadow>, SceneError> {
+        if l.shadows != Some(true) {
+            self.reject(
+                path,
+                &[
+                    (l.shadow_map.is_some(), "shadow_map"),
+                    (l.shadow_bias.is_some(), "shadow_bias"),
+                    (l.shadow_slope_bias.is_some(), "shadow_slope_bias"),
+                    (l.pcf.is_some(), "pcf"),
+                ],
+                "a light without `shadows = true`",
+            )?;
+            return Ok(None);
+        }
+        let map = self.count(
+            &format!("{path}.shadow_map"),
+            l.shadow_map,
+            i64::from(Shadow::DEFAULT_MAP),
+            16,
+            4096,
+        )?;
+        let bias = |key: &str, v: Option<f64>, default: f64| -> Result<f64, SceneError> {
+            let path = format!("{path}.{key}");
+            let v = self.finite(&path, v.unwrap_or(default))?;
+            if (0.0..=1e6).contains(&v) {
+                Ok(v)
+            } else {
+                Err(self.invalid(
+                    path,
+                    format!("{} is outside [0, 1e6] (texel footprints)", show(v)),
+                ))
+            }
+        };
+        Ok(Some(Shadow {
+            map,
+            bias: bias("shadow_bias", l.shadow_bias, Shadow::DEFAULT_BIAS)?,
+            slope_bias: bias(
+                "shadow_slope_bias",
+                l.shadow_slope_bias,
+                Shadow::DEFAULT_SLOPE_BIAS,
+            )?,
+            pcf: self.count(&format!("{path}.pcf"), l.pcf, 1, 1, 8)?,
+        }))
     }
 
     fn background(&self, raw: Option<Vec<i64>>) -> Result<[u8; 4], SceneError> {
@@ -508,6 +601,7 @@ impl Checker<'_> {
     }
 
     fn light(&self, path: &str, l: RawLight) -> Result<Light, SceneError> {
+        let shadow = self.shadow(path, &l)?;
         let intensity = self.non_negative3(&format!("{path}.intensity"), l.intensity)?;
         let attenuation = |c: &Self| -> Result<[f64; 3], SceneError> {
             match l.attenuation {
@@ -588,6 +682,7 @@ impl Checker<'_> {
             kind,
             intensity,
             attenuation,
+            shadow,
         })
     }
 

@@ -80,6 +80,52 @@ pub struct Light {
     pub intensity: DVec3,
     /// a0, a1, a2 of f(d) = min(1, 1 / (a0 + a1 d + a2 d^2)).
     pub attenuation: [f64; 3],
+    /// Shadow mapping for this light (`shadows = true`), or none.
+    pub shadow: Option<Shadow>,
+}
+
+/// A light's shadow map settings (`docs/shadows.md`): the bias is in units
+/// of the map's texel footprint at the shaded point, so the defaults fit
+/// any scene scale.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shadow {
+    /// Texels per side of the map (of each cube face for point lights).
+    pub map: u32,
+    /// Constant bias, in texel footprints.
+    pub bias: f64,
+    /// Slope-scaled bias: times tan of the angle between the face normal
+    /// and the light, in texel footprints.
+    pub slope_bias: f64,
+    /// Percentage-closer filtering over K x K texels; 1 is a hard shadow.
+    pub pcf: u32,
+}
+
+impl Shadow {
+    pub const DEFAULT_MAP: u32 = 512;
+    pub const DEFAULT_BIAS: f64 = 0.2;
+    pub const DEFAULT_SLOPE_BIAS: f64 = 1.0;
+}
+
+impl Default for Shadow {
+    fn default() -> Shadow {
+        Shadow {
+            map: Shadow::DEFAULT_MAP,
+            bias: Shadow::DEFAULT_BIAS,
+            slope_bias: Shadow::DEFAULT_SLOPE_BIAS,
+            pcf: 1,
+        }
+    }
+}
+
+/// A camera animation (`[animation] orbit = { ... }`): frame k sees the
+/// scene with the camera turned by k * `degrees_per_frame` about the axis
+/// through `center` along `axis` (`trazo render --frames N`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Animation {
+    pub center: DVec3,
+    /// Unit axis.
+    pub axis: DVec3,
+    pub degrees_per_frame: f64,
 }
 
 impl Light {
@@ -162,4 +208,6 @@ pub struct Scene3D {
     pub lights: Vec<Light>,
     pub materials: Vec<Material>,
     pub objects: Vec<Object>,
+    /// The camera animation `--frames` plays, if the scene declares one.
+    pub animation: Option<Animation>,
 }

@@ -26,6 +26,11 @@ pub struct Effects {
     pub specular: bool,
     /// Some point or spot light has a0 != 1 or a1, a2 != 0.
     pub attenuation: bool,
+    /// Some light of that kind casts shadows (Phong shading only: see
+    /// `shadow`); each compiles its shadow-map lookup.
+    pub shadow_directional: bool,
+    pub shadow_point: bool,
+    pub shadow_spot: bool,
     /// false: the all-effects variant, which ignores the flags above.
     pub specialised: bool,
 }
@@ -41,6 +46,18 @@ fn used_materials(scene: &Scene3D) -> impl Iterator<Item = u32> + '_ {
     })
 }
 
+/// Whether some light of a kind `f` accepts casts shadows, in a scene whose
+/// shading lights per pixel (flat and Gouraud light per vertex, where a
+/// shadow map cannot be looked up per pixel; the loader refuses them).
+fn shadows(scene: &Scene3D, f: fn(&LightKind) -> bool) -> bool {
+    scene.shading == ShadingModel::Phong
+        && scene.wireframe.is_none()
+        && scene
+            .lights
+            .iter()
+            .any(|l| l.shadow.is_some() && f(&l.kind))
+}
+
 impl Effects {
     /// Exactly what `scene` calls for.
     pub fn of(scene: &Scene3D) -> Effects {
@@ -54,8 +71,16 @@ impl Effects {
             specular: used_materials(scene)
                 .any(|m| scene.materials[m as usize].ks.max_element() > 0.0),
             attenuation: scene.lights.iter().any(|l| l.attenuates()),
+            shadow_directional: shadows(scene, |k| matches!(k, LightKind::Directional { .. })),
+            shadow_point: shadows(scene, |k| matches!(k, LightKind::Point { .. })),
+            shadow_spot: shadows(scene, |k| matches!(k, LightKind::Spot { .. })),
             specialised: true,
         }
+    }
+
+    /// Whether any light casts shadows in this variant.
+    pub fn shadows(&self) -> bool {
+        self.shadow_directional || self.shadow_point || self.shadow_spot
     }
 
     /// Every effect compiled in, for the same shading model and specular form.
@@ -66,6 +91,9 @@ impl Effects {
             spot: true,
             specular: true,
             attenuation: true,
+            shadow_directional: true,
+            shadow_point: true,
+            shadow_spot: true,
             specialised: false,
             ..self
         }
@@ -94,6 +122,9 @@ impl Effects {
                 (self.spot, "EFFECT_SPOT"),
                 (self.specular, "EFFECT_SPECULAR"),
                 (self.attenuation, "EFFECT_ATTENUATION"),
+                (self.shadow_directional, "EFFECT_SHADOW_DIRECTIONAL"),
+                (self.shadow_point, "EFFECT_SHADOW_POINT"),
+                (self.shadow_spot, "EFFECT_SHADOW_SPOT"),
             ] {
                 d.push((name, Some(u8::from(on).to_string())));
             }
@@ -145,6 +176,9 @@ impl Effects {
             (self.spot, "spot"),
             (self.specular, "specular"),
             (self.attenuation, "attenuation"),
+            (self.shadow_directional, "shadows(directional)"),
+            (self.shadow_point, "shadows(point)"),
+            (self.shadow_spot, "shadows(spot)"),
         ]
         .iter()
         .filter(|(on, _)| *on)

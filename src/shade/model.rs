@@ -47,7 +47,9 @@ impl Space {
 /// Intensity (unclamped RGB) at world point `p` with shading normal `n_in`
 /// (`face` where it vanishes) and scene material `material`.
 pub fn light_point(scene: &Scene3D, p: DVec3, n_in: DVec3, face: DVec3, material: u32) -> DVec3 {
-    light_in(scene, Space::world(scene), p, n_in, face, material)
+    light_in(scene, Space::world(scene), p, n_in, face, material, &|_| {
+        1.0
+    })
 }
 
 /// [`light_point`] at `p` relative to the camera's origin (world minus
@@ -59,7 +61,29 @@ pub fn light_point_relative(
     face: DVec3,
     material: u32,
 ) -> DVec3 {
-    light_in(scene, Space::relative(scene), p, n_in, face, material)
+    light_in(
+        scene,
+        Space::relative(scene),
+        p,
+        n_in,
+        face,
+        material,
+        &|_| 1.0,
+    )
+}
+
+/// [`light_point_relative`] with each light's contribution scaled by
+/// `lit(light index)`: 1 where the light reaches `p`, 0 where something
+/// shadows it (the oracle's shadow rays).
+pub fn light_point_relative_lit(
+    scene: &Scene3D,
+    p: DVec3,
+    n_in: DVec3,
+    face: DVec3,
+    material: u32,
+    lit: &dyn Fn(usize) -> f64,
+) -> DVec3 {
+    light_in(scene, Space::relative(scene), p, n_in, face, material, lit)
 }
 
 /// The unit vector from `p` toward the viewer, and the unit shading normal
@@ -92,6 +116,7 @@ fn light_in(
     n_in: DVec3,
     face: DVec3,
     material: u32,
+    lit: &dyn Fn(usize) -> f64,
 ) -> DVec3 {
     let mat = &scene.materials[material as usize];
     let (v, mut n) = view_and_normal(space, p, n_in, face);
@@ -99,7 +124,7 @@ fn light_in(
         n = -n;
     }
     let mut color = mat.ka * scene.ambient;
-    for light in &scene.lights {
+    for (index, light) in scene.lights.iter().enumerate() {
         let (l, distance) = toward_light(space, light, p, n);
         let mut f = 1.0;
         if let Some(d) = distance {
@@ -123,6 +148,9 @@ fn light_in(
         let ndl = n.dot(l);
         if ndl <= 0.0 {
             continue;
+        }
+        if light.shadow.is_some() {
+            f *= lit(index);
         }
         let c = match scene.specular {
             SpecularForm::Blinn => (l + v).try_normalize().map_or(0.0, |h| n.dot(h)),

@@ -18,7 +18,8 @@ use crate::geom::depth::exact_depth;
 use crate::geom::stage::ScreenTriangle;
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::scene::{FillRule, Polygon};
-use crate::shade::model::light_point_relative;
+use crate::shade::model::{light_point_relative, light_point_relative_lit};
+use crate::shadow::oracle::Rays;
 
 /// Per pixel, row-major: the winning triangle (u32::MAX for none), its
 /// depth, and whether that pixel is a depth tie.
@@ -177,6 +178,12 @@ fn shade(
 ) -> Vec<u32> {
     // Shading needs only the winners, not the ties.
     let (winner, _) = nearest(triangles, scene.width, scene.height);
+    // Shadows: an f64 ray from each shaded point to each shadowing light
+    // (Phong only, as on the GPU paths).
+    let shadowed = scene.shading == ShadingModel::Phong
+        && scene.wireframe.is_none()
+        && scene.lights.iter().any(|l| l.shadow.is_some());
+    let rays = shadowed.then(|| Rays::new(scene));
     // Vertices are relative to the camera's origin, and so is the lighting.
     let lit = |t: &ScreenTriangle, k: usize| {
         let v = &t.v[k];
@@ -199,7 +206,14 @@ fn shade(
                     let w = weights(t, x, y);
                     let world: DVec3 = (0..3).map(|k| t.v[k].world * w[k]).sum();
                     let normal: DVec3 = (0..3).map(|k| t.v[k].normal * w[k]).sum();
-                    light_point_relative(scene, world, normal, t.face, t.material)
+                    match &rays {
+                        Some(r) => {
+                            let lit =
+                                |i: usize| f64::from(u8::from(r.lit(scene, i, world, t.face)));
+                            light_point_relative_lit(scene, world, normal, t.face, t.material, &lit)
+                        }
+                        None => light_point_relative(scene, world, normal, t.face, t.material),
+                    }
                 }
             };
             put(x, y, color);
