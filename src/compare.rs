@@ -148,6 +148,8 @@ pub struct MeshFigures {
     pub explained_tie: usize,
     /// by a lighting discontinuity (only under [`Rule::Oracle`]),
     pub explained_lighting: usize,
+    /// by a shadow's edge band (only against the oracle, `shadow::oracle`),
+    pub explained_shadow: usize,
     /// and by nothing (any one fails the lit-scene rules).
     pub unexplained: usize,
     /// Largest channel difference at an unexplained pixel.
@@ -190,8 +192,13 @@ impl MeshFigures {
             Some(n) => format!(", visible triangle differs at {n}"),
             None => String::new(),
         };
+        let shadow = if self.explained_shadow > 0 {
+            format!(", shadow edge {}", self.explained_shadow)
+        } else {
+            String::new()
+        };
         format!(
-            "coverage mismatch {}, differing {} ({:.4}%), max diff {}/255, beyond {}/255: {} (depth tie {}, lighting discontinuity {}, unexplained {}){ids}",
+            "coverage mismatch {}, differing {} ({:.4}%), max diff {}/255, beyond {}/255: {} (depth tie {}, lighting discontinuity {}{shadow}, unexplained {}){ids}",
             self.coverage_mismatch,
             self.differing,
             100.0 * self.differing_share(),
@@ -246,6 +253,7 @@ pub fn mesh_figures_with(
             match explain(i) {
                 Some(Explanation::DepthTie) => f.explained_tie += 1,
                 Some(Explanation::Lighting) => f.explained_lighting += 1,
+                Some(Explanation::ShadowEdge) => f.explained_shadow += 1,
                 None => {
                     f.unexplained += 1;
                     f.max_unexplained_diff = f.max_unexplained_diff.max(d);
@@ -547,9 +555,11 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
             continue;
         };
         let mut figures = mesh_figures_with(&fa.frame.image, &fb.frame.image, coverage, |i| {
-            oracle
-                .as_ref()
-                .and_then(|o| o.explain(i, rule.lighting_explains()))
+            oracle.as_ref().and_then(|o| {
+                o.explain(i, rule.lighting_explains()).or_else(|| {
+                    (rule == Rule::Oracle && o.shadow_edge(i)).then_some(Explanation::ShadowEdge)
+                })
+            })
         });
         // Reported for every pair; only a GPU pair fails on it.
         figures.visibility_mismatch =

@@ -240,20 +240,26 @@ fn resting(bias: &str) -> Scene3D {
 #[test]
 fn no_bias_shows_acne_too_much_shows_peter_panning_the_defaults_neither() {
     let mut g = gpu();
-    let mut outside = |bias: &str| {
+    let mut wrong = |bias: &str| {
         let scene = resting(bias);
         let s = states(&mut g, "compute", &scene);
         let m = misclassified(&scene, 0, &s);
         eprintln!("{bias:?}: {m:?}");
-        m.outside_band
+        m
     };
-    let acne = outside("shadow_bias = 0.0\nshadow_slope_bias = 0.0");
-    // 30 texel footprints: the shadow leaves the box's foot.
-    let peter = outside("shadow_bias = 30.0");
-    let defaults = outside("");
-    assert!(acne > 50, "acne: {acne} pixels wrongly shadowed");
-    assert!(peter > 10, "peter-panning: {peter} pixels wrongly lit");
-    assert_eq!(defaults, 0, "the default bias");
+    // Acne: lit faces shadow themselves, far from any shadow's edge.
+    let acne = wrong("shadow_bias = 0.0\nshadow_slope_bias = 0.0");
+    // Peter-panning: 30 texel footprints of bias, and the shadow leaves
+    // the box's foot. Those pixels lie in the contact band (the bias is
+    // its width), so they are counted there.
+    let peter = wrong("shadow_bias = 30.0");
+    let defaults = wrong("");
+    assert!(acne.outside_band > 50, "acne: {acne:?}");
+    assert!(
+        peter.in_band > defaults.in_band + 10,
+        "peter-panning: {peter:?} against {defaults:?}"
+    );
+    assert_eq!(defaults.outside_band, 0, "the default bias: {defaults:?}");
 }
 
 #[test]

@@ -12,9 +12,10 @@
 //                        pcf K); vec4 (constant bias, slope bias, light position xyz
 //                        relative to the camera origin is in Lights)
 //   face f at F + 7f:    mat4 relative world -> (x w, y w, -, w), x, y in texels;
-//                        vec4 axis: distance along the light's axis
+//                        vec4 axis: distance along a parallel light's axis
 //                        d = dot(axis.xyz, p) + axis.w; vec4 texel footprint
-//                        t = x + y d; uvec4 (first depth, map size N)
+//                        t = x + y d (y > 0: perspective, where d is instead
+//                        the distance from the light); uvec4 (first depth, N)
 //   depths from D:       the map's nearest caster distance d per texel, row by
 //                        row (f32 max where nothing is)
 layout(std430, set = 0, binding = SHADOWS_BINDING) readonly buffer Shadows {
@@ -103,7 +104,9 @@ float shadow_visibility(uint light, uint kind, vec3 sp, vec3 face_n, vec3 l, vec
         return 1.0;
     }
     precise vec2 m = q.xy / q.w;
-    precise float d = dot(axis.xyz, sp) + axis.w;
+    // Distance from the light along the ray (perspective faces, whose
+    // footprint grows with it), or along the axis (parallel ones).
+    precise float d = texel.y > 0.0 ? length(sp - light_pos) : dot(axis.xyz, sp) + axis.w;
     float c = abs(dot(face_n, l));
     float slope = c > 0.0 ? min(sqrt(max(1.0 - c * c, 0.0)) / c, SHADOW_MAX_SLOPE) : SHADOW_MAX_SLOPE;
     int k = int(info.z);

@@ -147,7 +147,7 @@ impl MapCache {
 /// A face's depths from the visible triangle of every texel, as the
 /// strategy's z-buffer picked it: the depth it held there (the triangle's
 /// depth plane at the texel centre, lavapipe's arithmetic, which both GPU
-/// paths reproduce), turned into the distance along the face's axis of the
+/// paths reproduce), turned into the distance ([`Face::distance`]) of the
 /// point it stands for. f32::MAX where no triangle is.
 pub fn depths(face: &Face, triangles: &[ScreenTriangle], visible: &[u32]) -> Vec<f32> {
     let n = face.size;
@@ -170,7 +170,7 @@ pub fn depths(face: &Face, triangles: &[ScreenTriangle], visible: &[u32]) -> Vec
             );
             let p = inverse * ndc;
             let p = p.truncate() / p.w;
-            out[i] = face.axis.dot(p - face.eye) as f32;
+            out[i] = face.distance(p) as f32;
         }
     }
     out

@@ -6,15 +6,19 @@
 //! centres of the K x K texels around it), where the ray decides it at the
 //! point itself. The two can differ only where the shadow's edge passes
 //! between the point and those texel centres, i.e. within h = 1/2 + (K-1)/2
-//! texels (max norm, in map space) of the point's map position, plus the
-//! rasterizer's snapping (1/256 texel) and the f32 light-space transform,
-//! which `EDGE_SLACK` covers. [`in_band`] decides that band exactly as
-//! stated: it casts the oracle's rays from the receiver's plane at the
-//! corners and edge midpoints of that square around the point's map
-//! position (a straight shadow edge crossing the square separates at least
-//! one corner from the point) and says whether any disagrees with the
-//! point's own state. Nothing else is tolerated: outside the band a GPU
-//! path must agree with the ray at every pixel.
+//! texels (max norm, in map space) of the point's map position: more
+//! exactly, where the oracle's state at the receiver under one of the tap
+//! texel centres the map consults differs from its state at the point,
+//! allowing for the rasterizer's snapping (1/256 texel) and the f32
+//! light-space transform by `EDGE_SLACK` (either floor of the position,
+//! and the centres moved by it). Where what shadows a point lies within the
+//! bias of it (at a caster's contact with its receiver), the map lets the
+//! light through by design: that is the contact band, as wide as the
+//! bias. [`in_band`] decides both: it casts the oracle's rays from the
+//! receiver's plane under every tap centre (and the centres moved by the
+//! slack) and says whether any disagrees with the point's own state or is
+//! blocked within the bias. Nothing else is tolerated: outside the band a
+//! GPU path must agree with the ray at every pixel.
 
 use glam::DVec3;
 use image::RgbaImage;
@@ -60,6 +64,12 @@ impl Rays {
     /// between them. The ray leaves from `p` moved off the surface
     /// (`offset_origin`).
     pub fn lit(&self, scene: &Scene3D, i: usize, p: DVec3, face: DVec3) -> bool {
+        self.blocker(scene, i, p, face).is_none()
+    }
+
+    /// How far from `p` the nearest thing between it and light `i` lies,
+    /// if anything does (arguments as for [`Rays::lit`]).
+    pub fn blocker(&self, scene: &Scene3D, i: usize, p: DVec3, face: DVec3) -> Option<f64> {
         let origin = scene.camera.origin;
         let (dir, t_max) = match scene.lights[i].kind {
             LightKind::Directional { direction } => (-direction, f64::MAX),
@@ -71,7 +81,7 @@ impl Rays {
         let ray = Ray { origin: start, dir };
         self.tree
             .first_hit(&self.tris, &ray, t_max, &mut Work::default())
-            .is_none()
+            .map(|(t, _)| (ray.at(t) - p).length())
     }
 }
 
@@ -105,9 +115,35 @@ pub fn face_for<'a>(
     }
 }
 
+/// The bias `shadow.glsl` applies at world point `w` (face normal `face`)
+/// in `f`, in distance units: the footprint there times (constant + slope
+/// x tan(angle between the normal and the light) x (1 + (K-1)/2)).
+pub fn bias_at(scene: &Scene3D, light: usize, f: &Face, w: DVec3, face: DVec3) -> f64 {
+    let s = scene.lights[light].shadow.unwrap_or_default();
+    let l = match scene.lights[light].kind {
+        LightKind::Directional { direction } => -direction,
+        LightKind::Point { position } | LightKind::Spot { position, .. } => {
+            (position - w).normalize_or_zero()
+        }
+    };
+    let c = face.dot(l).abs();
+    let slope = if c > 0.0 {
+        ((1.0 - c * c).max(0.0).sqrt() / c).min(MAX_SLOPE)
+    } else {
+        MAX_SLOPE
+    };
+    let k = f64::from(s.pcf);
+    f.footprint(f.distance(w)) * (s.bias + s.slope_bias * slope * (1.0 + 0.5 * (k - 1.0)))
+}
+
+/// `SHADOW_MAX_SLOPE` of `shadow.glsl`.
+pub const MAX_SLOPE: f64 = 16.0;
+
 /// Whether the oracle's state for light `light` at point `p` (relative)
-/// on the plane with unit normal `face` changes within the band around
-/// its map position (module docs).
+/// on the plane with unit normal `face` may differ from a map's (module
+/// docs): the state changes within the band around its map position, or
+/// what shadows it lies within the bias of it (where the bias lets the
+/// light through: the contact band).
 pub fn in_band(
     scene: &Scene3D,
     rays: &Rays,
@@ -125,24 +161,58 @@ pub fn in_band(
         return false;
     };
     let k = scene.lights[light].shadow.map_or(1, |s| s.pcf);
-    let h = 0.5 + 0.5 * f64::from(k - 1) + EDGE_SLACK;
+    let bias = bias_at(scene, light, f, w, face) * (1.0 + 1e-3);
+    let contact = |x: DVec3| {
+        rays.blocker(scene, light, x, face)
+            .is_some_and(|d| d <= bias)
+    };
+    if contact(p) {
+        return true;
+    }
     let own = rays.lit(scene, light, p, face);
-    for sy in [-1.0, 0.0, 1.0] {
-        for sx in [-1.0, 0.0, 1.0] {
-            if sx == 0.0 && sy == 0.0 {
-                continue;
-            }
-            let (qx, qy) = (mx + sx * h, my + sy * h);
-            let a = f.unproject(qx, qy, 1.0);
-            let b = f.unproject(qx, qy, 0.0);
-            let den = face.dot(b - a);
-            if den.abs() < 1e-300 {
-                return true;
-            }
-            let t = face.dot(w - a) / den;
-            let x = a + (b - a) * t - origin;
-            if rays.lit(scene, light, x, face) != own {
-                return true;
+    // The receiver's point under map position (qx, qy): on its plane.
+    let on_plane = |qx: f64, qy: f64| -> Option<DVec3> {
+        let a = f.unproject(qx, qy, 1.0);
+        let b = f.unproject(qx, qy, 0.0);
+        let den = face.dot(b - a);
+        (den.abs() > 1e-300).then(|| a + (b - a) * (face.dot(w - a) / den) - origin)
+    };
+    // The first tap texel on each axis, as `shadow.glsl` floors it, for
+    // either rounding of the map position within EDGE_SLACK.
+    let firsts = |m: f64| {
+        let lo = (m - 0.5 * f64::from(k - 1) - EDGE_SLACK).floor();
+        let hi = (m - 0.5 * f64::from(k - 1) + EDGE_SLACK).floor();
+        (lo as i64)..=(hi as i64)
+    };
+    let size = i64::from(f.size);
+    for ty in firsts(my) {
+        for tx in firsts(mx) {
+            for j in 0..i64::from(k) {
+                for i in 0..i64::from(k) {
+                    let (cx, cy) = (tx + i, ty + j);
+                    if cx < 0 || cy < 0 || cx >= size || cy >= size {
+                        // Off the map: the tap counts as lit.
+                        if !own {
+                            return true;
+                        }
+                        continue;
+                    }
+                    let (cx, cy) = (cx as f64 + 0.5, cy as f64 + 0.5);
+                    for (dx, dy) in [
+                        (0.0, 0.0),
+                        (-1.0, -1.0),
+                        (1.0, -1.0),
+                        (-1.0, 1.0),
+                        (1.0, 1.0),
+                    ] {
+                        let Some(x) = on_plane(cx + dx * EDGE_SLACK, cy + dy * EDGE_SLACK) else {
+                            return true;
+                        };
+                        if rays.lit(scene, light, x, face) != own || contact(x) {
+                            return true;
+                        }
+                    }
+                }
             }
         }
     }

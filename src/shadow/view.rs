@@ -252,11 +252,11 @@ impl Face {
         s * self.camera.clip_from_world()
     }
 
-    /// The map position (texels) and axis distance of world point `p`, or
+    /// The map position (texels) and distance of world point `p`, or
     /// None behind the eye.
     pub fn project(&self, p: DVec3) -> Option<(f64, f64, f64)> {
         let q = self.map_from_world() * p.extend(1.0);
-        (q.w > 0.0).then(|| (q.x / q.w, q.y / q.w, self.axis.dot(p - self.eye)))
+        (q.w > 0.0).then(|| (q.x / q.w, q.y / q.w, self.distance(p)))
     }
 
     /// The world point at map position (x, y) (texels) and reversed-Z
@@ -268,9 +268,27 @@ impl Face {
         p.truncate() / p.w
     }
 
-    /// The texel footprint at axis distance `d`.
+    /// The texel footprint at distance `d` (see [`Face::distance`]).
     pub fn footprint(&self, d: f64) -> f64 {
         self.texel0 + self.texel1 * d
+    }
+
+    /// Whether the view is a perspective one (spot and point lights).
+    pub fn perspective(&self) -> bool {
+        self.texel1 > 0.0
+    }
+
+    /// The distance a map holds for world point `p`: from the light along
+    /// the ray for perspective views (so a plane's distance changes across
+    /// a texel by at most the footprint times tan of the angle between its
+    /// normal and the ray, at any angle to the view's axis), along the
+    /// axis for parallel ones (where the ray is the axis).
+    pub fn distance(&self, p: DVec3) -> f64 {
+        if self.perspective() {
+            (p - self.eye).length()
+        } else {
+            self.axis.dot(p - self.eye)
+        }
     }
 
     /// Whether box `b` may show in this view (conservative: it is outside

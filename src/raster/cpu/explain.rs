@@ -15,6 +15,9 @@ use super::mesh::{visibility, weights, Visibility};
 use crate::geom::stage::ScreenTriangle;
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::shade::model::discontinuity_distance_relative;
+use crate::shade::Effects;
+use crate::shadow::oracle::{in_band, Rays};
+use crate::shadow::view::{all_faces, Face};
 
 /// How close (in cosine units) to a lighting discontinuity a surface point
 /// must be for a colour difference there to count as explained. The GPU
@@ -34,6 +37,10 @@ pub enum Explanation {
     DepthTie,
     /// The pixel's lighting is within [`LIGHTING_MARGIN`] of a discontinuity.
     Lighting,
+    /// A shadow's edge passes within the band where a shadow map and the
+    /// oracle's shadow ray may decide differently (`shadow::oracle`; only
+    /// against the oracle).
+    ShadowEdge,
 }
 
 /// The oracle's view of one scene: visibility plus what it needs to find
@@ -42,6 +49,8 @@ pub struct Oracle<'a> {
     scene: &'a Scene3D,
     triangles: &'a [ScreenTriangle],
     pub visibility: Visibility,
+    /// The shadow rays and map views, when some light casts shadows.
+    shadows: Option<(Rays, Vec<Vec<Face>>)>,
 }
 
 impl<'a> Oracle<'a> {
@@ -50,7 +59,30 @@ impl<'a> Oracle<'a> {
             scene,
             triangles,
             visibility: visibility(triangles, scene.width, scene.height),
+            shadows: Effects::of(scene)
+                .shadows()
+                .then(|| (Rays::new(scene), all_faces(scene))),
         }
+    }
+
+    /// Whether pixel `i` lies in the band at some shadowing light's shadow
+    /// edge where a map and the oracle's ray may decide differently.
+    pub fn shadow_edge(&self, i: usize) -> bool {
+        let Some((rays, faces)) = &self.shadows else {
+            return false;
+        };
+        if !self.visibility.covered(i) {
+            return false;
+        }
+        let w = self.scene.width as usize;
+        let (x, y) = ((i % w) as u32, (i / w) as u32);
+        let t = &self.triangles[self.visibility.winner[i] as usize];
+        let wt = weights(t, x, y);
+        let p: DVec3 = (0..3).map(|k| t.v[k].world * wt[k]).sum();
+        faces
+            .iter()
+            .enumerate()
+            .any(|(light, f)| !f.is_empty() && in_band(self.scene, rays, light, f, p, t.face))
     }
 
     /// Whether row-major pixel `i` is covered and a depth tie.
