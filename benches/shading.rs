@@ -105,6 +105,55 @@ fn summary() {
             );
         }
     }
+    // What shadows cost: assets/shadows.toml with its maps cached (the
+    // per-pixel lookups), against the same scene without shadows, and what
+    // rendering its 8 map faces takes (when a light or caster moves).
+    let (_, shadowed) = examples(&limits)
+        .into_iter()
+        .find(|(n, _)| n == "shadows")
+        .expect("shadows scene");
+    let mut plain = shadowed.clone();
+    for l in &mut plain.lights {
+        l.shadow = None;
+    }
+    println!("shadows on assets/shadows.toml (8 map faces):");
+    for kind in ["compute", "graphics"] {
+        let mut t = [Vec::new(), Vec::new(), Vec::new()];
+        for run in 0..=RUNS {
+            let a = frame_ms(&mut r, kind, &plain, Variant::Specialised).0;
+            let b = frame_ms(&mut r, kind, &shadowed, Variant::Specialised).0;
+            // A moved light: every map rendered again.
+            let mut moved = shadowed.clone();
+            if let trazo::scene::space::LightKind::Point { position } = &mut moved.lights[1].kind {
+                position.x += 1e-3 * (run as f64 + 1.0);
+            }
+            for l in &mut moved.lights {
+                if let Some(sh) = &mut l.shadow {
+                    sh.map += 1 + (run as u32 % 2);
+                }
+            }
+            let f = r
+                .render_mesh(kind, &moved, Variant::Specialised)
+                .expect("render")
+                .frame;
+            let maps: f64 = f
+                .passes
+                .iter()
+                .filter(|p| p.pass == "shadow maps")
+                .map(|p| p.ms)
+                .sum();
+            if run > 0 {
+                t[0].push(a);
+                t[1].push(b);
+                t[2].push(maps);
+            }
+        }
+        let [off, on, maps] = t.map(median);
+        println!(
+            "  {kind:<9} no shadows {off:.3} ms, shadows (maps cached) {on:.3} ms (x{:.2}), rendering the maps {maps:.3} ms",
+            on / off
+        );
+    }
     // What the shading model costs (same scene, same lights).
     let (_, base) = examples(&limits)
         .into_iter()

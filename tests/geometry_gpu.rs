@@ -311,6 +311,7 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
         lights: Vec::new(),
         materials: vec![material.clone(), material.clone(), material],
         objects,
+        animation: None,
     }
 }
 

@@ -60,7 +60,7 @@ pub fn pack(scene: &Scene3D, faces: &[Vec<Face>], depths: &[Vec<&[f32]>]) -> Vec
         }
     }
     // Whole words.
-    while bytes.len() % 16 != 0 {
+    while !bytes.len().is_multiple_of(16) {
         bytes.push(0);
     }
     bytes

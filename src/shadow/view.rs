@@ -61,7 +61,7 @@ impl Bounds {
     }
 
     pub fn is_empty(&self) -> bool {
-        !(self.lo.x <= self.hi.x)
+        self.lo.cmpgt(self.hi).any()
     }
 
     pub fn corners(&self) -> [DVec3; 8] {

@@ -28,6 +28,7 @@ pub mod output;
 pub mod precision;
 pub mod scenes;
 pub mod shading;
+pub mod shadows;
 pub mod tessellation;
 
 use image::RgbaImage;
@@ -216,6 +217,7 @@ fn steps(plan: &Plan) -> usize {
         + 2 * plan.segments.len()
         + precision::SCENES
         + plan.depth_gaps.len()
+        + shadows::LIGHTS.len()
 }
 
 /// Runs every knob family of `plan`. `progress(done, total, what)` is called
@@ -261,6 +263,7 @@ pub fn run(
     tessellation::run(renderer, plan, &mut c)?;
     precision::run(renderer, plan, &mut c)?;
     depth::run(renderer, plan, &mut c)?;
+    shadows::run(renderer, plan, &mut c)?;
     let mut report = c.report;
     report.wall_s = start.elapsed().as_secs_f64();
     (c.progress)(total, total, "done");

@@ -348,6 +348,18 @@ pub fn markdown(report: &Report) -> String {
         "Depth mapping: wrong visibility decisions against the f64 oracle",
         &[("wrong px", "wrong_px"), ("contested px", "contested_px")],
     );
+    generic_table(
+        &mut s,
+        report,
+        "shadows",
+        "Shadow maps: lit/shadowed state against the f64 shadow rays, by map size and PCF (time: the frame with its maps rendered)",
+        &[
+            ("compared px", "compared_px"),
+            ("in band px", "in_band_px"),
+            ("outside band px", "outside_band_px"),
+            ("maps ms", "maps_ms"),
+        ],
+    );
     let _ = writeln!(s, "## Plots\n");
     for (file, what) in PLOTS {
         let _ = writeln!(s, "- [{file}]({file}): {what}");
@@ -469,7 +481,7 @@ fn generic_table(s: &mut String, report: &Report, knob: &str, title: &str, extra
 pub const PLOT_COUNT: usize = PLOTS.len();
 
 /// The plots, and what each shows.
-const PLOTS: [(&str, &str); 9] = [
+const PLOTS: [(&str, &str); 10] = [
     ("aa-2d.svg", "anti-aliasing on the 2D scenes: mean RMSE against summed raster time, per method and strategy"),
     ("aa-3d.svg", "the same on the 3D scenes"),
     ("flicker.svg", "flicker (std of total intensity / area) against time per frame"),
@@ -478,6 +490,7 @@ const PLOTS: [(&str, &str); 9] = [
     ("tessellation.svg", "tessellation: mean normal error against time"),
     ("geometry-precision.svg", "geometry stage f32 and f64: image RMSE against the stage's time"),
     ("depth.svg", "depth mapping on the device: wrong decisions against time"),
+    ("shadows.svg", "shadow maps: share of pixels whose shadow state differs from the rays against time"),
     ("overall.svg", "every knob, error over the knob's largest against time over the knob's fastest"),
 ];
 
@@ -713,6 +726,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
         "tessellation",
         "geometry-precision",
         "depth",
+        "shadows",
     ] {
         let p = points(report, knob);
         let fastest = p.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
@@ -734,7 +748,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
 pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
     let device = &report.device;
     let time = "time (ms, log)";
-    let jobs: [(&str, &str, &str, bool); 8] = [
+    let jobs: [(&str, &str, &str, bool); 9] = [
         (
             "aa-2d",
             "anti-aliasing, 2D scenes",
@@ -781,6 +795,12 @@ pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
             "depth",
             "reversed Z on the device",
             "wrong decisions / contested pixels (log)",
+            false,
+        ),
+        (
+            "shadows",
+            "shadow maps vs f64 shadow rays",
+            "misclassified / compared pixels (log)",
             false,
         ),
     ];
