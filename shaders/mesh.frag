@@ -51,9 +51,14 @@ void main() {
 #else
     float w = 1.0 / v_inv_w;
 #if TRAZO_SHADOWS
-    uint first = 3u * v_triangle;
-    vec3 sp = shadow_position(ivec2(gl_FragCoord.xy), vertices[first], vertices[first + 1u],
-                              vertices[first + 2u]);
+    // The soup is bound only while some light casts shadows (the header
+    // then describes the lights); otherwise it is not read.
+    vec3 sp = vec3(0.0);
+    if (shadow_uword(0u).x > 0u) {
+        uint first = 3u * v_triangle;
+        sp = shadow_position(ivec2(gl_FragCoord.xy), vertices[first], vertices[first + 1u],
+                             vertices[first + 2u]);
+    }
     vec3 color = light_point_shadowed(v_world * w, v_normal * w, v_face, v_material, sp);
 #else
     vec3 color = light_point(v_world * w, v_normal * w, v_face, v_material);

@@ -32,6 +32,11 @@ use crate::scene::snap;
 use crate::scene::space::ShadingModel;
 use crate::shade::{pack, Effects};
 
+/// The length of a shadow buffer describing no light.
+fn pack_none_len() -> usize {
+    crate::shadow::pack::none().len()
+}
+
 /// `GpuVertex` as vertex attributes: pos, world, normal, face.
 const ATTRIBUTES: [(vk::Format, u32); 4] = [
     (vk::Format::R32G32B32A32_SFLOAT, 0),
@@ -67,6 +72,9 @@ pub struct GraphicsMesh {
     inputs: [Resident; 3],
     /// The shadow maps and their lookup data (`shadow::pack`).
     shadows: Resident,
+    /// The vertices again, as a storage buffer for the shadow test, while
+    /// some light casts shadows (a stand-in word otherwise).
+    soup: Resident,
     pool: FramePool,
 }
 
@@ -76,14 +84,12 @@ impl Default for GraphicsMesh {
         GraphicsMesh {
             variants: HashMap::new(),
             inputs: [
-                Resident::new(
-                    "mesh vertex buffer",
-                    vk::BufferUsageFlags::VERTEX_BUFFER | sb,
-                ),
+                Resident::new("mesh vertex buffer", vk::BufferUsageFlags::VERTEX_BUFFER),
                 Resident::per_frame("mesh lights", sb),
                 Resident::new("mesh materials", sb),
             ],
             shadows: Resident::per_frame("mesh shadows", sb),
+            soup: Resident::new("mesh soup for shadows", sb),
             pool: FramePool::default(),
         }
     }
@@ -95,6 +101,7 @@ impl GraphicsMesh {
             r.destroy(gpu);
         }
         self.shadows.destroy(gpu);
+        self.soup.destroy(gpu);
         self.pool.destroy(gpu);
         for (_, p) in self.variants {
             p.destroy(gpu);
@@ -164,9 +171,18 @@ impl GraphicsMesh {
         // The vertex buffer: the CPU stage's triangles, uploaded while they
         // change, or the GPU stage's output where it lies, drawn with the
         // count that stage wrote (vkCmdDrawIndirect).
+        // The shadow test reads the soup only while the buffer describes
+        // some light (`pack::none` is one word of zeros).
+        let shadowed = cx.shadows.len() > pack_none_len();
         let (push, viewport, draw) = match device_geometry {
             None => {
                 let verts = vertices(triangles);
+                let soup: &[u8] = if shadowed {
+                    bytemuck::cast_slice(&verts)
+                } else {
+                    &[0; 16]
+                };
+                cx.hold(&mut self.soup, soup)?;
                 let (push, viewport) = viewport_push(
                     gpu,
                     scene.width,
@@ -204,8 +220,12 @@ impl GraphicsMesh {
         let shadows = cx.shadows;
         cx.hold(&mut self.shadows, shadows)?;
         let soup = match device_geometry {
-            Some(g) => g.vertices(),
-            None => vbuf.buffer(),
+            Some(g) if shadowed => g.vertices(),
+            Some(_) => {
+                cx.hold(&mut self.soup, &[0; 16])?;
+                self.soup.buffer()
+            }
+            None => self.soup.buffer(),
         };
         let pipe = &self.variants[&(effects, cx.msaa)];
         let pool = self.pool.begin(gpu, 1)?;
