@@ -5,23 +5,29 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "trazo_constants.glsl"
+#include "mesh_vertex.glsl"
+// Shadows: the triangle soup as a storage buffer too, so the shadow test's
+// point is computed from the same vertices and edge functions as on the
+// compute path (`shadow.glsl`).
+#define SHADOWS_BINDING 3
 #include "lighting.glsl"
 
 #ifndef SHADING_MODEL
 #define SHADING_MODEL SHADING_PHONG
 #endif
 
-// Textures: the triangle's vertices as a storage buffer, so the texture
+// Textures: the triangle's vertices (binding 2), so the texture
 // coordinates come from its exact edge functions as on the compute path.
 #if EFFECT_TEXTURES && SHADING_MODEL == SHADING_PHONG
 #define SAMPLES_TEXTURES 1
-#include "mesh_vertex.glsl"
+#define TEX_INFO_BINDING 4
+#define TEXELS_BINDING 5
+#include "texture.glsl"
+#endif
+#if TRAZO_SHADOWS || defined(SAMPLES_TEXTURES)
 layout(std430, set = 0, binding = 2) readonly buffer Vertices {
     MeshVertex vertices[];
 };
-#define TEX_INFO_BINDING 3
-#define TEXELS_BINDING 4
-#include "texture.glsl"
 #endif
 
 #if SHADING_MODEL == SHADING_PHONG
@@ -39,7 +45,7 @@ layout(location = 6) flat in vec3 v_flat;
 
 layout(location = 0) out vec4 out_color;
 // NO_IDS (MSAA): no id attachment, so no visible-triangle output.
-#if !defined(NO_IDS) || defined(SAMPLES_TEXTURES)
+#if !defined(NO_IDS) || defined(SAMPLES_TEXTURES) || TRAZO_SHADOWS
 layout(location = 7) flat in uint v_triangle;
 #endif
 #ifndef NO_IDS
@@ -62,7 +68,19 @@ void main() {
             surface_uv(px, vertices[first], vertices[first + 1u], vertices[first + 2u]));
     }
 #endif
+#if TRAZO_SHADOWS
+    // The soup is bound only while some light casts shadows (the header
+    // then describes the lights); otherwise it is not read.
+    vec3 sp = vec3(0.0);
+    if (shadow_uword(0u).x > 0u) {
+        uint first = 3u * v_triangle;
+        sp = shadow_position(ivec2(gl_FragCoord.xy), vertices[first], vertices[first + 1u],
+                             vertices[first + 2u]);
+    }
+    vec3 color = light_point_shadowed(v_world * w, v_normal * w, v_face, v_material, sp);
+#else
     vec3 color = light_point(v_world * w, v_normal * w, v_face, v_material);
+#endif
 #endif
     out_color = vec4(clamp(color, 0.0, 1.0), 1.0);
 #ifndef NO_IDS

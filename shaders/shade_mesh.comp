@@ -11,6 +11,7 @@
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "trazo_constants.glsl"
 #include "mesh_vertex.glsl"
+#define SHADOWS_BINDING 7
 #include "lighting.glsl"
 
 #ifndef SHADING_MODEL
@@ -31,10 +32,11 @@ layout(std430, set = 0, binding = 4) readonly buffer Colors {
 };
 layout(set = 0, binding = 5, rgba8) uniform writeonly image2D target;
 layout(set = 0, binding = 6, r32ui) uniform writeonly uimage2D ids;
-// Textures (only a Phong variant that samples them binds 7 and 8).
+// Textures (only a Phong variant that samples them binds 8 and 9; 7 is
+// the shadow maps).
 #if EFFECT_TEXTURES && SHADING_MODEL == SHADING_PHONG
-#define TEX_INFO_BINDING 7
-#define TEXELS_BINDING 8
+#define TEX_INFO_BINDING 8
+#define TEXELS_BINDING 9
 #include "texture.glsl"
 #endif
 #include "compute_push.glsl"
@@ -99,7 +101,12 @@ void main() {
         surface_texel = sample_material(material, surface_uv(px, v0, v1, v2));
     }
 #endif
+#if TRAZO_SHADOWS
+    vec3 sp = shadow_position(px, v0, v1, v2);
+    vec3 color = light_point_shadowed(world, normal, v0.face.xyz, floatBitsToUint(v0.world.w), sp);
+#else
     vec3 color = light_point(world, normal, v0.face.xyz, floatBitsToUint(v0.world.w));
+#endif
 #endif
 #endif
     imageStore(target, px, vec4(clamp(color, 0.0, 1.0), 1.0));

@@ -150,6 +150,8 @@ pub struct MeshFigures {
     pub explained_lighting: usize,
     /// by a nearest-sampled texel edge (only against the oracle),
     pub explained_texel: usize,
+    /// by a shadow's edge band (only against the oracle, `shadow::oracle`),
+    pub explained_shadow: usize,
     /// and by nothing (any one fails the lit-scene rules).
     pub unexplained: usize,
     /// Largest channel difference at an unexplained pixel.
@@ -196,8 +198,13 @@ impl MeshFigures {
             0 => String::new(),
             n => format!(", texel edge {n}"),
         };
+        let shadow = if self.explained_shadow > 0 {
+            format!(", shadow edge {}", self.explained_shadow)
+        } else {
+            String::new()
+        };
         format!(
-            "coverage mismatch {}, differing {} ({:.4}%), max diff {}/255, beyond {}/255: {} (depth tie {}, lighting discontinuity {}{texel}, unexplained {}){ids}",
+            "coverage mismatch {}, differing {} ({:.4}%), max diff {}/255, beyond {}/255: {} (depth tie {}, lighting discontinuity {}{texel}{shadow}, unexplained {}){ids}",
             self.coverage_mismatch,
             self.differing,
             100.0 * self.differing_share(),
@@ -253,6 +260,7 @@ pub fn mesh_figures_with(
                 Some(Explanation::DepthTie) => f.explained_tie += 1,
                 Some(Explanation::Lighting) => f.explained_lighting += 1,
                 Some(Explanation::Texel) => f.explained_texel += 1,
+                Some(Explanation::ShadowEdge) => f.explained_shadow += 1,
                 None => {
                     f.unexplained += 1;
                     f.max_unexplained_diff = f.max_unexplained_diff.max(d);
@@ -547,9 +555,14 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
             continue;
         };
         let mut figures = mesh_figures_with(&fa.frame.image, &fb.frame.image, coverage, |i| {
-            oracle.as_ref().and_then(|o| match rule {
-                Rule::Oracle => o.explain_against_oracle(i),
-                _ => o.explain(i, rule.lighting_explains()),
+            oracle.as_ref().and_then(|o| {
+                let seen = match rule {
+                    Rule::Oracle => o.explain_against_oracle(i),
+                    _ => o.explain(i, rule.lighting_explains()),
+                };
+                seen.or_else(|| {
+                    (rule == Rule::Oracle && o.shadow_edge(i)).then_some(Explanation::ShadowEdge)
+                })
             })
         });
         // Reported for every pair; only a GPU pair fails on it.

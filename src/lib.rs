@@ -50,3 +50,4 @@ pub mod render;
 pub mod scene;
 pub mod shade;
 mod shader_compile;
+pub mod shadow;

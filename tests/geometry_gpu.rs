@@ -321,6 +321,7 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
         objects,
         transparency_layers: 8,
         textures: Vec::new(),
+        animation: None,
     }
 }
 

@@ -408,6 +408,8 @@ pub struct Binned {
     /// 2D: lines and colours; 3D: lights and materials.
     shared: [Resident; 4],
     textures: TextureBuffers,
+    /// 3D: the shadow maps and their lookup data.
+    shadows: Resident,
     tiles: Tiles,
     ids: Scratch,
     vis: Scratch,
@@ -482,6 +484,7 @@ impl Binned {
                 Resident::new("binned materials", usage),
             ],
             textures: TextureBuffers::default(),
+            shadows: Resident::per_frame("binned shadows", usage),
             tiles: Tiles::new(),
             ids: Scratch::new(
                 "binned id buffer",
@@ -526,6 +529,7 @@ impl Binned {
             r.destroy(gpu);
         }
         self.textures.destroy(gpu);
+        self.shadows.destroy(gpu);
         self.tiles.destroy(gpu);
         self.ids.destroy(gpu);
         self.vis.destroy(gpu);
@@ -940,6 +944,8 @@ impl Binned {
             &mut self.shared[3],
             bytemuck::cast_slice(&shade_pack::materials(scene)),
         )?;
+        let shadows = cx.shadows;
+        cx.hold(&mut self.shadows, shadows)?;
         if self.variants[&effects].textures {
             self.textures.hold(cx, scene)?;
         }
@@ -1017,6 +1023,7 @@ impl Binned {
                 vertices: bb.vertices.buffer(),
                 colors: bb.colors.buffer(),
                 textures: variant.textures.then(|| self.textures.buffers()),
+                shadows: self.shadows.buffer(),
             };
             let (light, shade) = variant.sets(gpu, pool, target, inputs)?;
             sets.push((bin, light, shade));

@@ -63,6 +63,8 @@ pub(super) struct LightInputs<'a> {
     pub(super) colors: &'a Buffer,
     /// The texture table and texels, for a variant that samples textures.
     pub(super) textures: Option<[&'a Buffer; 2]>,
+    /// The shadow maps and their lookup data (`shadow::pack`).
+    pub(super) shadows: &'a Buffer,
 }
 
 impl Variant {
@@ -94,6 +96,7 @@ impl Variant {
             Resource::Buffer(inputs.colors),
             Resource::StorageImage(target.color.view),
             Resource::StorageImage(target.ids.view),
+            Resource::Buffer(inputs.shadows),
         ];
         if self.textures {
             let [info, texels] = inputs
@@ -152,6 +155,8 @@ pub struct ComputeMesh {
     /// Lights, materials; the visibility buffer.
     shared: [Resident; 2],
     textures: TextureBuffers,
+    /// The shadow maps and their lookup data (per frame: camera-relative).
+    shadows: Resident,
     vis: Scratch,
     per_batch: Vec<BatchBuffers>,
     completion: Option<Completion>,
@@ -361,6 +366,7 @@ impl ComputeMesh {
                 Resident::new("mesh materials", usage),
             ],
             textures: TextureBuffers::default(),
+            shadows: Resident::per_frame("mesh shadows", usage),
             vis: Scratch::new(
                 "mesh visibility buffer",
                 usage | vk::BufferUsageFlags::TRANSFER_DST,
@@ -378,6 +384,7 @@ impl ComputeMesh {
             r.destroy(gpu);
         }
         self.textures.destroy(gpu);
+        self.shadows.destroy(gpu);
         self.vis.destroy(gpu);
         for b in self.per_batch {
             b.destroy(gpu);
@@ -431,6 +438,8 @@ impl ComputeMesh {
         let materials = pack::materials(scene);
         cx.hold(&mut self.shared[0], &lights)?;
         cx.hold(&mut self.shared[1], bytemuck::cast_slice(&materials))?;
+        let shadows = cx.shadows;
+        cx.hold(&mut self.shadows, shadows)?;
         if variant.textures {
             self.textures.hold(cx, scene)?;
         }
@@ -483,6 +492,7 @@ impl ComputeMesh {
                     self.shared[1].buffer(),
                     self.vis.buffer(),
                 ],
+                shadows: self.shadows.buffer(),
                 per_batch: &self.per_batch[..batches.len()],
                 textures: variant.textures.then(|| self.textures.buffers()),
                 completion,
@@ -511,7 +521,7 @@ pub(super) fn make_variant(
     let light = pipeline::compute(gpu, &light_spv, &[sb, sb, sb, sb], push)?;
     let image = vk::DescriptorType::STORAGE_IMAGE;
     let textures = effects.samples_textures();
-    let mut bindings = vec![sb, sb, sb, sb, sb, image, image];
+    let mut bindings = vec![sb, sb, sb, sb, sb, image, image, sb];
     if textures {
         bindings.extend([sb, sb]);
     }
@@ -537,6 +547,7 @@ struct Run<'a> {
     batches: &'a [Batch],
     /// Lights, materials, the visibility buffer.
     shared: [&'a Buffer; 3],
+    shadows: &'a Buffer,
     per_batch: &'a [BatchBuffers],
     textures: Option<[&'a Buffer; 2]>,
     completion: &'a Completion,
@@ -569,6 +580,7 @@ fn record_and_run(
         scene,
         batches,
         shared,
+        shadows,
         per_batch,
         textures,
         completion,
@@ -583,6 +595,7 @@ fn record_and_run(
             vertices: bb.vertices.buffer(),
             colors: bb.colors.buffer(),
             textures,
+            shadows,
         };
         let (light, shade) = variant.sets(gpu, pool, target, inputs)?;
         let triangles = match triangles {

@@ -34,6 +34,11 @@ use crate::scene::snap;
 use crate::scene::space::ShadingModel;
 use crate::shade::{pack, Effects};
 
+/// The length of a shadow buffer describing no light.
+fn pack_none_len() -> usize {
+    crate::shadow::pack::none().len()
+}
+
 /// `GpuVertex` as vertex attributes: pos, world, normal, face.
 const ATTRIBUTES: [(vk::Format, u32); 4] = [
     (vk::Format::R32G32B32A32_SFLOAT, 0),
@@ -68,6 +73,11 @@ pub struct GraphicsMesh {
     /// Vertices, lights, materials: resident while the scene is unchanged.
     inputs: [Resident; 3],
     textures: TextureBuffers,
+    /// The shadow maps and their lookup data (`shadow::pack`).
+    shadows: Resident,
+    /// The vertices again, as a storage buffer for the shadow test, while
+    /// some light casts shadows (a stand-in word otherwise).
+    soup: Resident,
     pool: FramePool,
     /// The transparent layers, for scenes that have them.
     peel: Peel,
@@ -89,6 +99,8 @@ impl Default for GraphicsMesh {
                 Resident::new("mesh materials", sb),
             ],
             textures: TextureBuffers::default(),
+            shadows: Resident::per_frame("mesh shadows", sb),
+            soup: Resident::new("mesh soup for shadows", sb),
             pool: FramePool::default(),
             peel: Peel::default(),
         }
@@ -101,6 +113,8 @@ impl GraphicsMesh {
             r.destroy(gpu);
         }
         self.textures.destroy(gpu);
+        self.shadows.destroy(gpu);
+        self.soup.destroy(gpu);
         self.pool.destroy(gpu);
         self.peel.destroy(gpu);
         for (_, p) in self.variants {
@@ -128,11 +142,13 @@ impl GraphicsMesh {
             let no_ids: &[(&str, Option<&str>)] = if write_ids { &[] } else { &[("NO_IDS", None)] };
             let frag = effects.spirv_with(compiler, "mesh.frag", no_ids)?;
             let sb = vk::DescriptorType::STORAGE_BUFFER;
-            // Textures: the vertices, the texture table, the texels.
+            // Lights, materials; the vertices again and the shadow maps, for
+            // the shadow test (`shadow.glsl`) and texture coordinates; the
+            // texture table and texels when the variant samples textures.
             let bindings: &[vk::DescriptorType] = if effects.samples_textures() {
-                &[sb; 5]
+                &[sb; 6]
             } else {
-                &[sb; 2]
+                &[sb; 4]
             };
             let p = pipeline::graphics(
                 gpu,
@@ -187,9 +203,18 @@ impl GraphicsMesh {
         // The vertex buffer: the CPU stage's triangles, uploaded while they
         // change, or the GPU stage's output where it lies, drawn with the
         // count that stage wrote (vkCmdDrawIndirect).
+        // The shadow test reads the soup only while the buffer describes
+        // some light (`pack::none` is one word of zeros).
+        let shadowed = cx.shadows.len() > pack_none_len();
         let (push, viewport, draw) = match device_geometry {
             None => {
                 let verts = vertices(triangles);
+                let soup: &[u8] = if shadowed {
+                    bytemuck::cast_slice(&verts)
+                } else {
+                    &[0; 16]
+                };
+                cx.hold(&mut self.soup, soup)?;
                 let (push, viewport) = viewport_push(
                     gpu,
                     scene.width,
@@ -253,24 +278,36 @@ impl GraphicsMesh {
             words[3] = scene.width;
             bytemuck::cast::<[u32; 4], PeelPush>(words)
         };
+        let shadows = cx.shadows;
+        cx.hold(&mut self.shadows, shadows)?;
+        let soup = match device_geometry {
+            Some(g) if shadowed => g.vertices(),
+            Some(_) => {
+                cx.hold(&mut self.soup, &[0; 16])?;
+                self.soup.buffer()
+            }
+            None => self.soup.buffer(),
+        };
         let pipe = &self.variants[&(effects, cx.msaa)];
         let pool = self.pool.begin(gpu, 1)?;
         {
+            // The vertices: the shader reads them for a textured material
+            // or the shadow test; otherwise the soup's stand-in fills the
+            // binding, so a large plain scene needs no vertex binding in range.
+            let verts = if textures && textured {
+                vbuf.buffer()
+            } else {
+                soup
+            };
             let mut resources = vec![
                 Resource::Buffer(lbuf.buffer()),
                 Resource::Buffer(mbuf.buffer()),
+                Resource::Buffer(verts),
+                Resource::Buffer(self.shadows.buffer()),
             ];
             if textures {
                 let [info, texels] = self.textures.buffers();
-                // The shader reads vertices only for a textured material;
-                // without one any buffer fills the binding (the table), so
-                // a large untextured scene needs no vertex binding in range.
-                let verts = if textured { vbuf.buffer() } else { info };
-                resources.extend([
-                    Resource::Buffer(verts),
-                    Resource::Buffer(info),
-                    Resource::Buffer(texels),
-                ]);
+                resources.extend([Resource::Buffer(info), Resource::Buffer(texels)]);
             }
             let set = pool.set(gpu, pipe.set_layout, &resources)?;
             let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;

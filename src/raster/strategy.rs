@@ -256,6 +256,9 @@ pub struct Context<'a> {
     pub msaa: u32,
     /// Set by a strategy that drew transparent layers: what they found.
     pub layers: Option<crate::raster::peel::LayerStats>,
+    /// The bytes of the shadow-map buffer a 3D frame's shading binds
+    /// (`shadow::pack`; a header saying "no shadows" when none is cast).
+    pub shadows: &'a [u8],
 }
 
 /// How the target's images were last used when a recording ends.

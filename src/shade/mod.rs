@@ -7,8 +7,8 @@
 
 pub mod model;
 pub mod pack;
-pub mod transparency;
 pub mod texture;
+pub mod transparency;
 
 use crate::constants::{
     SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG, SPECULAR_BLINN, SPECULAR_PHONG,
@@ -31,6 +31,11 @@ pub struct Effects {
     /// Some material in use has a texture (Phong shading only: flat and
     /// Gouraud scenes cannot have one).
     pub textures: bool,
+    /// Some light of that kind casts shadows (Phong shading only: see
+    /// `shadow`); each compiles its shadow-map lookup.
+    pub shadow_directional: bool,
+    pub shadow_point: bool,
+    pub shadow_spot: bool,
     /// false: the all-effects variant, which ignores the flags above.
     pub specialised: bool,
     /// Some material in use is transparent, interpolated / filtered: the
@@ -59,6 +64,18 @@ fn form_in_use(scene: &Scene3D, form: TransparencyForm) -> bool {
     })
 }
 
+/// Whether some light of a kind `f` accepts casts shadows, in a scene whose
+/// shading lights per pixel (flat and Gouraud light per vertex, where a
+/// shadow map cannot be looked up per pixel; the loader refuses them).
+fn shadows(scene: &Scene3D, f: fn(&LightKind) -> bool) -> bool {
+    scene.shading == ShadingModel::Phong
+        && scene.wireframe.is_none()
+        && scene
+            .lights
+            .iter()
+            .any(|l| l.shadow.is_some() && f(&l.kind))
+}
+
 impl Effects {
     /// Exactly what `scene` calls for.
     pub fn of(scene: &Scene3D) -> Effects {
@@ -74,6 +91,9 @@ impl Effects {
             attenuation: scene.lights.iter().any(|l| l.attenuates()),
             textures: scene.shading == ShadingModel::Phong
                 && used_materials(scene).any(|m| scene.materials[m as usize].texture.is_some()),
+            shadow_directional: shadows(scene, |k| matches!(k, LightKind::Directional { .. })),
+            shadow_point: shadows(scene, |k| matches!(k, LightKind::Point { .. })),
+            shadow_spot: shadows(scene, |k| matches!(k, LightKind::Spot { .. })),
             specialised: true,
             interpolated: form_in_use(scene, TransparencyForm::Interpolated),
             filtered: form_in_use(scene, TransparencyForm::Filtered),
@@ -85,6 +105,11 @@ impl Effects {
         self.interpolated || self.filtered
     }
 
+    /// Whether any light casts shadows in this variant.
+    pub fn shadows(&self) -> bool {
+        self.shadow_directional || self.shadow_point || self.shadow_spot
+    }
+
     /// Every effect compiled in, for the same shading model and specular form.
     pub fn all(self) -> Effects {
         Effects {
@@ -94,6 +119,9 @@ impl Effects {
             specular: true,
             attenuation: true,
             textures: true,
+            shadow_directional: true,
+            shadow_point: true,
+            shadow_spot: true,
             specialised: false,
             ..self
         }
@@ -130,6 +158,9 @@ impl Effects {
                 (self.specular, "EFFECT_SPECULAR"),
                 (self.attenuation, "EFFECT_ATTENUATION"),
                 (self.textures, "EFFECT_TEXTURES"),
+                (self.shadow_directional, "EFFECT_SHADOW_DIRECTIONAL"),
+                (self.shadow_point, "EFFECT_SHADOW_POINT"),
+                (self.shadow_spot, "EFFECT_SHADOW_SPOT"),
             ] {
                 d.push((name, Some(u8::from(on).to_string())));
             }
@@ -188,6 +219,9 @@ impl Effects {
             (self.specular, "specular"),
             (self.attenuation, "attenuation"),
             (self.textures, "textures"),
+            (self.shadow_directional, "shadows(directional)"),
+            (self.shadow_point, "shadows(point)"),
+            (self.shadow_spot, "shadows(spot)"),
         ]
         .iter()
         .filter(|(on, _)| *on)

@@ -55,6 +55,7 @@ pub fn light_point(scene: &Scene3D, p: DVec3, n_in: DVec3, face: DVec3, material
         face,
         material,
         DVec3::ONE,
+        &|_| 1.0,
     )
 }
 
@@ -75,6 +76,7 @@ pub fn light_point_relative(
         face,
         material,
         DVec3::ONE,
+        &|_| 1.0,
     )
 }
 
@@ -88,6 +90,21 @@ pub fn light_point_relative_textured(
     material: u32,
     texel: DVec3,
 ) -> DVec3 {
+    light_point_relative_lit(scene, p, n_in, face, material, texel, &|_| 1.0)
+}
+
+/// [`light_point_relative_textured`] with each light's contribution scaled
+/// by `lit(light index)`: 1 where the light reaches `p`, 0 where something
+/// shadows it (the oracle's shadow rays).
+pub fn light_point_relative_lit(
+    scene: &Scene3D,
+    p: DVec3,
+    n_in: DVec3,
+    face: DVec3,
+    material: u32,
+    texel: DVec3,
+    lit: &dyn Fn(usize) -> f64,
+) -> DVec3 {
     light_in(
         scene,
         Space::relative(scene),
@@ -96,6 +113,7 @@ pub fn light_point_relative_textured(
         face,
         material,
         texel,
+        lit,
     )
 }
 
@@ -130,6 +148,7 @@ fn light_in(
     face: DVec3,
     material: u32,
     texel: DVec3,
+    lit: &dyn Fn(usize) -> f64,
 ) -> DVec3 {
     let mat = &scene.materials[material as usize];
     let (ka, kd) = (mat.ka * texel, mat.kd * texel);
@@ -138,7 +157,7 @@ fn light_in(
         n = -n;
     }
     let mut color = ka * scene.ambient;
-    for light in &scene.lights {
+    for (index, light) in scene.lights.iter().enumerate() {
         let (l, distance) = toward_light(space, light, p, n);
         let mut f = 1.0;
         if let Some(d) = distance {
@@ -162,6 +181,9 @@ fn light_in(
         let ndl = n.dot(l);
         if ndl <= 0.0 {
             continue;
+        }
+        if light.shadow.is_some() {
+            f *= lit(index);
         }
         let c = match scene.specular {
             SpecularForm::Blinn => (l + v).try_normalize().map_or(0.0, |h| n.dot(h)),

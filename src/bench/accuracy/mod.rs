@@ -36,9 +36,10 @@ pub mod patches;
 pub mod precision;
 pub mod scenes;
 pub mod shading;
+pub mod shadows;
 pub mod tessellation;
-pub mod transparency;
 pub mod textures;
+pub mod transparency;
 
 use image::RgbaImage;
 
@@ -246,6 +247,7 @@ fn steps(plan: &Plan) -> usize {
         + plan.patch_levels.len()
         + 1
         + 2 * plan.transparency_panes.len()
+        + shadows::LIGHTS.len()
 }
 
 /// Runs every knob family of `plan`. `progress(done, total, what)` is called
@@ -295,6 +297,7 @@ pub fn run(
     circles::run(renderer, plan, &mut c)?;
     transparency::run(renderer, plan, &mut c)?;
     textures::run(renderer, plan, &mut c)?;
+    shadows::run(renderer, plan, &mut c)?;
     let mut report = c.report;
     report.wall_s = start.elapsed().as_secs_f64();
     (c.progress)(total, total, "done");

@@ -398,6 +398,18 @@ pub fn markdown(report: &Report) -> String {
             ("compared px", "pixels"),
         ],
     );
+    generic_table(
+        &mut s,
+        report,
+        "shadows",
+        "Shadow maps: lit/shadowed state against the f64 shadow rays, by map size and PCF (time: the frame with its maps rendered)",
+        &[
+            ("compared px", "compared_px"),
+            ("in band px", "in_band_px"),
+            ("outside band px", "outside_band_px"),
+            ("maps ms", "maps_ms"),
+        ],
+    );
     let _ = writeln!(s, "## Plots\n");
     for (file, what) in PLOTS {
         let _ = writeln!(s, "- [{file}]({file}): {what}");
@@ -519,7 +531,7 @@ fn generic_table(s: &mut String, report: &Report, knob: &str, title: &str, extra
 pub const PLOT_COUNT: usize = PLOTS.len();
 
 /// The plots, and what each shows.
-const PLOTS: [(&str, &str); 12] = [
+const PLOTS: [(&str, &str); 13] = [
     ("aa-2d.svg", "anti-aliasing on the 2D scenes: mean RMSE against summed raster time, per method and strategy"),
     ("aa-3d.svg", "the same on the 3D scenes"),
     ("flicker.svg", "flicker (std of total intensity / area) against time per frame"),
@@ -531,6 +543,7 @@ const PLOTS: [(&str, &str); 12] = [
     ("circles.svg", "circle algorithms: radial error against time, per radius"),
     ("transparency.svg", "transparency: largest error against the f64 oracle against time, per pane count and layer bound"),
     ("textures.svg", "texture filtering on a steep plane: RMSE against time"),
+    ("shadows.svg", "shadow maps: share of pixels whose shadow state differs from the rays against time"),
     ("overall.svg", "every knob, error over the knob's largest against time over the knob's fastest"),
 ];
 
@@ -772,6 +785,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
         "circles",
         "transparency",
         "textures",
+        "shadows",
     ] {
         let p = points(report, knob);
         let fastest = p.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
@@ -793,7 +807,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
 pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
     let device = &report.device;
     let time = "time (ms, log)";
-    let jobs: [(&str, &str, &str, bool); 10] = [
+    let jobs: [(&str, &str, &str, bool); 11] = [
         (
             "aa-2d",
             "anti-aliasing, 2D scenes",
@@ -852,6 +866,12 @@ pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
             "transparency",
             "depth peeling at a layer bound",
             "largest channel error vs the f64 oracle (0..255, log)",
+            false,
+        ),
+        (
+            "shadows",
+            "shadow maps vs f64 shadow rays",
+            "misclassified / compared pixels (log)",
             false,
         ),
     ];

@@ -24,9 +24,10 @@ use crate::geom::depth::exact_depth;
 use crate::geom::stage::ScreenTriangle;
 use crate::scene::space::{Scene3D, ShadingModel};
 use crate::scene::{FillRule, Polygon};
-use crate::shade::model::{light_point_relative, light_point_relative_textured};
+use crate::shade::model::{light_point_relative, light_point_relative_lit};
 use crate::shade::texture;
 use crate::shade::transparency;
+use crate::shadow::oracle::Rays;
 
 /// Per pixel, row-major: the winning triangle (u32::MAX for none), its
 /// depth, and whether that pixel is a depth tie.
@@ -250,6 +251,12 @@ fn shade(
     let split = transparency::split(scene, triangles);
     // Shading needs only the winners, not the ties.
     let (winner, depth) = nearest(&triangles[..split], scene.width, scene.height);
+    // Shadows: an f64 ray from each shaded point to each shadowing light
+    // (Phong only, as on the GPU paths).
+    let shadowed = scene.shading == ShadingModel::Phong
+        && scene.wireframe.is_none()
+        && scene.lights.iter().any(|l| l.shadow.is_some());
+    let rays = shadowed.then(|| Rays::new(scene));
     // Vertices are relative to the camera's origin, and so is the lighting.
     let lit = |t: &ScreenTriangle, k: usize| {
         let v = &t.v[k];
@@ -266,7 +273,21 @@ fn shade(
             let world: DVec3 = (0..3).map(|k| t.v[k].world * w[k]).sum();
             let normal: DVec3 = (0..3).map(|k| t.v[k].normal * w[k]).sum();
             let texel = texture::texel_at(scene, t, x, y);
-            light_point_relative_textured(scene, world, normal, t.face, t.material, texel)
+            match &rays {
+                Some(r) => {
+                    let lit = |i: usize| f64::from(u8::from(r.lit(scene, i, world, t.face)));
+                    light_point_relative_lit(scene, world, normal, t.face, t.material, texel, &lit)
+                }
+                None => light_point_relative_lit(
+                    scene,
+                    world,
+                    normal,
+                    t.face,
+                    t.material,
+                    texel,
+                    &|_| 1.0,
+                ),
+            }
         }
     };
     let layers = if split < triangles.len() {
