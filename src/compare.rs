@@ -154,6 +154,10 @@ pub struct MeshFigures {
     pub explained_tie: usize,
     /// by a lighting discontinuity (only under [`Rule::Oracle`]),
     pub explained_lighting: usize,
+    /// by a nearest-sampled texel edge (only against the oracle),
+    pub explained_texel: usize,
+    /// by a shadow's edge band (only against the oracle, `shadow::oracle`),
+    pub explained_shadow: usize,
     /// and by nothing (any one fails the lit-scene rules).
     pub unexplained: usize,
     /// Largest channel difference at an unexplained pixel.
@@ -197,8 +201,17 @@ impl MeshFigures {
             Some(n) => format!(", visible triangle differs at {n}"),
             None => String::new(),
         };
+        let texel = match self.explained_texel {
+            0 => String::new(),
+            n => format!(", texel edge {n}"),
+        };
+        let shadow = if self.explained_shadow > 0 {
+            format!(", shadow edge {}", self.explained_shadow)
+        } else {
+            String::new()
+        };
         format!(
-            "coverage mismatch {}, differing {} ({:.4}%), max diff {}/255, beyond {}/255: {} (depth tie {}, lighting discontinuity {}, unexplained {}){ids}",
+            "coverage mismatch {}, differing {} ({:.4}%), max diff {}/255, beyond {}/255: {} (depth tie {}, lighting discontinuity {}{texel}{shadow}, unexplained {}){ids}",
             self.coverage_mismatch,
             self.differing,
             100.0 * self.differing_share(),
@@ -253,6 +266,8 @@ pub fn mesh_figures_with(
             match explain(i) {
                 Some(Explanation::DepthTie) => f.explained_tie += 1,
                 Some(Explanation::Lighting) => f.explained_lighting += 1,
+                Some(Explanation::Texel) => f.explained_texel += 1,
+                Some(Explanation::ShadowEdge) => f.explained_shadow += 1,
                 None => {
                     f.unexplained += 1;
                     f.max_unexplained_diff = f.max_unexplained_diff.max(d);
@@ -363,14 +378,7 @@ impl MeshComparison {
 /// A background colour that no line of `lines` uses, so a wireframe's
 /// coverage can be read from its colours.
 pub fn free_background(lines: &Scene2D) -> [u8; 3] {
-    let used: std::collections::HashSet<[u8; 3]> = lines
-        .shapes
-        .iter()
-        .map(|s| match s {
-            Shape::Line(l) => l.color,
-            Shape::Polygon(p) => p.color,
-        })
-        .collect();
+    let used: std::collections::HashSet<[u8; 3]> = lines.shapes.iter().map(Shape::color).collect();
     (0u32..)
         .map(|n| [(n >> 16) as u8, (n >> 8) as u8, n as u8])
         .find(|c| !used.contains(c))
@@ -584,9 +592,15 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
             continue;
         };
         let mut figures = mesh_figures_with(&fa.frame.image, &fb.frame.image, coverage, |i| {
-            oracle
-                .as_ref()
-                .and_then(|o| o.explain(i, rule.lighting_explains()))
+            oracle.as_ref().and_then(|o| {
+                let seen = match rule {
+                    Rule::Oracle => o.explain_against_oracle(i),
+                    _ => o.explain(i, rule.lighting_explains()),
+                };
+                seen.or_else(|| {
+                    (rule == Rule::Oracle && o.shadow_edge(i)).then_some(Explanation::ShadowEdge)
+                })
+            })
         });
         // Reported for every pair; only a GPU pair fails on it.
         figures.visibility_mismatch =

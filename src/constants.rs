@@ -83,6 +83,11 @@ pub const SPECULAR_PHONG: u32 = 1;
 /// own bindings follow.
 pub const LIGHTS_BINDING: u32 = 0;
 pub const MATERIALS_BINDING: u32 = 1;
+/// Texture sampling (`texture.glsl`): a material without a texture (GLSL:
+/// `0xffffffffu`), and the mode bits of one with a texture.
+pub const TEXTURE_NONE: u32 = u32::MAX;
+pub const TEXTURE_BILINEAR: u32 = 1;
+pub const TEXTURE_MIPMAPS: u32 = 2;
 /// Push-constant flag of the 3D compute passes: the depth plane's
 /// multiply-adds are fused, as llvmpipe fuses them on an FMA host.
 pub const DEPTH_FLAG_FUSED: u32 = 1;
@@ -145,6 +150,12 @@ pub const RAY_OP_INTERSECTION: u32 = 17;
 pub const RAY_OP_DIFFERENCE: u32 = 18;
 /// The ray caster's per-pixel "no hit" item (GLSL: `0xffffffffu`).
 pub const RAY_NO_ITEM: u32 = u32::MAX;
+/// Circle algorithms (`CircleAlgorithm::code`).
+pub const CIRCLE_EXPLICIT: u32 = 0;
+pub const CIRCLE_DDA: u32 = 1;
+pub const CIRCLE_MIDPOINT: u32 = 2;
+/// Fractional bits of the DDA circle's fixed-point position.
+pub const CIRCLE_DDA_BITS: u32 = 16;
 
 /// The `#define` block for GLSL: one line per constant above.
 pub fn glsl_header() -> String {
@@ -181,6 +192,8 @@ pub fn glsl_header() -> String {
         ("SPECULAR_PHONG", SPECULAR_PHONG as i64),
         ("LIGHTS_BINDING", LIGHTS_BINDING as i64),
         ("MATERIALS_BINDING", MATERIALS_BINDING as i64),
+        ("TEXTURE_BILINEAR", TEXTURE_BILINEAR as i64),
+        ("TEXTURE_MIPMAPS", TEXTURE_MIPMAPS as i64),
         ("DEPTH_FLAG_FUSED", DEPTH_FLAG_FUSED as i64),
         ("FLAG_WRITE_IDS", FLAG_WRITE_IDS as i64),
         ("CULL_NONE", CULL_NONE as i64),
@@ -208,6 +221,10 @@ pub fn glsl_header() -> String {
         ("RAY_OP_UNION", RAY_OP_UNION as i64),
         ("RAY_OP_INTERSECTION", RAY_OP_INTERSECTION as i64),
         ("RAY_OP_DIFFERENCE", RAY_OP_DIFFERENCE as i64),
+        ("CIRCLE_EXPLICIT", CIRCLE_EXPLICIT as i64),
+        ("CIRCLE_DDA", CIRCLE_DDA as i64),
+        ("CIRCLE_MIDPOINT", CIRCLE_MIDPOINT as i64),
+        ("CIRCLE_DDA_BITS", CIRCLE_DDA_BITS as i64),
     ];
     let mut s = String::from("// Generated from src/constants.rs; do not edit.\n");
     for (name, value) in items {

@@ -228,13 +228,37 @@ fn default_render_and_compare_every_example() {
                 assert!(p["rule"].is_string(), "{p}");
             }
         } else {
-            let n = BUILTIN.len();
+            // Only circles may leave a strategy out (graphics, binned and
+            // spans draw none); every other pair is compared.
+            let skipped: Vec<&str> = v["skipped"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|s| {
+                    let reason = s["reason"].as_str().unwrap();
+                    assert!(
+                        reason.starts_with("draws no circles"),
+                        "{}: {s}",
+                        scene.display()
+                    );
+                    s["strategy"].as_str().unwrap()
+                })
+                .collect();
+            let n = BUILTIN.len() - skipped.len();
             assert_eq!(pairs.len(), n * (n - 1) / 2);
             for p in pairs {
                 assert_eq!(p["differing_pixels"], 0, "{}: {p}", scene.display());
             }
         }
-        for k in BUILTIN.iter().map(|r| r.info.name) {
+        let skipped: Vec<&str> = v["skipped"]
+            .as_array()
+            .map(|a| a.iter().filter_map(|s| s["strategy"].as_str()).collect())
+            .unwrap_or_default();
+        for k in BUILTIN
+            .iter()
+            .map(|r| r.info.name)
+            .filter(|k| !skipped.contains(k))
+        {
             assert!(
                 v["timings_ms"][k].as_f64().is_some(),
                 "{}: timing {k}",
@@ -620,7 +644,11 @@ fn bench_writes_the_sweep_and_times_one_scene() {
     let drawing = BUILTIN.iter().filter(|r| r.info.draws.polygons).count();
     assert_eq!(timings.len(), drawing, "{v}");
     // The ray caster draws no 2D scenes and says so.
-    assert_eq!(v["skipped"].as_array().unwrap().len(), BUILTIN.len() - drawing, "{v}");
+    assert_eq!(
+        v["skipped"].as_array().unwrap().len(),
+        BUILTIN.len() - drawing,
+        "{v}"
+    );
     for t in timings {
         assert_eq!(t["frames"], 2, "{t}");
         assert!(t["median_ms"].as_f64().unwrap() >= 0.0, "{t}");
@@ -690,6 +718,10 @@ fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
         "max_move_subpx",
         "wrong_px",
         "contested_px",
+        "wang_bound",
+        "wang_uniform_triangles",
+        "max_radial_px",
+        "gaps",
     ] {
         assert!(header.iter().any(|h| h == column), "{column}: {header:?}");
     }
@@ -705,6 +737,8 @@ fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
         "tessellation",
         "geometry-precision",
         "depth",
+        "patches",
+        "circles",
     ] {
         assert!(rows.iter().any(|r| &r[col("knob")] == knob), "{knob}");
     }
@@ -742,6 +776,8 @@ fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
         "## tessellation",
         "## geometry-precision",
         "## depth",
+        "## patches",
+        "## circles",
         "## Notes",
     ] {
         assert!(md.contains(heading), "{heading}: {md}");
@@ -755,6 +791,8 @@ fn bench_accuracy_writes_the_csv_markdown_plots_and_strips() {
         "tessellation",
         "geometry-precision",
         "depth",
+        "patches",
+        "circles",
         "overall",
     ] {
         let svg = std::fs::read_to_string(dir.join(format!("{plot}.svg"))).unwrap();

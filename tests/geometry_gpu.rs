@@ -134,7 +134,12 @@ fn examples() -> Vec<(String, Scene3D)> {
     for path in names {
         let text = std::fs::read_to_string(&path).unwrap();
         if file3d::is_3d(&text) {
-            let scene = file3d::load(&path, &LIMITS).unwrap_or_else(|e| panic!("{e}"));
+            let mut scene = file3d::load(&path, &LIMITS).unwrap_or_else(|e| panic!("{e}"));
+            // The GPU stage carries no texture coordinates (a textured scene
+            // is refused there): its geometry is compared untextured.
+            for m in &mut scene.materials {
+                m.texture = None;
+            }
             out.push((
                 path.file_stem().unwrap().to_string_lossy().into_owned(),
                 scene,
@@ -234,6 +239,7 @@ fn random_mesh(rng: &mut Pcg64, triangles: usize) -> Mesh {
         positions,
         normals,
         triangles: tris,
+        uvs: Vec::new(),
     }
 }
 
@@ -291,6 +297,8 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
         kd: DVec3::splat(0.7),
         ks: DVec3::splat(0.2),
         ns: 10.0,
+        transmission: None,
+        texture: None,
     };
     Scene3D {
         width,
@@ -311,6 +319,9 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
         lights: Vec::new(),
         materials: vec![material.clone(), material.clone(), material],
         objects,
+        transparency_layers: 8,
+        textures: Vec::new(),
+        animation: None,
     }
 }
 
@@ -459,6 +470,17 @@ fn the_pipeline_draws_the_gpu_stage_output_as_the_cpu_stage_render() {
         let on_device = g.render_mesh("graphics", &scene, Variant::Specialised);
         g.inner().set_geometry(GeometryStage::Cpu).unwrap();
         assert_eq!(cpu.geometry, GeometryStage::Cpu);
+        if on_device.effects.transparency() {
+            // The GPU stage does not partition transparent triangles, so
+            // such a scene takes the host stage (docs/transparency.md).
+            assert_eq!(on_device.geometry, GeometryStage::Cpu, "{name}");
+            assert_same(
+                &format!("geometry-gpu-{name}"),
+                ("cpu-stage", &cpu.frame.image),
+                ("gpu-stage setting", &on_device.frame.image),
+            );
+            continue;
+        }
         assert_eq!(on_device.geometry, GeometryStage::Gpu, "{name}");
         assert!(
             on_device
@@ -506,6 +528,7 @@ fn output_past_the_first_capacity_grows_the_buffers() {
             normals: [0, 1, 2],
             material: 0,
         }],
+        uvs: Vec::new(),
     };
     scene.objects.truncate(1);
     scene.objects[0].mesh = mesh;

@@ -473,6 +473,15 @@ fn every_example_renders_with_msaa() {
     };
     for path in paths {
         let scene = load_any(&path, &limits).unwrap_or_else(|e| panic!("{e}"));
+        if let AnyScene::Flat(s) = &scene {
+            if s.shapes
+                .iter()
+                .any(|x| matches!(x, trazo::scene::Shape::Circle(_)))
+            {
+                // the pipeline draws no circles (nor does any anti-aliasing)
+                continue;
+            }
+        }
         let mut g = gpu();
         let r = g.inner();
         let name = path.display();
@@ -480,6 +489,20 @@ fn every_example_renders_with_msaa() {
             // The pipeline draws Bresenham lines only, as without MSAA.
             AnyScene::Flat(s) => {
                 r.render_aa("graphics", s, Some(LineAlgorithm::Bresenham), &msaa())
+            }
+            // The pipeline peels transparent layers at one sample per pixel
+            // only, and says so (docs/transparency.md).
+            AnyScene::Space(s) if trazo::shade::Effects::of(s).transparency() => {
+                let e = r
+                    .render_mesh_aa("graphics", s, Variant::Specialised, &msaa())
+                    .err()
+                    .unwrap_or_else(|| panic!("{name}: transparency under MSAA drew"));
+                assert!(
+                    matches!(e, GpuError::Unsupported { .. }) && e.to_string().contains("MSAA"),
+                    "{name}: {e}"
+                );
+                drop(g);
+                continue;
             }
             AnyScene::Space(s) => {
                 let mut s = (**s).clone();

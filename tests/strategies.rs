@@ -43,6 +43,7 @@ const HOST_COPY: StrategyInfo = StrategyInfo {
         meshes: false,
         msaa: false,
         rays: false,
+        circles: false,
     },
     runs: Runs::Device,
 };

@@ -41,10 +41,12 @@ use super::compute::{
 };
 use super::compute_mesh::{make_variant, pack_rgba, LightInputs, Variant};
 use super::mesh::{push_vertices, GpuVertex};
+use super::peel::{transparent_split, Finder, Peel, STATE_BYTES_PER_PIXEL};
 use super::strategy::{
     Context, Drawn, Draws, Job, MeshJob, RasterStrategy, Registration, Runs, StrategyInfo,
     TargetUse,
 };
+use super::textures::TextureBuffers;
 use super::PassTime;
 use crate::constants::{
     BIN_GRID_FINE_ITEMS, BIN_GRID_OVERFLOW, BIN_GRID_RUN_WORDS, BIN_GRID_WORDS, BIN_ITEM_TILES,
@@ -405,6 +407,9 @@ pub struct Binned {
     batches: Vec<BatchBuffers>,
     /// 2D: lines and colours; 3D: lights and materials.
     shared: [Resident; 4],
+    textures: TextureBuffers,
+    /// 3D: the shadow maps and their lookup data.
+    shadows: Resident,
     tiles: Tiles,
     ids: Scratch,
     vis: Scratch,
@@ -417,6 +422,8 @@ pub struct Binned {
     /// Runs the fine work items are dealt into (INTERLEAVE; 1 turns the
     /// interleaving off, to measure what it does).
     pub interleave: u32,
+    /// The transparent layers, for scenes that have them.
+    peel: Peel,
 }
 
 impl Binned {
@@ -476,6 +483,8 @@ impl Binned {
                 Resident::per_frame("binned lights", usage),
                 Resident::new("binned materials", usage),
             ],
+            textures: TextureBuffers::default(),
+            shadows: Resident::per_frame("binned shadows", usage),
             tiles: Tiles::new(),
             ids: Scratch::new(
                 "binned id buffer",
@@ -489,10 +498,12 @@ impl Binned {
             loop_budget: LOOP_BUDGET,
             sentinel_passes: SENTINEL_PASSES,
             interleave: INTERLEAVE,
+            peel: Peel::default(),
         })
     }
 
     pub fn destroy(self, gpu: &Gpu) {
+        self.peel.destroy(gpu);
         for p in [
             self.count,
             self.scan_blocks,
@@ -517,6 +528,8 @@ impl Binned {
         for r in self.shared {
             r.destroy(gpu);
         }
+        self.textures.destroy(gpu);
+        self.shadows.destroy(gpu);
         self.tiles.destroy(gpu);
         self.ids.destroy(gpu);
         self.vis.destroy(gpu);
@@ -752,6 +765,12 @@ impl Binned {
                     colors.push(pack(l.color));
                     lines.push(gpu_line(index, l, lines_as, self.loop_budget)?);
                 }
+                Shape::Circle(_) => {
+                    return Err(GpuError::Unsupported {
+                        strategy: "binned",
+                        reason: "draws no circles".into(),
+                    })
+                }
                 Shape::Polygon(p) => {
                     colors.push(pack(p.color));
                     let rect = tile_rect(&p.points, w, h, clip);
@@ -915,16 +934,44 @@ impl Binned {
             slot.insert(make_variant(gpu, cx.compiler, effects)?);
         }
         let (w, h) = (scene.width, scene.height);
-        let batches = mesh_batches(gpu, triangles, w, h);
+        // Transparent triangles (a partitioned suffix) are peeled after the
+        // opaque ones are drawn.
+        let split = transparent_split(scene, triangles);
+        let opaque = &triangles[..split.unwrap_or(triangles.len())];
+        let batches = mesh_batches(gpu, opaque, w, h);
         cx.hold(&mut self.shared[2], &shade_pack::lights(scene))?;
         cx.hold(
             &mut self.shared[3],
             bytemuck::cast_slice(&shade_pack::materials(scene)),
         )?;
-        let slicing = Slicing::new(gpu, w, h, 8);
+        let shadows = cx.shadows;
+        cx.hold(&mut self.shadows, shadows)?;
+        if self.variants[&effects].textures {
+            self.textures.hold(cx, scene)?;
+        }
+        let per_pixel = if split.is_some() {
+            STATE_BYTES_PER_PIXEL
+        } else {
+            8
+        };
+        let slicing = Slicing::new(gpu, w, h, per_pixel);
         self.vis
             .ensure(gpu, u64::from(slicing.rows) * u64::from(w) * 8)?;
         self.prepare(cx, &batches, &slicing)?;
+        if let Some(split) = split {
+            self.peel.prepare(
+                cx,
+                scene,
+                triangles,
+                split,
+                effects,
+                slicing.rows,
+                Finder::Compute {
+                    opaque: self.vis.buffer(),
+                },
+                [self.shared[2].buffer(), self.shared[3].buffer()],
+            )?;
+        }
         let chunk = fine_chunk(None, self.loop_budget, self.sentinel_passes);
         let completion = Completion::new(gpu, PASSES, self.sentinel_passes)?;
         let result = (|| {
@@ -938,6 +985,7 @@ impl Binned {
                     batches: &batches,
                     slicing,
                     chunk,
+                    peel: split.is_some(),
                 },
                 &completion,
                 &pool,
@@ -946,6 +994,10 @@ impl Binned {
             r
         })();
         completion.destroy(gpu);
+        if split.is_some() && result.is_ok() {
+            let slices = u64::from(h.div_ceil(slicing.rows));
+            cx.layers = Some(self.peel.finish(scene, slices)?);
+        }
         result
     }
 
@@ -970,6 +1022,8 @@ impl Binned {
                 shared: [lights, materials, vis],
                 vertices: bb.vertices.buffer(),
                 colors: bb.colors.buffer(),
+                textures: variant.textures.then(|| self.textures.buffers()),
+                shadows: self.shadows.buffer(),
             };
             let (light, shade) = variant.sets(gpu, pool, target, inputs)?;
             sets.push((bin, light, shade));
@@ -978,7 +1032,9 @@ impl Binned {
         let (w, h) = (slicing.width, slicing.height);
         let slices = h.div_ceil(slicing.rows);
         let runs = slices * m.batches.len() as u32;
-        cx.timer.ensure_capacity(gpu, 3 + 2 * slices + 4 * runs)?;
+        let layer_marks = if m.peel { 2 * slices } else { 0 };
+        cx.timer
+            .ensure_capacity(gpu, 3 + 2 * slices + 4 * runs + layer_marks)?;
         let d = &gpu.device;
         let per_vertex = m.scene.shading != ShadingModel::Phong;
         let fused = if host_fuses() { DEPTH_FLAG_FUSED } else { 0 };
@@ -1049,6 +1105,11 @@ impl Binned {
                     runs.map(|(b, &(_, _, shade))| (shade, shade_push(0, row0, rows, b))),
                 );
                 timer.mark(gpu, cmd, "shade")?;
+                if m.peel {
+                    barrier(d, cmd, &[memory_barrier(COMPUTE, COMPUTE)], &[]);
+                    self.peel
+                        .record_compute_slice(gpu, cmd, timer, m.scene, m.effects, row0)?;
+                }
             }
             completion.record_host_read(gpu, cmd);
             Ok(TargetUse {
@@ -1079,6 +1140,8 @@ struct Mesh<'a> {
     batches: &'a [Batch],
     slicing: Slicing,
     chunk: u32,
+    /// Fold the transparent layers (`Binned::peel`) after each slice.
+    peel: bool,
 }
 
 /// The geometry stage's triangles in batches; triangle ids stay global
@@ -1101,7 +1164,10 @@ pub const REGISTRATION: Registration = Registration {
     info: StrategyInfo {
         name: "binned",
         about: "compute shaders: primitives binned into 8x8-pixel tiles (count, prefix sum, scatter), then per-pixel integer edge functions per tile (after Laine & Karras 2011); lines by the compute line pass",
-        draws: Draws::EVERYTHING,
+        draws: Draws {
+            circles: false,
+            ..Draws::EVERYTHING
+        },
         runs: Runs::Device,
     },
     make: |gpu| Ok(Box::new(Binned::new(gpu)?)),

@@ -25,8 +25,10 @@ use super::compute::{
     dispatch_1d, merge_by_pass, push_items, rows_per_item, slice_rows, GpuPolygon, Push,
 };
 use super::mesh::{push_vertices, GpuVertex};
+use super::peel::{transparent_split, Finder, Peel, STATE_BYTES_PER_PIXEL};
 use super::per_triangle::{check_target, order_tiles, push_tiles, tile_shape, Routing};
 use super::strategy::{Context, MeshJob, TargetUse};
+use super::textures::TextureBuffers;
 use super::PassTime;
 use crate::constants::{
     DEPTH_FLAG_FUSED, FLAG_WRITE_IDS, LOOP_BUDGET, RULE_NON_ZERO, WORKGROUP_SIZE,
@@ -48,6 +50,8 @@ use crate::shade::{pack, Effects};
 pub(super) struct Variant {
     pub(super) light: Pipeline,
     pub(super) shade: Pipeline,
+    /// The shade pass binds the texture buffers (7, 8).
+    pub(super) textures: bool,
 }
 
 /// What one batch's lighting passes read, besides the variant.
@@ -57,6 +61,10 @@ pub(super) struct LightInputs<'a> {
     pub(super) vertices: &'a Buffer,
     /// The lit vertex colours, written by the light pass.
     pub(super) colors: &'a Buffer,
+    /// The texture table and texels, for a variant that samples textures.
+    pub(super) textures: Option<[&'a Buffer; 2]>,
+    /// The shadow maps and their lookup data (`shadow::pack`).
+    pub(super) shadows: &'a Buffer,
 }
 
 impl Variant {
@@ -80,19 +88,23 @@ impl Variant {
                 Resource::Buffer(inputs.colors),
             ],
         )?;
-        let shade = pool.set(
-            gpu,
-            self.shade.set_layout,
-            &[
-                Resource::Buffer(lights),
-                Resource::Buffer(materials),
-                Resource::Buffer(vis),
-                Resource::Buffer(inputs.vertices),
-                Resource::Buffer(inputs.colors),
-                Resource::StorageImage(target.color.view),
-                Resource::StorageImage(target.ids.view),
-            ],
-        )?;
+        let mut resources = vec![
+            Resource::Buffer(lights),
+            Resource::Buffer(materials),
+            Resource::Buffer(vis),
+            Resource::Buffer(inputs.vertices),
+            Resource::Buffer(inputs.colors),
+            Resource::StorageImage(target.color.view),
+            Resource::StorageImage(target.ids.view),
+            Resource::Buffer(inputs.shadows),
+        ];
+        if self.textures {
+            let [info, texels] = inputs
+                .textures
+                .ok_or_else(|| GpuError::Limit("the texture buffers were not held".into()))?;
+            resources.extend([Resource::Buffer(info), Resource::Buffer(texels)]);
+        }
+        let shade = pool.set(gpu, self.shade.set_layout, &resources)?;
         Ok((light, shade))
     }
 
@@ -142,6 +154,9 @@ pub struct ComputeMesh {
     variants: HashMap<Effects, Variant>,
     /// Lights, materials; the visibility buffer.
     shared: [Resident; 2],
+    textures: TextureBuffers,
+    /// The shadow maps and their lookup data (per frame: camera-relative).
+    shadows: Resident,
     vis: Scratch,
     per_batch: Vec<BatchBuffers>,
     completion: Option<Completion>,
@@ -149,6 +164,8 @@ pub struct ComputeMesh {
     /// Passes of the completion sentinel (SENTINEL_PASSES; others only to
     /// test that truncation is detected).
     pub(crate) sentinel_passes: u32,
+    /// The transparent layers, for scenes that have them.
+    peel: Peel,
 }
 
 /// One batch of consecutive triangles, small enough that every buffer it
@@ -348,6 +365,8 @@ impl ComputeMesh {
                 Resident::per_frame("mesh lights", usage),
                 Resident::new("mesh materials", usage),
             ],
+            textures: TextureBuffers::default(),
+            shadows: Resident::per_frame("mesh shadows", usage),
             vis: Scratch::new(
                 "mesh visibility buffer",
                 usage | vk::BufferUsageFlags::TRANSFER_DST,
@@ -356,6 +375,7 @@ impl ComputeMesh {
             completion: None,
             pool: FramePool::default(),
             sentinel_passes: SENTINEL_PASSES,
+            peel: Peel::default(),
         })
     }
 
@@ -363,6 +383,8 @@ impl ComputeMesh {
         for r in self.shared {
             r.destroy(gpu);
         }
+        self.textures.destroy(gpu);
+        self.shadows.destroy(gpu);
         self.vis.destroy(gpu);
         for b in self.per_batch {
             b.destroy(gpu);
@@ -371,6 +393,7 @@ impl ComputeMesh {
             c.destroy(gpu);
         }
         self.pool.destroy(gpu);
+        self.peel.destroy(gpu);
         if let Some(r) = self.raster {
             r.destroy(gpu);
         }
@@ -406,12 +429,26 @@ impl ComputeMesh {
         if self.routing.uses_triangle_pass() {
             check_target(scene.width, scene.height)?;
         }
-        let batches = batches(triangles, scene.width, scene.height, range, &self.routing);
+        // Transparent triangles (a partitioned suffix) are peeled after the
+        // opaque ones are drawn.
+        let split = transparent_split(scene, triangles);
+        let opaque = &triangles[..split.unwrap_or(triangles.len())];
+        let batches = batches(opaque, scene.width, scene.height, range, &self.routing);
         let lights = pack::lights(scene);
         let materials = pack::materials(scene);
         cx.hold(&mut self.shared[0], &lights)?;
         cx.hold(&mut self.shared[1], bytemuck::cast_slice(&materials))?;
-        let rows = slice_rows(gpu, scene.width, scene.height, 8);
+        let shadows = cx.shadows;
+        cx.hold(&mut self.shadows, shadows)?;
+        if variant.textures {
+            self.textures.hold(cx, scene)?;
+        }
+        let per_pixel = if split.is_some() {
+            STATE_BYTES_PER_PIXEL
+        } else {
+            8
+        };
+        let rows = slice_rows(gpu, scene.width, scene.height, per_pixel);
         self.vis
             .ensure(gpu, u64::from(rows) * u64::from(scene.width) * 8)?;
         while self.per_batch.len() < batches.len() {
@@ -426,8 +463,23 @@ impl ComputeMesh {
             &["visibility", "triangles"],
             self.sentinel_passes,
         )?;
+        if let Some(split) = split {
+            self.peel.prepare(
+                cx,
+                scene,
+                triangles,
+                split,
+                effects,
+                rows,
+                Finder::Compute {
+                    opaque: self.vis.buffer(),
+                },
+                [self.shared[0].buffer(), self.shared[1].buffer()],
+            )?;
+        }
         let pool = self.pool.begin(gpu, 4 * batches.len() as u32)?;
-        record_and_run(
+        let peel = split.map(|_| &self.peel);
+        let passes = record_and_run(
             cx,
             (raster, self.triangles.as_ref()),
             variant,
@@ -440,11 +492,19 @@ impl ComputeMesh {
                     self.shared[1].buffer(),
                     self.vis.buffer(),
                 ],
+                shadows: self.shadows.buffer(),
                 per_batch: &self.per_batch[..batches.len()],
+                textures: variant.textures.then(|| self.textures.buffers()),
                 completion,
                 pool,
+                peel: peel.map(|p| (p, effects)),
             },
-        )
+        )?;
+        if let Some(p) = peel {
+            let slices = u64::from(scene.height.div_ceil(rows));
+            cx.layers = Some(p.finish(scene, slices)?);
+        }
+        Ok(passes)
     }
 }
 
@@ -459,27 +519,24 @@ pub(super) fn make_variant(
     let light_spv = effects.spirv(compiler, "light_vertices.comp")?;
     let shade_spv = effects.spirv(compiler, "shade_mesh.comp")?;
     let light = pipeline::compute(gpu, &light_spv, &[sb, sb, sb, sb], push)?;
-    let shade = match pipeline::compute(
-        gpu,
-        &shade_spv,
-        &[
-            sb,
-            sb,
-            sb,
-            sb,
-            sb,
-            vk::DescriptorType::STORAGE_IMAGE,
-            vk::DescriptorType::STORAGE_IMAGE,
-        ],
-        push,
-    ) {
+    let image = vk::DescriptorType::STORAGE_IMAGE;
+    let textures = effects.samples_textures();
+    let mut bindings = vec![sb, sb, sb, sb, sb, image, image, sb];
+    if textures {
+        bindings.extend([sb, sb]);
+    }
+    let shade = match pipeline::compute(gpu, &shade_spv, &bindings, push) {
         Ok(p) => p,
         Err(e) => {
             light.destroy(gpu);
             return Err(e);
         }
     };
-    Ok(Variant { light, shade })
+    Ok(Variant {
+        light,
+        shade,
+        textures,
+    })
 }
 
 /// What one frame's recording reads.
@@ -490,9 +547,13 @@ struct Run<'a> {
     batches: &'a [Batch],
     /// Lights, materials, the visibility buffer.
     shared: [&'a Buffer; 3],
+    shadows: &'a Buffer,
     per_batch: &'a [BatchBuffers],
+    textures: Option<[&'a Buffer; 2]>,
     completion: &'a Completion,
     pool: &'a DescriptorPool,
+    /// The transparent layers and the variant that shades them.
+    peel: Option<(&'a Peel, Effects)>,
 }
 
 /// The descriptor sets of one batch: raster (scanline and per-triangle),
@@ -519,9 +580,12 @@ fn record_and_run(
         scene,
         batches,
         shared,
+        shadows,
         per_batch,
+        textures,
         completion,
         pool,
+        peel,
     } = run;
     let vis = shared[2];
     let mut sets = Vec::with_capacity(per_batch.len());
@@ -530,6 +594,8 @@ fn record_and_run(
             shared,
             vertices: bb.vertices.buffer(),
             colors: bb.colors.buffer(),
+            textures,
+            shadows,
         };
         let (light, shade) = variant.sets(gpu, pool, target, inputs)?;
         let triangles = match triangles {
@@ -567,7 +633,9 @@ fn record_and_run(
     }
     let (w, h) = (scene.width, scene.height);
     let rows = slice_rows(gpu, w, h, 8);
-    cx.timer.ensure_capacity(gpu, 4 + 3 * h.div_ceil(rows))?;
+    let per_slice = if peel.is_some() { 5 } else { 3 };
+    cx.timer
+        .ensure_capacity(gpu, 4 + per_slice * h.div_ceil(rows))?;
     let d = &gpu.device;
     let stage = vk::ShaderStageFlags::COMPUTE;
     let (transfer, compute) = (Access::TRANSFER_WRITE_BUFFER, Access::COMPUTE_RW_BUFFER);
@@ -652,6 +720,10 @@ fn record_and_run(
                 runs.map(|(b, set)| (set.shade, push(0, row0, Some(b)))),
             );
             timer.mark(gpu, cmd, "shade")?;
+            if let Some((p, effects)) = peel {
+                barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+                p.record_compute_slice(gpu, cmd, timer, scene, effects, row0)?;
+            }
             row0 += rows;
             if row0 < h {
                 barrier(d, cmd, &[memory_barrier(compute, transfer)], &[]);

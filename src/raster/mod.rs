@@ -16,9 +16,11 @@ pub mod graphics_mesh;
 pub mod hybrid;
 pub mod line_spans;
 pub mod mesh;
+pub mod peel;
 pub mod per_triangle;
 pub mod rays;
 pub mod strategy;
+pub mod textures;
 
 use image::RgbaImage;
 
@@ -33,6 +35,8 @@ pub struct Frame {
     /// Raster time (readback excluded): GPU timestamps for the GPU paths,
     /// wall clock for the CPU path.
     pub total_ms: f64,
+    /// 3D frames with transparent layers: what the layer passes found.
+    pub layers: Option<peel::LayerStats>,
 }
 
 impl Frame {
@@ -45,6 +49,7 @@ impl Frame {
                 ms,
             }],
             total_ms: ms,
+            layers: None,
         }
     }
 
@@ -60,6 +65,7 @@ impl Frame {
             image,
             passes,
             total_ms,
+            layers: None,
         }
     }
 }

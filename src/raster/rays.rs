@@ -50,6 +50,7 @@ pub const REGISTRATION: Registration = Registration {
             meshes: false,
             msaa: false,
             rays: true,
+            circles: false,
         },
         runs: Runs::Device,
     },
@@ -226,11 +227,7 @@ pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
         };
         let n = mesh.triangles.len();
         let groups = n.div_ceil(RAY_GROUP);
-        p.bound(
-            mesh.triangles.iter().flat_map(placed),
-            k as u32,
-            n + groups,
-        );
+        p.bound(mesh.triangles.iter().flat_map(placed), k as u32, n + groups);
         for (g, t) in mesh.triangles.iter().enumerate() {
             if g % RAY_GROUP == 0 {
                 let group = &mesh.triangles[g..(g + RAY_GROUP).min(n)];
@@ -391,6 +388,23 @@ impl Rays {
                 what: "shaderFloat64, which the ray caster (f64 throughout) needs".into(),
             });
         };
+        // Effects it does not cast rays for yet: refused, not dropped.
+        let wanted = Effects::of(scene);
+        let missing: Vec<&str> = [
+            (wanted.shadows(), "shadows"),
+            (wanted.transparency(), "transparency"),
+            (wanted.textures, "textures"),
+        ]
+        .iter()
+        .filter(|(on, _)| *on)
+        .map(|(_, name)| *name)
+        .collect();
+        if !missing.is_empty() {
+            return Err(GpuError::Unsupported {
+                strategy: "rays",
+                reason: format!("casts no rays for {} yet", missing.join(", ")),
+            });
+        }
         if let std::collections::hash_map::Entry::Vacant(slot) = self.shades.entry(job.effects) {
             let code = job.effects.spirv(cx.compiler, "ray_shade.comp")?;
             let sb = vk::DescriptorType::STORAGE_BUFFER;

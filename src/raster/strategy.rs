@@ -55,6 +55,8 @@ pub struct Draws {
     /// visibility agrees with the rasterizers' away from edges only, and it
     /// writes no visible-triangle ids.
     pub rays: bool,
+    /// 2D circles and arcs (every `CircleAlgorithm`).
+    pub circles: bool,
 }
 
 impl Draws {
@@ -64,6 +66,7 @@ impl Draws {
         meshes: true,
         msaa: false,
         rays: false,
+        circles: true,
     };
 
     /// Why this strategy cannot draw `job`, if it cannot.
@@ -75,10 +78,15 @@ impl Draws {
                     .iter()
                     .filter(|s| matches!(s, Shape::Line(_)))
                     .count();
-                let polygons = scene.shapes.len() - lines;
+                let circles = scene
+                    .shapes
+                    .iter()
+                    .filter(|s| matches!(s, Shape::Circle(_)))
+                    .count();
+                let polygons = scene.shapes.len() - lines - circles;
                 let non_bresenham = scene.shapes.iter().any(|s| match s {
                     Shape::Line(l) => lines_as.unwrap_or(l.algorithm) != LineAlgorithm::Bresenham,
-                    Shape::Polygon(_) => false,
+                    Shape::Polygon(_) | Shape::Circle(_) => false,
                 });
                 if lines > 0 && self.lines == Lines::None {
                     Some(format!("draws no lines (the scene has {lines})"))
@@ -86,6 +94,8 @@ impl Draws {
                     Some("draws Bresenham lines only".into())
                 } else if polygons > 0 && !self.polygons {
                     Some(format!("draws no polygons (the scene has {polygons})"))
+                } else if circles > 0 && !self.circles {
+                    Some(format!("draws no circles (the scene has {circles})"))
                 } else {
                     None
                 }
@@ -104,6 +114,9 @@ impl Draws {
         }
         if self.polygons {
             parts.push("polygons");
+        }
+        if self.circles {
+            parts.push("circles");
         }
         if self.meshes {
             parts.push("3D meshes");
@@ -251,6 +264,11 @@ pub struct Context<'a> {
     /// Samples per pixel of the colour it draws: 1, or the MSAA count for a
     /// strategy whose `Draws::msaa` is true (the renderer checks).
     pub msaa: u32,
+    /// Set by a strategy that drew transparent layers: what they found.
+    pub layers: Option<crate::raster::peel::LayerStats>,
+    /// The bytes of the shadow-map buffer a 3D frame's shading binds
+    /// (`shadow::pack`; a header saying "no shadows" when none is cast).
+    pub shadows: &'a [u8],
 }
 
 /// How the target's images were last used when a recording ends.

@@ -56,6 +56,7 @@ pub const EXAMPLES: &[Example] = &[
         "revolution.toml",
         include_str!("../../assets/revolution.toml"),
     ),
+    shipped("shadows.toml", include_str!("../../assets/shadows.toml")),
     Example {
         file: "shapes.toml",
         text: super::file::SHAPES_SCENE,
@@ -64,6 +65,17 @@ pub const EXAMPLES: &[Example] = &[
     shipped(
         "spheres-gouraud.toml",
         include_str!("../../assets/spheres-gouraud.toml"),
+    ),
+    shipped(
+        "swept-patches.toml",
+        include_str!("../../assets/swept-patches.toml"),
+    ),
+    shipped("teapot.toml", include_str!("../../assets/teapot.toml")),
+    shipped("textured.toml", include_str!("../../assets/textured.toml")),
+    shipped("toolbox.toml", include_str!("../../assets/toolbox.toml")),
+    shipped(
+        "transparency.toml",
+        include_str!("../../assets/transparency.toml"),
     ),
     shipped(
         "wireframe.toml",

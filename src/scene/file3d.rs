@@ -9,6 +9,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::{DMat4, DVec2, DVec3};
 use serde::Deserialize;
@@ -17,8 +18,10 @@ use super::mesh::{self, Mesh, MeshMaterial};
 use super::normals::DEFAULT_CREASE_DEGREES;
 use super::source::{read_text, show, target_size, toml_error, Limits, SceneError};
 use super::space::{
-    Culling, Light, LightKind, Material, Object, Scene3D, ShadingModel, SpecularForm, Viewport,
+    Animation, Culling, Light, LightKind, Material, Object, Scene3D, ShadingModel, Shadow,
+    SpecularForm, Transmission, TransparencyForm, Viewport,
 };
+use super::texture::{Filter, MaterialTexture, Texture};
 use super::{gltf, obj};
 use super::{LineAlgorithm, COORD_MARGIN};
 use crate::geom::camera::{CameraSpec, LookAt, Phigs, Projection, Window};
@@ -56,12 +59,28 @@ struct RawScene {
     #[allow(dead_code)]
     seed: Option<serde::de::IgnoredAny>,
     ambient: Option<V3>,
+    transparency_layers: Option<i64>,
     #[serde(default)]
     lights: Vec<RawLight>,
     #[serde(default)]
     materials: BTreeMap<String, RawMaterial>,
     #[serde(default)]
     objects: Vec<RawObject>,
+    animation: Option<RawAnimation>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAnimation {
+    orbit: RawOrbit,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOrbit {
+    center: V3,
+    axis: Option<V3>,
+    degrees_per_frame: f64,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq, Eq)]
@@ -120,6 +139,11 @@ struct RawLight {
     attenuation: Option<V3>,
     exponent: Option<f64>,
     cutoff: Option<f64>,
+    shadows: Option<bool>,
+    shadow_map: Option<i64>,
+    shadow_bias: Option<f64>,
+    shadow_slope_bias: Option<f64>,
+    pcf: Option<i64>,
 }
 
 #[derive(Deserialize)]
@@ -129,6 +153,13 @@ struct RawMaterial {
     kd: Option<V3>,
     ks: Option<V3>,
     ns: Option<f64>,
+    kt: Option<f64>,
+    ot: Option<V3>,
+    transparency: Option<TransparencyForm>,
+    /// An image file (relative to the scene file) multiplying Ka and Kd.
+    texture: Option<String>,
+    filter: Option<Filter>,
+    mipmaps: Option<bool>,
 }
 
 #[derive(Deserialize)]
@@ -136,9 +167,12 @@ struct RawMaterial {
 struct RawObject {
     name: Option<String>,
     material: Option<String>,
+    /// Exactly one of `mesh`, `shape` and `patches`.
     mesh: Option<RawMesh>,
     /// An exact primitive or CSG tree ([`shape`]), instead of `mesh`.
     shape: Option<shape::RawShape>,
+    /// Bicubic patches ([`super::patches`]), tessellated at load.
+    patches: Option<super::patches::RawPatches>,
     #[serde(default)]
     transforms: Vec<RawTransform>,
 }
@@ -209,13 +243,24 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Scene3D, SceneError> {
 /// relative OBJ paths start.
 pub fn parse(text: &str, file: &str, dir: &Path, limits: &Limits) -> Result<Scene3D, SceneError> {
     let raw: RawScene = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
-    Checker { file, dir }.scene(raw, limits)
+    Checker {
+        file,
+        dir,
+        textures: Default::default(),
+    }
+    .scene(raw, limits)
 }
 
 struct Checker<'a> {
     file: &'a str,
     dir: &'a Path,
+    /// Textures read so far, and each file's index among them (a file
+    /// named by several materials is read once).
+    textures: std::cell::RefCell<TextureTable>,
 }
+
+/// The textures read, and each file's index among them.
+type TextureTable = (Vec<Arc<Texture>>, BTreeMap<PathBuf, u32>);
 
 impl Checker<'_> {
     fn invalid(&self, path: impl Into<String>, message: impl Into<String>) -> SceneError {
@@ -342,7 +387,7 @@ impl Checker<'_> {
         let mut triangles = 0usize;
         for (i, o) in raw.objects.into_iter().enumerate() {
             let path = format!("objects[{i}]");
-            let object = self.object(&path, o, &names, &mut materials)?;
+            let object = self.object(&path, o, &names, &mut materials, (&camera, &viewport))?;
             triangles += object.mesh.triangles.len();
             if triangles > MAX_TRIANGLES {
                 return Err(self.invalid(
@@ -352,13 +397,38 @@ impl Checker<'_> {
             }
             objects.push(object);
         }
+        let shading = raw.shading.unwrap_or(ShadingModel::Phong);
+        let textured = objects.iter().any(|o: &Object| {
+            o.materials
+                .iter()
+                .chain(std::iter::once(&o.material))
+                .any(|&m| materials[m as usize].texture.is_some())
+        });
+        if textured && shading != ShadingModel::Phong && raw.wireframe.is_none() {
+            return Err(self.invalid(
+                "shading",
+                "textured materials need shading = \"phong\" (flat and Gouraud light the vertices, not the texels)",
+            ));
+        }
+        if let Some(i) = lights.iter().position(|l: &Light| l.shadow.is_some()) {
+            if shading != ShadingModel::Phong || raw.wireframe.is_some() {
+                return Err(self.invalid(
+                    format!("lights[{i}].shadows"),
+                    "shadows need shading = \"phong\" and no wireframe (flat and Gouraud light per vertex)",
+                ));
+            }
+        }
+        let animation = match raw.animation {
+            Some(a) => Some(self.animation(&a.orbit)?),
+            None => None,
+        };
         Ok(Scene3D {
             width,
             height,
             background,
             camera,
             viewport,
-            shading: raw.shading.unwrap_or(ShadingModel::Phong),
+            shading,
             specular: raw.specular.unwrap_or(SpecularForm::Blinn),
             culling: raw.culling.unwrap_or(Culling::Camera),
             wireframe: raw.wireframe,
@@ -366,7 +436,74 @@ impl Checker<'_> {
             lights,
             materials,
             objects,
+            transparency_layers: self.count(
+                "transparency_layers",
+                raw.transparency_layers,
+                i64::from(crate::shade::transparency::DEFAULT_LAYERS),
+                1,
+                i64::from(crate::shade::transparency::MAX_LAYERS),
+            )?,
+            textures: self.textures.take().0,
+            animation,
         })
+    }
+
+    fn animation(&self, o: &RawOrbit) -> Result<Animation, SceneError> {
+        let center = self.vec3("animation.orbit.center", o.center)?;
+        let axis = self.unit("animation.orbit.axis", o.axis.unwrap_or([0.0, 1.0, 0.0]))?;
+        let degrees_per_frame =
+            self.finite("animation.orbit.degrees_per_frame", o.degrees_per_frame)?;
+        Ok(Animation {
+            center,
+            axis,
+            degrees_per_frame,
+        })
+    }
+
+    /// A light's shadow keys: all but `shadows` need `shadows = true`.
+    fn shadow(&self, path: &str, l: &RawLight) -> Result<Option<Shadow>, SceneError> {
+        if l.shadows != Some(true) {
+            self.reject(
+                path,
+                &[
+                    (l.shadow_map.is_some(), "shadow_map"),
+                    (l.shadow_bias.is_some(), "shadow_bias"),
+                    (l.shadow_slope_bias.is_some(), "shadow_slope_bias"),
+                    (l.pcf.is_some(), "pcf"),
+                ],
+                "a light without `shadows = true`",
+            )?;
+            return Ok(None);
+        }
+        let map = self.count(
+            &format!("{path}.shadow_map"),
+            l.shadow_map,
+            i64::from(Shadow::DEFAULT_MAP),
+            16,
+            4096,
+        )?;
+        let bias = |key: &str, v: Option<f64>, default: f64| -> Result<f64, SceneError> {
+            let path = format!("{path}.{key}");
+            let v = self.finite(&path, v.unwrap_or(default))?;
+            if (0.0..=1e6).contains(&v) {
+                Ok(v)
+            } else {
+                Err(self.invalid(
+                    path,
+                    format!("{} is outside [0, 1e6] (texel footprints)", show(v)),
+                ))
+            }
+        };
+        Ok(Some(Shadow {
+            map,
+            bias: bias("shadow_bias", l.shadow_bias, Shadow::DEFAULT_BIAS)?,
+            slope_bias: bias(
+                "shadow_slope_bias",
+                l.shadow_slope_bias,
+                Shadow::DEFAULT_SLOPE_BIAS,
+            )?,
+            pcf: self.count(&format!("{path}.pcf"), l.pcf, 1, 1, 8)?,
+        }))
     }
 
     fn background(&self, raw: Option<Vec<i64>>) -> Result<[u8; 4], SceneError> {
@@ -508,6 +645,7 @@ impl Checker<'_> {
     }
 
     fn light(&self, path: &str, l: RawLight) -> Result<Light, SceneError> {
+        let shadow = self.shadow(path, &l)?;
         let intensity = self.non_negative3(&format!("{path}.intensity"), l.intensity)?;
         let attenuation = |c: &Self| -> Result<[f64; 3], SceneError> {
             match l.attenuation {
@@ -588,6 +726,7 @@ impl Checker<'_> {
             kind,
             intensity,
             attenuation,
+            shadow,
         })
     }
 
@@ -596,12 +735,122 @@ impl Checker<'_> {
             Some(v) => self.non_negative3(&format!("{path}.{key}"), v),
             None => Ok(DVec3::splat(default)),
         };
+        let texture = match &m.texture {
+            Some(file) => Some(self.texture(
+                &format!("{path}.texture"),
+                &self.dir.join(file),
+                m.filter,
+                m.mipmaps,
+            )?),
+            None => {
+                for (key, set) in [
+                    ("filter", m.filter.is_some()),
+                    ("mipmaps", m.mipmaps.is_some()),
+                ] {
+                    if set {
+                        return Err(self.invalid(
+                            format!("{path}.{key}"),
+                            "applies only to a material with a texture",
+                        ));
+                    }
+                }
+                None
+            }
+        };
+        let transmission = self.transmission(path, m)?;
+        if transmission.is_some() && texture.is_some() {
+            // The layer passes light transparent fragments without sampling.
+            return Err(self.invalid(
+                format!("{path}.texture"),
+                "a transparent material (kt > 0) cannot have a texture yet",
+            ));
+        }
         Ok(Material {
             ka: get("ka", m.ka, 0.2)?,
             kd: get("kd", m.kd, 0.8)?,
             ks: get("ks", m.ks, 0.0)?,
             ns: self.ns(&format!("{path}.ns"), m.ns.unwrap_or(1.0))?,
+            transmission,
+            texture,
         })
+    }
+
+    /// Reads (once per file) the texture at `file` for the field `path`;
+    /// bilinear without mipmaps unless the material says otherwise.
+    fn texture(
+        &self,
+        path: &str,
+        file: &Path,
+        filter: Option<Filter>,
+        mipmaps: Option<bool>,
+    ) -> Result<MaterialTexture, SceneError> {
+        let mut table = self.textures.borrow_mut();
+        let index = match table.1.get(file) {
+            Some(&i) => i,
+            None => {
+                let t = Texture::load(file)
+                    .map_err(|e| self.invalid(path, format!("{}: {e}", file.display())))?;
+                let i = table.0.len() as u32;
+                table.0.push(Arc::new(t));
+                table.1.insert(file.to_path_buf(), i);
+                i
+            }
+        };
+        Ok(MaterialTexture {
+            texture: index,
+            filter: filter.unwrap_or(Filter::Bilinear),
+            mipmaps: mipmaps.unwrap_or(false),
+        })
+    }
+
+    /// `kt`, `ot` and `transparency`: Kt in [0, 1] (0 is opaque), Ot in
+    /// [0, 1] per channel and only with the filtered form (which it tints).
+    fn transmission(
+        &self,
+        path: &str,
+        m: &RawMaterial,
+    ) -> Result<Option<Transmission>, SceneError> {
+        let Some(kt) = m.kt else {
+            return match (m.transparency, m.ot) {
+                (Some(_), _) => Err(self.invalid(
+                    format!("{path}.transparency"),
+                    "needs `kt`, the transmission coefficient",
+                )),
+                (None, Some(_)) => Err(self.invalid(
+                    format!("{path}.ot"),
+                    "needs `kt` and transparency = \"filtered\"",
+                )),
+                (None, None) => Ok(None),
+            };
+        };
+        let kt = self.finite(&format!("{path}.kt"), kt)?;
+        if !(0.0..=1.0).contains(&kt) {
+            return Err(self.invalid(
+                format!("{path}.kt"),
+                format!("{} is outside 0..=1", show(kt)),
+            ));
+        }
+        let form = m.transparency.unwrap_or(TransparencyForm::Interpolated);
+        let ot = match m.ot {
+            Some(_) if form != TransparencyForm::Filtered => {
+                return Err(self.invalid(
+                    format!("{path}.ot"),
+                    "only the filtered form reads `ot` (set transparency = \"filtered\")",
+                ))
+            }
+            Some(v) => {
+                let ot = self.non_negative3(&format!("{path}.ot"), v)?;
+                if let Some(i) = v.iter().position(|c| *c > 1.0) {
+                    return Err(self.invalid(
+                        format!("{path}.ot[{i}]"),
+                        format!("{} is above 1", show(v[i])),
+                    ));
+                }
+                ot
+            }
+            None => DVec3::ONE,
+        };
+        Ok((kt > 0.0).then_some(Transmission { form, kt, ot }))
     }
 
     fn ns(&self, path: &str, ns: f64) -> Result<f64, SceneError> {
@@ -622,24 +871,8 @@ impl Checker<'_> {
         o: RawObject,
         names: &BTreeMap<String, u32>,
         materials: &mut Vec<Material>,
+        view: (&crate::geom::camera::Camera, &Viewport),
     ) -> Result<Object, SceneError> {
-        let (mesh, obj_materials, exact) = match (&o.mesh, &o.shape) {
-            (Some(m), None) => {
-                let (mesh, materials) = self.mesh(&format!("{path}.mesh"), m)?;
-                (mesh, materials, None)
-            }
-            (None, Some(s)) => {
-                let (mesh, exact) = self.shape(&format!("{path}.shape"), s)?;
-                (mesh, Vec::new(), Some(exact))
-            }
-            (Some(_), Some(_)) => {
-                return Err(self.invalid(
-                    format!("{path}.shape"),
-                    "give either `mesh` (triangles) or `shape` (an exact solid), not both",
-                ))
-            }
-            (None, None) => return Err(self.invalid(path, "missing `mesh` or `shape`")),
-        };
         let mut list = Vec::new();
         for (i, t) in o.transforms.iter().enumerate() {
             list.push(self.transform(&format!("{path}.transforms[{i}]"), t)?);
@@ -652,6 +885,44 @@ impl Checker<'_> {
                 "the composed transform is singular (a zero scale?)",
             ));
         }
+        if o.patches.is_some() && (o.mesh.is_some() || o.shape.is_some()) {
+            let other = if o.mesh.is_some() { "mesh" } else { "shape" };
+            return Err(self.invalid(
+                format!("{path}.patches"),
+                format!("give `{other}` or `patches`, not both"),
+            ));
+        }
+        let (mesh, obj_materials, exact) = match (&o.mesh, &o.shape, &o.patches) {
+            (None, None, Some(p)) => {
+                let mesh = super::patches::mesh(
+                    self.file,
+                    self.dir,
+                    &format!("{path}.patches"),
+                    p,
+                    &transform,
+                    view.0,
+                    view.1,
+                )?;
+                (mesh, Vec::new(), None)
+            }
+            (Some(m), None, _) => {
+                let (mesh, materials) = self.mesh(&format!("{path}.mesh"), m)?;
+                (mesh, materials, None)
+            }
+            (None, Some(s), _) => {
+                let (mesh, exact) = self.shape(&format!("{path}.shape"), s)?;
+                (mesh, Vec::new(), Some(exact))
+            }
+            (Some(_), Some(_), _) => {
+                return Err(self.invalid(
+                    format!("{path}.shape"),
+                    "give either `mesh` (triangles) or `shape` (an exact solid), not both",
+                ))
+            }
+            (None, None, None) => {
+                return Err(self.invalid(path, "missing `mesh`, `shape` or `patches`"))
+            }
+        };
         let named = match &o.material {
             Some(name) => Some(*names.get(name).ok_or_else(|| {
                 self.invalid(
@@ -668,6 +939,8 @@ impl Checker<'_> {
                 kd: DVec3::splat(0.8),
                 ks: DVec3::ZERO,
                 ns: 1.0,
+                transmission: None,
+                texture: None,
             });
             materials.len() as u32 - 1
         };
@@ -682,11 +955,22 @@ impl Checker<'_> {
                         let v = v.unwrap_or(DVec3::splat(d));
                         self.non_negative3(&format!("{mp}.{key}"), v.to_array())
                     };
+                    let texture = match &m.texture {
+                        Some(file) => Some(self.texture(
+                            &format!("{mp}.map_Kd"),
+                            Path::new(file),
+                            None,
+                            None,
+                        )?),
+                        None => None,
+                    };
                     let material = Material {
                         ka: chk("Ka", m.ka, 0.2)?,
                         kd: chk("Kd", m.kd, 0.8)?,
                         ks: chk("Ks", m.ks, 0.0)?,
                         ns,
+                        transmission: None,
+                        texture,
                     };
                     materials.push(material);
                     map.push(materials.len() as u32 - 1);

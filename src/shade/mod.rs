@@ -7,11 +7,13 @@
 
 pub mod model;
 pub mod pack;
+pub mod texture;
+pub mod transparency;
 
 use crate::constants::{
     SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG, SPECULAR_BLINN, SPECULAR_PHONG,
 };
-use crate::scene::space::{LightKind, Scene3D, ShadingModel, SpecularForm};
+use crate::scene::space::{LightKind, Scene3D, ShadingModel, SpecularForm, TransparencyForm};
 
 /// The effects one shader variant holds. Two scenes with equal `Effects`
 /// share every compiled shader and pipeline.
@@ -26,8 +28,21 @@ pub struct Effects {
     pub specular: bool,
     /// Some point or spot light has a0 != 1 or a1, a2 != 0.
     pub attenuation: bool,
+    /// Some material in use has a texture (Phong shading only: flat and
+    /// Gouraud scenes cannot have one).
+    pub textures: bool,
+    /// Some light of that kind casts shadows (Phong shading only: see
+    /// `shadow`); each compiles its shadow-map lookup.
+    pub shadow_directional: bool,
+    pub shadow_point: bool,
+    pub shadow_spot: bool,
     /// false: the all-effects variant, which ignores the flags above.
     pub specialised: bool,
+    /// Some material in use is transparent, interpolated / filtered: the
+    /// layer passes run (see `transparency`). These pick passes, not
+    /// shader code, so the all-effects variant keeps them as they are.
+    pub interpolated: bool,
+    pub filtered: bool,
 }
 
 /// The materials some object can draw with (unused `[materials]` entries
@@ -39,6 +54,26 @@ fn used_materials(scene: &Scene3D) -> impl Iterator<Item = u32> + '_ {
             .copied()
             .chain(std::iter::once(o.material))
     })
+}
+
+fn form_in_use(scene: &Scene3D, form: TransparencyForm) -> bool {
+    used_materials(scene).any(|m| {
+        scene.materials[m as usize]
+            .transmission
+            .is_some_and(|t| t.form == form)
+    })
+}
+
+/// Whether some light of a kind `f` accepts casts shadows, in a scene whose
+/// shading lights per pixel (flat and Gouraud light per vertex, where a
+/// shadow map cannot be looked up per pixel; the loader refuses them).
+fn shadows(scene: &Scene3D, f: fn(&LightKind) -> bool) -> bool {
+    scene.shading == ShadingModel::Phong
+        && scene.wireframe.is_none()
+        && scene
+            .lights
+            .iter()
+            .any(|l| l.shadow.is_some() && f(&l.kind))
 }
 
 impl Effects {
@@ -54,8 +89,25 @@ impl Effects {
             specular: used_materials(scene)
                 .any(|m| scene.materials[m as usize].ks.max_element() > 0.0),
             attenuation: scene.lights.iter().any(|l| l.attenuates()),
+            textures: scene.shading == ShadingModel::Phong
+                && used_materials(scene).any(|m| scene.materials[m as usize].texture.is_some()),
+            shadow_directional: shadows(scene, |k| matches!(k, LightKind::Directional { .. })),
+            shadow_point: shadows(scene, |k| matches!(k, LightKind::Point { .. })),
+            shadow_spot: shadows(scene, |k| matches!(k, LightKind::Spot { .. })),
             specialised: true,
+            interpolated: form_in_use(scene, TransparencyForm::Interpolated),
+            filtered: form_in_use(scene, TransparencyForm::Filtered),
         }
+    }
+
+    /// Whether the layer passes run.
+    pub fn transparency(&self) -> bool {
+        self.interpolated || self.filtered
+    }
+
+    /// Whether any light casts shadows in this variant.
+    pub fn shadows(&self) -> bool {
+        self.shadow_directional || self.shadow_point || self.shadow_spot
     }
 
     /// Every effect compiled in, for the same shading model and specular form.
@@ -66,9 +118,20 @@ impl Effects {
             spot: true,
             specular: true,
             attenuation: true,
+            textures: true,
+            shadow_directional: true,
+            shadow_point: true,
+            shadow_spot: true,
             specialised: false,
             ..self
         }
+    }
+
+    /// Whether this variant's shading passes sample textures, and so bind
+    /// the texture buffers (`texture.glsl`): a Phong variant that has
+    /// them, or the all-effects one.
+    pub fn samples_textures(&self) -> bool {
+        self.model == ShadingModel::Phong && (self.textures || !self.specialised)
     }
 
     /// The shaderc `#define`s of this variant.
@@ -94,6 +157,10 @@ impl Effects {
                 (self.spot, "EFFECT_SPOT"),
                 (self.specular, "EFFECT_SPECULAR"),
                 (self.attenuation, "EFFECT_ATTENUATION"),
+                (self.textures, "EFFECT_TEXTURES"),
+                (self.shadow_directional, "EFFECT_SHADOW_DIRECTIONAL"),
+                (self.shadow_point, "EFFECT_SHADOW_POINT"),
+                (self.shadow_spot, "EFFECT_SHADOW_SPOT"),
             ] {
                 d.push((name, Some(u8::from(on).to_string())));
             }
@@ -136,8 +203,14 @@ impl Effects {
             SpecularForm::Blinn => "blinn",
             SpecularForm::Phong => "phong",
         };
+        let layers = match (self.interpolated, self.filtered) {
+            (false, false) => "",
+            (true, false) => " + interpolated transparency",
+            (false, true) => " + filtered transparency",
+            (true, true) => " + interpolated and filtered transparency",
+        };
         if !self.specialised {
-            return format!("{model}/{form}: all effects");
+            return format!("{model}/{form}: all effects{layers}");
         }
         let names: Vec<&str> = [
             (self.directional, "directional"),
@@ -145,15 +218,19 @@ impl Effects {
             (self.spot, "spot"),
             (self.specular, "specular"),
             (self.attenuation, "attenuation"),
+            (self.textures, "textures"),
+            (self.shadow_directional, "shadows(directional)"),
+            (self.shadow_point, "shadows(point)"),
+            (self.shadow_spot, "shadows(spot)"),
         ]
         .iter()
         .filter(|(on, _)| *on)
         .map(|(_, n)| *n)
         .collect();
         if names.is_empty() {
-            format!("{model}/{form}: ambient only")
+            format!("{model}/{form}: ambient only{layers}")
         } else {
-            format!("{model}/{form}: {}", names.join(" "))
+            format!("{model}/{form}: {}{layers}", names.join(" "))
         }
     }
 }

@@ -47,7 +47,16 @@ impl Space {
 /// Intensity (unclamped RGB) at world point `p` with shading normal `n_in`
 /// (`face` where it vanishes) and scene material `material`.
 pub fn light_point(scene: &Scene3D, p: DVec3, n_in: DVec3, face: DVec3, material: u32) -> DVec3 {
-    light_in(scene, Space::world(scene), p, n_in, face, material)
+    light_in(
+        scene,
+        Space::world(scene),
+        p,
+        n_in,
+        face,
+        material,
+        DVec3::ONE,
+        &|_| 1.0,
+    )
 }
 
 /// [`light_point`] at `p` relative to the camera's origin (world minus
@@ -59,7 +68,53 @@ pub fn light_point_relative(
     face: DVec3,
     material: u32,
 ) -> DVec3 {
-    light_in(scene, Space::relative(scene), p, n_in, face, material)
+    light_in(
+        scene,
+        Space::relative(scene),
+        p,
+        n_in,
+        face,
+        material,
+        DVec3::ONE,
+        &|_| 1.0,
+    )
+}
+
+/// [`light_point_relative`] with Ka and Kd multiplied by `texel` (the
+/// material's texture colour at the point).
+pub fn light_point_relative_textured(
+    scene: &Scene3D,
+    p: DVec3,
+    n_in: DVec3,
+    face: DVec3,
+    material: u32,
+    texel: DVec3,
+) -> DVec3 {
+    light_point_relative_lit(scene, p, n_in, face, material, texel, &|_| 1.0)
+}
+
+/// [`light_point_relative_textured`] with each light's contribution scaled
+/// by `lit(light index)`: 1 where the light reaches `p`, 0 where something
+/// shadows it (the oracle's shadow rays).
+pub fn light_point_relative_lit(
+    scene: &Scene3D,
+    p: DVec3,
+    n_in: DVec3,
+    face: DVec3,
+    material: u32,
+    texel: DVec3,
+    lit: &dyn Fn(usize) -> f64,
+) -> DVec3 {
+    light_in(
+        scene,
+        Space::relative(scene),
+        p,
+        n_in,
+        face,
+        material,
+        texel,
+        lit,
+    )
 }
 
 /// The unit vector from `p` toward the viewer, and the unit shading normal
@@ -92,14 +147,17 @@ fn light_in(
     n_in: DVec3,
     face: DVec3,
     material: u32,
+    texel: DVec3,
+    lit: &dyn Fn(usize) -> f64,
 ) -> DVec3 {
     let mat = &scene.materials[material as usize];
+    let (ka, kd) = (mat.ka * texel, mat.kd * texel);
     let (v, mut n) = view_and_normal(space, p, n_in, face);
     if n.dot(v) < 0.0 {
         n = -n;
     }
-    let mut color = mat.ka * scene.ambient;
-    for light in &scene.lights {
+    let mut color = ka * scene.ambient;
+    for (index, light) in scene.lights.iter().enumerate() {
         let (l, distance) = toward_light(space, light, p, n);
         let mut f = 1.0;
         if let Some(d) = distance {
@@ -124,11 +182,14 @@ fn light_in(
         if ndl <= 0.0 {
             continue;
         }
+        if light.shadow.is_some() {
+            f *= lit(index);
+        }
         let c = match scene.specular {
             SpecularForm::Blinn => (l + v).try_normalize().map_or(0.0, |h| n.dot(h)),
             SpecularForm::Phong => (2.0 * n.dot(l) * n - l).dot(v),
         };
-        let term = mat.kd * ndl + mat.ks * power(c.min(1.0), mat.ns);
+        let term = kd * ndl + mat.ks * power(c.min(1.0), mat.ns);
         color += f * light.intensity * term;
     }
     color

@@ -174,7 +174,8 @@ const DEFINITIONS: &str = "## What is measured\n\n\
 - Shading: against f64 lighting (the oracle's model) of the exact sphere where each pixel's ray meets it, over the pixels both cover.\n\
 - Tessellation: parallel views whose projected areas are closed forms (sphere: pi r², torus along its axis: 4 pi R r); the normal error is the angle between the interpolated normal and the exact normal where the pixel's ray meets the exact surface.\n\
 - Geometry precision: the GPU geometry stage's f32 variant against its f64 one (bit-identical to the host stage): snapped vertices that move, and the image the oracle draws from each.\n\
-- Depth: wrong visible surface against exact f64 depth planes, over pixels both planes cover; standard Z exists only as a host model of lavapipe's f32 depth arithmetic; the notes say how the same model's reversed-Z decisions compare with the device's.\n\n";
+- Depth: wrong visible surface against exact f64 depth planes, over pixels both planes cover; standard Z exists only as a host model of lavapipe's f32 depth arithmetic; the notes say how the same model's reversed-Z decisions compare with the device's.\n\
+- Textures: a steep plane under a fine checker, lit by the ambient term alone (Ka = 1), against the mean of 16x16 rays per pixel each reading the texture bilinearly in f64 (the box-filtered continuous texture), over the pixels both cover.\n\n";
 
 /// The methods the headline table shows (every method is in report.md).
 const HEADLINE: [&str; 15] = [
@@ -348,6 +349,67 @@ pub fn markdown(report: &Report) -> String {
         "Depth mapping: wrong visibility decisions against the f64 oracle",
         &[("wrong px", "wrong_px"), ("contested px", "contested_px")],
     );
+    generic_table(
+        &mut s,
+        report,
+        "patches",
+        "Bicubic patches (the teapot) against the exact surface and Wang's bound (world units)",
+        &[
+            ("triangles", "triangles"),
+            ("depths", "min_depth"),
+            ("to", "max_depth"),
+            ("tolerance (world)", "tolerance_world"),
+            ("Wang uniform triangles", "wang_uniform_triangles"),
+            ("Wang bound", "wang_bound"),
+            ("host tessellation ms", "host_tessellation_ms"),
+        ],
+    );
+    generic_table(
+        &mut s,
+        report,
+        "circles",
+        "Circle algorithms against the ideal circle (radial error in px; gaps: breaks in the curve; time: one circle, the compute pass alone or the cpu frame)",
+        &[
+            ("max radial", "max_radial_px"),
+            ("gaps", "gaps"),
+            ("drawn px", "drawn_pixels"),
+        ],
+    );
+    generic_table(
+        &mut s,
+        report,
+        "transparency",
+        "Transparency: depth peeling at a layer bound against the f64 oracle's sorted fragments",
+        &[
+            ("bound", "bound"),
+            ("mean diff", "mean_diff"),
+            ("differing px", "differing_px"),
+            ("overflowed px", "overflowed_px"),
+        ],
+    );
+    generic_table(
+        &mut s,
+        report,
+        "textures",
+        "Texture filtering on a steep checker plane against a supersampled f64 reference (covered pixels)",
+        &[
+            ("max R", "max_r"),
+            ("edge RMSE", "edge_rmse"),
+            ("compared px", "pixels"),
+        ],
+    );
+    generic_table(
+        &mut s,
+        report,
+        "shadows",
+        "Shadow maps: lit/shadowed state against the f64 shadow rays, by map size and PCF (time: the frame with its maps rendered)",
+        &[
+            ("compared px", "compared_px"),
+            ("in band px", "in_band_px"),
+            ("outside band px", "outside_band_px"),
+            ("maps ms", "maps_ms"),
+        ],
+    );
     let _ = writeln!(s, "## Plots\n");
     for (file, what) in PLOTS {
         let _ = writeln!(s, "- [{file}]({file}): {what}");
@@ -469,7 +531,7 @@ fn generic_table(s: &mut String, report: &Report, knob: &str, title: &str, extra
 pub const PLOT_COUNT: usize = PLOTS.len();
 
 /// The plots, and what each shows.
-const PLOTS: [(&str, &str); 9] = [
+const PLOTS: [(&str, &str); 13] = [
     ("aa-2d.svg", "anti-aliasing on the 2D scenes: mean RMSE against summed raster time, per method and strategy"),
     ("aa-3d.svg", "the same on the 3D scenes"),
     ("flicker.svg", "flicker (std of total intensity / area) against time per frame"),
@@ -478,6 +540,10 @@ const PLOTS: [(&str, &str); 9] = [
     ("tessellation.svg", "tessellation: mean normal error against time"),
     ("geometry-precision.svg", "geometry stage f32 and f64: image RMSE against the stage's time"),
     ("depth.svg", "depth mapping on the device: wrong decisions against time"),
+    ("circles.svg", "circle algorithms: radial error against time, per radius"),
+    ("transparency.svg", "transparency: largest error against the f64 oracle against time, per pane count and layer bound"),
+    ("textures.svg", "texture filtering on a steep plane: RMSE against time"),
+    ("shadows.svg", "shadow maps: share of pixels whose shadow state differs from the rays against time"),
     ("overall.svg", "every knob, error over the knob's largest against time over the knob's fastest"),
 ];
 
@@ -501,10 +567,12 @@ fn points(report: &Report, knob: &str) -> Vec<Point> {
                 let t = r.time_ms.filter(|&t| t > 0.0)?;
                 let label = match knob {
                     "flicker" | "lines" => r.setting.clone(),
+                    "circles" => format!("{} {}", r.setting, r.scene),
                     _ => format!("{} {}", r.scene, r.setting),
                 };
                 let series = match knob {
                     "tessellation" => format!("{} {}", r.scene, r.strategy),
+                    "circles" => format!("{} {}", r.setting, r.strategy),
                     _ => r.strategy.clone(),
                 };
                 Some(Point {
@@ -713,6 +781,11 @@ fn overall_points(report: &Report) -> Vec<Point> {
         "tessellation",
         "geometry-precision",
         "depth",
+        "patches",
+        "circles",
+        "transparency",
+        "textures",
+        "shadows",
     ] {
         let p = points(report, knob);
         let fastest = p.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
@@ -734,7 +807,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
 pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
     let device = &report.device;
     let time = "time (ms, log)";
-    let jobs: [(&str, &str, &str, bool); 8] = [
+    let jobs: [(&str, &str, &str, bool); 11] = [
         (
             "aa-2d",
             "anti-aliasing, 2D scenes",
@@ -783,6 +856,24 @@ pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
             "wrong decisions / contested pixels (log)",
             false,
         ),
+        (
+            "circles",
+            "circle algorithms vs the ideal circle",
+            "mean radial error (px, log)",
+            false,
+        ),
+        (
+            "transparency",
+            "depth peeling at a layer bound",
+            "largest channel error vs the f64 oracle (0..255, log)",
+            false,
+        ),
+        (
+            "shadows",
+            "shadow maps vs f64 shadow rays",
+            "misclassified / compared pixels (log)",
+            false,
+        ),
     ];
     for (knob, what, y_desc, front) in jobs {
         let path = dir.join(format!("{knob}.svg"));
@@ -795,6 +886,14 @@ pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
             front,
         )?;
     }
+    plot(
+        &dir.join("textures.svg"),
+        &format!("texture filtering on a steep plane ({device})"),
+        time,
+        "RMSE vs supersampled f64 (0..255, log)",
+        &points(report, "textures"),
+        false,
+    )?;
     plot(
         &dir.join("overall.svg"),
         &format!("every knob ({device}): each knob's fronts"),
@@ -811,6 +910,7 @@ pub fn write_all(dir: &Path, report: &Report) -> Result<String, ReportError> {
     std::fs::create_dir_all(dir).map_err(|e| write_error(dir, e))?;
     write_csv(&dir.join("accuracy.csv"), report)?;
     write_plots(dir, report)?;
+    super::patches::write_plot(dir, report)?;
     for s in &report.strips {
         let path = dir.join(format!("{}.png", s.name));
         s.image.save(&path).map_err(|e| write_error(&path, e))?;
