@@ -50,11 +50,13 @@ pub fn light_point(scene: &Scene3D, p: DVec3, n_in: DVec3, face: DVec3, material
     light_in(
         scene,
         Space::world(scene),
-        p,
-        n_in,
-        face,
-        material,
-        DVec3::ONE,
+        At {
+            p,
+            n_in,
+            face,
+            material,
+            texel: DVec3::ONE,
+        },
         &|_| 1.0,
     )
 }
@@ -71,11 +73,13 @@ pub fn light_point_relative(
     light_in(
         scene,
         Space::relative(scene),
-        p,
-        n_in,
-        face,
-        material,
-        DVec3::ONE,
+        At {
+            p,
+            n_in,
+            face,
+            material,
+            texel: DVec3::ONE,
+        },
         &|_| 1.0,
     )
 }
@@ -108,11 +112,13 @@ pub fn light_point_relative_lit(
     light_in(
         scene,
         Space::relative(scene),
-        p,
-        n_in,
-        face,
-        material,
-        texel,
+        At {
+            p,
+            n_in,
+            face,
+            material,
+            texel,
+        },
         lit,
     )
 }
@@ -140,16 +146,24 @@ fn toward_light(space: Space, light: &Light, p: DVec3, n: DVec3) -> (DVec3, Opti
     }
 }
 
-fn light_in(
-    scene: &Scene3D,
-    space: Space,
+/// A point to light: position, shading normal (`face` where it vanishes),
+/// scene material, and the texel multiplying Ka and Kd.
+struct At {
     p: DVec3,
     n_in: DVec3,
     face: DVec3,
     material: u32,
     texel: DVec3,
-    lit: &dyn Fn(usize) -> f64,
-) -> DVec3 {
+}
+
+fn light_in(scene: &Scene3D, space: Space, at: At, lit: &dyn Fn(usize) -> f64) -> DVec3 {
+    let At {
+        p,
+        n_in,
+        face,
+        material,
+        texel,
+    } = at;
     let mat = &scene.materials[material as usize];
     let (ka, kd) = (mat.ka * texel, mat.kd * texel);
     let (v, mut n) = view_and_normal(space, p, n_in, face);
