@@ -352,7 +352,7 @@ impl Rays {
             Some(pipeline::compute(
                 gpu,
                 &spirv("ray_cast.comp")?,
-                &[sb; 7],
+                &[sb; 8],
                 push,
             )?)
         } else {
