@@ -282,10 +282,11 @@ fn culling_changes_only_the_work_on_closed_meshes() {
             continue;
         }
         // Open surfaces show their back faces: only the patch examples
-        // (the teapot's open rim, a swept ribbon) have them.
+        // (the teapot's open rim, a swept ribbon) and the textured OBJ's
+        // single-sided quads have them.
         if base.objects.iter().any(|o| !o.mesh.is_closed()) {
             assert!(
-                ["teapot", "swept-patches"].contains(&name.as_str()),
+                ["teapot", "swept-patches", "textured"].contains(&name.as_str()),
                 "{name}: an example with an open mesh"
             );
             continue;
