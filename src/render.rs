@@ -305,6 +305,12 @@ impl Renderer {
     /// Draws `job` with `name` without reading the image back: the pass
     /// times of one frame on resident data, for benches.
     pub fn time(&mut self, name: &str, job: &Job) -> GpuResult<Vec<PassTime>> {
+        // A shadowed scene is timed with its maps (rendered once, then cached
+        // while nothing moves, as in `render_mesh`).
+        if let Job::Mesh(m) = job {
+            let runs = self.strategy(name)?.runs;
+            self.prepare_shadows(name, m.scene, runs)?;
+        }
         Ok(self.draw(name, job, false)?.0.passes)
     }
 

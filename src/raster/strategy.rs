@@ -168,7 +168,6 @@ pub const BUILTIN: &[Registration] = &[
     crate::raster::line_spans::REGISTRATION,
     crate::raster::per_triangle::REGISTRATION,
     crate::raster::hybrid::REGISTRATION,
-    crate::raster::rays::REGISTRATION,
     crate::raster::cpu::REGISTRATION,
 ];
 
