@@ -35,6 +35,7 @@ use crate::gpu::resident::{Resident, Scratch};
 use crate::gpu::shader::spirv;
 use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
 use crate::gpu::{Gpu, GpuError, GpuResult};
+use crate::ray::box_corners;
 use crate::ray::csg::{Csg, Op};
 use crate::ray::shape::Primitive;
 use crate::scene::space::Scene3D;
@@ -167,14 +168,8 @@ pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
         let m = scene.camera.relative_from(&object.transform);
         if let Some(exact) = &object.exact {
             let (lo, hi) = exact.solid.bounds();
-            let corners = (0..8).map(|c| {
-                m.transform_point3(DVec3::new(
-                    if c & 1 == 0 { lo.x } else { hi.x },
-                    if c & 2 == 0 { lo.y } else { hi.y },
-                    if c & 4 == 0 { lo.z } else { hi.z },
-                ))
-            });
             if lo.is_finite() && hi.is_finite() {
+                let corners = box_corners(lo, hi).map(|c| m.transform_point3(c));
                 p.bound(corners, k as u32, 1);
             }
             let first = p.program.len() as u32;

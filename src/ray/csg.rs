@@ -12,7 +12,7 @@
 use glam::{DMat3, DMat4, DVec3};
 
 use super::shape::Primitive;
-use super::{Ray, Span};
+use super::{box_corners, Ray, Span};
 
 /// A span with the leaf whose surface bounds it at each end.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -104,12 +104,7 @@ impl Csg {
                 if !(lo.is_finite() && hi.is_finite()) {
                     return everything;
                 }
-                (0..8).fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), k| {
-                    let c = DVec3::new(
-                        if k & 1 == 0 { lo.x } else { hi.x },
-                        if k & 2 == 0 { lo.y } else { hi.y },
-                        if k & 4 == 0 { lo.z } else { hi.z },
-                    );
+                box_corners(lo, hi).fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), c| {
                     let p = t.matrix.transform_point3(c);
                     (a.min(p), b.max(p))
                 })

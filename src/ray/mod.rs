@@ -20,6 +20,17 @@ pub mod world;
 
 use glam::DVec3;
 
+/// The eight corners of the box `[lo, hi]`.
+pub fn box_corners(lo: DVec3, hi: DVec3) -> impl Iterator<Item = DVec3> {
+    (0..8).map(move |k| {
+        DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
 /// A ray `origin + t dir`; `dir` need not be unit length (transforms keep
 /// `t` unchanged).
 #[derive(Clone, Copy, Debug, PartialEq)]
