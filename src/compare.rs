@@ -89,7 +89,9 @@ pub enum Rule {
     /// [`VARIANT_BOUND`] everywhere.
     Variants,
     /// A ray caster against the host's f64 ray cast of the same rays:
-    /// identical coverage, within [`SHADING_BOUND`] everywhere. Ray casters
+    /// identical coverage, within [`SHADING_BOUND`] except where the host's
+    /// hit lies within `LIGHTING_MARGIN` of a lighting discontinuity (the
+    /// device lights in f32). Ray casters
     /// are not paired with rasterizers, whose snapped triangles and
     /// tessellated shapes they do not see.
     Rays,
@@ -99,7 +101,7 @@ impl Rule {
     /// Whether a lighting discontinuity explains a difference under this
     /// rule (the lit pairs).
     pub fn lighting_explains(self) -> bool {
-        matches!(self, Rule::Oracle | Rule::GpuPair)
+        matches!(self, Rule::Oracle | Rule::GpuPair | Rule::Rays)
     }
 
     pub fn describe(self) -> &'static str {
@@ -112,7 +114,9 @@ impl Rule {
                 "identical coverage; beyond 2/255 only at depth ties or lighting discontinuities"
             }
             Rule::Variants => "identical coverage; within 1/255",
-            Rule::Rays => "identical coverage; within 2/255 (against the host ray cast)",
+            Rule::Rays => {
+                "identical coverage; within 2/255 (against the host ray cast) except near lighting discontinuities"
+            }
         }
     }
 }
@@ -182,7 +186,7 @@ impl MeshFigures {
                 coverage && self.unexplained == 0 && self.visibility_mismatch.unwrap_or(0) == 0
             }
             Rule::Oracle => coverage && self.unexplained == 0,
-            Rule::Rays => coverage && self.max_channel_diff <= SHADING_BOUND,
+            Rule::Rays => coverage && self.unexplained == 0,
         }
     }
 
@@ -442,17 +446,18 @@ fn every_pair(
 pub const HOST_RAYS: &str = "rays-host";
 
 /// The host's f64 ray cast of `scene` as a frame.
-fn host_rays(scene: &Scene3D, effects: crate::shade::Effects) -> MeshFrame {
+fn host_rays(scene: &Scene3D, effects: crate::shade::Effects) -> (MeshFrame, Vec<bool>) {
     let start = std::time::Instant::now();
     let cast = crate::ray::render::render(scene);
-    MeshFrame {
+    let frame = MeshFrame {
         frame: Frame::wall_clock(cast.image, start.elapsed().as_secs_f64() * 1e3),
         effects,
         stats: Default::default(),
         wireframe_lines: None,
         visible: None,
         geometry: crate::raster::geometry::GeometryStage::Cpu,
-    }
+    };
+    (frame, cast.lighting_edge)
 }
 
 /// Runs `frame` once on every device strategy (the oracle needs no
@@ -566,9 +571,14 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
     for (a, b, x, y) in every_pair(&drawn, as_bresenham) {
         pairs.push((a, b, lit(rule_for(x, y))));
     }
+    // Where the host cast's lighting is near a discontinuity (explains a
+    // ray caster's difference there, as the oracle does for rasterizers).
+    let mut ray_edges: Vec<bool> = Vec::new();
     if !is_wireframe && drawn.iter().any(|i| i.draws.rays) {
         let effects = Variant::Specialised.effects(&scene);
-        frames.push((HOST_RAYS.to_string(), host_rays(&scene, effects)));
+        let (frame, edges) = host_rays(&scene, effects);
+        frames.push((HOST_RAYS.to_string(), frame));
+        ray_edges = edges;
         for info in drawn.iter().filter(|i| i.draws.rays) {
             pairs.push((info.name.to_string(), HOST_RAYS.to_string(), Rule::Rays));
         }
@@ -592,6 +602,9 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
             continue;
         };
         let mut figures = mesh_figures_with(&fa.frame.image, &fb.frame.image, coverage, |i| {
+            if rule == Rule::Rays {
+                return ray_edges[i].then_some(Explanation::Lighting);
+            }
             oracle.as_ref().and_then(|o| {
                 let seen = match rule {
                     Rule::Oracle => o.explain_against_oracle(i),

@@ -137,6 +137,8 @@ pub const RAY_ITEM_SOLID: u32 = 1;
 pub const RAY_ITEM_BOUNDS: u32 = 2;
 /// Consecutive triangles of one mesh under one ray-caster box.
 pub const RAY_GROUP: usize = 32;
+/// Runs a box of the ray caster's mesh hierarchy splits into.
+pub const RAY_FANOUT: usize = 8;
 /// CSG program codes: a primitive leaf, or an operation on the top two
 /// lists of the stack.
 pub const RAY_LEAF_SPHERE: u32 = 0;

@@ -66,7 +66,7 @@ fn hard_scene() -> Scene2D {
 fn one_sample_is_the_point_sampled_image() {
     let s = hard_scene();
     let mut g = gpu();
-    for name in g.strategies() {
+    for name in g.flat_strategies() {
         let lines_as = (g.inner().strategy(name).unwrap().draws.lines == Lines::BresenhamOnly)
             .then_some(LineAlgorithm::Bresenham);
         let plain = g.inner().render(name, &s, lines_as).unwrap().image;
@@ -116,7 +116,7 @@ fn every_strategy_agrees_on_every_sampling_method() {
             ("cpu", &cpu),
             ("cpu_flat", &cpu_flat(&s, None, &a).unwrap().image),
         );
-        for name in g.device_strategies() {
+        for name in g.flat_device_strategies() {
             if name == "binned" && m.starts_with("ssaa:3") {
                 continue; // the slow exact strategy: covered by the smaller methods
             }

@@ -1,10 +1,12 @@
 //! The command line as a user meets it: exit codes, one-line errors that
 //! name the file and the field, and no panics.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
 
-use trazo::raster::strategy::{Runs, BUILTIN};
+use trazo::raster::strategy::BUILTIN;
 
 fn trazo(args: &[&str]) -> (i32, String, String) {
     trazo_env(args, &[])
@@ -209,15 +211,27 @@ fn default_render_and_compare_every_example() {
             // 3D: every pair of strategies and each device strategy against
             // its all-effects variant, each within its bounds, coverage
             // identical.
-            let n = BUILTIN.len();
-            let devices = BUILTIN
+            // Only a ray caster may leave a scene out (an effect it does
+            // not trace); the rasterizers draw everything.
+            let skipped: Vec<trazo::compare::Skipped> = v["skipped"]
+                .as_array()
+                .unwrap()
                 .iter()
-                .filter(|r| r.info.runs == Runs::Device)
-                .count();
-            assert_eq!(pairs.len(), n * (n - 1) / 2 + devices);
+                .map(|s| trazo::compare::Skipped {
+                    strategy: BUILTIN
+                        .iter()
+                        .map(|r| r.info.name)
+                        .find(|n| *n == s["strategy"].as_str().unwrap())
+                        .unwrap(),
+                    reason: s["reason"].as_str().unwrap().to_string(),
+                })
+                .collect();
+            let all: Vec<_> = BUILTIN.iter().map(|r| r.info).collect();
+            let what = scene.display().to_string();
+            let drawn = common::drawn_strategies(&what, &all, &skipped);
+            assert_eq!(pairs.len(), common::lit_pairs(&drawn), "{what}");
             assert_eq!(v["pass"], true, "{}: {stdout}", scene.display());
             assert!(v["drawn"].as_u64().unwrap() > 0, "{}: {v}", scene.display());
-            assert_eq!(v["skipped"].as_array().map(Vec::len), Some(0));
             for p in pairs {
                 let f = &p["figures"];
                 assert_eq!(f["coverage_mismatch"], 0, "{}: {p}", scene.display());
@@ -236,12 +250,16 @@ fn default_render_and_compare_every_example() {
                 .iter()
                 .map(|s| {
                     let reason = s["reason"].as_str().unwrap();
+                    let name = s["strategy"].as_str().unwrap();
+                    let flat = BUILTIN
+                        .iter()
+                        .any(|r| r.info.name == name && r.info.draws.flat());
                     assert!(
-                        reason.starts_with("draws no circles"),
+                        reason.starts_with("draws no circles") || !flat,
                         "{}: {s}",
                         scene.display()
                     );
-                    s["strategy"].as_str().unwrap()
+                    name
                 })
                 .collect();
             let n = BUILTIN.len() - skipped.len();

@@ -18,13 +18,38 @@ fn a_device_used_by_every_path_is_destroyed_without_leaks() {
         max_dimension: 4096,
     })
     .unwrap();
-    for kind in r.strategies() {
+    for kind in r.strategies().into_iter().filter(|k| k.draws.flat()) {
         r.render(
             kind.name,
             &scene,
             Some(trazo::scene::LineAlgorithm::Bresenham),
         )
         .unwrap();
+    }
+    // Every strategy (the ray casters too) on a 3D scene with an exact
+    // solid and a mesh.
+    let space = common::mesh_scene(
+        r#"
+width = 24
+height = 16
+[camera]
+type = "look-at"
+eye = [0.0, 1.0, 5.0]
+center = [0.0, 0.0, 0.0]
+[[lights]]
+type = "directional"
+direction = [0.3, -1.0, -0.5]
+intensity = [1.0, 1.0, 1.0]
+[[objects]]
+shape = { type = "sphere" }
+[[objects]]
+mesh = { type = "box", size = [4.0, 0.2, 4.0] }
+transforms = [{ translate = [0.0, -1.2, 0.0] }]
+"#,
+    );
+    for kind in r.strategies() {
+        r.render_mesh(kind.name, &space, trazo::render::Variant::Specialised)
+            .unwrap_or_else(|e| panic!("{}: {e}", kind.name));
     }
     // a size change replaces the target
     let small = Scene2D {
@@ -84,7 +109,7 @@ fn an_empty_scene_is_its_background() {
         shapes: vec![],
         clip: None,
     };
-    for kind in r.strategies() {
+    for kind in r.strategies().into_iter().filter(|k| k.draws.flat()) {
         let img = r.render(kind.name, &scene, None).unwrap().image;
         assert!(
             img.pixels().all(|p| p.0 == [12, 34, 56, 255]),

@@ -265,7 +265,7 @@ fn fill_rule_covers_every_pixel_exactly_once() {
                 &scene(w, h, vec![fixed_poly(outline, FillRule::EvenOdd, 0)]),
                 None,
             );
-            for kind in g.strategies() {
+            for kind in g.flat_strategies() {
                 let mut count = vec![0u32; (w * h) as usize];
                 for class in &classes {
                     let img = g.render(kind, &scene(w, h, class.clone()), None);

@@ -1,7 +1,6 @@
 //! The GPU ray caster (`rays`) against the host's f64 ray cast
 //! (`ray::render`): the same rays, tests and tie rule, so coverage must be
-//! identical and colours within the f32 lighting bound. The caster is not
-//! in `strategy::BUILTIN` yet, so the test registers it.
+//! identical and colours within the f32 lighting bound.
 
 mod common;
 
@@ -27,12 +26,6 @@ fn scaled(file: &str, factor: u32) -> Scene3D {
 /// shading bound).
 fn against_host(scene: &Scene3D) -> (usize, usize) {
     let mut g = common::gpu();
-    // Not built in yet: registered through the seam, as a library user would.
-    if g.inner().strategy("rays").is_err() {
-        let reg = &trazo::raster::rays::REGISTRATION;
-        let made = (reg.make)(g.inner().gpu()).unwrap();
-        g.inner().register(reg.info, made).unwrap();
-    }
     let gpu = g
         .inner()
         .render_mesh("rays", scene, Variant::Specialised)

@@ -7,7 +7,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{assert_same, failure_dir, gpu};
+use common::{assert_same, drawn_strategies, failure_dir, gpu, lit_pairs};
 use image::RgbaImage;
 use trazo::compare::{compare_mesh, coverage, mesh_figures, write_failure_images};
 use trazo::geom::camera::CameraSpec;
@@ -98,13 +98,10 @@ fn every_example_agrees_on_every_path() {
                 );
             }
         }
-        assert!(c.skipped.is_empty(), "{name}: {:?}", c.skipped);
         // every pair, and each device strategy against its all-effects
         // variant
-        let all = g.strategies();
-        let n = all.len();
-        let device = g.device_strategies().len();
-        assert_eq!(c.pairs.len(), n * (n - 1) / 2 + device, "{name}");
+        let drawn = drawn_strategies(&name, &g.inner().strategies(), &c.skipped);
+        assert_eq!(c.pairs.len(), lit_pairs(&drawn), "{name}");
         // Something is drawn in every example (line pixels for wireframes).
         let drawn = c.covered("compute");
         assert!(drawn > 500, "{name}: only {drawn} pixels covered");
@@ -134,7 +131,22 @@ fn wireframes_compare_line_pixels_and_other_algorithms_without_graphics() {
         // Every pair of strategies once, the pipeline (Bresenham lines only)
         // against the others' Bresenham frames; each device strategy
         // against its all-effects variant.
-        let all = g.inner().strategies();
+        // Every strategy that draws lines draws a wireframe.
+        let all: Vec<_> = g
+            .inner()
+            .strategies()
+            .into_iter()
+            .filter(|s| s.draws.lines != trazo::raster::strategy::Lines::None)
+            .collect();
+        assert_eq!(
+            c.skipped.iter().map(|s| s.strategy).collect::<Vec<_>>(),
+            g.inner()
+                .strategies()
+                .iter()
+                .filter(|s| s.draws.lines == trazo::raster::strategy::Lines::None)
+                .map(|s| s.name)
+                .collect::<Vec<_>>()
+        );
         let mut expected = Vec::new();
         for (i, a) in all.iter().enumerate() {
             for b in &all[i + 1..] {
@@ -701,7 +713,8 @@ fn wireframe_edges_behind_the_eye_are_clipped_before_the_divide() {
     let lines = stage::wireframe(&s, trazo::scene::LineAlgorithm::Bresenham);
     assert!(lines.shapes.len() > 100);
     let cpu = render("cpu", &s);
-    let kinds = gpu().device_strategies();
+    // The ray casters draw no lines.
+    let kinds = gpu().flat_device_strategies();
     for kind in kinds {
         assert_same(
             &format!("wireframe-clipping-{kind}-cpu"),

@@ -83,7 +83,8 @@ fn a_strategy_registered_through_the_seam_joins_compare() {
         .collect();
     // Paired with every other strategy (graphics through its Bresenham
     // frame), and exact.
-    assert_eq!(with_it.len(), r.strategies().len() - 1, "{:?}", c.pairs);
+    let flat = r.strategies().iter().filter(|s| s.draws.flat()).count();
+    assert_eq!(with_it.len(), flat - 1, "{:?}", c.pairs);
     assert!(
         with_it.iter().all(|p| p.differing_pixels == 0),
         "{with_it:?}"
@@ -147,27 +148,29 @@ fn an_unchanged_scene_is_uploaded_once_per_strategy() {
     let space = workload::grid_mesh(300, 20.0, 64, 64).unwrap();
     for name in g.device_strategies() {
         let r = g.inner();
-        let before = r.uploads();
-        let first = r.render(name, &flat, None).unwrap();
-        let after_first = r.uploads();
-        let second = r.render(name, &flat, None).unwrap();
-        let after_second = r.uploads();
-        assert!(
-            after_first.uploads > before.uploads,
-            "{name}: nothing uploaded"
-        );
-        assert_eq!(
-            after_second, after_first,
-            "{name}: the unchanged scene was uploaded again"
-        );
-        assert_same(name, ("first", &first.image), ("second", &second.image));
-        r.render(name, &changed, None).unwrap();
-        assert!(
-            r.uploads().uploads > after_second.uploads,
-            "{name}: a change was not uploaded"
-        );
-        let draws_meshes = r.strategy(name).unwrap().draws.meshes;
-        if draws_meshes {
+        let draws = r.strategy(name).unwrap().draws;
+        if draws.flat() {
+            let before = r.uploads();
+            let first = r.render(name, &flat, None).unwrap();
+            let after_first = r.uploads();
+            let second = r.render(name, &flat, None).unwrap();
+            let after_second = r.uploads();
+            assert!(
+                after_first.uploads > before.uploads,
+                "{name}: nothing uploaded"
+            );
+            assert_eq!(
+                after_second, after_first,
+                "{name}: the unchanged scene was uploaded again"
+            );
+            assert_same(name, ("first", &first.image), ("second", &second.image));
+            r.render(name, &changed, None).unwrap();
+            assert!(
+                r.uploads().uploads > after_second.uploads,
+                "{name}: a change was not uploaded"
+            );
+        }
+        if draws.meshes || draws.rays {
             r.render_mesh(name, &space, Variant::Specialised).unwrap();
             let once = r.uploads();
             r.render_mesh(name, &space, Variant::Specialised).unwrap();

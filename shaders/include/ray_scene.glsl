@@ -125,6 +125,11 @@ bool triangle_hit(DRay r, dvec3 v[3], double t_min, double t_max, out double t, 
     precise double u = x[1] * y[2] - y[1] * x[2];
     precise double w1 = x[2] * y[0] - y[2] * x[0];
     precise double w2 = x[0] * y[1] - y[0] * x[1];
+    // Zero area as the ray sees it (in the triangle's plane, or degenerate):
+    // no tie rule may make that a hit.
+    if (u + w1 + w2 == 0.0LF) {
+        return false;
+    }
     if (u == 0.0LF || w1 == 0.0LF || w2 == 0.0LF) {
         u = edge_tie(u, x[1], y[1], x[2], y[2]);
         w1 = edge_tie(w1, x[2], y[2], x[0], y[0]);

@@ -38,6 +38,7 @@ use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::ray::box_corners;
 use crate::ray::csg::{Csg, Op};
 use crate::ray::shape::Primitive;
+use crate::ray::world::{placed_triangles, Placed};
 use crate::scene::space::Scene3D;
 use crate::shade::{pack, Effects};
 
@@ -137,12 +138,12 @@ impl Packed {
     /// Appends a box around `points` bounding the next `skip` items; its
     /// faces are moved out by a relative 1e-9 so rounding in the ray's box
     /// test never loses a hit on a face.
-    fn bound(&mut self, points: impl Iterator<Item = DVec3>, object: u32, skip: usize) {
+    fn bound(&mut self, points: impl Iterator<Item = DVec3>, object: u32, skip: usize) -> bool {
         let (lo, hi) = points.fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| {
             (a.min(p), b.max(p))
         });
         if !(lo.is_finite() && hi.is_finite()) {
-            return;
+            return false;
         }
         let pad = 1e-9 * ((hi - lo).max_element() + lo.abs().max(hi.abs()).max_element()) + 1e-300;
         self.items.push([
@@ -154,11 +155,12 @@ impl Packed {
         self.boxes.push(v4(lo - DVec3::splat(pad), 0.0));
         self.boxes.push(v4(hi + DVec3::splat(pad), 0.0));
         self.costs.push(COST_BOX);
+        true
     }
 }
 
 /// Packs every object of `scene`, camera-relative: triangles for meshes
-/// (under a box per object and one per RAY_GROUP consecutive triangles, so
+/// (under a hierarchy of boxes, see `bound_tree`, so
 /// a ray that misses a box skips what it holds), a post-order CSG program
 /// for exact solids (under their box when bounded). Fails, naming the
 /// object, for a tree the shader's fixed lists could not hold.
@@ -214,40 +216,44 @@ pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
             p.costs.push(cost);
             continue;
         }
-        let normal = DMat3::from_mat4(m.inverse()).transpose();
-        let mesh = &object.mesh;
-        let placed = |t: &crate::scene::mesh::MeshTriangle| {
-            t.positions
-                .map(|i| m.transform_point3(mesh.positions[i as usize]))
-        };
-        let n = mesh.triangles.len();
-        let groups = n.div_ceil(RAY_GROUP);
-        p.bound(mesh.triangles.iter().flat_map(placed), k as u32, n + groups);
-        for (g, t) in mesh.triangles.iter().enumerate() {
-            if g % RAY_GROUP == 0 {
-                let group = &mesh.triangles[g..(g + RAY_GROUP).min(n)];
-                p.bound(group.iter().flat_map(placed), k as u32, group.len());
-            }
-            let v = placed(t);
-            let n = t
-                .normals
-                .map(|i| (normal * mesh.normals[i as usize]).normalize_or_zero());
-            let face = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
+        let placed: Vec<_> = placed_triangles(scene, object).collect();
+        bound_tree(&mut p, &placed, k as u32);
+    }
+    Ok(p)
+}
+
+/// Appends `tris` (in mesh order) under a hierarchy of boxes: one around
+/// them all, split into up to RAY_FANOUT consecutive runs until a run holds
+/// at most RAY_GROUP triangles, so a ray tests a few boxes per level
+/// instead of one per group. Mesh order is what makes the runs compact:
+/// generated and loaded meshes keep neighbours together.
+fn bound_tree(p: &mut Packed, tris: &[Placed], object: u32) {
+    let at = p.items.len();
+    let boxed = p.bound(tris.iter().flat_map(|t| t.v), object, 0);
+    if tris.len() <= RAY_GROUP {
+        for t in tris {
             p.items.push([
                 RAY_ITEM_TRIANGLE,
                 p.triangles.len() as u32,
-                k as u32,
-                object.material_of(t.material),
+                object,
+                t.material,
             ]);
             p.triangles.push(GpuRayTriangle {
-                v: v.map(|x| v4(x, 0.0)),
-                n: n.map(f4),
-                face: f4(face),
+                v: t.v.map(|x| v4(x, 0.0)),
+                n: t.n.map(f4),
+                face: f4(t.face),
             });
             p.costs.push(COST_TRIANGLE);
         }
+    } else {
+        let run = tris.len().div_ceil(RAY_FANOUT).max(RAY_GROUP);
+        for c in tris.chunks(run) {
+            bound_tree(p, c, object);
+        }
     }
-    Ok(p)
+    if boxed {
+        p.items[at][3] = (p.items.len() - at - 1) as u32;
+    }
 }
 
 /// Appends `csg`'s post-order program under placement `m`; returns the

@@ -69,6 +69,12 @@ impl Draws {
         circles: true,
     };
 
+    /// Whether it draws any 2D primitive (the ray casters draw 3D scenes
+    /// only).
+    pub fn flat(&self) -> bool {
+        self.lines != Lines::None || self.polygons || self.circles
+    }
+
     /// Why this strategy cannot draw `job`, if it cannot.
     pub fn refuses(&self, job: &Job) -> Option<String> {
         match job {
@@ -168,6 +174,7 @@ pub const BUILTIN: &[Registration] = &[
     crate::raster::line_spans::REGISTRATION,
     crate::raster::per_triangle::REGISTRATION,
     crate::raster::hybrid::REGISTRATION,
+    crate::raster::rays::REGISTRATION,
     crate::raster::cpu::REGISTRATION,
 ];
 

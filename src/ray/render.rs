@@ -11,9 +11,10 @@ use image::RgbaImage;
 
 use super::cast::{primary, MISS};
 use super::world::World;
+use crate::raster::cpu::explain::LIGHTING_MARGIN;
 use crate::raster::cpu::mesh::quantise;
 use crate::scene::space::Scene3D;
-use crate::shade::model::light_point_relative;
+use crate::shade::model::{discontinuity_distance_relative, light_point_relative};
 
 /// What each pixel's ray hit, and the image.
 pub struct Cast {
@@ -23,6 +24,11 @@ pub struct Cast {
     /// The hit's parameter (0 at the front clip plane, 1 at the back), or
     /// infinity.
     pub t: Vec<f64>,
+    /// Whether the hit's lighting lies within [`LIGHTING_MARGIN`] of a
+    /// discontinuity (a terminator, a spot cone's edge, the two-sided
+    /// normal's flip), where the device's f32 lighting may fall on the
+    /// other side.
+    pub lighting_edge: Vec<bool>,
 }
 
 /// Casts and shades one ray per pixel centre, inside the view volume.
@@ -33,6 +39,7 @@ pub fn render(scene: &Scene3D) -> Cast {
     let mut image = RgbaImage::from_pixel(w, h, image::Rgba(scene.background));
     let mut object = vec![MISS; (w * h) as usize];
     let mut t = vec![f64::INFINITY; (w * h) as usize];
+    let mut lighting_edge = vec![false; (w * h) as usize];
     for y in 0..h {
         for x in 0..w {
             let ray = primary(scene, &inverse, f64::from(x) + 0.5, f64::from(y) + 0.5);
@@ -43,8 +50,20 @@ pub fn render(scene: &Scene3D) -> Cast {
             object[i] = hit.object;
             t[i] = hit.t;
             let c = light_point_relative(scene, hit.point, hit.normal, hit.face, hit.material);
+            lighting_edge[i] = discontinuity_distance_relative(
+                scene,
+                hit.point,
+                hit.normal,
+                hit.face,
+                hit.material,
+            ) < LIGHTING_MARGIN;
             image.put_pixel(x, y, quantise(c));
         }
     }
-    Cast { image, object, t }
+    Cast {
+        image,
+        object,
+        t,
+        lighting_edge,
+    }
 }

@@ -64,6 +64,12 @@ impl Sheared {
         let mut u = edge(1, 2);
         let mut w1 = edge(2, 0);
         let mut w2 = edge(0, 1);
+        // Zero area as the ray sees it: the ray runs in the triangle's
+        // plane (or the triangle is degenerate). The tie rule below must
+        // not turn that into a hit.
+        if u + w1 + w2 == 0.0 {
+            return None;
+        }
         // Exactly on an edge: both triangles sharing it compute the same
         // sheared vertices, so both see exactly 0; the edge's direction
         // decides which one owns the ray.
@@ -180,6 +186,55 @@ mod tests {
                     );
                 } else {
                     assert_eq!(hits, 2, "towards {target} from {origin}");
+                }
+            }
+        }
+    }
+
+    /// A point, a segment and a triangle seen edge-on have no area along
+    /// the ray: no ray hits them, whatever the tie rule says on zero edges.
+    #[test]
+    fn zero_area_along_the_ray_is_never_hit() {
+        let a = DVec3::new(0.5, 0.5, 0.0);
+        let b = DVec3::new(-1.0, -1.0, 0.0);
+        let flat = [
+            DVec3::new(-1.0, 0.0, -1.0),
+            DVec3::new(1.0, 0.0, -1.0),
+            DVec3::new(0.0, 0.0, 1.0),
+        ];
+        for origin in [
+            DVec3::new(0.0, 0.0, 5.0),
+            DVec3::new(0.3, -0.2, 4.0),
+            DVec3::new(-2.0, 0.0, 0.5),
+        ] {
+            for target in [a, b, (a + b) * 0.5, DVec3::ZERO, DVec3::new(0.2, 0.0, 0.1)] {
+                let ray = Ray {
+                    origin,
+                    dir: target - origin,
+                };
+                let s = Sheared::new(&ray);
+                assert_eq!(
+                    s.hit([a, a, a], -1e300, 1e300),
+                    None,
+                    "a point, {origin} -> {target}"
+                );
+                assert_eq!(
+                    s.hit([a, b, b], -1e300, 1e300),
+                    None,
+                    "a segment, {origin} -> {target}"
+                );
+                assert_eq!(
+                    s.hit([b, a, a], -1e300, 1e300),
+                    None,
+                    "a segment, {origin} -> {target}"
+                );
+                if origin.y == 0.0 && target.y == 0.0 {
+                    // In the flat triangle's plane.
+                    assert_eq!(
+                        s.hit(flat, -1e300, 1e300),
+                        None,
+                        "edge-on, {origin} -> {target}"
+                    );
                 }
             }
         }

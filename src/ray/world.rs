@@ -11,7 +11,7 @@ use glam::DVec3;
 use super::csg::Csg;
 use super::triangle::Sheared;
 use super::{first_crossing, Ray};
-use crate::scene::space::Scene3D;
+use crate::scene::space::{Object, Scene3D};
 
 /// The first surface a ray meets.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,10 +28,50 @@ pub struct Hit {
     pub object: u32,
 }
 
+/// A mesh triangle placed camera-relative, as every ray caster sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placed {
+    pub v: [DVec3; 3],
+    /// Unit vertex normals (zero where the mesh's is zero).
+    pub n: [DVec3; 3],
+    /// Unit geometric normal, by the winding.
+    pub face: DVec3,
+    /// Scene material.
+    pub material: u32,
+}
+
+/// `object`'s triangles placed camera-relative, in mesh order, without the
+/// degenerate ones (zero or non-finite area once placed), which the
+/// geometry stage drops too: the watertight test would otherwise see a
+/// point or a segment as a triangle that every ray through its line hits.
+pub fn placed_triangles<'a>(
+    scene: &Scene3D,
+    object: &'a Object,
+) -> impl Iterator<Item = Placed> + 'a {
+    let m = scene.camera.relative_from(&object.transform);
+    let normal = glam::DMat3::from_mat4(m.inverse()).transpose();
+    let mesh = &object.mesh;
+    mesh.triangles.iter().filter_map(move |t| {
+        let v = t
+            .positions
+            .map(|i| m.transform_point3(mesh.positions[i as usize]));
+        let cross = (v[1] - v[0]).cross(v[2] - v[0]);
+        let len = cross.length();
+        if !(len > 0.0 && len.is_finite()) {
+            return None;
+        }
+        Some(Placed {
+            v,
+            n: t.normals
+                .map(|i| (normal * mesh.normals[i as usize]).normalize_or_zero()),
+            face: cross / len,
+            material: object.material_of(t.material),
+        })
+    })
+}
+
 struct Triangle {
-    v: [DVec3; 3],
-    n: [DVec3; 3],
-    material: u32,
+    placed: Placed,
     object: u32,
 }
 
@@ -62,22 +102,10 @@ impl World {
                 });
                 continue;
             }
-            let normal = glam::DMat3::from_mat4(m.inverse()).transpose();
-            let mesh = &object.mesh;
-            for t in &mesh.triangles {
-                let v = t
-                    .positions
-                    .map(|i| m.transform_point3(mesh.positions[i as usize]));
-                let n = t
-                    .normals
-                    .map(|i| (normal * mesh.normals[i as usize]).normalize_or_zero());
-                triangles.push(Triangle {
-                    v,
-                    n,
-                    material: object.material_of(t.material),
-                    object: k as u32,
-                });
-            }
+            triangles.extend(placed_triangles(scene, object).map(|placed| Triangle {
+                placed,
+                object: k as u32,
+            }));
         }
         World { triangles, solids }
     }
@@ -89,22 +117,21 @@ impl World {
         let mut t_best = t_max;
         for tri in &self.triangles {
             // Strictly nearer only: the earlier triangle keeps a tie.
-            let Some((t, w)) = s.hit(tri.v, t_min, t_best.next_up()) else {
+            let p = &tri.placed;
+            let Some((t, w)) = s.hit(p.v, t_min, t_best.next_up()) else {
                 continue;
             };
             if best.is_some() && t >= t_best {
                 continue;
             }
-            let face = (tri.v[1] - tri.v[0])
-                .cross(tri.v[2] - tri.v[0])
-                .normalize_or_zero();
-            let n = tri.n[0] * w[0] + tri.n[1] * w[1] + tri.n[2] * w[2];
+            let face = p.face;
+            let n = p.n[0] * w[0] + p.n[1] * w[1] + p.n[2] * w[2];
             best = Some(Hit {
                 t,
                 point: ray.at(t),
                 normal: n.try_normalize().unwrap_or(face),
                 face,
-                material: tri.material,
+                material: p.material,
                 object: tri.object,
             });
             t_best = t;

@@ -89,6 +89,27 @@ impl Gpu {
             .collect()
     }
 
+    /// Every registered strategy that draws 2D scenes (the ray casters do
+    /// not), in registry order.
+    pub fn flat_strategies(&self) -> Vec<&'static str> {
+        self.guard
+            .strategies()
+            .iter()
+            .filter(|s| s.draws.flat())
+            .map(|s| s.name)
+            .collect()
+    }
+
+    /// [`Gpu::flat_strategies`] that run on the device.
+    pub fn flat_device_strategies(&self) -> Vec<&'static str> {
+        self.guard
+            .strategies()
+            .iter()
+            .filter(|s| s.draws.flat() && s.runs == Runs::Device)
+            .map(|s| s.name)
+            .collect()
+    }
+
     /// The device strategies that draw `scene` (the others refuse it).
     pub fn strategies_drawing(&self, scene: &Scene2D) -> Vec<&'static str> {
         let job = Job::Flat {
@@ -346,9 +367,11 @@ pub fn assert_all_paths_agree(name: &str, scene: &Scene2D) {
     let mut g = gpu();
     let c = trazo::compare::compare_flat(g.inner(), scene)
         .unwrap_or_else(|e| panic!("{name}: compare failed: {e}"));
+    let flat = g.flat_strategies();
     drop(g);
+    // Only the strategies that draw no 2D at all may sit a 2D scene out.
     assert!(
-        c.skipped.is_empty(),
+        c.skipped.iter().all(|s| !flat.contains(&s.strategy)),
         "{name}: strategies left out: {:?}",
         c.skipped
     );
@@ -357,4 +380,40 @@ pub fn assert_all_paths_agree(name: &str, scene: &Scene2D) {
         let fb = c.frame(&p.b).expect("compared frame");
         assert_same(name, (&p.a, &fa.image), (&p.b, &fb.image));
     }
+}
+
+/// How many pairs `compare_mesh` compares when `drawn` strategies drew a
+/// lit scene: every two rasterizers, every two ray casters, each ray
+/// caster against the host's cast, and each device strategy against its
+/// all-effects variant.
+pub fn lit_pairs(drawn: &[trazo::raster::strategy::StrategyInfo]) -> usize {
+    let rays = drawn.iter().filter(|s| s.draws.rays).count();
+    let raster = drawn.len() - rays;
+    let device = drawn.iter().filter(|s| s.runs == Runs::Device).count();
+    raster * raster.saturating_sub(1) / 2 + rays * rays.saturating_sub(1) / 2 + rays + device
+}
+
+/// The strategies a comparison drew: those registered less those it left
+/// out, each of which must be a ray caster (they refuse effects they do
+/// not trace, and wireframes); the rasterizers draw everything.
+pub fn drawn_strategies(
+    what: &str,
+    all: &[trazo::raster::strategy::StrategyInfo],
+    skipped: &[trazo::compare::Skipped],
+) -> Vec<trazo::raster::strategy::StrategyInfo> {
+    for s in skipped {
+        let info = all
+            .iter()
+            .find(|i| i.name == s.strategy)
+            .expect("registered");
+        assert!(
+            info.draws.rays,
+            "{what}: {} left out: {}",
+            s.strategy, s.reason
+        );
+    }
+    all.iter()
+        .filter(|i| !skipped.iter().any(|s| s.strategy == i.name))
+        .copied()
+        .collect()
 }
