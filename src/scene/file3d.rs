@@ -28,7 +28,7 @@ use crate::geom::camera::{CameraSpec, LookAt, Phigs, Projection, Window};
 use crate::geom::transform::{compose, Transform};
 use crate::geom::GeomError;
 
-mod shape;
+pub(crate) mod shape;
 
 /// Most triangles all objects together may have.
 const MAX_TRIANGLES: usize = 4_000_000;

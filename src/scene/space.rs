@@ -183,6 +183,10 @@ pub struct Object {
 pub struct Exact {
     pub solid: Csg,
     pub tessellation: Tessellation,
+    /// Segments around each leaf's mesh where a path draws the leaves
+    /// themselves (z-buffer CSG, `raster::zcsg`): the tree's `segments`
+    /// (default 48), or a single primitive's own.
+    pub leaf_segments: u32,
 }
 
 /// How an exact solid became the triangles the rasterizers draw: the one

@@ -87,14 +87,17 @@ impl Checker<'_> {
         let mut leaves = 0;
         let solid = self.node(path, s, 0, &mut leaves)?;
         if s.kind.op().is_some() {
-            self.reject(path, &[(s.segments.is_some(), "segments")], "a CSG tree")?;
             let n = self.count(&format!("{path}.voxels"), s.voxels, 64, 4, MAX_VOXELS)?;
+            // On a tree, `segments` is its leaves' tessellation for the
+            // z-buffer CSG path (`raster::zcsg`).
+            let leaf_segments = self.count(&format!("{path}.segments"), s.segments, 48, 3, 4096)?;
             let mesh = self.voxelise(path, &solid, n)?;
             return Ok((
                 mesh,
                 Exact {
                     solid,
                     tessellation: Tessellation::Voxels(n),
+                    leaf_segments,
                 },
             ));
         }
@@ -111,6 +114,7 @@ impl Checker<'_> {
             Exact {
                 solid,
                 tessellation: Tessellation::Segments(n),
+                leaf_segments: n,
             },
         ))
     }
@@ -284,17 +288,9 @@ impl Checker<'_> {
     /// A single primitive's mesh, placed by its matrix.
     fn tessellate(&self, path: &str, leaf: &Leaf, n: u32) -> Result<Mesh, SceneError> {
         let err = |e: mesh::MeshError| self.invalid(path, e.to_string());
-        let around = |profile: &[[f64; 2]]| {
-            let p: Vec<DVec2> = profile.iter().map(|&[r, y]| DVec2::new(r, y)).collect();
-            mesh::revolution(&p, n)
-        };
         let canonical = match leaf.primitive {
-            Primitive::Sphere => mesh::sphere(1.0, n, (n / 2).max(2)),
-            Primitive::Box => mesh::cuboid(DVec3::splat(2.0)),
-            Primitive::Cylinder => around(&[[0.0, -1.0], [1.0, -1.0], [1.0, 1.0], [0.0, 1.0]]),
-            Primitive::Cone => around(&[[0.0, -1.0], [1.0, -1.0], [0.0, 1.0]]),
-            Primitive::Torus { major, minor } => mesh::torus(major, minor, n, (n / 2).max(3)),
             Primitive::HalfSpace => Ok(plane(leaf.extent)),
+            p => canonical_mesh(p, n),
         }
         .map_err(err)?;
         Ok(place(canonical, &leaf.matrix))
@@ -325,6 +321,24 @@ impl Checker<'_> {
     }
 }
 
+/// A bounded primitive's mesh in its canonical space at `n` segments
+/// around: what a single `shape` is drawn as, and each leaf of a tree on
+/// the z-buffer CSG path (the half-space: a square of side 20, open).
+pub fn canonical_mesh(primitive: Primitive, n: u32) -> Result<Mesh, mesh::MeshError> {
+    let around = |profile: &[[f64; 2]]| {
+        let p: Vec<DVec2> = profile.iter().map(|&[r, y]| DVec2::new(r, y)).collect();
+        mesh::revolution(&p, n)
+    };
+    match primitive {
+        Primitive::Sphere => mesh::sphere(1.0, n, (n / 2).max(2)),
+        Primitive::Box => mesh::cuboid(DVec3::splat(2.0)),
+        Primitive::Cylinder => around(&[[0.0, -1.0], [1.0, -1.0], [1.0, 1.0], [0.0, 1.0]]),
+        Primitive::Cone => around(&[[0.0, -1.0], [1.0, -1.0], [0.0, 1.0]]),
+        Primitive::Torus { major, minor } => mesh::torus(major, minor, n, (n / 2).max(3)),
+        Primitive::HalfSpace => Ok(plane(10.0)),
+    }
+}
+
 /// The canonical half-space's surface y = 0, facing +y, as a square.
 fn plane(extent: f64) -> Mesh {
     let e = extent;
@@ -350,7 +364,7 @@ fn plane(extent: f64) -> Mesh {
 
 /// `m` moved by `matrix`: positions by it, normals by its inverse
 /// transpose, and the winding turned where it mirrors.
-fn place(mut m: Mesh, matrix: &DMat4) -> Mesh {
+pub fn place(mut m: Mesh, matrix: &DMat4) -> Mesh {
     let normal = DMat3::from_mat4(matrix.inverse()).transpose();
     for p in &mut m.positions {
         *p = matrix.transform_point3(*p);
@@ -420,8 +434,8 @@ mod tests {
             ("{ type = \"torus\", major = 1 }", "objects[0].shape.minor: missing `minor`"),
             ("{ type = \"box\", voxels = 8 }", "objects[0].shape.voxels: does not apply to a single primitive"),
             (
-                "{ type = \"union\", segments = 8, left = { type = \"box\" }, right = { type = \"box\" } }",
-                "objects[0].shape.segments: does not apply to a CSG tree",
+                "{ type = \"union\", segments = 2, left = { type = \"box\" }, right = { type = \"box\" } }",
+                "objects[0].shape.segments: 2 is out of range (3..=4096)",
             ),
             (
                 "{ type = \"union\", left = { type = \"box\", segments = 9 }, right = { type = \"box\" } }",
