@@ -3,7 +3,9 @@
 // objects' nearest depth is kept by atomicMax (reversed Z: larger is
 // nearer; non-negative floats order as their bits). The count goes on past
 // the list's capacity, so the resolve pass sees how many layers a pixel
-// needed.
+// needed. Each fragment also keeps how far the 1/256 px snapping of its
+// triangle's vertices may have moved its depth: two leaves' coincident
+// faces, tessellated and snapped apart, agree only to within that.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "zcsg.glsl"
@@ -41,6 +43,10 @@ void main() {
     uint k = atomicAdd(counts[i], 1u);
     if (k < pc.layers) {
         float w = 1.0 / v_inv_w;
-        fragments[i * pc.layers + k] = Fragment(vec4(v_world * w, z), v_normal * w, v_tag);
+        // Snapping moved each vertex up to 1/512 px along x and y, so the
+        // depth plane by up to (|dz/dx| + |dz/dy|) / 512 here; twice that.
+        float tol = fwidth(gl_FragCoord.z) / 256.0;
+        fragments[i * pc.layers + k] =
+            Fragment(vec4(v_world * w, z), vec4(v_normal * w, tol), uvec4(v_tag, 0u, 0u, 0u));
     }
 }

@@ -2,10 +2,10 @@
 // front to back (reversed Z: larger depth first) and walked layer by layer.
 // Each leaf's inside/outside state starts from its parity balance (one more
 // back face than front faces behind the near plane: the view starts inside
-// it) and flips at each of its fragments; fragments within a relative
-// depth epsilon are one layer, applied together (coincident faces). After
-// each layer every tree's post-order program is evaluated over the leaf
-// bitmask; the first layer where a tree's result changes is its visible
+// it) and flips at each of its fragments; fragments within their snapping
+// tolerances of the layer's first (or a relative epsilon) are one layer,
+// applied together (coincident faces). After each layer every tree's
+// post-order program is evaluated over the leaf bitmask; the first layer where a tree's result changes is its visible
 // surface, unless a plain object's fragment lies at or in front of it. The
 // hit is lit with the shared lighting model, per pixel, and written into
 // the target; its depth and object go to the depth buffer.
@@ -119,7 +119,7 @@ void main() {
         Fragment f = fragments[i * pc.layers + k];
         while (j > 0u) {
             Fragment p = fragments[i * pc.layers + order[j - 1u]];
-            if (p.world_z.w > f.world_z.w || (p.world_z.w == f.world_z.w && p.tag <= f.tag)) {
+            if (p.world_z.w > f.world_z.w || (p.world_z.w == f.world_z.w && p.tag.x <= f.tag.x)) {
                 break;
             }
             order[j] = order[j - 1u];
@@ -134,7 +134,7 @@ void main() {
         balance[l] = 0;
     }
     for (uint k = 0u; k < n; k++) {
-        uint tag = fragments[i * pc.layers + k].tag;
+        uint tag = fragments[i * pc.layers + k].tag.x;
         balance[tag & TAG_LEAF] += (tag & TAG_BACK) != 0u ? 1 : -1;
     }
     uvec2 inside = uvec2(0u);
@@ -146,13 +146,19 @@ void main() {
     uint before = results(inside);
     uint k = 0u;
     while (k < n) {
-        float z0 = fragments[i * pc.layers + order[k]].world_z.w;
+        Fragment first = fragments[i * pc.layers + order[k]];
+        float z0 = first.world_z.w;
         if (z0 <= plain_z) {
             break; // a plain surface is at or in front of this layer
         }
+        float tol0 = max(first.normal_tol.w, pc.epsilon * z0);
         uint end = k;
-        while (end < n && z0 - fragments[i * pc.layers + order[end]].world_z.w <= pc.epsilon * z0) {
-            uint l = fragments[i * pc.layers + order[end]].tag & TAG_LEAF;
+        while (end < n) {
+            Fragment f = fragments[i * pc.layers + order[end]];
+            if (z0 - f.world_z.w > tol0 + f.normal_tol.w) {
+                break;
+            }
+            uint l = f.tag.x & TAG_LEAF;
             inside[l >> 5] ^= 1u << (l & 31u);
             end++;
         }
@@ -164,7 +170,7 @@ void main() {
             uint best = order[k];
             uint best_leaf = 0xffffu;
             for (uint j = k; j < end; j++) {
-                uint tag = fragments[i * pc.layers + order[j]].tag;
+                uint tag = fragments[i * pc.layers + order[j]].tag.x;
                 if ((tag >> TAG_TREE_SHIFT) == t && (tag & TAG_LEAF) < best_leaf) {
                     best = order[j];
                     best_leaf = tag & TAG_LEAF;
@@ -174,7 +180,7 @@ void main() {
             // Entering the solid: the face seen; leaving it (the view
             // started inside): the solid's surface faces away.
             bool entering = ((after >> t) & 1u) != 0u;
-            vec3 normal = entering ? f.normal : -f.normal;
+            vec3 normal = entering ? f.normal_tol.xyz : -f.normal_tol.xyz;
             vec3 color = light_point(f.world_z.xyz, normal, normal, trees[t].z);
             imageStore(target, px, vec4(clamp(color, 0.0, 1.0), 1.0));
             if (pc.write_ids != 0u) {

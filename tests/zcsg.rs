@@ -10,9 +10,9 @@ mod common;
 
 use trazo::compare::SHADING_BOUND;
 use trazo::gpu::GpuError;
+use trazo::raster::zcsg::{self, DepthImage, DepthProbe, NONE, PLAIN};
 use trazo::ray::cast::MISS;
 use trazo::ray::render;
-use trazo::raster::zcsg::{self, DepthImage, DepthProbe, NONE, PLAIN};
 use trazo::render::Variant;
 use trazo::scene::space::Scene3D;
 
@@ -42,7 +42,7 @@ fn scene(shape: &str, eye: [f64; 3], near: f64) -> Scene3D {
     common::mesh_scene(&format!(
         "width = 48\nheight = 48\nbackground = [0, 0, 0]\nshading = \"phong\"\n\
          [camera]\ntype = \"look-at\"\nprojection = \"perspective\"\neye = {eye:?}\n\
-         center = [0, 0, 0]\nwindow = [-1, -1, 1, 1]\nnear = {near}\nfar = 20\n\
+         center = [0, 0, 0]\nwindow = [-0.35, -0.35, 0.35, 0.35]\nnear = {near}\nfar = 20\n\
          [[lights]]\ntype = \"directional\"\ndirection = [-0.3, -1, -0.5]\nintensity = [1, 1, 1]\n\
          [materials.m]\nkd = [0.7, 0.6, 0.5]\nks = [0.3, 0.3, 0.3]\nns = 20\n\
          [[objects]]\nmaterial = \"m\"\nshape = {shape}\n"
@@ -76,6 +76,9 @@ fn against_host(scene: &Scene3D, bound: f64) -> (usize, usize, f64) {
         sum += err;
         both += 1;
         if err > bound {
+            if std::env::var("ZCSG_DEBUG").is_ok() {
+                eprintln!("({x},{y}) mine {} host {} err {err}", t[i], host.t[i]);
+            }
             deep += 1;
         }
     }
@@ -128,13 +131,14 @@ fn the_classic_part_converges_to_the_ray_cast() {
         assert!(mean < last, "the depth error shrinks with the resolution");
         last = mean;
     }
-    // lavapipe: 16 segments: 22 / 2 / 0.0087; 64: 9 / 0 / 0.00060 (64x42).
+    // lavapipe, 64x42: at 16 segments 5 pixels see another object (the
+    // background, or the part where the host sees none), none is beyond
+    // the bound, mean depth error 0.0167; at 64 segments 0 / 0 / 0.00114.
     let [(o16, d16, _), (o64, d64, _)] = results[..] else {
         unreachable!()
     };
-    assert!(o64 <= o16 && d64 <= d16, "{results:?}");
-    assert!(o16 <= 30 && d16 <= 4, "{results:?}");
-    assert!(o64 <= 12 && d64 == 0, "{results:?}");
+    assert!(o16 <= 5 && d16 == 0, "{results:?}");
+    assert!(o64 == 0 && d64 == 0, "{results:?}");
 }
 
 #[test]
@@ -159,7 +163,11 @@ fn set_identities_hold_on_the_image() {
     let mut beyond = 0;
     for (p, q) in union.pixels().zip(alone.pixels()) {
         assert_eq!(p.0 == [0, 0, 0, 255], q.0 == [0, 0, 0, 255], "coverage");
-        if p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > SHADING_BOUND) {
+        if p.0
+            .iter()
+            .zip(q.0)
+            .any(|(x, y)| x.abs_diff(y) > SHADING_BOUND)
+        {
             beyond += 1;
         }
     }
@@ -177,10 +185,12 @@ fn a_camera_inside_a_leaf_starts_inside_it() {
     // The eye inside a big box with a hollow sphere cut out round it: the
     // near plane starts inside both (outside the part), and the visible
     // surface is the sphere's inside, seen leaving the subtracted leaf.
-    let hollow = "{ type = \"difference\", segments = 48, left = { type = \"box\", size = [6, 6, 6] }, \
+    let hollow =
+        "{ type = \"difference\", segments = 48, left = { type = \"box\", size = [6, 6, 6] }, \
                   right = { type = \"sphere\", radius = 1.5 } }";
     let s = scene(hollow, [0.0, 0.0, 0.5], 0.3);
-    let (object, deep, mean) = against_host(&s, 4.0 * 1.5 * (1.0 - (std::f64::consts::PI / 24.0).cos()));
+    let (object, deep, mean) =
+        against_host(&s, 4.0 * 1.5 * (1.0 - (std::f64::consts::PI / 24.0).cos()));
     eprintln!("inside a subtracted sphere: {object} / {deep} / {mean:.5}");
     assert_eq!((object, deep), (0, 0));
     // The eye inside the part itself (a box minus a small ball beside the
@@ -189,9 +199,20 @@ fn a_camera_inside_a_leaf_starts_inside_it() {
     let part = "{ type = \"difference\", segments = 48, left = { type = \"box\", size = [3, 3, 3] }, \
                 right = { type = \"sphere\", radius = 0.4, transforms = [{ translate = [0.3, 0.2, -0.5] }] } }";
     let s = scene(part, [0.0, 0.0, 0.8], 0.2);
-    let (object, deep, mean) = against_host(&s, 4.0 * 0.4 * (1.0 - (std::f64::consts::PI / 24.0).cos()));
+    let (object, deep, mean) =
+        against_host(&s, 4.0 * 0.4 * (1.0 - (std::f64::consts::PI / 24.0).cos()));
     eprintln!("inside the part: {object} / {deep} / {mean:.5}");
     assert_eq!((object, deep), (0, 0));
+}
+
+/// What snapping vertices to 1/256 px does to depth, in world units along
+/// the ray, for a scene of [`scene`] whose surfaces lie within `distance`
+/// of the eye: a vertex moves up to 1/512 px along each axis, and a face
+/// seen at incidence up to 75.5° (tan < 4) moves along the ray by up to
+/// 4 sqrt(2) / 512 < 4 / 256 of a pixel's footprint there.
+fn snap_bound(scene: &Scene3D, distance: f64) -> f64 {
+    let footprint = distance * 0.7 / f64::from(scene.width);
+    footprint * 4.0 / 256.0
 }
 
 #[test]
@@ -201,13 +222,15 @@ fn coincident_faces_are_one_layer() {
     let cut = "{ type = \"difference\", left = { type = \"box\", size = [2, 2, 2] }, \
                right = { type = \"box\", size = [1, 2, 2], transforms = [{ translate = [0.5, 0, 0] }] } }";
     let eye = [2.5, 2.0, 3.5];
-    let (object, deep, mean) = against_host(&scene(cut, eye, 1.0), 1e-4);
+    let s = scene(cut, eye, 1.0);
+    let bound = snap_bound(&s, 6.5);
+    let (object, deep, mean) = against_host(&s, bound);
     eprintln!("coincident difference: {object} / {deep} / {mean:.2e}");
     assert_eq!((object, deep), (0, 0));
     // Two boxes meeting face to face: the faces inside the union cancel.
     let joined = "{ type = \"union\", left = { type = \"box\", size = [1, 2, 2], transforms = [{ translate = [-0.5, 0, 0] }] }, \
                   right = { type = \"box\", size = [1, 2, 2], transforms = [{ translate = [0.5, 0, 0] }] } }";
-    let (object, deep, mean) = against_host(&scene(joined, eye, 1.0), 1e-4);
+    let (object, deep, mean) = against_host(&scene(joined, eye, 1.0), bound);
     eprintln!("coincident union: {object} / {deep} / {mean:.2e}");
     assert_eq!((object, deep), (0, 0));
 }
@@ -215,25 +238,67 @@ fn coincident_faces_are_one_layer() {
 #[test]
 fn a_tree_deeper_than_the_lists_is_refused() {
     // Twenty spheres in a row along the view: forty fragments a pixel.
-    let mut shape = "{ type = \"sphere\", radius = 0.3 }".to_string();
-    for k in 1..20 {
-        shape = format!(
-            "{{ type = \"union\", left = {shape}, right = {{ type = \"sphere\", radius = 0.3, \
-             transforms = [{{ translate = [0, 0, {}] }}] }} }}",
-            -0.5 * f64::from(k)
-        );
+    let mut shapes: Vec<String> = (0..20)
+        .map(|k| {
+            format!(
+                "{{ type = \"sphere\", radius = 0.2, transforms = [{{ translate = [0, 0, {}] }}] }}",
+                -0.3 * f64::from(k)
+            )
+        })
+        .collect();
+    while shapes.len() > 1 {
+        shapes = shapes
+            .chunks(2)
+            .map(|p| match p {
+                [l, r] => format!("{{ type = \"union\", left = {l}, right = {r} }}"),
+                [one] => one.clone(),
+                _ => unreachable!(),
+            })
+            .collect();
     }
+    let shape = &shapes[0];
     let mut g = common::gpu();
     let _ = probe(&mut g);
     let err = g
         .inner()
-        .render_mesh(NAME, &scene(&shape, [0.0, 0.0, 3.0], 1.0), Variant::Specialised)
+        .render_mesh(
+            NAME,
+            &scene(shape, [0.0, 0.0, 3.0], 1.0),
+            Variant::Specialised,
+        )
         .err()
         .expect("refused");
     assert!(
         matches!(&err, GpuError::Unsupported { reason, .. } if reason.contains("40 CSG leaf fragments, more than the 32")),
         "{err}"
     );
+}
+
+#[test]
+fn the_example_part_composes_with_its_plain_neighbours() {
+    // assets/csg-part.toml whole: the torus and the ellipsoid are plain
+    // (tessellated) objects the graphics pipeline draws; the part is the
+    // only tree. Where the host sees the part, so does zcsg.
+    let mut s = part(48);
+    let full = common::mesh_scene(&std::fs::read_to_string("assets/csg-part.toml").unwrap());
+    s.objects = full.objects;
+    let (_, depth) = draw(&s);
+    let host = render::render(&s);
+    let (mut part, mut plain, mut differ) = (0, 0, 0);
+    for (i, &o) in depth.object.iter().enumerate() {
+        match o {
+            0 => part += 1,
+            PLAIN => plain += 1,
+            _ => {}
+        }
+        let mine = o == 0;
+        let theirs = host.object[i] == 0;
+        differ += usize::from(mine != theirs);
+    }
+    eprintln!("csg-part.toml at 64x42: part {part}, plain {plain}, differ {differ}");
+    // lavapipe: the part 147 pixels, the plain objects 100, none differs.
+    assert!(part > 100 && plain > 50, "{part} {plain}");
+    assert_eq!(differ, 0);
 }
 
 #[test]
@@ -252,6 +317,10 @@ fn plain_meshes_draw_as_the_graphics_strategy_draws_them() {
     let _ = probe(&mut g);
     let mine = g.render_mesh(NAME, &s, Variant::Specialised);
     let theirs = g.render_mesh("graphics", &s, Variant::Specialised);
-    common::assert_same("no tree", ("zcsg", &mine.frame.image), ("graphics", &theirs.frame.image));
+    common::assert_same(
+        "no tree",
+        ("zcsg", &mine.frame.image),
+        ("graphics", &theirs.frame.image),
+    );
     assert_eq!(mine.visible, theirs.visible);
 }

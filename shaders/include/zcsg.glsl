@@ -1,9 +1,10 @@
 // Z-buffer CSG: one leaf fragment as the fragment pass stores it (the Rust
 // side packs the tags in src/raster/zcsg.rs).
 struct Fragment {
-    vec4 world_z; // xyz: camera-relative world position; w: window depth
-    vec3 normal;  // interpolated, facing the viewer's side of the face
-    uint tag;
+    vec4 world_z;    // xyz: camera-relative world position; w: window depth
+    vec4 normal_tol; // xyz: interpolated normal, facing the viewer's side
+                     // of the face; w: how far snapping may have moved z
+    uvec4 tag;       // x: the tag; yzw: unused
 };
 
 // Tag bits: the leaf (0..63, over the frame's trees), back-facing, a plain

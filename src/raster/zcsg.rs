@@ -81,9 +81,10 @@ pub const MAX_LAYERS: u32 = 32;
 pub const MAX_LEAVES: usize = 64;
 /// Trees in one frame (a 32-bit result mask).
 pub const MAX_TREES: usize = 32;
-/// Fragments whose window depths differ by at most this fraction of the
-/// nearer one are one layer: coincident faces of two leaves tessellated
-/// apart agree to a few ulps, never to the bit.
+/// Fragments are one layer when their window depths differ by at most the
+/// sum of their snapping tolerances (`zcsg.frag`: twice what moving the
+/// vertices by 1/512 px can do to the depth plane), and at least by this
+/// fraction of the nearer depth (a face seen head on has no gradient).
 pub const EPSILON: f32 = 1.0 / 1048576.0;
 
 /// Fragment tag bits (`zcsg.glsl`).
@@ -95,7 +96,7 @@ pub const PLAIN: u32 = 0xffff_fffe;
 pub const NONE: u32 = u32::MAX;
 
 /// Bytes of one stored fragment (`Fragment` in `zcsg.glsl`).
-const FRAGMENT_BYTES: u64 = 32;
+const FRAGMENT_BYTES: u64 = 48;
 
 /// What a frame saw at each pixel: its depth and object.
 #[derive(Clone, Debug, PartialEq)]
@@ -122,7 +123,10 @@ impl DepthImage {
             if o == NONE {
                 continue;
             }
-            let (x, y) = ((i as u32 % self.width) as f64, (i as u32 / self.width) as f64);
+            let (x, y) = (
+                (i as u32 % self.width) as f64,
+                (i as u32 / self.width) as f64,
+            );
             let ndc_x = (x + 0.5 - vp.x) / vp.width * 2.0 - 1.0;
             let ndc_y = 1.0 - (y + 0.5 - vp.y) / vp.height * 2.0;
             let unproject = |z: f64| {
@@ -241,7 +245,7 @@ impl RasterStrategy for Zcsg {
             b.destroy(gpu);
         }
         z.pool.destroy(gpu);
-        for p in z.draw {
+        if let Some(p) = z.draw {
             p.destroy(gpu);
         }
         for (_, p) in z.resolve {
@@ -471,9 +475,7 @@ impl Zcsg {
             gpu,
             w,
             h,
-            vertices
-                .iter()
-                .map(|v| [v.pos[0] as i32, v.pos[1] as i32]),
+            vertices.iter().map(|v| [v.pos[0] as i32, v.pos[1] as i32]),
         )?;
         let words: [f32; 4] = bytemuck::cast(push);
         let draw_push = DrawPush {
@@ -493,10 +495,7 @@ impl Zcsg {
         let sb = vk::BufferUsageFlags::STORAGE_BUFFER;
         let inputs = self.inputs.get_or_insert_with(|| {
             [
-                Resident::new(
-                    "zcsg vertices",
-                    vk::BufferUsageFlags::VERTEX_BUFFER | sb,
-                ),
+                Resident::new("zcsg vertices", vk::BufferUsageFlags::VERTEX_BUFFER | sb),
                 Resident::per_frame("zcsg lights", sb),
                 Resident::new("zcsg materials", sb),
                 Resident::new("zcsg trees", sb),
@@ -550,8 +549,7 @@ impl Zcsg {
                 sb,
                 MemoryLocation::GpuToCpu,
             )?;
-            let most = match Buffer::new(gpu, "zcsg layer count", 4, sb, MemoryLocation::GpuToCpu)
-            {
+            let most = match Buffer::new(gpu, "zcsg layer count", 4, sb, MemoryLocation::GpuToCpu) {
                 Ok(b) => b,
                 Err(e) => {
                     depth.destroy(gpu);
@@ -616,7 +614,10 @@ impl Zcsg {
             barrier(
                 d,
                 cmd,
-                &[memory_barrier(Access::TRANSFER_WRITE_BUFFER, FRAGMENT_RW_BUFFER)],
+                &[memory_barrier(
+                    Access::TRANSFER_WRITE_BUFFER,
+                    FRAGMENT_RW_BUFFER,
+                )],
                 &[],
             );
             let area = vk::Rect2D {
@@ -626,7 +627,9 @@ impl Zcsg {
                     height: h,
                 },
             };
-            let info = vk::RenderingInfo::default().render_area(area).layer_count(1);
+            let info = vk::RenderingInfo::default()
+                .render_area(area)
+                .layer_count(1);
             let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
             // SAFETY: recording state; rendering without attachments (the
             // fragment shader writes the lists); the draw reads exactly
@@ -648,7 +651,10 @@ impl Zcsg {
             barrier(
                 d,
                 cmd,
-                &[memory_barrier(FRAGMENT_RW_BUFFER, Access::COMPUTE_RW_BUFFER)],
+                &[memory_barrier(
+                    FRAGMENT_RW_BUFFER,
+                    Access::COMPUTE_RW_BUFFER,
+                )],
                 &[
                     image_barrier(
                         target.color.raw,
@@ -692,7 +698,11 @@ impl Zcsg {
             let image = DepthImage {
                 width: w,
                 height: h,
-                z: words.iter().step_by(2).map(|&b| f32::from_bits(b)).collect(),
+                z: words
+                    .iter()
+                    .step_by(2)
+                    .map(|&b| f32::from_bits(b))
+                    .collect(),
                 object: words.iter().skip(1).step_by(2).copied().collect(),
             };
             p.0.lock().map(|mut d| *d = Some(image)).ok();
