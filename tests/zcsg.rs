@@ -259,15 +259,13 @@ fn a_tree_deeper_than_the_lists_is_refused() {
     let shape = &shapes[0];
     let mut g = common::gpu();
     let _ = probe(&mut g);
-    let err = g
-        .inner()
-        .render_mesh(
-            NAME,
-            &scene(shape, [0.0, 0.0, 3.0], 1.0),
-            Variant::Specialised,
-        )
-        .err()
-        .expect("refused");
+    let Err(err) = g.inner().render_mesh(
+        NAME,
+        &scene(shape, [0.0, 0.0, 3.0], 1.0),
+        Variant::Specialised,
+    ) else {
+        panic!("a frame needing 40 layers was drawn");
+    };
     assert!(
         matches!(&err, GpuError::Unsupported { reason, .. } if reason.contains("40 CSG leaf fragments, more than the 32")),
         "{err}"
@@ -279,10 +277,20 @@ fn the_example_part_composes_with_its_plain_neighbours() {
     // assets/csg-part.toml whole: the torus and the ellipsoid are plain
     // (tessellated) objects the graphics pipeline draws; the part is the
     // only tree. Where the host sees the part, so does zcsg.
-    let mut s = part(48);
-    let full = common::mesh_scene(&std::fs::read_to_string("assets/csg-part.toml").unwrap());
-    s.objects = full.objects;
-    let (_, depth) = draw(&s);
+    let s = common::mesh_scene(&std::fs::read_to_string("assets/csg-part.toml").unwrap());
+    let (depth, ms) = {
+        let mut g = common::gpu();
+        let p = probe(&mut g);
+        let frame = g.render_mesh(NAME, &s, Variant::Specialised);
+        let graphics = g.render_mesh("graphics", &s, Variant::Specialised);
+        eprintln!(
+            "csg-part.toml {}x{}: zcsg {:.1} ms, graphics (voxelised part) {:.1} ms",
+            s.width, s.height, frame.frame.total_ms, graphics.frame.total_ms
+        );
+        eprintln!("zcsg passes: {:?}", frame.frame.passes);
+        (p.take().expect("a depth image"), frame.frame.total_ms)
+    };
+    assert!(ms > 0.0);
     let host = render::render(&s);
     let (mut part, mut plain, mut differ) = (0, 0, 0);
     for (i, &o) in depth.object.iter().enumerate() {
@@ -295,10 +303,12 @@ fn the_example_part_composes_with_its_plain_neighbours() {
         let theirs = host.object[i] == 0;
         differ += usize::from(mine != theirs);
     }
-    eprintln!("csg-part.toml at 64x42: part {part}, plain {plain}, differ {differ}");
-    // lavapipe: the part 147 pixels, the plain objects 100, none differs.
-    assert!(part > 100 && plain > 50, "{part} {plain}");
-    assert_eq!(differ, 0);
+    eprintln!("csg-part.toml: part {part}, plain {plain}, differ {differ}");
+    // lavapipe: the part 1341 pixels, the plain objects 880, 2 differ (on
+    // the part's silhouette, where the tessellated leaves fall inside the
+    // exact solid).
+    assert!(part > 1000 && plain > 500, "{part} {plain}");
+    assert!(differ <= 2, "{differ}");
 }
 
 #[test]
