@@ -8,7 +8,6 @@
 
 mod common;
 
-use trazo::compare::SHADING_BOUND;
 use trazo::gpu::GpuError;
 use trazo::raster::zcsg::{self, DepthImage, DepthProbe, NONE, PLAIN};
 use trazo::ray::cast::MISS;
@@ -153,25 +152,14 @@ fn set_identities_hold_on_the_image() {
     let (image, depth) = draw(&scene(&tree("difference", a, a), eye, 1.0));
     assert!(depth.object.iter().all(|&o| o == NONE));
     assert!(image.pixels().all(|p| p.0 == [0, 0, 0, 255]));
-    // A u A = A: the tree draws exactly what the primitive draws (the same
-    // mesh, through the graphics pipeline).
+    // A u A = A: the tree draws exactly the primitive's pixels (the same
+    // mesh; one the pipeline's depth test resolves, the other the lists).
     let a32 = a.replace(" }] }", " }], segments = 32 }");
     let (union, depth) = draw(&scene(&tree("union", a, a), eye, 1.0));
     let (alone, _) = draw(&scene(&a32, eye, 1.0));
     let seen = depth.object.iter().filter(|&&o| o != NONE).count();
     assert!(seen > 500, "{seen}");
-    let mut beyond = 0;
-    for (p, q) in union.pixels().zip(alone.pixels()) {
-        assert_eq!(p.0 == [0, 0, 0, 255], q.0 == [0, 0, 0, 255], "coverage");
-        if p.0
-            .iter()
-            .zip(q.0)
-            .any(|(x, y)| x.abs_diff(y) > SHADING_BOUND)
-        {
-            beyond += 1;
-        }
-    }
-    assert_eq!(beyond, 0);
+    common::assert_same("a u a = a", ("a u a", &union), ("a", &alone));
     // A n B = B n A: the same pixels at the same depths.
     let (ab, dab) = draw(&scene(&tree("intersection", a, b), eye, 1.0));
     let (ba, dba) = draw(&scene(&tree("intersection", b, a), eye, 1.0));
