@@ -21,6 +21,7 @@ pub mod per_triangle;
 pub mod rays;
 pub mod strategy;
 pub mod textures;
+pub mod voxels;
 
 use image::RgbaImage;
 

@@ -35,6 +35,14 @@ impl Voxels {
     /// largest side sets the cube) at `n` voxels a side.
     pub fn build(solid: &Csg, lo: DVec3, hi: DVec3, n: usize) -> Voxels {
         let cell = (hi - lo).max_element() / n as f64;
+        Voxels::build_cells(solid, lo, cell, n)
+    }
+
+    /// Samples `solid` at the voxel centres of the cube of `n` cells of
+    /// side `cell` from `lo`. Grids built with the same `lo` and `cell`
+    /// sample their common voxels at the same points, so a larger grid
+    /// (an octree's power of two) holds a smaller one's voxels exactly.
+    pub fn build_cells(solid: &Csg, lo: DVec3, cell: f64, n: usize) -> Voxels {
         let mut v = Voxels {
             lo,
             cell,
@@ -152,6 +160,30 @@ impl Voxels {
         self.bits.len() * 8
     }
 
+    /// The voxel form the rasterizers draw for `solid` at `n` voxels along
+    /// its bounding box's longest side, with one empty voxel of margin on
+    /// every side (`n + 2` a side), as `scene::file3d::shape` voxelises a
+    /// tree; None for an unbounded, empty or flat solid.
+    pub fn for_solid(solid: &Csg, n: u32) -> Option<Voxels> {
+        let (lo, hi) = solid.bounds();
+        let side = (hi - lo).max_element();
+        let flat = side.is_nan() || side <= 0.0;
+        if !(lo.is_finite() && hi.is_finite()) || lo.cmpgt(hi).any() || flat {
+            return None;
+        }
+        let cell = side / f64::from(n);
+        Some(Voxels::build(solid, lo - cell, hi + cell, n as usize + 2))
+    }
+
+    /// The occupancy for the GPU: bit `i % 32` of word `i / 32` is voxel
+    /// `i = (z n + y) n + x`, the same bits as the host's 64-bit words.
+    pub fn words(&self) -> Vec<u32> {
+        self.bits
+            .iter()
+            .flat_map(|w| [*w as u32, (*w >> 32) as u32])
+            .collect()
+    }
+
     fn bounds(&self) -> (DVec3, DVec3) {
         (self.lo, self.lo + DVec3::splat(self.cell * self.n as f64))
     }
@@ -240,6 +272,11 @@ pub struct Octree {
     nodes: Vec<Octant>,
 }
 
+/// [`Octree::words`]' empty node.
+pub const OCTREE_EMPTY: u32 = 0;
+/// [`Octree::words`]' full node.
+pub const OCTREE_FULL: u32 = u32::MAX;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Octant {
     Empty,
@@ -263,6 +300,25 @@ impl Octree {
 
     pub fn nodes(&self) -> usize {
         self.nodes.len()
+    }
+
+    /// The nodes for the GPU, one word each: [`OCTREE_EMPTY`],
+    /// [`OCTREE_FULL`], or the index of the first of eight children (never
+    /// 0, the root), in the host's order.
+    pub fn words(&self) -> Vec<u32> {
+        self.nodes
+            .iter()
+            .map(|n| match n {
+                Octant::Empty => OCTREE_EMPTY,
+                Octant::Full => OCTREE_FULL,
+                Octant::Split(first) => *first,
+            })
+            .collect()
+    }
+
+    /// The cube it covers: its low corner and side.
+    pub fn cube(&self) -> (DVec3, f64) {
+        (self.lo, self.size)
     }
 
     /// Bytes of nodes (4 each, as a GPU would store them).

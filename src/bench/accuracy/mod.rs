@@ -22,12 +22,14 @@
 //! DDA and midpoint circles against the ideal circle), [`transparency`]
 //! (depth peeling at a layer bound against the f64 oracle) and [`textures`]
 //! (nearest, bilinear and mipmapped sampling against a supersampled
-//! reference). [`metrics`] measures image
+//! reference), and [`csg`] (a CSG tree as voxels, grid or octree, and as
+//! their boundary mesh, against the exact ray cast). [`metrics`] measures image
 //! error; [`output`] writes the CSV, the Markdown, the plots and the image
 //! strips.
 
 pub mod antialias;
 pub mod circles;
+pub mod csg;
 pub mod depth;
 pub mod lines;
 pub mod metrics;
@@ -248,6 +250,7 @@ fn steps(plan: &Plan) -> usize {
         + 1
         + 2 * plan.transparency_panes.len()
         + shadows::LIGHTS.len()
+        + csg::SCENES
 }
 
 /// Runs every knob family of `plan`. `progress(done, total, what)` is called
@@ -298,6 +301,7 @@ pub fn run(
     transparency::run(renderer, plan, &mut c)?;
     textures::run(renderer, plan, &mut c)?;
     shadows::run(renderer, plan, &mut c)?;
+    csg::run(renderer, plan, &mut c)?;
     let mut report = c.report;
     report.wall_s = start.elapsed().as_secs_f64();
     (c.progress)(total, total, "done");
