@@ -246,14 +246,56 @@ pub struct VoxelPacked {
     pub rays: Packed,
     pub objects: Vec<GpuVoxelObject>,
     pub data: Vec<u32>,
-    /// Each voxelised object's form (memory, sides), in scene order.
-    pub forms: Vec<Voxelised>,
+    /// Each voxelised object's (object index, marched cells a side, bytes),
+    /// in scene order.
+    pub forms: Vec<(usize, usize, usize)>,
+}
+
+/// Voxel forms already built, by (solid, resolution): they do not depend
+/// on the camera or the placement, so a caster keeps them across frames
+/// (the last [`Forms::KEEP`] built).
+#[derive(Default)]
+pub struct Forms {
+    kept: Vec<(crate::ray::csg::Csg, u32, Voxelised)>,
+}
+
+impl Forms {
+    pub const KEEP: usize = 16;
+
+    /// The form of `object` (scene index `k`), built at most once.
+    fn get(&mut self, object: &Object, k: usize, march: March) -> Option<&Voxelised> {
+        let exact = object.exact.as_ref()?;
+        let Tessellation::Voxels(n) = exact.tessellation else {
+            return None;
+        };
+        let found = self
+            .kept
+            .iter()
+            .position(|(c, m, _)| *m == n && *c == exact.solid);
+        let i = match found {
+            Some(i) => i,
+            None => {
+                let v = Voxelised::of(object, k, march)?;
+                if self.kept.len() == Forms::KEEP {
+                    self.kept.remove(0);
+                }
+                self.kept.push((exact.solid.clone(), n, v));
+                self.kept.len() - 1
+            }
+        };
+        Some(&self.kept[i].2)
+    }
 }
 
 /// Packs `scene` for `march`. Fails, naming the object, where `rays`
 /// would (a CSG primitive tree too large for its lists) or where a CSG
 /// tree cannot be voxelised.
 pub fn pack(scene: &Scene3D, march: March) -> GpuResult<VoxelPacked> {
+    pack_with(scene, march, &mut Forms::default())
+}
+
+/// [`pack`], taking voxel forms from `forms` (and keeping new ones there).
+pub fn pack_with(scene: &Scene3D, march: March, forms: &mut Forms) -> GpuResult<VoxelPacked> {
     let mut out = VoxelPacked {
         rays: Packed::default(),
         objects: Vec::new(),
@@ -270,7 +312,7 @@ pub fn pack(scene: &Scene3D, march: March) -> GpuResult<VoxelPacked> {
             Some(Tessellation::Voxels(_))
         );
         if voxelised {
-            let Some(v) = Voxelised::of(object, k, march) else {
+            let Some(v) = forms.get(object, k, march) else {
                 return Err(GpuError::Unsupported {
                     strategy: march.name(),
                     reason: format!(
@@ -303,7 +345,7 @@ pub fn pack(scene: &Scene3D, march: March) -> GpuResult<VoxelPacked> {
                 normal: [normal.x_axis, normal.y_axis, normal.z_axis].map(f4),
             });
             out.data.extend(v.words());
-            out.forms.push(v);
+            out.forms.push((k, v.side, v.bytes));
             continue;
         }
         one.objects = vec![object.clone()];
@@ -631,6 +673,7 @@ struct VoxelCaster {
     resident: Vec<Resident>,
     states: Scratch,
     pool: FramePool,
+    forms: Forms,
 }
 
 impl VoxelCaster {
@@ -661,6 +704,7 @@ impl VoxelCaster {
             resident,
             states: Scratch::new("voxel pixel states", usage),
             pool: FramePool::default(),
+            forms: Forms::default(),
         })
     }
 
@@ -681,7 +725,7 @@ impl VoxelCaster {
             slot.insert(pipeline::compute(gpu, &code, &kinds, push)?);
         }
         let shade = &self.shades[&job.effects];
-        let packed = pack(scene, self.march)?;
+        let packed = pack_with(scene, self.march, &mut self.forms)?;
         let mut lists = vec![
             bytemuck::bytes_of(&params(scene)).to_vec(),
             shade_pack::lights(scene),

@@ -239,11 +239,7 @@ fn probe(
                     reason: format!("{} pixels' octree walks ran out of steps", m.truncated),
                 });
             }
-            let bytes = voxels::pack(scene, march)?
-                .forms
-                .iter()
-                .map(|f| f.bytes)
-                .sum();
+            let bytes = voxels::pack(scene, march)?.forms.iter().map(|f| f.2).sum();
             let seen = m
                 .pixels
                 .iter()
