@@ -22,6 +22,7 @@ pub mod rays;
 pub mod strategy;
 pub mod textures;
 pub mod zcsg;
+pub mod voxels;
 
 use image::RgbaImage;
 
