@@ -21,8 +21,8 @@ pub mod per_triangle;
 pub mod rays;
 pub mod strategy;
 pub mod textures;
-pub mod zcsg;
 pub mod voxels;
+pub mod zcsg;
 
 use image::RgbaImage;
 

@@ -21,6 +21,7 @@ use crate::bench::report::ReportError;
 use crate::geom::stage;
 use crate::gpu::{GpuError, GpuResult};
 use crate::raster::voxels::{self, March};
+use crate::raster::zcsg;
 use crate::ray::cast::{primary, MISS};
 use crate::ray::render;
 use crate::ray::voxel::Voxels;
@@ -36,6 +37,8 @@ pub enum Probe {
     /// The frame's visible geometry-stage triangle (`MeshFrame::visible`),
     /// its depth where the pixel's ray meets that triangle's plane.
     Visible,
+    /// The z-buffer CSG strategy's own depth read-back (`zcsg::probed`).
+    ZBuffer,
 }
 
 /// One way of rendering a CSG tree.
@@ -50,11 +53,14 @@ pub struct Rendering {
     pub probe: Probe,
 }
 
-/// Every rendering compared. The z-buffer CSG strategy is one more entry
-/// once it is registered, e.g. `Rendering { label: "z-buffer CSG",
-/// strategy: "zcsg", voxels: false, probe: Probe::Visible }` (if its
-/// visible ids are the geometry stage's triangles).
+/// Every rendering compared.
 pub const RENDERINGS: &[Rendering] = &[
+    Rendering {
+        label: "z-buffer CSG",
+        strategy: ZCSG_PROBED,
+        voxels: false,
+        probe: Probe::ZBuffer,
+    },
     Rendering {
         label: "voxel grid (DDA)",
         strategy: "voxels",
@@ -214,12 +220,24 @@ fn resolutions(plan: &Plan) -> Vec<u32> {
 
 /// Registers the voxel casters if the renderer lacks them (they are not
 /// built in).
+/// The name the depth-reporting `zcsg` is registered under.
+const ZCSG_PROBED: &str = "zcsg-depth";
+
+/// The depth read-back of the `zcsg` registered last (one renderer at a
+/// time runs the report).
+static ZCSG_DEPTH: std::sync::Mutex<Option<zcsg::DepthProbe>> = std::sync::Mutex::new(None);
+
 fn register(renderer: &mut Renderer) -> GpuResult<()> {
     for reg in [&voxels::REGISTRATION, &voxels::REGISTRATION_OCTREE] {
         if renderer.strategy(reg.info.name).is_err() {
             let made = (reg.make)(renderer.gpu())?;
             renderer.register(reg.info, made)?;
         }
+    }
+    if renderer.strategy(ZCSG_PROBED).is_err() {
+        let (info, strategy, probe) = zcsg::probed(ZCSG_PROBED);
+        renderer.register(info, strategy)?;
+        *ZCSG_DEPTH.lock().unwrap_or_else(|p| p.into_inner()) = Some(probe);
     }
     Ok(())
 }
@@ -245,6 +263,44 @@ fn probe(
                 .iter()
                 .map(|p| p.map_or((MISS, f64::INFINITY), |p| (p.object, p.t)))
                 .collect();
+            Ok((seen, bytes))
+        }
+        Probe::ZBuffer => {
+            renderer.render_mesh(rendering.strategy, scene, Variant::Specialised)?;
+            let depth = ZCSG_DEPTH
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .as_ref()
+                .and_then(|p| p.take())
+                .ok_or_else(|| GpuError::Unsupported {
+                    strategy: rendering.strategy,
+                    reason: "read back no depth".into(),
+                })?;
+            let t = depth.t(scene);
+            let seen = depth
+                .object
+                .iter()
+                .zip(t)
+                .map(|(&o, t)| match o {
+                    zcsg::NONE => (MISS, f64::INFINITY),
+                    // A plain object's triangle: not a tree, so no object
+                    // the family compares is seen there.
+                    zcsg::PLAIN => (MISS - 1, t),
+                    o => (o, t),
+                })
+                .collect();
+            // The leaves' tessellations, as the pipeline draws them (trees;
+            // a plain object's mesh as it is).
+            let bytes = scene
+                .objects
+                .iter()
+                .map(|o| match &o.exact {
+                    Some(e) if !matches!(e.solid, crate::ray::csg::Csg::Leaf { .. }) => {
+                        leaf_bytes(&e.solid, e.leaf_segments)
+                    }
+                    _ => o.mesh.triangles.len() * 3 * 4 + o.mesh.positions.len() * 3 * 8,
+                })
+                .sum();
             Ok((seen, bytes))
         }
         Probe::Visible => {
@@ -289,6 +345,20 @@ fn probe(
                 .sum();
             Ok((seen, bytes))
         }
+    }
+}
+
+/// Bytes of the tessellated leaves of `csg` at `segments` (indices and f64
+/// positions), as z-buffer CSG draws them.
+fn leaf_bytes(csg: &crate::ray::csg::Csg, segments: u32) -> usize {
+    use crate::ray::csg::Csg;
+    match csg {
+        Csg::Leaf { primitive, .. } => {
+            crate::scene::file3d::shape::canonical_mesh(*primitive, segments)
+                .map_or(0, |m| m.triangles.len() * 3 * 4 + m.positions.len() * 3 * 8)
+        }
+        Csg::Node { left, right, .. } => leaf_bytes(left, segments) + leaf_bytes(right, segments),
+        Csg::Transform(t) => leaf_bytes(&t.child, segments),
     }
 }
 
