@@ -35,6 +35,7 @@ Examples:
   trazo render --list-examples                  the example scenes
   trazo compare assets/polygons.toml --diff-dir diffs
   trazo bench accuracy --out report             what each accuracy knob costs
+  trazo bench partitions --out parts            spatial partitions for ray casting
   trazo --validate render assets/shapes.toml    with the Vulkan validation layer
   trazo info
   trazo completions bash > ~/.local/share/bash-completion/completions/trazo
@@ -127,9 +128,10 @@ enum Command {
     /// Markdown, SVG plots, PNG strips); `bench SCENE.toml` gives
     /// per-strategy medians for one scene.
     Bench {
-        /// `strategies` (the sweep), `accuracy` (the accuracy report), or
-        /// a scene file to time.
-        #[arg(value_name = "strategies|accuracy|SCENE.toml")]
+        /// `strategies` (the sweep), `accuracy` (the accuracy report),
+        /// `partitions` (the spatial partitions bench), or a scene file to
+        /// time.
+        #[arg(value_name = "strategies|accuracy|partitions|SCENE.toml")]
         what: PathBuf,
         /// Sweep and accuracy report: the folder they write into.
         #[arg(long)]
@@ -1052,6 +1054,9 @@ fn bench(
     if what == Path::new("accuracy") {
         return bench_accuracy(&mut renderer, out, runs, quick, &device);
     }
+    if what == Path::new("partitions") {
+        return bench_partitions(&renderer, out, runs, quick, &device);
+    }
     let runs = runs.unwrap_or(BENCH_RUNS);
     if what == Path::new("strategies") {
         let Some(dir) = out else {
@@ -1186,6 +1191,49 @@ fn bench_accuracy(
         report.strips.len(),
         report.rows.len(),
         report.wall_s
+    );
+    Ok(0)
+}
+
+/// `bench partitions --out DIR`: build time, memory, rays per second and
+/// work per ray of each spatial partition, per mesh size.
+fn bench_partitions(
+    renderer: &Renderer,
+    out: Option<&Path>,
+    runs: Option<usize>,
+    quick: bool,
+    device: &str,
+) -> Result<u8, Failure> {
+    let Some(dir) = out else {
+        return Err(Failure::Input(
+            "bench partitions: --out DIR is required (where partitions.csv, partitions.md and partitions.svg go)".into(),
+        ));
+    };
+    let mut plan = if quick {
+        bench::partitions::Plan::quick()
+    } else {
+        bench::partitions::Plan::standard()
+    };
+    if let Some(r) = runs {
+        plan.runs = r;
+    }
+    let start = std::time::Instant::now();
+    let bar = progress_bar(0);
+    let rows = bench::partitions::run(renderer.gpu(), &plan, &mut |done, total, what| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        bar.set_message(what.to_string());
+    })
+    .map_err(|e| in_scene(None, e))?;
+    bar.finish_and_clear();
+    let md =
+        bench::partitions::write_all(dir, &rows).map_err(|e| Failure::Io(e.to_string()))?;
+    println!("{md}");
+    println!(
+        "wrote {}/partitions.csv, partitions.md, partitions.svg ({} measurements on {device} in {:.0} s)",
+        dir.display(),
+        rows.len(),
+        start.elapsed().as_secs_f64()
     );
     Ok(0)
 }

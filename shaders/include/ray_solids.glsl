@@ -5,7 +5,8 @@
 // `precise` keeps the compiler from fusing what the host computes as
 // separate operations.
 //
-// Needs: RAY_* constants, and ray_scene.glsl's buffers.
+// Needs: RAY_* constants, ray_scene.glsl's buffers and ray_triangle.glsl's
+// DRay.
 
 const double RAY_INF = 1.0e300LF;
 const double DBL_EPS = 2.220446049250313e-16LF;
@@ -15,11 +16,6 @@ struct Span {
     double t1;
     vec3 n0;
     vec3 n1;
-};
-
-struct DRay {
-    dvec3 origin;
-    dvec3 dir;
 };
 
 dvec3 ray_at(DRay r, double t) {

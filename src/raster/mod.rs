@@ -16,6 +16,7 @@ pub mod graphics_mesh;
 pub mod hybrid;
 pub mod line_spans;
 pub mod mesh;
+pub mod partitions;
 pub mod peel;
 pub mod per_triangle;
 pub mod rays;

@@ -442,6 +442,114 @@ fn sah(tris: &Triangles, items: &[u32], bounds: Aabb) -> Option<(usize, f64)> {
     best.filter(|&(c, _, _)| c < leaf).map(|(_, a, at)| (a, at))
 }
 
+/// A structure flattened into the arrays a GPU traversal reads
+/// (`src/raster/partitions.rs`): the box it was built in (already grown),
+/// its nodes or cells, and the triangle index lists they point into.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Flat {
+    pub lo: DVec3,
+    pub hi: DVec3,
+    pub kind: FlatKind,
+    /// Triangle indices, each cell's or leaf's list in turn.
+    pub items: Vec<u32>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum FlatKind {
+    /// `first[c]..first[c + 1]` is cell c's list, cells x fastest.
+    Grid { res: [u32; 3], first: Vec<u32> },
+    /// Pre-order nodes: `[axis, below, above, 0]` for an inner node (its
+    /// plane in `at`), `[FLAT_LEAF, first item, count, 0]` for a leaf.
+    Tree {
+        nodes: Vec<[u32; 4]>,
+        at: Vec<f64>,
+        depth: usize,
+    },
+}
+
+/// The `axis` a flattened leaf carries.
+pub const FLAT_LEAF: u32 = 3;
+
+impl Flat {
+    /// Bytes of the arrays (not counting the triangles themselves).
+    pub fn bytes(&self) -> usize {
+        let lists = 4 * self.items.len();
+        lists
+            + match &self.kind {
+                FlatKind::Grid { first, .. } => 4 * first.len(),
+                FlatKind::Tree { nodes, at, .. } => 16 * nodes.len() + 8 * at.len(),
+            }
+    }
+}
+
+impl Grid {
+    pub fn flatten(&self) -> Flat {
+        let mut first = Vec::with_capacity(self.cells.len() + 1);
+        let mut items = Vec::new();
+        for c in &self.cells {
+            first.push(items.len() as u32);
+            items.extend_from_slice(c);
+        }
+        first.push(items.len() as u32);
+        Flat {
+            lo: self.bounds.lo,
+            hi: self.bounds.hi,
+            kind: FlatKind::Grid {
+                res: self.res.map(|r| r as u32),
+                first,
+            },
+            items,
+        }
+    }
+}
+
+impl KdTree {
+    pub fn flatten(&self) -> Flat {
+        let (mut nodes, mut at, mut items) = (Vec::new(), Vec::new(), Vec::new());
+        let depth = flatten_node(&self.root, 0, &mut nodes, &mut at, &mut items);
+        Flat {
+            lo: self.bounds.lo,
+            hi: self.bounds.hi,
+            kind: FlatKind::Tree { nodes, at, depth },
+            items,
+        }
+    }
+}
+
+/// Appends `node` and its subtree in pre-order; returns the subtree's depth
+/// below `depth`'s level (a lone leaf: 0).
+fn flatten_node(
+    node: &Node,
+    depth: usize,
+    nodes: &mut Vec<[u32; 4]>,
+    at: &mut Vec<f64>,
+    items: &mut Vec<u32>,
+) -> usize {
+    let me = nodes.len();
+    match node {
+        Node::Leaf(list) => {
+            nodes.push([FLAT_LEAF, items.len() as u32, list.len() as u32, 0]);
+            at.push(0.0);
+            items.extend_from_slice(list);
+            depth
+        }
+        Node::Inner {
+            axis,
+            at: plane,
+            below,
+            above,
+        } => {
+            nodes.push([*axis as u32, 0, 0, 0]);
+            at.push(*plane);
+            nodes[me][1] = nodes.len() as u32;
+            let a = flatten_node(below, depth + 1, nodes, at, items);
+            nodes[me][2] = nodes.len() as u32;
+            let b = flatten_node(above, depth + 1, nodes, at, items);
+            a.max(b)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

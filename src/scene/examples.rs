@@ -41,6 +41,10 @@ pub const EXAMPLES: &[Example] = &[
         "gltf-cubes.toml",
         include_str!("../../assets/gltf-cubes.toml"),
     ),
+    shipped(
+        "large-mesh.toml",
+        include_str!("../../assets/large-mesh.toml"),
+    ),
     shipped("lines.toml", include_str!("../../assets/lines.toml")),
     shipped(
         "many-lights.toml",

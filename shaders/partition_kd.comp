@@ -1,0 +1,131 @@
+// A kd-tree (SAH or median splits) or an octree stored as three binary
+// levels a level (KdTree::first_hit): near-to-far with an explicit stack of
+// (node, t range), resumable: the stack and the position in the current
+// leaf are saved when the loop budget runs out.
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#include "partition_common.glsl"
+
+// x: axis, or 3 for a leaf; inner: y, z = the children below and above the
+// plane; leaf: y = first index into `leaf_items`, z = count.
+layout(std430, set = 0, binding = 8) readonly buffer Nodes {
+    uvec4 nodes[];
+};
+layout(std430, set = 0, binding = 9) readonly buffer Splits {
+    double split_at[];
+};
+layout(std430, set = 0, binding = 10) readonly buffer LeafItems {
+    uint leaf_items[];
+};
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= pc.ray_count) {
+        return;
+    }
+    Progress s = begin(i);
+    if (s.status != RUNNING) {
+        return;
+    }
+    DRay r = load_ray(i);
+    double t_max = rays[i].origin.w;
+    double t0;
+    double t1;
+    if (!clip(r, t_max, t0, t1)) {
+        finish(i, s);
+        return;
+    }
+    dvec2 range[KD_STACK];
+    uint node_at[KD_STACK];
+    uint sp = 0u;
+    uint leaf = NO_HIT;
+    uint base = i * KD_STACK;
+    if (pc.first != 0u) {
+        range[0] = dvec2(t0, t1);
+        node_at[0] = 0u;
+        sp = 1u;
+    } else {
+        sp = s.sp;
+        leaf = resume[i].idx.x;
+        for (uint k = 0u; k < sp; ++k) {
+            range[k] = stack_range[base + k];
+            node_at[k] = stack_node[base + k];
+        }
+    }
+    uint spent = sp;
+    while (true) {
+        if (spent + COST_TEST > pc.budget) {
+            for (uint k = 0u; k < sp; ++k) {
+                stack_range[base + k] = range[k];
+                stack_node[base + k] = node_at[k];
+            }
+            s.sp = sp;
+            resume[i].idx = uvec4(leaf, 0u, 0u, 0u);
+            suspend(i, s);
+            return;
+        }
+        if (leaf != NO_HIT) {
+            uvec4 n = nodes[leaf];
+            if (s.cursor < n.z) {
+                spent += COST_TEST;
+                consider(r, leaf_items[n.y + s.cursor], t_max, s);
+                s.cursor += 1u;
+                continue;
+            }
+            leaf = NO_HIT;
+        }
+        if (sp == 0u) {
+            break;
+        }
+        spent += COST_STEP;
+        sp -= 1u;
+        uint node = node_at[sp];
+        double lo = range[sp].x;
+        double hi = range[sp].y;
+        if (s.tri != NO_HIT && s.t + margin(s.t) < lo) {
+            continue;
+        }
+        s.steps += 1u;
+        uvec4 n = nodes[node];
+        if (n.x == 3u) {
+            leaf = node;
+            s.cursor = 0u;
+            continue;
+        }
+        if (sp + 2u > KD_STACK) {
+            s.status = OVERFLOW;
+            progress[i] = s;
+            return;
+        }
+        uint axis = n.x;
+        double at = split_at[node];
+        double o = r.origin[axis];
+        double d = r.dir[axis];
+        bool below_first = o < at || (o == at && d <= 0.0LF);
+        uint near = below_first ? n.y : n.z;
+        uint far = below_first ? n.z : n.y;
+        if (d == 0.0LF) {
+            range[sp] = dvec2(lo, hi);
+            node_at[sp] = near;
+            sp += 1u;
+            continue;
+        }
+        precise double t_split = (at - o) / d;
+        if (t_split > hi + margin(hi) || t_split < 0.0LF) {
+            range[sp] = dvec2(lo, hi);
+            node_at[sp] = near;
+            sp += 1u;
+        } else if (t_split < lo - margin(lo)) {
+            range[sp] = dvec2(lo, hi);
+            node_at[sp] = far;
+            sp += 1u;
+        } else {
+            range[sp] = dvec2(min(t_split, hi), hi);
+            node_at[sp] = far;
+            range[sp + 1u] = dvec2(lo, max(t_split, lo));
+            node_at[sp + 1u] = near;
+            sp += 2u;
+        }
+    }
+    finish(i, s);
+}

@@ -1,0 +1,382 @@
+//! `trazo bench partitions`: what each spatial partition costs and buys for
+//! first-hit ray queries on the GPU, per mesh size.
+//!
+//! The meshes are one generated surface (a wavy vase by revolution, see
+//! [`large_mesh`]) at 1k to 1M triangles. Every structure is built on the
+//! host (build time: median wall clock), flattened (memory: the bytes of its
+//! arrays, triangles not counted) and traversed on the GPU by
+//! `raster::partitions` (rays per second: median GPU timestamps of resident
+//! data). The rays are the primary rays of a fixed camera over the mesh plus
+//! as many random rays; brute force, whose cost grows with rays times
+//! triangles, casts an evenly spaced subset of them, on which every
+//! structure's hits are checked against it (`mismatches`, 0 when right).
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+use glam::{DVec2, DVec3};
+use plotters::prelude::*;
+use rand::{Rng, SeedableRng};
+
+use super::median;
+use super::report::ReportError;
+use crate::gpu::{Gpu, GpuError, GpuResult};
+use crate::raster::partitions::PartitionCaster;
+use crate::ray::partition::{Flat, Grid, KdTree, Split, Triangles};
+use crate::ray::Ray;
+use crate::scene::mesh::{self, Mesh};
+
+/// The structures, in report order ("brute" has none).
+pub const STRUCTURES: [&str; 5] = ["brute", "grid", "octree", "kd-sah", "kd-median"];
+/// The grid's mean triangles per cell.
+pub const GRID_PER_CELL: f64 = 2.0;
+/// Rays are cast to `t < T_MAX` (they span the scene at t = 1).
+const T_MAX: f64 = 1e30;
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// Mesh sizes (triangles, about).
+    pub sizes: Vec<usize>,
+    /// The camera's rays are side x side; as many random rays again.
+    pub side: u32,
+    /// Timed casts per structure (after one warm-up); the median is kept.
+    pub runs: usize,
+    /// Brute force casts at most this many ray-triangle tests per run.
+    pub brute_tests: u64,
+}
+
+impl Plan {
+    pub fn standard() -> Plan {
+        Plan {
+            sizes: vec![1_000, 10_000, 100_000, 1_000_000],
+            side: 96,
+            runs: 5,
+            brute_tests: 40_000_000,
+        }
+    }
+
+    pub fn quick() -> Plan {
+        Plan {
+            sizes: vec![1_000, 10_000, 100_000],
+            side: 48,
+            runs: 3,
+            brute_tests: 10_000_000,
+        }
+    }
+}
+
+/// One structure on one mesh.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Row {
+    pub device: String,
+    pub structure: String,
+    pub triangles: usize,
+    /// Host build, median wall clock (0 for brute force).
+    pub build_ms: f64,
+    /// Bytes of the flattened structure (cells or nodes and index lists).
+    pub bytes: usize,
+    pub rays: usize,
+    /// Median GPU time of one cast of `rays`.
+    pub gpu_ms: f64,
+    pub rays_per_s: f64,
+    /// Means over the rays, from the traversal's counters.
+    pub steps_per_ray: f64,
+    pub tests_per_ray: f64,
+    /// Rays that hit the mesh.
+    pub hit_fraction: f64,
+    /// Rays of brute force's subset where this structure's first hit (t
+    /// bits or index) differs from brute force's on the GPU.
+    pub mismatches: usize,
+}
+
+/// A wavy vase by revolution with about `triangles` triangles: a profile of
+/// `p` points revolved by `s` segments gives 2 s (p - 2) + 2 s triangles
+/// (the caps are fans).
+pub fn large_mesh(triangles: usize) -> Result<Mesh, mesh::MeshError> {
+    let t = triangles.max(64) as f64;
+    let segments = (t / 2.0).sqrt().round().clamp(8.0, 4096.0) as u32;
+    let rows = ((t / (2.0 * f64::from(segments))).round() as usize).max(3);
+    let mut profile = vec![DVec2::new(0.0, 0.0)];
+    for k in 0..rows - 1 {
+        let y = 2.0 * k as f64 / (rows - 2) as f64;
+        let r = 0.55 + 0.18 * (3.1 * y).sin() + 0.04 * (17.0 * y).sin();
+        profile.push(DVec2::new(r, y));
+    }
+    profile.push(DVec2::new(0.0, 2.0));
+    mesh::revolution(&profile, segments)
+}
+
+/// `mesh`'s triangles as the partitions take them.
+pub fn triangles_of(m: &Mesh) -> Triangles {
+    Triangles {
+        v: m
+            .triangles
+            .iter()
+            .map(|t| t.positions.map(|i| m.positions[i as usize]))
+            .collect(),
+    }
+}
+
+/// Primary rays of a pinhole camera looking at the mesh's box from a fixed
+/// corner, `side` x `side`, then as many random rays (origins around the
+/// box, aimed into it).
+pub fn bench_rays(tris: &Triangles, side: u32, seed: u64) -> Vec<Ray> {
+    let (lo, hi) = tris.v.iter().flatten().fold(
+        (DVec3::INFINITY, DVec3::NEG_INFINITY),
+        |(a, b), &p| (a.min(p), b.max(p)),
+    );
+    let centre = 0.5 * (lo + hi);
+    let radius = 0.5 * (hi - lo).length().max(1e-9);
+    let eye = centre + DVec3::new(1.2, 0.7, 2.0).normalize() * 3.0 * radius;
+    let forward = (centre - eye).normalize();
+    let right = forward.cross(DVec3::Y).normalize();
+    let up = right.cross(forward);
+    let half = 0.4;
+    let mut rays = Vec::new();
+    for j in 0..side {
+        for i in 0..side {
+            let u = ((f64::from(i) + 0.5) / f64::from(side) * 2.0 - 1.0) * half;
+            let v = (1.0 - (f64::from(j) + 0.5) / f64::from(side) * 2.0) * half;
+            rays.push(Ray {
+                origin: eye,
+                dir: (forward + right * u + up * v) * 4.0 * radius,
+            });
+        }
+    }
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let around = |rng: &mut rand_pcg::Pcg64, grow: f64| {
+        let s = DVec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
+        centre + s * (0.5 * (hi - lo) * grow)
+    };
+    for _ in 0..side * side {
+        let origin = around(&mut rng, 3.0);
+        let target = around(&mut rng, 1.0);
+        rays.push(Ray {
+            origin,
+            dir: target - origin,
+        });
+    }
+    rays
+}
+
+fn build(tris: &Triangles, structure: &str) -> Option<Flat> {
+    match structure {
+        "grid" => Some(Grid::build(tris, GRID_PER_CELL).flatten()),
+        "octree" => Some(KdTree::build(tris, Split::Octree).flatten()),
+        "kd-sah" => Some(KdTree::build(tris, Split::Sah).flatten()),
+        "kd-median" => Some(KdTree::build(tris, Split::Median).flatten()),
+        _ => None,
+    }
+}
+
+/// Runs the plan; `progress(done, total, what)` after each row.
+pub fn run(
+    gpu: &Gpu,
+    plan: &Plan,
+    progress: &mut dyn FnMut(usize, usize, &str),
+) -> GpuResult<Vec<Row>> {
+    let device = format!("{} ({})", gpu.info.name, gpu.info.driver_info);
+    let total = plan.sizes.len() * STRUCTURES.len();
+    let mut rows = Vec::new();
+    for &size in &plan.sizes {
+        let m = large_mesh(size).map_err(|e| GpuError::Limit(e.to_string()))?;
+        let tris = triangles_of(&m);
+        let n = tris.v.len();
+        let rays = bench_rays(&tris, plan.side, 11);
+        // Brute force's subset: evenly spaced, within the test budget.
+        let keep = ((plan.brute_tests / n.max(1) as u64) as usize).clamp(16, rays.len());
+        let stride = rays.len().div_ceil(keep);
+        let subset: Vec<Ray> = rays.iter().step_by(stride).copied().collect();
+        let mut caster = PartitionCaster::new(gpu, &tris)?;
+        let result = (|| -> GpuResult<()> {
+            let truth = caster.cast(gpu, &subset, T_MAX)?.hits;
+            for name in STRUCTURES {
+                progress(rows.len(), total, &format!("{name}, {n} triangles"));
+                let builds = if n > 200_000 { 1 } else { 3 };
+                let mut times = Vec::new();
+                let mut flat = None;
+                for _ in 0..builds {
+                    let start = Instant::now();
+                    flat = build(&tris, name);
+                    times.push(start.elapsed().as_secs_f64() * 1e3);
+                }
+                let build_ms = if flat.is_some() { median(&mut times) } else { 0.0 };
+                caster.load(gpu, flat.as_ref())?;
+                let these = if flat.is_some() { &rays } else { &subset };
+                let check = caster.cast(gpu, &subset, T_MAX)?;
+                let mismatches = check
+                    .hits
+                    .iter()
+                    .zip(&truth)
+                    .filter(|(a, b)| a.map(|(t, i)| (t.to_bits(), i)) != b.map(|(t, i)| (t.to_bits(), i)))
+                    .count();
+                let mut ms = Vec::new();
+                let mut last = None;
+                for _ in 0..plan.runs.max(1) + 1 {
+                    let c = caster.cast(gpu, these, T_MAX)?;
+                    ms.push(c.gpu_ms);
+                    last = Some(c);
+                }
+                ms.remove(0);
+                let c = last.expect("at least one run");
+                let gpu_ms = median(&mut ms);
+                let count = these.len().max(1) as f64;
+                rows.push(Row {
+                    device: device.clone(),
+                    structure: name.to_string(),
+                    triangles: n,
+                    build_ms,
+                    bytes: flat.as_ref().map_or(0, Flat::bytes),
+                    rays: these.len(),
+                    gpu_ms,
+                    rays_per_s: these.len() as f64 / (gpu_ms / 1e3),
+                    steps_per_ray: c.work.iter().map(|w| w.steps as f64).sum::<f64>() / count,
+                    tests_per_ray: c.work.iter().map(|w| w.tests as f64).sum::<f64>() / count,
+                    hit_fraction: c.hits.iter().filter(|h| h.is_some()).count() as f64 / count,
+                    mismatches,
+                });
+            }
+            Ok(())
+        })();
+        caster.destroy(gpu);
+        result?;
+    }
+    progress(total, total, "done");
+    Ok(rows)
+}
+
+fn write_error(path: &Path, e: impl std::fmt::Display) -> ReportError {
+    ReportError::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// The table: one row per (size, structure).
+pub fn markdown(rows: &[Row]) -> String {
+    let mut s = String::new();
+    if let Some(r) = rows.first() {
+        let _ = writeln!(s, "Device: {}\n", r.device);
+    }
+    s.push_str("| triangles | structure | build (ms) | memory (bytes) | rays | rays/s | steps/ray | tests/ray | hit | mismatches |\n");
+    s.push_str("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.1} | {} | {} | {:.3e} | {:.1} | {:.1} | {:.2} | {} |",
+            r.triangles,
+            r.structure,
+            r.build_ms,
+            r.bytes,
+            r.rays,
+            r.rays_per_s,
+            r.steps_per_ray,
+            r.tests_per_ray,
+            r.hit_fraction,
+            r.mismatches
+        );
+    }
+    s
+}
+
+const PALETTE: [RGBColor; 5] = [
+    RGBColor(0x44, 0x44, 0x44),
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x94, 0x67, 0xbd),
+];
+
+/// Rays per second against triangles, log-log, one curve per structure.
+pub fn plot_svg(path: &Path, rows: &[Row]) -> Result<(), ReportError> {
+    let these: Vec<&Row> = rows.iter().filter(|r| r.rays_per_s > 0.0).collect();
+    if these.is_empty() {
+        return Ok(());
+    }
+    let span = |f: &dyn Fn(&Row) -> f64| {
+        these.iter().map(|r| f(r)).fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)))
+    };
+    let (x0, x1) = span(&|r| r.triangles as f64);
+    let (y0, y1) = span(&|r| r.rays_per_s);
+    let e = |err: &dyn std::fmt::Display| write_error(path, err);
+    let root = SVGBackend::new(path, (960, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("first-hit rays per second vs triangles ({}, gpu timestamps)", these[0].device),
+            ("sans-serif", 18),
+        )
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0 / 1.5..x1 * 1.5).log_scale(), (y0 / 2.0..y1 * 2.0).log_scale())
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("triangles")
+        .y_desc("rays per second (median)")
+        .draw()
+        .map_err(|x| e(&x))?;
+    for (k, name) in STRUCTURES.iter().enumerate() {
+        let points: Vec<(f64, f64)> = these
+            .iter()
+            .filter(|r| r.structure == *name)
+            .map(|r| (r.triangles as f64, r.rays_per_s))
+            .collect();
+        if points.is_empty() {
+            continue;
+        }
+        let color = PALETTE[k % PALETTE.len()];
+        chart
+            .draw_series(LineSeries::new(points.iter().copied(), color.stroke_width(2)))
+            .map_err(|x| e(&x))?
+            .label(*name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        chart
+            .draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))
+            .map_err(|x| e(&x))?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .draw()
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))
+}
+
+/// Writes `partitions.csv`, `partitions.md` and `partitions.svg` into `dir`
+/// (made if missing); returns the Markdown.
+pub fn write_all(dir: &Path, rows: &[Row]) -> Result<String, ReportError> {
+    std::fs::create_dir_all(dir).map_err(|e| write_error(dir, e))?;
+    let csv_path = dir.join("partitions.csv");
+    let mut w = csv::Writer::from_path(&csv_path).map_err(|e| write_error(&csv_path, e))?;
+    for r in rows {
+        w.serialize(r).map_err(|e| write_error(&csv_path, e))?;
+    }
+    w.flush().map_err(|e| write_error(&csv_path, e))?;
+    let md = markdown(rows);
+    let md_path = dir.join("partitions.md");
+    std::fs::write(&md_path, &md).map_err(|e| write_error(&md_path, e))?;
+    plot_svg(&dir.join("partitions.svg"), rows)?;
+    Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_large_mesh_has_about_the_triangles_asked_for() {
+        for n in [1_000, 10_000, 100_000] {
+            let got = large_mesh(n).unwrap().triangles.len();
+            assert!(got.abs_diff(n) * 10 < n, "{got} for {n}");
+        }
+    }
+}
