@@ -1226,8 +1226,7 @@ fn bench_partitions(
     })
     .map_err(|e| in_scene(None, e))?;
     bar.finish_and_clear();
-    let md =
-        bench::partitions::write_all(dir, &rows).map_err(|e| Failure::Io(e.to_string()))?;
+    let md = bench::partitions::write_all(dir, &rows).map_err(|e| Failure::Io(e.to_string()))?;
     println!("{md}");
     println!(
         "wrote {}/partitions.csv, partitions.md, partitions.svg ({} measurements on {device} in {:.0} s)",

@@ -104,12 +104,21 @@ fn structures(tris: &Triangles) -> Vec<(&'static str, Option<Flat>)> {
         ("grid", Some(Grid::build(tris, 2.0).flatten())),
         ("octree", Some(KdTree::build(tris, Split::Octree).flatten())),
         ("kd-sah", Some(KdTree::build(tris, Split::Sah).flatten())),
-        ("kd-median", Some(KdTree::build(tris, Split::Median).flatten())),
+        (
+            "kd-median",
+            Some(KdTree::build(tris, Split::Median).flatten()),
+        ),
     ]
 }
 
 /// The host's first hit and work for `name`'s structure.
-fn host(tris: &Triangles, name: &str, ray: &Ray, grid: &Grid, trees: &[KdTree; 3]) -> (Option<(f64, u32)>, Work) {
+fn host(
+    tris: &Triangles,
+    name: &str,
+    ray: &Ray,
+    grid: &Grid,
+    trees: &[KdTree; 3],
+) -> (Option<(f64, u32)>, Work) {
     let mut w = Work::default();
     let hit = match name {
         "brute" => {

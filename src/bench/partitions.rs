@@ -111,8 +111,7 @@ pub fn large_mesh(triangles: usize) -> Result<Mesh, mesh::MeshError> {
 /// `mesh`'s triangles as the partitions take them.
 pub fn triangles_of(m: &Mesh) -> Triangles {
     Triangles {
-        v: m
-            .triangles
+        v: m.triangles
             .iter()
             .map(|t| t.positions.map(|i| m.positions[i as usize]))
             .collect(),
@@ -123,10 +122,13 @@ pub fn triangles_of(m: &Mesh) -> Triangles {
 /// corner, `side` x `side`, then as many random rays (origins around the
 /// box, aimed into it).
 pub fn bench_rays(tris: &Triangles, side: u32, seed: u64) -> Vec<Ray> {
-    let (lo, hi) = tris.v.iter().flatten().fold(
-        (DVec3::INFINITY, DVec3::NEG_INFINITY),
-        |(a, b), &p| (a.min(p), b.max(p)),
-    );
+    let (lo, hi) = tris
+        .v
+        .iter()
+        .flatten()
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), &p| {
+            (a.min(p), b.max(p))
+        });
     let centre = 0.5 * (lo + hi);
     let radius = 0.5 * (hi - lo).length().max(1e-9);
     let eye = centre + DVec3::new(1.2, 0.7, 2.0).normalize() * 3.0 * radius;
@@ -206,7 +208,11 @@ pub fn run(
                     flat = build(&tris, name);
                     times.push(start.elapsed().as_secs_f64() * 1e3);
                 }
-                let build_ms = if flat.is_some() { median(&mut times) } else { 0.0 };
+                let build_ms = if flat.is_some() {
+                    median(&mut times)
+                } else {
+                    0.0
+                };
                 caster.load(gpu, flat.as_ref())?;
                 let these = if flat.is_some() { &rays } else { &subset };
                 let check = caster.cast(gpu, &subset, T_MAX)?;
@@ -214,7 +220,9 @@ pub fn run(
                     .hits
                     .iter()
                     .zip(&truth)
-                    .filter(|(a, b)| a.map(|(t, i)| (t.to_bits(), i)) != b.map(|(t, i)| (t.to_bits(), i)))
+                    .filter(|(a, b)| {
+                        a.map(|(t, i)| (t.to_bits(), i)) != b.map(|(t, i)| (t.to_bits(), i))
+                    })
                     .count();
                 let mut ms = Vec::new();
                 let mut last = None;
@@ -300,7 +308,10 @@ pub fn plot_svg(path: &Path, rows: &[Row]) -> Result<(), ReportError> {
         return Ok(());
     }
     let span = |f: &dyn Fn(&Row) -> f64| {
-        these.iter().map(|r| f(r)).fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)))
+        these
+            .iter()
+            .map(|r| f(r))
+            .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)))
     };
     let (x0, x1) = span(&|r| r.triangles as f64);
     let (y0, y1) = span(&|r| r.rays_per_s);
@@ -309,13 +320,19 @@ pub fn plot_svg(path: &Path, rows: &[Row]) -> Result<(), ReportError> {
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("first-hit rays per second vs triangles ({}, gpu timestamps)", these[0].device),
+            format!(
+                "first-hit rays per second vs triangles ({}, gpu timestamps)",
+                these[0].device
+            ),
             ("sans-serif", 18),
         )
         .margin(12)
         .x_label_area_size(44)
         .y_label_area_size(70)
-        .build_cartesian_2d((x0 / 1.5..x1 * 1.5).log_scale(), (y0 / 2.0..y1 * 2.0).log_scale())
+        .build_cartesian_2d(
+            (x0 / 1.5..x1 * 1.5).log_scale(),
+            (y0 / 2.0..y1 * 2.0).log_scale(),
+        )
         .map_err(|x| e(&x))?;
     chart
         .configure_mesh()
@@ -334,7 +351,10 @@ pub fn plot_svg(path: &Path, rows: &[Row]) -> Result<(), ReportError> {
         }
         let color = PALETTE[k % PALETTE.len()];
         chart
-            .draw_series(LineSeries::new(points.iter().copied(), color.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                points.iter().copied(),
+                color.stroke_width(2),
+            ))
             .map_err(|x| e(&x))?
             .label(*name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));

@@ -419,10 +419,10 @@ impl PartitionCaster {
         // Brute force needs about this many passes; a structure's rays
         // mostly end in the first.
         let per_submit = match self.loaded.kind {
-            Kind::Brute => (u64::from(self.tri_count) * u64::from(COST_TEST)
-                / u64::from(self.budget)
-                + 2)
-            .min(u64::from(PASSES_PER_SUBMIT)) as u32,
+            Kind::Brute => {
+                (u64::from(self.tri_count) * u64::from(COST_TEST) / u64::from(self.budget) + 2)
+                    .min(u64::from(PASSES_PER_SUBMIT)) as u32
+            }
             _ => 4,
         };
         for batch in rays.chunks(BATCH) {
