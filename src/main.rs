@@ -125,26 +125,29 @@ enum Command {
     /// Time every registered strategy: `bench strategies --out DIR` runs
     /// the area x count sweep (CSV, Markdown, SVG plots); `bench accuracy
     /// --out DIR` measures what each accuracy knob costs in time (CSV,
-    /// Markdown, SVG plots, PNG strips); `bench SCENE.toml` gives
-    /// per-strategy medians for one scene.
+    /// Markdown, SVG plots, PNG strips); `bench partitions --out DIR`
+    /// times spatial partitions for ray casting (CSV, Markdown, SVG plot);
+    /// `bench SCENE.toml` gives per-strategy medians for one scene.
     Bench {
         /// `strategies` (the sweep), `accuracy` (the accuracy report),
         /// `partitions` (the spatial partitions bench), or a scene file to
         /// time.
-        #[arg(value_name = "strategies|accuracy|partitions|SCENE.toml")]
+        #[arg(value_name = "strategies|accuracy|SCENE.toml")]
         what: PathBuf,
-        /// Sweep and accuracy report: the folder they write into.
+        /// Sweep, accuracy report and partitions bench: the folder they
+        /// write into.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Timed frames per strategy after warm-up (the median is
-        /// reported); default 11 (the accuracy report: 5 per setting).
+        /// reported); default 11 (the accuracy report: 5 per setting; the
+        /// partitions bench: 5 casts, 3 with --quick).
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
         runs: Option<u32>,
         /// One scene: print JSON.
         #[arg(long)]
         json: bool,
-        /// Sweep and accuracy report: a small plan (a smoke test, not
-        /// figures to quote).
+        /// Sweep, accuracy report and partitions bench: a small plan (a
+        /// smoke test, not figures to quote).
         #[arg(long)]
         quick: bool,
     },

@@ -89,6 +89,9 @@ pub struct Row {
     /// Rays of brute force's subset where this structure's first hit (t
     /// bits or index) differs from brute force's on the GPU.
     pub mismatches: usize,
+    /// Why the structure was not traversed (empty when it was): a device
+    /// limit, such as an array past one storage-buffer binding.
+    pub note: String,
 }
 
 /// A wavy vase by revolution with about `triangles` triangles: a profile of
@@ -213,7 +216,28 @@ pub fn run(
                 } else {
                     0.0
                 };
-                caster.load(gpu, flat.as_ref())?;
+                let bytes = flat.as_ref().map_or(0, Flat::bytes);
+                match caster.load(gpu, flat.as_ref()) {
+                    Err(e @ GpuError::Limit(_)) => {
+                        rows.push(Row {
+                            device: device.clone(),
+                            structure: name.to_string(),
+                            triangles: n,
+                            build_ms,
+                            bytes,
+                            rays: 0,
+                            gpu_ms: 0.0,
+                            rays_per_s: 0.0,
+                            steps_per_ray: 0.0,
+                            tests_per_ray: 0.0,
+                            hit_fraction: 0.0,
+                            mismatches: 0,
+                            note: format!("not traversed: {e}"),
+                        });
+                        continue;
+                    }
+                    other => other?,
+                }
                 let these = if flat.is_some() { &rays } else { &subset };
                 let check = caster.cast(gpu, &subset, T_MAX)?;
                 let mismatches = check
@@ -240,7 +264,7 @@ pub fn run(
                     structure: name.to_string(),
                     triangles: n,
                     build_ms,
-                    bytes: flat.as_ref().map_or(0, Flat::bytes),
+                    bytes,
                     rays: these.len(),
                     gpu_ms,
                     rays_per_s: these.len() as f64 / (gpu_ms / 1e3),
@@ -248,6 +272,7 @@ pub fn run(
                     tests_per_ray: c.work.iter().map(|w| w.tests as f64).sum::<f64>() / count,
                     hit_fraction: c.hits.iter().filter(|h| h.is_some()).count() as f64 / count,
                     mismatches,
+                    note: String::new(),
                 });
             }
             Ok(())
@@ -269,12 +294,25 @@ fn write_error(path: &Path, e: impl std::fmt::Display) -> ReportError {
 /// The table: one row per (size, structure).
 pub fn markdown(rows: &[Row]) -> String {
     let mut s = String::new();
+    let mut notes = Vec::new();
     if let Some(r) = rows.first() {
         let _ = writeln!(s, "Device: {}\n", r.device);
     }
     s.push_str("| triangles | structure | build (ms) | memory (bytes) | rays | rays/s | steps/ray | tests/ray | hit | mismatches |\n");
     s.push_str("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for r in rows {
+        if !r.note.is_empty() {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.1} | {} | - | - | - | - | - | - |",
+                r.triangles, r.structure, r.build_ms, r.bytes
+            );
+            notes.push(format!(
+                "{} at {} triangles: {}",
+                r.structure, r.triangles, r.note
+            ));
+            continue;
+        }
         let _ = writeln!(
             s,
             "| {} | {} | {:.1} | {} | {} | {:.3e} | {:.1} | {:.1} | {:.2} | {} |",
@@ -289,6 +327,12 @@ pub fn markdown(rows: &[Row]) -> String {
             r.hit_fraction,
             r.mismatches
         );
+    }
+    if !notes.is_empty() {
+        s.push('\n');
+        for n in notes {
+            let _ = writeln!(s, "- {n}");
+        }
     }
     s
 }

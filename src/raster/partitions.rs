@@ -218,8 +218,24 @@ fn v4(v: DVec3) -> [f64; 4] {
     [v.x, v.y, v.z, 0.0]
 }
 
+/// Refuses an array past one storage-buffer binding (maxStorageBufferRange).
+fn fits(gpu: &Gpu, name: &str, bytes: usize) -> GpuResult<()> {
+    let range = u64::from(gpu.info.max_storage_buffer_range);
+    if bytes as u64 > range {
+        return Err(GpuError::Limit(format!(
+            "{name}: {} MiB exceed one storage-buffer binding ({} MiB, the device's maxStorageBufferRange)",
+            (bytes as u64).div_ceil(1 << 20),
+            range >> 20
+        )));
+    }
+    Ok(())
+}
+
 /// Uploads `lists` as storage buffers, all or none.
 fn upload(gpu: &Gpu, lists: &[(&str, Vec<u8>)]) -> GpuResult<Vec<Buffer>> {
+    for (name, data) in lists {
+        fits(gpu, name, data.len())?;
+    }
     let mut made = Vec::new();
     for (name, data) in lists {
         match Buffer::with_data(gpu, name, data, vk::BufferUsageFlags::STORAGE_BUFFER) {
@@ -328,6 +344,7 @@ impl PartitionCaster {
                 .iter()
                 .flat_map(|t| t.map(|p| [p.x, p.y, p.z, 0.0]))
                 .collect();
+            fits(gpu, "partition triangles", 32 * v.len())?;
             parts.tris = Some(Buffer::with_data(
                 gpu,
                 "partition triangles",
