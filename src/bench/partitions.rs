@@ -443,4 +443,29 @@ mod tests {
             assert!(got.abs_diff(n) * 10 < n, "{got} for {n}");
         }
     }
+
+    #[test]
+    fn a_structure_not_traversed_is_a_row_with_its_reason() {
+        let row = Row {
+            device: "d".into(),
+            structure: "kd-median".into(),
+            triangles: 10,
+            build_ms: 1.0,
+            bytes: 99,
+            rays: 0,
+            gpu_ms: 0.0,
+            rays_per_s: 0.0,
+            steps_per_ray: 0.0,
+            tests_per_ray: 0.0,
+            hit_fraction: 0.0,
+            mismatches: 0,
+            note: "not traversed: too big".into(),
+        };
+        let md = markdown(&[row]);
+        assert!(md.contains("| 10 | kd-median | 1.0 | 99 | - |"), "{md}");
+        assert!(
+            md.contains("- kd-median at 10 triangles: not traversed: too big"),
+            "{md}"
+        );
+    }
 }
