@@ -200,6 +200,22 @@ fn default_render_and_compare_every_example() {
     scenes.sort();
     assert!(scenes.len() >= 4);
     for scene in scenes {
+        // Mirrors and refraction: every rasterizer refuses them (one line,
+        // exit 2; tests/trace.rs checks those examples on the ray casters).
+        let text = std::fs::read_to_string(&scene).unwrap();
+        if trazo::scene::file3d::is_3d(&text) {
+            let limits = trazo::scene::source::Limits {
+                max_dimension: 4096,
+            };
+            let s = trazo::scene::file3d::load(&scene, &limits).unwrap();
+            if trazo::ray::trace::raster_refusal(&s).is_some() {
+                let (code, _, err) = trazo(&["render", scene.to_str().unwrap()]);
+                assert_eq!(code, 2, "{}: {err}", scene.display());
+                assert!(err.contains("needs rays"), "{err}");
+                assert_eq!(err.trim().lines().count(), 1, "{err}");
+                continue;
+            }
+        }
         let (code, stdout, err) = trazo(&["compare", scene.to_str().unwrap(), "--json"]);
         assert_eq!(code, 0, "{}: {stdout} {err}", scene.display());
         assert!(!err.contains("validation"), "{}: {err}", scene.display());

@@ -299,6 +299,8 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
         ns: 10.0,
         transmission: None,
         texture: None,
+        kr: 0.0,
+        refraction: None,
     };
     Scene3D {
         width,
@@ -322,6 +324,7 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
         transparency_layers: 8,
         textures: Vec::new(),
         animation: None,
+        ray_depth: 0,
     }
 }
 

@@ -39,6 +39,11 @@ fn examples() -> Vec<(String, Scene3D)> {
         let text = std::fs::read_to_string(&path).unwrap();
         if file3d::is_3d(&text) {
             let scene = file3d::load(&path, &LIMITS).unwrap_or_else(|e| panic!("{e}"));
+            // Mirrors and refraction: every rasterizer refuses them
+            // (tests/trace.rs checks those examples on the ray casters).
+            if trazo::ray::trace::raster_refusal(&scene).is_some() {
+                continue;
+            }
             let name = path.file_stem().unwrap().to_string_lossy().into_owned();
             out.push((name, scene));
         }

@@ -389,6 +389,8 @@ impl Rays {
             (wanted.shadows(), "shadows"),
             (wanted.transparency(), "transparency"),
             (wanted.textures, "textures"),
+            (wanted.reflection, "mirrors (kr)"),
+            (wanted.refraction, "refraction (eta)"),
         ]
         .iter()
         .filter(|(on, _)| *on)

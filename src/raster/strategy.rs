@@ -101,6 +101,8 @@ impl Draws {
                 }
             }
             Job::Mesh(_) if !self.meshes && !self.rays => Some("draws no 3D meshes".into()),
+            // Mirrors and refraction need rays.
+            Job::Mesh(m) if !self.rays => crate::ray::trace::raster_refusal(m.scene),
             Job::Mesh(_) => None,
         }
     }

@@ -14,6 +14,7 @@ pub mod partition;
 pub mod poly;
 pub mod render;
 pub mod shape;
+pub mod trace;
 pub mod triangle;
 pub mod voxel;
 pub mod world;

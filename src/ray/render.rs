@@ -1,5 +1,7 @@
 //! The host ray caster's image: one primary ray per pixel centre through
-//! [`World`], lit by the f64 lighting model at the hit. This is the oracle
+//! [`super::world::World`], lit by the f64 lighting model at the hit, with the ray-traced
+//! effects of [`super::trace`] (mirrors, refraction, shadow rays) where the
+//! scene's materials and lights ask for them. This is the oracle
 //! of the exact shapes (spheres, tori, CSG trees), which the rasterizers
 //! only draw tessellated.
 //!
@@ -10,10 +12,9 @@
 use image::RgbaImage;
 
 use super::cast::{primary, MISS};
-use super::world::World;
+use super::trace::Tracer;
 use crate::raster::cpu::mesh::quantise;
 use crate::scene::space::Scene3D;
-use crate::shade::model::light_point_relative;
 
 /// What each pixel's ray hit, and the image.
 pub struct Cast {
@@ -27,7 +28,7 @@ pub struct Cast {
 
 /// Casts and shades one ray per pixel centre, inside the view volume.
 pub fn render(scene: &Scene3D) -> Cast {
-    let world = World::new(scene);
+    let tracer = Tracer::new(scene);
     let inverse = scene.camera.clip_from_relative().inverse();
     let (w, h) = (scene.width, scene.height);
     let mut image = RgbaImage::from_pixel(w, h, image::Rgba(scene.background));
@@ -36,13 +37,12 @@ pub fn render(scene: &Scene3D) -> Cast {
     for y in 0..h {
         for x in 0..w {
             let ray = primary(scene, &inverse, f64::from(x) + 0.5, f64::from(y) + 0.5);
-            let Some(hit) = world.first_hit(&ray, 0.0, 1.0) else {
+            let Some((hit, c)) = tracer.primary(ray) else {
                 continue;
             };
             let i = (y * w + x) as usize;
             object[i] = hit.object;
             t[i] = hit.t;
-            let c = light_point_relative(scene, hit.point, hit.normal, hit.face, hit.material);
             image.put_pixel(x, y, quantise(c));
         }
     }

@@ -34,6 +34,10 @@ pub const EXAMPLES: &[Example] = &[
         include_str!("../../assets/fill-rule.toml"),
     ),
     shipped(
+        "glass-sphere.toml",
+        include_str!("../../assets/glass-sphere.toml"),
+    ),
+    shipped(
         "gltf-cubes-obj.toml",
         include_str!("../../assets/gltf-cubes-obj.toml"),
     ),
@@ -46,6 +50,7 @@ pub const EXAMPLES: &[Example] = &[
         "many-lights.toml",
         include_str!("../../assets/many-lights.toml"),
     ),
+    shipped("mirror.toml", include_str!("../../assets/mirror.toml")),
     shipped(
         "obj-models.toml",
         include_str!("../../assets/obj-models.toml"),

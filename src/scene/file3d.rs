@@ -18,8 +18,8 @@ use super::mesh::{self, Mesh, MeshMaterial};
 use super::normals::DEFAULT_CREASE_DEGREES;
 use super::source::{read_text, show, target_size, toml_error, Limits, SceneError};
 use super::space::{
-    Animation, Culling, Light, LightKind, Material, Object, Scene3D, ShadingModel, Shadow,
-    SpecularForm, Transmission, TransparencyForm, Viewport,
+    Animation, Culling, Light, LightKind, Material, Object, Refraction, Scene3D, ShadingModel,
+    Shadow, SpecularForm, Transmission, TransparencyForm, Viewport,
 };
 use super::texture::{Filter, MaterialTexture, Texture};
 use super::{gltf, obj};
@@ -60,6 +60,8 @@ struct RawScene {
     seed: Option<serde::de::IgnoredAny>,
     ambient: Option<V3>,
     transparency_layers: Option<i64>,
+    /// Ray-tracing settings (`[rays]`).
+    rays: Option<RawRays>,
     #[serde(default)]
     lights: Vec<RawLight>,
     #[serde(default)]
@@ -67,6 +69,13 @@ struct RawScene {
     #[serde(default)]
     objects: Vec<RawObject>,
     animation: Option<RawAnimation>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRays {
+    /// Most bounces of reflected and refracted rays.
+    depth: Option<i64>,
 }
 
 #[derive(Deserialize)]
@@ -156,6 +165,10 @@ struct RawMaterial {
     kt: Option<f64>,
     ot: Option<V3>,
     transparency: Option<TransparencyForm>,
+    /// Mirror coefficient (ray casters only).
+    kr: Option<f64>,
+    /// Index of refraction, with `kt` > 0 (ray casters refract).
+    eta: Option<f64>,
     /// An image file (relative to the scene file) multiplying Ka and Kd.
     texture: Option<String>,
     filter: Option<Filter>,
@@ -445,6 +458,13 @@ impl Checker<'_> {
             )?,
             textures: self.textures.take().0,
             animation,
+            ray_depth: self.count(
+                "rays.depth",
+                raw.rays.and_then(|r| r.depth),
+                i64::from(crate::ray::trace::DEFAULT_DEPTH),
+                0,
+                i64::from(crate::ray::trace::MAX_DEPTH),
+            )?,
         })
     }
 
@@ -757,7 +777,25 @@ impl Checker<'_> {
                 None
             }
         };
-        let transmission = self.transmission(path, m)?;
+        let refraction = self.refraction(path, m)?;
+        // A refracting material blends on the rasterizers only where it
+        // names a blend form (`transparency`); without one they refuse it.
+        let transmission = match (refraction, m.transparency) {
+            (Some(_), None) if m.ot.is_some() => {
+                return Err(self.invalid(
+                    format!("{path}.ot"),
+                    "only the filtered form reads `ot` (set transparency = \"filtered\")",
+                ))
+            }
+            (Some(_), None) => None,
+            _ => self.transmission(path, m)?,
+        };
+        if refraction.is_some() && texture.is_some() {
+            return Err(self.invalid(
+                format!("{path}.texture"),
+                "a refracting material (eta) cannot have a texture yet",
+            ));
+        }
         if transmission.is_some() && texture.is_some() {
             // The layer passes light transparent fragments without sampling.
             return Err(self.invalid(
@@ -772,7 +810,43 @@ impl Checker<'_> {
             ns: self.ns(&format!("{path}.ns"), m.ns.unwrap_or(1.0))?,
             transmission,
             texture,
+            kr: self.kr(path, m.kr)?,
+            refraction,
         })
+    }
+
+    /// `kr`: in [0, 1], 0 (no mirror) by default.
+    fn kr(&self, path: &str, kr: Option<f64>) -> Result<f64, SceneError> {
+        let key = format!("{path}.kr");
+        let kr = self.finite(&key, kr.unwrap_or(0.0))?;
+        if (0.0..=1.0).contains(&kr) {
+            Ok(kr)
+        } else {
+            Err(self.invalid(key, format!("{} is outside 0..=1", show(kr))))
+        }
+    }
+
+    /// `eta`: positive and finite, and only with `kt` > 0 (what the
+    /// refracted ray is weighted by).
+    fn refraction(&self, path: &str, m: &RawMaterial) -> Result<Option<Refraction>, SceneError> {
+        let Some(eta) = m.eta else {
+            return Ok(None);
+        };
+        let key = format!("{path}.eta");
+        let eta = self.positive(&key, Some(eta), None)?;
+        let kt = match m.kt {
+            Some(kt) => self.finite(&format!("{path}.kt"), kt)?,
+            None => {
+                return Err(self.invalid(key, "needs `kt` > 0, the weight of the refracted ray"))
+            }
+        };
+        if !(kt > 0.0 && kt <= 1.0) {
+            return Err(self.invalid(
+                format!("{path}.kt"),
+                format!("{} must be in (0, 1] with `eta`", show(kt)),
+            ));
+        }
+        Ok(Some(Refraction { kt, eta }))
     }
 
     /// Reads (once per file) the texture at `file` for the field `path`;
@@ -941,6 +1015,8 @@ impl Checker<'_> {
                 ns: 1.0,
                 transmission: None,
                 texture: None,
+                kr: 0.0,
+                refraction: None,
             });
             materials.len() as u32 - 1
         };
@@ -971,6 +1047,8 @@ impl Checker<'_> {
                         ns,
                         transmission: None,
                         texture,
+                        kr: 0.0,
+                        refraction: None,
                     };
                     materials.push(material);
                     map.push(materials.len() as u32 - 1);

@@ -58,6 +58,20 @@ pub struct Material {
     pub transmission: Option<Transmission>,
     /// Multiplies Ka and Kd per pixel (Phong shading only).
     pub texture: Option<MaterialTexture>,
+    /// Kr, the mirror coefficient in [0, 1] (`kr`): ray casters add Kr times
+    /// the light along the reflected ray; the rasterizers refuse Kr > 0.
+    pub kr: f64,
+    /// Refraction (`eta` with `kt` > 0): ray casters bend the transmitted
+    /// ray by Snell's law instead of blending what lies behind.
+    pub refraction: Option<Refraction>,
+}
+
+/// A refracting material: Kt in (0, 1] weights the transmitted ray, `eta`
+/// (> 0) is the index of refraction of the medium inside the surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Refraction {
+    pub kt: f64,
+    pub eta: f64,
 }
 
 /// How a transparent surface lets through I2, what lies behind it
@@ -241,6 +255,9 @@ pub struct Scene3D {
     /// The images materials' `texture` indexes (shared, so copies of a
     /// scene are cheap).
     pub textures: Vec<std::sync::Arc<Texture>>,
+    /// Most bounces a ray caster follows (`[rays] depth`): 0 casts primary
+    /// rays only; reflected and refracted rays stop at this depth.
+    pub ray_depth: u32,
 }
 
 impl Scene3D {

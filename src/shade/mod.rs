@@ -43,6 +43,10 @@ pub struct Effects {
     /// shader code, so the all-effects variant keeps them as they are.
     pub interpolated: bool,
     pub filtered: bool,
+    /// Some material in use has Kr > 0 / refracts (`eta`): ray casters
+    /// cast reflected / refracted rays (passes, like the layer flags).
+    pub reflection: bool,
+    pub refraction: bool,
 }
 
 /// The materials some object can draw with (unused `[materials]` entries
@@ -97,6 +101,9 @@ impl Effects {
             specialised: true,
             interpolated: form_in_use(scene, TransparencyForm::Interpolated),
             filtered: form_in_use(scene, TransparencyForm::Filtered),
+            reflection: used_materials(scene).any(|m| scene.materials[m as usize].kr > 0.0),
+            refraction: used_materials(scene)
+                .any(|m| scene.materials[m as usize].refraction.is_some()),
         }
     }
 
@@ -209,6 +216,11 @@ impl Effects {
             (false, true) => " + filtered transparency",
             (true, true) => " + interpolated and filtered transparency",
         };
+        let layers = format!(
+            "{layers}{}{}",
+            if self.reflection { " + reflection" } else { "" },
+            if self.refraction { " + refraction" } else { "" }
+        );
         if !self.specialised {
             return format!("{model}/{form}: all effects{layers}");
         }

@@ -123,6 +123,36 @@ pub fn light_point_relative_lit(
     )
 }
 
+/// [`light_point_relative_lit`] (untextured) seen along `view`, the unit
+/// vector from `p` back toward where the ray came from, instead of from the
+/// camera: how a ray tracer lights the hit of a reflected or refracted ray.
+pub fn light_point_relative_seen(
+    scene: &Scene3D,
+    p: DVec3,
+    n_in: DVec3,
+    face: DVec3,
+    material: u32,
+    view: DVec3,
+    lit: &dyn Fn(usize) -> f64,
+) -> DVec3 {
+    let space = Space {
+        viewer: Viewer::Direction(view),
+        origin: scene.camera.origin,
+    };
+    light_in(
+        scene,
+        space,
+        At {
+            p,
+            n_in,
+            face,
+            material,
+            texel: DVec3::ONE,
+        },
+        lit,
+    )
+}
+
 /// The unit vector from `p` toward the viewer, and the unit shading normal
 /// (`face` where `n_in` vanishes) before the two-sided flip.
 fn view_and_normal(space: Space, p: DVec3, n_in: DVec3, face: DVec3) -> (DVec3, DVec3) {
