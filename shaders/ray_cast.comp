@@ -46,12 +46,14 @@ void main() {
             if (triangle_hit(r, triangle_vertices(triangles[it.y]), 0.0LF, limit, t, w)) {
                 s.t = t;
                 s.item = item;
+                s.face = triangles[it.y].face;
             }
         } else {
             vec3 n;
             if (solid_first_hit(solids[it.y], r, 0.0LF, t, n) && t < limit) {
                 s.t = t;
                 s.item = item;
+                s.face = vec4(n, 0.0);
             }
         }
     }

@@ -5,6 +5,17 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "trazo_constants.glsl"
+#ifdef RAY_SHADOWS
+// Bit i: a shadow ray toward light i was blocked (ray_shadow.comp).
+layout(std430, set = 0, binding = 11) readonly buffer Masks {
+    uint masks[];
+};
+uint ray_mask = 0u;
+float ray_lit(uint i) {
+    return (ray_mask & (1u << i)) != 0u ? 0.0 : 1.0;
+}
+#define RAY_SHADOW_LIT ray_lit
+#endif
 #include "lighting.glsl"
 #define RAY_BINDING 2
 #include "ray_scene.glsl"
@@ -48,6 +59,9 @@ void main() {
         normal = n;
         face = n;
     }
+#ifdef RAY_SHADOWS
+    ray_mask = masks[g.y * pc.width + g.x];
+#endif
     vec3 p = vec3(r.origin + r.dir * s.t);
     vec3 color = light_point(p, normal, face, it.w);
     imageStore(target, px, vec4(clamp(color, 0.0, 1.0), 1.0));

@@ -481,7 +481,9 @@ impl Renderer {
     ) -> GpuResult<Option<f64>> {
         self.frame_shadows = pack::none();
         let wanted = Effects::of(scene).shadows();
-        if runs == Runs::Oracle || !wanted {
+        // Ray casters cast shadow rays instead of reading maps.
+        let rays = self.strategy(name)?.draws.rays;
+        if runs == Runs::Oracle || !wanted || rays {
             return Ok(None);
         }
         let bounds = view::object_bounds(scene);

@@ -85,7 +85,14 @@ fn rasterizers_refuse_mirrors_and_unblended_refraction_by_name() {
         "",
         "kt = 0.5\neta = 1.5\ntransparency = \"interpolated\"",
     ));
-    for name in g.strategies() {
+    let rasterizers: Vec<&str> = g
+        .inner()
+        .strategies()
+        .iter()
+        .filter(|i| !i.draws.rays)
+        .map(|i| i.name)
+        .collect();
+    for name in rasterizers {
         for (scene, key) in [(&mirror, "`kr`"), (&glass, "`eta`")] {
             match g.inner().render_mesh(name, scene, Variant::Specialised) {
                 Err(GpuError::Unsupported { strategy, reason }) => {
@@ -140,4 +147,107 @@ fn the_effect_examples_load_and_trace_on_the_host() {
             .count();
         assert!(differ > 100, "{file}: {differ}");
     }
+}
+
+/// The GPU ray caster, registered through the seam (not built in yet).
+fn rays(g: &mut common::Gpu) -> &mut trazo::render::Renderer {
+    if g.inner().strategy("rays").is_err() {
+        let reg = &trazo::raster::rays::REGISTRATION;
+        let made = (reg.make)(g.inner().gpu()).unwrap();
+        g.inner().register(reg.info, made).unwrap();
+    }
+    g.inner()
+}
+
+/// A ball, a mesh box and a post over a checkered floor of exact tiles,
+/// lit by a directional and a point light; `shadows` on both or neither.
+fn shadow_scene(shadows: bool) -> String {
+    let mut s = format!(
+        "width = 40\nheight = 32\nbackground = [10, 20, 40]\n\
+         [camera]\ntype = \"look-at\"\nprojection = \"perspective\"\n\
+         eye = [0.5, 3.0, 4.5]\ncenter = [0.0, 0.0, 0.0]\nwindow = [-1.25, -1.0, 1.25, 1.0]\nnear = 2.0\nfar = 20.0\n\
+         [[lights]]\ntype = \"directional\"\ndirection = [-0.5, -1.0, -0.3]\nintensity = [0.6, 0.6, 0.6]\nshadows = {shadows}\n\
+         [[lights]]\ntype = \"point\"\nposition = [1.5, 2.5, 1.0]\nintensity = [0.5, 0.5, 0.4]\nshadows = {shadows}\n\
+         [materials.light]\nkd = [0.8, 0.8, 0.75]\n[materials.dark]\nkd = [0.3, 0.1, 0.1]\n\
+         [materials.red]\nkd = [0.8, 0.1, 0.1]\nks = [0.4, 0.4, 0.4]\nns = 20\n\
+         [[objects]]\nname = \"ball\"\nmaterial = \"red\"\nshape = {{ type = \"sphere\", radius = 0.45 }}\n\
+         transforms = [{{ translate = [-0.3, 0.55, 0.2] }}]\n\
+         [[objects]]\nname = \"crate\"\nmaterial = \"red\"\nmesh = {{ type = \"box\", size = [0.5, 0.5, 0.5] }}\n\
+         transforms = [{{ rotate_y = 30 }}, {{ translate = [0.8, 0.35, -0.4] }}]\n\
+         [[objects]]\nname = \"post\"\nmaterial = \"red\"\nshape = {{ type = \"cylinder\", radius = 0.12, height = 0.8 }}\n\
+         transforms = [{{ rotate_x = 20 }}, {{ translate = [-1.0, 0.5, -0.6] }}]\n"
+    );
+    for i in 0..4 {
+        for j in 0..4 {
+            let m = if (i + j) % 2 == 0 { "light" } else { "dark" };
+            let (x, z) = (-1.5 + f64::from(i), -1.5 + f64::from(j));
+            s += &format!(
+                "[[objects]]\nname = \"tile\"\nmaterial = \"{m}\"\n\
+                 shape = {{ type = \"box\", size = [1.0, 0.1, 1.0] }}\n\
+                 transforms = [{{ translate = [{x:?}, 0.05, {z:?}] }}]\n"
+            );
+        }
+    }
+    s
+}
+
+/// (pixels covered by one and not the other, covered pixels beyond the
+/// shading bound) of the GPU ray caster against the host's trace, and the
+/// GPU's pass names.
+fn against_host(
+    g: &mut common::Gpu,
+    scene: &trazo::scene::space::Scene3D,
+) -> (usize, usize, Vec<String>) {
+    let frame = rays(g)
+        .render_mesh("rays", scene, Variant::Specialised)
+        .unwrap();
+    let host = render(scene);
+    let (mut coverage, mut shading) = (0, 0);
+    for (i, (a, b)) in frame
+        .frame
+        .image
+        .pixels()
+        .zip(host.image.pixels())
+        .enumerate()
+    {
+        if (a.0 != scene.background) != (host.object[i] != u32::MAX) {
+            coverage += 1;
+        } else if a
+            .0
+            .iter()
+            .zip(b.0)
+            .any(|(x, y)| x.abs_diff(y) > trazo::compare::SHADING_BOUND)
+        {
+            shading += 1;
+        }
+    }
+    let mut passes: Vec<String> = frame.frame.passes.iter().map(|p| p.pass.clone()).collect();
+    passes.dedup();
+    (coverage, shading, passes)
+}
+
+#[test]
+fn gpu_shadow_rays_agree_with_the_host_and_run_only_on_demand() {
+    let mut g = common::gpu();
+    let lit = common::mesh_scene(&shadow_scene(false));
+    let shadowed = common::mesh_scene(&shadow_scene(true));
+    // The host's shadows darken some pixels.
+    let differ = render(&lit)
+        .image
+        .pixels()
+        .zip(render(&shadowed).image.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(differ > 20, "{differ}");
+    let (coverage, shading, plain) = against_host(&mut g, &lit);
+    assert_eq!((coverage, shading), (0, 0), "without shadows");
+    let (coverage, shading, passes) = against_host(&mut g, &shadowed);
+    eprintln!("shadow rays: passes {passes:?}");
+    assert_eq!((coverage, shading), (0, 0), "with shadow rays");
+    assert_eq!(
+        plain,
+        ["geometry (cpu)", "cast", "shade"],
+        "no shadowing light: today's passes"
+    );
+    assert_eq!(passes, ["geometry (cpu)", "cast", "shadow rays", "shade"]);
 }

@@ -188,6 +188,10 @@ vec3 light_point_shadowed(vec3 p, vec3 n_in, vec3 face, uint m, vec3 sp) {
         if (ndl <= 0.0) {
             continue;
         }
+#ifdef RAY_SHADOW_LIT
+        // Ray casters: 0 where a shadow ray from the point met something.
+        f *= RAY_SHADOW_LIT(i);
+#endif
 #if TRAZO_SHADOWS
         {
             vec3 sl = kind == LIGHT_DIRECTIONAL ? -li.direction.xyz : normalize(li.position.xyz - sp);

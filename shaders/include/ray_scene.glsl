@@ -27,11 +27,13 @@ struct RayLeaf {
     vec4 pad;
 };
 
-// Pixel state between passes: the nearest hit's t and item.
+// Pixel state between passes: the nearest hit's t and item, and its unit
+// geometric normal (what shadow rays leave the surface along).
 struct RayState {
     double t;
     uint item;
     uint pad;
+    vec4 face;
 };
 
 layout(std430, set = 0, binding = RAY_BINDING) readonly buffer RayParams {
@@ -172,4 +174,13 @@ bool box_hit(DRay r, uint b, double limit) {
         t1 = min(t1, max(ta, tb));
     }
     return t0 <= t1;
+}
+
+// A secondary ray's origin off surface point p (ray::optics::offset_origin):
+// moved along the normal n by a scale-relative epsilon onto dir's side.
+dvec3 offset_origin(dvec3 p, dvec3 n, dvec3 dir) {
+    dvec3 a = abs(p);
+    double scale = max(max(max(a.x, a.y), a.z), 1.0LF);
+    precise double eps = 1e-9LF * scale;
+    return dot(dir, n) >= 0.0LF ? p + n * eps : p - n * eps;
 }

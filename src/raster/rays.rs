@@ -309,6 +309,20 @@ fn flatten(
     }
 }
 
+/// The shadow pass's chunks (at least one, so an empty scene still clears
+/// the masks), none without shadows.
+fn chunks_for_shadows(shadows: bool, costs: &[u64], budget: u64) -> Vec<(u32, u32)> {
+    if !shadows {
+        return Vec::new();
+    }
+    let c = chunks(costs, budget);
+    if c.is_empty() {
+        vec![(0, 0)]
+    } else {
+        c
+    }
+}
+
 /// Consecutive item ranges whose loop cost stays within the budget.
 pub fn chunks(costs: &[u64], budget: u64) -> Vec<(u32, u32)> {
     let mut out = Vec::new();
@@ -329,12 +343,38 @@ pub fn chunks(costs: &[u64], budget: u64) -> Vec<(u32, u32)> {
 
 struct Rays {
     cast: Option<Pipeline>,
-    shades: HashMap<Effects, Pipeline>,
+    /// Shadow rays (`ray_shadow.comp`), for scenes with shadowing lights.
+    shadow: Option<Pipeline>,
+    /// By variant, and whether it reads the shadow masks.
+    shades: HashMap<(Effects, bool), Pipeline>,
     /// Params (per frame: the camera), lights (per frame), materials, items,
-    /// triangles, solids, program, leaves, boxes.
+    /// triangles, solids, program, leaves, boxes, shadow lights (per frame).
     resident: Vec<Resident>,
     states: Scratch,
+    /// Per pixel, bit i: light i's shadow ray was blocked.
+    masks: Scratch,
     pool: FramePool,
+}
+
+/// Most lights a scene with shadow rays may have (one mask bit each).
+const MAX_SHADOW_LIGHTS: usize = 32;
+
+/// `ray_shadow.comp`'s `ShadowLights`: per light the way to it, in f64
+/// (directional: the unit direction toward it, w = 1; point and spot: the
+/// camera-relative position, w = 2; w = 0: it casts no shadows).
+fn shadow_lights(scene: &Scene3D) -> Vec<[f64; 4]> {
+    use crate::scene::space::LightKind;
+    scene
+        .lights
+        .iter()
+        .map(|l| match (l.shadow.is_some(), &l.kind) {
+            (false, _) => [0.0; 4],
+            (true, LightKind::Directional { direction }) => v4(-*direction, 1.0),
+            (true, LightKind::Point { position } | LightKind::Spot { position, .. }) => {
+                v4(*position - scene.camera.origin, 2.0)
+            }
+        })
+        .collect()
 }
 
 const SHADE_BINDINGS: usize = 11;
@@ -343,15 +383,18 @@ impl Rays {
     fn new(gpu: &Gpu) -> GpuResult<Rays> {
         let sb = vk::DescriptorType::STORAGE_BUFFER;
         let push = std::mem::size_of::<RayPush>() as u32;
-        let cast = if gpu.info.shader_float64 {
-            Some(pipeline::compute(
-                gpu,
-                &spirv("ray_cast.comp")?,
-                &[sb; 8],
-                push,
-            )?)
+        let (cast, shadow) = if gpu.info.shader_float64 {
+            let cast = pipeline::compute(gpu, &spirv("ray_cast.comp")?, &[sb; 8], push)?;
+            let shadow = pipeline::compute(gpu, &spirv("ray_shadow.comp")?, &[sb; 10], push);
+            match shadow {
+                Ok(s) => (Some(cast), Some(s)),
+                Err(e) => {
+                    cast.destroy(gpu);
+                    return Err(e);
+                }
+            }
         } else {
-            None
+            (None, None)
         };
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let resident = vec![
@@ -364,12 +407,15 @@ impl Rays {
             Resident::new("ray program", usage),
             Resident::new("ray leaves", usage),
             Resident::new("ray boxes", usage),
+            Resident::per_frame("ray shadow lights", usage),
         ];
         Ok(Rays {
             cast,
+            shadow,
             shades: HashMap::new(),
             resident,
             states: Scratch::new("ray pixel states", usage),
+            masks: Scratch::new("ray shadow masks", usage),
             pool: FramePool::default(),
         })
     }
@@ -386,7 +432,6 @@ impl Rays {
         // Effects it does not cast rays for yet: refused, not dropped.
         let wanted = Effects::of(scene);
         let missing: Vec<&str> = [
-            (wanted.shadows(), "shadows"),
             (wanted.transparency(), "transparency"),
             (wanted.textures, "textures"),
             (wanted.reflection, "mirrors (kr)"),
@@ -402,16 +447,38 @@ impl Rays {
                 reason: format!("casts no rays for {} yet", missing.join(", ")),
             });
         }
-        if let std::collections::hash_map::Entry::Vacant(slot) = self.shades.entry(job.effects) {
-            let code = job.effects.spirv(cx.compiler, "ray_shade.comp")?;
+        // Shadow rays on demand: only a scene with a shadowing light runs
+        // the pass and the shade variant that reads its masks.
+        let shadows = wanted.shadows();
+        if shadows && scene.lights.len() > MAX_SHADOW_LIGHTS {
+            return Err(GpuError::Unsupported {
+                strategy: "rays",
+                reason: format!(
+                    "casts shadow rays for at most {MAX_SHADOW_LIGHTS} lights (the scene has {})",
+                    scene.lights.len()
+                ),
+            });
+        }
+        let key = (job.effects, shadows);
+        if let std::collections::hash_map::Entry::Vacant(slot) = self.shades.entry(key) {
+            let extra: &[(&str, Option<&str>)] = if shadows {
+                &[("RAY_SHADOWS", None)]
+            } else {
+                &[]
+            };
+            let code = job
+                .effects
+                .spirv_with(cx.compiler, "ray_shade.comp", extra)?;
             let sb = vk::DescriptorType::STORAGE_BUFFER;
-            let mut kinds = [sb; SHADE_BINDINGS];
+            let mut kinds = vec![sb; SHADE_BINDINGS + usize::from(shadows)];
             kinds[SHADE_BINDINGS - 1] = vk::DescriptorType::STORAGE_IMAGE;
             let push = std::mem::size_of::<RayPush>() as u32;
             slot.insert(pipeline::compute(gpu, &code, &kinds, push)?);
         }
-        let shade = &self.shades[&job.effects];
+        let shade = &self.shades[&key];
         let packed = pack(scene)?;
+        let lit_by = shadow_lights(scene);
+        let casters = lit_by.iter().filter(|l| l[3] != 0.0).count() as u64;
         let vp = scene.viewport;
         let params = GpuRayParams {
             clip_to_relative: scene
@@ -440,6 +507,7 @@ impl Rays {
             bytes(&packed.program),
             bytes(&packed.leaves),
             bytes(&packed.boxes),
+            bytes(&lit_by),
         ];
         for (r, b) in self.resident.iter_mut().zip(&lists) {
             cx.hold(r, b)?;
@@ -447,11 +515,25 @@ impl Rays {
         let (w, h) = (scene.width, scene.height);
         let rows = slice_rows(gpu, w, h, 16);
         self.states
-            .ensure(gpu, u64::from(rows) * u64::from(w) * 16)?;
+            .ensure(gpu, u64::from(rows) * u64::from(w) * 32)?;
         let chunks = chunks(&packed.costs, LOOP_BUDGET - 1000);
+        // Every shadow ray of a pixel walks the chunk: the budget is shared.
+        let shadow_budget = (LOOP_BUDGET - 1000) / casters.max(1);
+        if shadows && packed.costs.iter().any(|&c| c > shadow_budget) {
+            return Err(GpuError::Unsupported {
+                strategy: "rays",
+                reason: format!(
+                    "an item's shadow rays toward {casters} lights would pass the loop budget of {LOOP_BUDGET}"
+                ),
+            });
+        }
+        let shadow_chunks = chunks_for_shadows(shadows, &packed.costs, shadow_budget);
+        if shadows {
+            self.masks.ensure(gpu, u64::from(rows) * u64::from(w) * 4)?;
+        }
         let pool = self.pool.begin(gpu, 2)?;
         let r = &self.resident;
-        let scene_buffers = || r[3..].iter().map(|x| Resource::Buffer(x.buffer()));
+        let scene_buffers = || r[3..9].iter().map(|x| Resource::Buffer(x.buffer()));
         let mut cast_res = vec![Resource::Buffer(r[0].buffer())];
         cast_res.extend(scene_buffers());
         cast_res.push(Resource::Buffer(self.states.buffer()));
@@ -464,9 +546,21 @@ impl Rays {
         shade_res.extend(scene_buffers());
         shade_res.push(Resource::Buffer(self.states.buffer()));
         shade_res.push(Resource::StorageImage(cx.target.color.view));
+        let shadow_set = match (&self.shadow, shadows) {
+            (Some(p), true) => {
+                shade_res.push(Resource::Buffer(self.masks.buffer()));
+                let mut res = vec![Resource::Buffer(r[0].buffer())];
+                res.extend(scene_buffers());
+                res.push(Resource::Buffer(self.states.buffer()));
+                res.push(Resource::Buffer(r[9].buffer()));
+                res.push(Resource::Buffer(self.masks.buffer()));
+                Some((p, pool.set(gpu, p.set_layout, &res)?))
+            }
+            _ => None,
+        };
         let shade_set = pool.set(gpu, shade.set_layout, &shade_res)?;
         let slices = h.div_ceil(rows);
-        cx.timer.ensure_capacity(gpu, 2 + 2 * slices)?;
+        cx.timer.ensure_capacity(gpu, 2 + 3 * slices)?;
         let target = cx.target;
         let d = &gpu.device;
         let compute = Access::COMPUTE_RW_BUFFER;
@@ -516,6 +610,24 @@ impl Rays {
                 }
                 timer.mark(gpu, cmd, "cast")?;
                 barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+                if let Some((p, set)) = &shadow_set {
+                    p.bind(gpu, cmd, Some(*set));
+                    for (i, &(first, count)) in shadow_chunks.iter().enumerate() {
+                        if i > 0 {
+                            barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+                        }
+                        // `background` carries the light count here.
+                        let lights = RayPush {
+                            background: lit_by.len() as u32,
+                            ..push(first, count, i == 0)
+                        };
+                        p.push(gpu, cmd, stage, &lights);
+                        // SAFETY: recording state; bound compute pipeline and set.
+                        unsafe { d.cmd_dispatch(cmd, groups.0, groups.1, 1) };
+                    }
+                    timer.mark(gpu, cmd, "shadow rays")?;
+                    barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+                }
                 shade.bind(gpu, cmd, Some(shade_set));
                 shade.push(gpu, cmd, stage, &push(0, 0, false));
                 // SAFETY: as above.
@@ -552,6 +664,10 @@ impl RasterStrategy for Rays {
             r.destroy(gpu);
         }
         me.states.destroy(gpu);
+        me.masks.destroy(gpu);
+        if let Some(s) = me.shadow {
+            s.destroy(gpu);
+        }
         me.pool.destroy(gpu);
         if let Some(c) = me.cast {
             c.destroy(gpu);

@@ -380,10 +380,7 @@ mod tests {
         );
         for slab in [SLAB.to_string(), mesh_slab] {
             let with = scene(&slab);
-            assert!(
-                render(&with).object.iter().any(|&o| o == 2),
-                "the slab is in view"
-            );
+            assert!(render(&with).object.contains(&2), "the slab is in view");
             assert_eq!(differing(&base, &with), 0, "{slab}");
         }
         // Glass instead of eta = 1 does bend the view.
