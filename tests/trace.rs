@@ -221,6 +221,9 @@ fn against_host(
             shading += 1;
         }
     }
+    for p in &frame.frame.passes {
+        eprintln!("{}: {:.2} ms", p.pass, p.ms);
+    }
     let mut passes: Vec<String> = frame.frame.passes.iter().map(|p| p.pass.clone()).collect();
     passes.dedup();
     (coverage, shading, passes)
@@ -250,4 +253,57 @@ fn gpu_shadow_rays_agree_with_the_host_and_run_only_on_demand() {
         "no shadowing light: today's passes"
     );
     assert_eq!(passes, ["geometry (cpu)", "cast", "shadow rays", "shade"]);
+}
+
+/// The host trace as an anti-aliasing painter: the oracle of `--aa` on rays.
+struct HostRays;
+
+impl trazo::aa::render::Painter for HostRays {
+    fn flat(
+        &mut self,
+        _: &trazo::scene::Scene2D,
+        _: Option<trazo::scene::LineAlgorithm>,
+        _: u32,
+    ) -> trazo::gpu::GpuResult<trazo::raster::Frame> {
+        Err(GpuError::Unsupported {
+            strategy: "rays-host",
+            reason: "3D only".into(),
+        })
+    }
+
+    fn space(
+        &mut self,
+        scene: &trazo::scene::space::Scene3D,
+        _: u32,
+    ) -> trazo::gpu::GpuResult<trazo::raster::Frame> {
+        Ok(trazo::raster::Frame::wall_clock(render(scene).image, 0.0))
+    }
+}
+
+#[test]
+fn stochastic_sampling_takes_the_ray_caster_with_its_shadow_rays() {
+    let mut g = common::gpu();
+    let scene = common::mesh_scene(&shadow_scene(true));
+    let aa = trazo::aa::Antialias::new("jitter:2".parse().unwrap());
+    let info = rays(&mut g).strategy("rays").unwrap();
+    let gpu = rays(&mut g)
+        .render_mesh_aa("rays", &scene, Variant::Specialised, &aa)
+        .unwrap();
+    assert_eq!(gpu.samples_per_pixel, 4);
+    let host = trazo::aa::render::space(&info, &scene, &aa, 4096, &mut HostRays).unwrap();
+    // Each sample within the rays bound, so their weighted mean too.
+    let beyond = gpu
+        .image
+        .pixels()
+        .zip(host.image.pixels())
+        .filter(|(a, b)| {
+            a.0.iter()
+                .zip(b.0)
+                .any(|(x, y)| x.abs_diff(y) > trazo::compare::SHADING_BOUND)
+        })
+        .count();
+    assert_eq!(beyond, 0);
+    // The jittered samples are not the pixel centres.
+    let centres = render(&scene).image;
+    assert_ne!(gpu.image, centres);
 }
