@@ -379,7 +379,9 @@ fn every_3d_example_matches_the_visibility_buffer() {
         let Ok(s) = file3d::parse(&text, &name, &dir, &limits) else {
             continue;
         };
-        if s.wireframe.is_some() {
+        // Mirrors and refraction: every rasterizer refuses them
+        // (tests/trace.rs).
+        if s.wireframe.is_some() || trazo::ray::trace::raster_refusal(&s).is_some() {
             continue;
         }
         mesh_matches_compute(&name, &s);

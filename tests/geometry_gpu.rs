@@ -140,6 +140,11 @@ fn examples() -> Vec<(String, Scene3D)> {
             for m in &mut scene.materials {
                 m.texture = None;
             }
+            // Mirrors and refraction: every rasterizer refuses them
+            // (tests/trace.rs).
+            if trazo::ray::trace::raster_refusal(&scene).is_some() {
+                continue;
+            }
             out.push((
                 path.file_stem().unwrap().to_string_lossy().into_owned(),
                 scene,

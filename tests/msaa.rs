@@ -504,6 +504,21 @@ fn every_example_renders_with_msaa() {
                 drop(g);
                 continue;
             }
+            // Mirrors and refraction: every rasterizer refuses them, by name
+            // (tests/trace.rs).
+            AnyScene::Space(s) if trazo::ray::trace::raster_refusal(s).is_some() => {
+                let e = r
+                    .render_mesh_aa("graphics", s, Variant::Specialised, &msaa())
+                    .err()
+                    .unwrap_or_else(|| panic!("{name}: a mirror or refraction drew"));
+                assert!(
+                    matches!(e, GpuError::Unsupported { .. })
+                        && e.to_string().contains("needs rays"),
+                    "{name}: {e}"
+                );
+                drop(g);
+                continue;
+            }
             AnyScene::Space(s) => {
                 let mut s = (**s).clone();
                 if s.wireframe.is_some() {

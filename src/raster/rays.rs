@@ -16,6 +16,13 @@
 //! so no invocation reaches lavapipe's loop limit (`LOOP_BUDGET`). Pass 2
 //! (`ray_shade.comp`) finds each pixel's winning item again for its normal
 //! and lights it. The scene's buffers stay resident while it is unchanged.
+//!
+//! Shadow rays, on demand: a scene with a shadowing light runs
+//! `ray_shadow.comp` between the two (chunked like the cast), which casts
+//! from each hit toward every shadowing light and marks the blocked ones in
+//! a per-pixel mask the shade variant reads (`ray::trace::Tracer::lit` is
+//! its host twin). Mirrors and refraction are refused: the host traces
+//! them (`ray::trace`), the device does not yet.
 
 use std::collections::HashMap;
 
