@@ -307,3 +307,21 @@ fn stochastic_sampling_takes_the_ray_caster_with_its_shadow_rays() {
     let centres = render(&scene).image;
     assert_ne!(gpu.image, centres);
 }
+
+#[test]
+fn the_shadows_example_casts_the_host_s_shadow_rays_on_the_gpu() {
+    // assets/shadows.toml at a quarter of its size: three shadowing lights
+    // (directional, point, spot) over mesh objects.
+    let mut s = common::mesh_scene(&std::fs::read_to_string("assets/shadows.toml").unwrap());
+    s.width /= 4;
+    s.height /= 4;
+    s.viewport.x /= 4.0;
+    s.viewport.y /= 4.0;
+    s.viewport.width /= 4.0;
+    s.viewport.height /= 4.0;
+    let mut g = common::gpu();
+    let (coverage, shading, passes) = against_host(&mut g, &s);
+    eprintln!("shadows.toml: coverage {coverage}, shading {shading}");
+    assert!(passes.contains(&"shadow rays".to_string()));
+    assert_eq!((coverage, shading), (0, 0));
+}
