@@ -140,6 +140,11 @@ fn examples() -> Vec<(String, Scene3D)> {
             for m in &mut scene.materials {
                 m.texture = None;
             }
+            // Mirrors and refraction: every rasterizer refuses them
+            // (tests/trace.rs).
+            if trazo::ray::trace::raster_refusal(&scene).is_some() {
+                continue;
+            }
             out.push((
                 path.file_stem().unwrap().to_string_lossy().into_owned(),
                 scene,
@@ -299,6 +304,8 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
         ns: 10.0,
         transmission: None,
         texture: None,
+        kr: 0.0,
+        refraction: None,
     };
     Scene3D {
         width,
@@ -322,6 +329,7 @@ fn random_scene(rng: &mut Pcg64, culling: Culling, shading: ShadingModel) -> Sce
         transparency_layers: 8,
         textures: Vec::new(),
         animation: None,
+        ray_depth: 0,
     }
 }
 

@@ -1,0 +1,327 @@
+//! Ray-traced effects (mirrors, refraction, shadow rays): the scene keys
+//! and their errors, the rasterizers' refusal, and the example scenes on
+//! the host oracle. The optics themselves are unit-tested in `ray::trace`
+//! and `ray::optics`.
+
+mod common;
+
+use trazo::gpu::GpuError;
+use trazo::ray::render::render;
+use trazo::ray::trace::{raster_refusal, DEFAULT_DEPTH, MAX_DEPTH};
+use trazo::render::Variant;
+use trazo::scene::file3d;
+use trazo::scene::source::Limits;
+
+const LIMITS: Limits = Limits { max_dimension: 64 };
+
+const BASE: &str = "width = 16\nheight = 16\n[camera]\ntype = \"look-at\"\nprojection = \"perspective\"\n\
+    eye = [0.0, 0.0, 5.0]\ncenter = [0.0, 0.0, 0.0]\nwindow = [-1.0, -1.0, 1.0, 1.0]\nnear = 2.0\nfar = 10.0\n\
+    [[lights]]\ntype = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nintensity = [1.0, 1.0, 1.0]\n";
+
+fn with(extra: &str, material: &str) -> String {
+    format!(
+        "{BASE}{extra}[materials.m]\n{material}\n[[objects]]\nname = \"ball\"\nmaterial = \"m\"\n\
+         shape = {{ type = \"sphere\", radius = 0.8 }}\n"
+    )
+}
+
+fn error(text: &str) -> String {
+    match file3d::parse(text, "t.toml", std::path::Path::new("."), &LIMITS) {
+        Ok(_) => panic!("expected an error:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_mirror_refraction_and_depth_values_are_one_line_errors_naming_the_field() {
+    for (extra, material, field, what) in [
+        ("", "kr = 1.5", "materials.m.kr", "outside 0..=1"),
+        ("", "kr = -0.1", "materials.m.kr", "outside 0..=1"),
+        ("", "kr = nan", "materials.m.kr", "finite"),
+        ("", "kt = 0.5\neta = 0.0", "materials.m.eta", "positive"),
+        ("", "kt = 0.5\neta = -1.5", "materials.m.eta", "positive"),
+        ("", "kt = 0.5\neta = inf", "materials.m.eta", "finite"),
+        ("", "eta = 1.5", "materials.m.eta", "needs `kt`"),
+        ("", "kt = 0.0\neta = 1.5", "materials.m.kt", "(0, 1]"),
+        (
+            "",
+            "kt = 0.5\neta = 1.5\not = [1.0, 0.5, 0.5]",
+            "materials.m.ot",
+            "filtered",
+        ),
+        ("[rays]\ndepth = 9\n", "", "rays.depth", "out of range"),
+        ("[rays]\ndepth = -1\n", "", "rays.depth", "out of range"),
+        ("[rays]\nbounces = 2\n", "", "bounces", "unknown field"),
+    ] {
+        let e = error(&with(extra, material));
+        assert!(!e.contains('\n'), "one line: {e}");
+        assert!(e.contains("t.toml"), "{e}");
+        assert!(e.contains(field) && e.contains(what), "{field}: {e}");
+    }
+    let ok = |extra: &str, material: &str| {
+        file3d::parse(
+            &with(extra, material),
+            "t.toml",
+            std::path::Path::new("."),
+            &LIMITS,
+        )
+        .unwrap_or_else(|e| panic!("{e}"))
+    };
+    assert_eq!(ok("", "").ray_depth, DEFAULT_DEPTH);
+    assert_eq!(ok("[rays]\ndepth = 8\n", "").ray_depth, MAX_DEPTH);
+    let glass = ok("", "kt = 0.9\neta = 1.5\nkr = 0.25");
+    let m = &glass.materials[glass.objects[0].material as usize];
+    assert_eq!(m.kr, 0.25);
+    assert_eq!(m.refraction.map(|r| (r.kt, r.eta)), Some((0.9, 1.5)));
+    assert!(m.transmission.is_none(), "no blend form named");
+}
+
+#[test]
+fn rasterizers_refuse_mirrors_and_unblended_refraction_by_name() {
+    let mut g = common::gpu();
+    let mirror = common::mesh_scene(&with("", "kr = 0.5"));
+    let glass = common::mesh_scene(&with("", "kt = 0.5\neta = 1.5"));
+    let blended = common::mesh_scene(&with(
+        "",
+        "kt = 0.5\neta = 1.5\ntransparency = \"interpolated\"",
+    ));
+    let rasterizers: Vec<&str> = g
+        .inner()
+        .strategies()
+        .iter()
+        .filter(|i| !i.draws.rays)
+        .map(|i| i.name)
+        .collect();
+    for name in rasterizers {
+        for (scene, key) in [(&mirror, "`kr`"), (&glass, "`eta`")] {
+            match g.inner().render_mesh(name, scene, Variant::Specialised) {
+                Err(GpuError::Unsupported { strategy, reason }) => {
+                    assert_eq!(strategy, name);
+                    assert!(
+                        reason.contains("object `ball`") && reason.contains(key),
+                        "{name}: {reason}"
+                    );
+                }
+                other => panic!("{name}: {key} not refused: {:?}", other.map(|_| ())),
+            }
+        }
+        // With a blend form named, the rasterizers blend (Kt as written).
+        g.inner()
+            .render_mesh(name, &blended, Variant::Specialised)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    // The GPU ray caster casts no secondary rays yet: it refuses too.
+    if g.inner().strategy("rays").is_err() {
+        let reg = &trazo::raster::rays::REGISTRATION;
+        let made = (reg.make)(g.inner().gpu()).unwrap();
+        g.inner().register(reg.info, made).unwrap();
+    }
+    for (scene, what) in [(&mirror, "mirrors (kr)"), (&glass, "refraction (eta)")] {
+        match g.inner().render_mesh("rays", scene, Variant::Specialised) {
+            Err(GpuError::Unsupported { reason, .. }) => assert!(reason.contains(what), "{reason}"),
+            other => panic!("rays: {what} not refused: {:?}", other.map(|_| ())),
+        }
+    }
+}
+
+#[test]
+fn the_effect_examples_load_and_trace_on_the_host() {
+    for (file, min_depth) in [("assets/glass-sphere.toml", 2), ("assets/mirror.toml", 1)] {
+        let big = Limits {
+            max_dimension: 4096,
+        };
+        let scene = file3d::load(std::path::Path::new(file), &big).unwrap();
+        assert!(scene.ray_depth >= min_depth, "{file}");
+        assert!(raster_refusal(&scene).is_some(), "{file}");
+        let cast = render(&scene);
+        let covered = cast.object.iter().filter(|&&o| o != u32::MAX).count();
+        assert!(covered > 1000, "{file}: {covered}");
+        // Without the effects (depth 0: primary rays only) the image changes.
+        let mut flat = scene.clone();
+        flat.ray_depth = 0;
+        let differ = render(&flat)
+            .image
+            .pixels()
+            .zip(cast.image.pixels())
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(differ > 100, "{file}: {differ}");
+    }
+}
+
+/// The GPU ray caster, registered through the seam (not built in yet).
+fn rays(g: &mut common::Gpu) -> &mut trazo::render::Renderer {
+    if g.inner().strategy("rays").is_err() {
+        let reg = &trazo::raster::rays::REGISTRATION;
+        let made = (reg.make)(g.inner().gpu()).unwrap();
+        g.inner().register(reg.info, made).unwrap();
+    }
+    g.inner()
+}
+
+/// A ball, a mesh box and a post over a checkered floor of exact tiles,
+/// lit by a directional and a point light; `shadows` on both or neither.
+fn shadow_scene(shadows: bool) -> String {
+    let mut s = format!(
+        "width = 40\nheight = 32\nbackground = [10, 20, 40]\n\
+         [camera]\ntype = \"look-at\"\nprojection = \"perspective\"\n\
+         eye = [0.5, 3.0, 4.5]\ncenter = [0.0, 0.0, 0.0]\nwindow = [-1.25, -1.0, 1.25, 1.0]\nnear = 2.0\nfar = 20.0\n\
+         [[lights]]\ntype = \"directional\"\ndirection = [-0.5, -1.0, -0.3]\nintensity = [0.6, 0.6, 0.6]\nshadows = {shadows}\n\
+         [[lights]]\ntype = \"point\"\nposition = [1.5, 2.5, 1.0]\nintensity = [0.5, 0.5, 0.4]\nshadows = {shadows}\n\
+         [materials.light]\nkd = [0.8, 0.8, 0.75]\n[materials.dark]\nkd = [0.3, 0.1, 0.1]\n\
+         [materials.red]\nkd = [0.8, 0.1, 0.1]\nks = [0.4, 0.4, 0.4]\nns = 20\n\
+         [[objects]]\nname = \"ball\"\nmaterial = \"red\"\nshape = {{ type = \"sphere\", radius = 0.45 }}\n\
+         transforms = [{{ translate = [-0.3, 0.55, 0.2] }}]\n\
+         [[objects]]\nname = \"crate\"\nmaterial = \"red\"\nmesh = {{ type = \"box\", size = [0.5, 0.5, 0.5] }}\n\
+         transforms = [{{ rotate_y = 30 }}, {{ translate = [0.8, 0.35, -0.4] }}]\n\
+         [[objects]]\nname = \"post\"\nmaterial = \"red\"\nshape = {{ type = \"cylinder\", radius = 0.12, height = 0.8 }}\n\
+         transforms = [{{ rotate_x = 20 }}, {{ translate = [-1.0, 0.5, -0.6] }}]\n"
+    );
+    for i in 0..4 {
+        for j in 0..4 {
+            let m = if (i + j) % 2 == 0 { "light" } else { "dark" };
+            let (x, z) = (-1.5 + f64::from(i), -1.5 + f64::from(j));
+            s += &format!(
+                "[[objects]]\nname = \"tile\"\nmaterial = \"{m}\"\n\
+                 shape = {{ type = \"box\", size = [1.0, 0.1, 1.0] }}\n\
+                 transforms = [{{ translate = [{x:?}, 0.05, {z:?}] }}]\n"
+            );
+        }
+    }
+    s
+}
+
+/// (pixels covered by one and not the other, covered pixels beyond the
+/// shading bound) of the GPU ray caster against the host's trace, and the
+/// GPU's pass names.
+fn against_host(
+    g: &mut common::Gpu,
+    scene: &trazo::scene::space::Scene3D,
+) -> (usize, usize, Vec<String>) {
+    let frame = rays(g)
+        .render_mesh("rays", scene, Variant::Specialised)
+        .unwrap();
+    let host = render(scene);
+    let (mut coverage, mut shading) = (0, 0);
+    for (i, (a, b)) in frame
+        .frame
+        .image
+        .pixels()
+        .zip(host.image.pixels())
+        .enumerate()
+    {
+        if (a.0 != scene.background) != (host.object[i] != u32::MAX) {
+            coverage += 1;
+        } else if a
+            .0
+            .iter()
+            .zip(b.0)
+            .any(|(x, y)| x.abs_diff(y) > trazo::compare::SHADING_BOUND)
+        {
+            shading += 1;
+        }
+    }
+    for p in &frame.frame.passes {
+        eprintln!("{}: {:.2} ms", p.pass, p.ms);
+    }
+    let mut passes: Vec<String> = frame.frame.passes.iter().map(|p| p.pass.clone()).collect();
+    passes.dedup();
+    (coverage, shading, passes)
+}
+
+#[test]
+fn gpu_shadow_rays_agree_with_the_host_and_run_only_on_demand() {
+    let mut g = common::gpu();
+    let lit = common::mesh_scene(&shadow_scene(false));
+    let shadowed = common::mesh_scene(&shadow_scene(true));
+    // The host's shadows darken some pixels.
+    let differ = render(&lit)
+        .image
+        .pixels()
+        .zip(render(&shadowed).image.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(differ > 20, "{differ}");
+    let (coverage, shading, plain) = against_host(&mut g, &lit);
+    assert_eq!((coverage, shading), (0, 0), "without shadows");
+    let (coverage, shading, passes) = against_host(&mut g, &shadowed);
+    eprintln!("shadow rays: passes {passes:?}");
+    assert_eq!((coverage, shading), (0, 0), "with shadow rays");
+    assert_eq!(
+        plain,
+        ["geometry (cpu)", "cast", "shade"],
+        "no shadowing light: today's passes"
+    );
+    assert_eq!(passes, ["geometry (cpu)", "cast", "shadow rays", "shade"]);
+}
+
+/// The host trace as an anti-aliasing painter: the oracle of `--aa` on rays.
+struct HostRays;
+
+impl trazo::aa::render::Painter for HostRays {
+    fn flat(
+        &mut self,
+        _: &trazo::scene::Scene2D,
+        _: Option<trazo::scene::LineAlgorithm>,
+        _: u32,
+    ) -> trazo::gpu::GpuResult<trazo::raster::Frame> {
+        Err(GpuError::Unsupported {
+            strategy: "rays-host",
+            reason: "3D only".into(),
+        })
+    }
+
+    fn space(
+        &mut self,
+        scene: &trazo::scene::space::Scene3D,
+        _: u32,
+    ) -> trazo::gpu::GpuResult<trazo::raster::Frame> {
+        Ok(trazo::raster::Frame::wall_clock(render(scene).image, 0.0))
+    }
+}
+
+#[test]
+fn stochastic_sampling_takes_the_ray_caster_with_its_shadow_rays() {
+    let mut g = common::gpu();
+    let scene = common::mesh_scene(&shadow_scene(true));
+    let aa = trazo::aa::Antialias::new("jitter:2".parse().unwrap());
+    let info = rays(&mut g).strategy("rays").unwrap();
+    let gpu = rays(&mut g)
+        .render_mesh_aa("rays", &scene, Variant::Specialised, &aa)
+        .unwrap();
+    assert_eq!(gpu.samples_per_pixel, 4);
+    let host = trazo::aa::render::space(&info, &scene, &aa, 4096, &mut HostRays).unwrap();
+    // Each sample within the rays bound, so their weighted mean too.
+    let beyond = gpu
+        .image
+        .pixels()
+        .zip(host.image.pixels())
+        .filter(|(a, b)| {
+            a.0.iter()
+                .zip(b.0)
+                .any(|(x, y)| x.abs_diff(y) > trazo::compare::SHADING_BOUND)
+        })
+        .count();
+    assert_eq!(beyond, 0);
+    // The jittered samples are not the pixel centres.
+    let centres = render(&scene).image;
+    assert_ne!(gpu.image, centres);
+}
+
+#[test]
+fn the_shadows_example_casts_the_host_s_shadow_rays_on_the_gpu() {
+    // assets/shadows.toml at a quarter of its size: three shadowing lights
+    // (directional, point, spot) over mesh objects.
+    let mut s = common::mesh_scene(&std::fs::read_to_string("assets/shadows.toml").unwrap());
+    s.width /= 4;
+    s.height /= 4;
+    s.viewport.x /= 4.0;
+    s.viewport.y /= 4.0;
+    s.viewport.width /= 4.0;
+    s.viewport.height /= 4.0;
+    let mut g = common::gpu();
+    let (coverage, shading, passes) = against_host(&mut g, &s);
+    eprintln!("shadows.toml: coverage {coverage}, shading {shading}");
+    assert!(passes.contains(&"shadow rays".to_string()));
+    assert_eq!((coverage, shading), (0, 0));
+}
