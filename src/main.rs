@@ -947,6 +947,20 @@ fn compare_3d(
     diff_dir: Option<&Path>,
 ) -> Result<u8, Failure> {
     let c = compare_mesh(renderer, scene).map_err(|e| in_scene(Some(path), e))?;
+    if c.frames.is_empty() {
+        // Every strategy refused (mirrors and refraction, which only the
+        // host tracer draws today): nothing to compare.
+        let why: Vec<String> = c
+            .skipped
+            .iter()
+            .map(|s| format!("{}: {}", s.strategy, s.reason))
+            .collect();
+        return Err(Failure::Input(format!(
+            "{}: no strategy draws this scene ({})",
+            path.display(),
+            why.join("; ")
+        )));
+    }
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
     for p in &c.pairs {
         if p.figures.differing + p.figures.coverage_mismatch > 0 {

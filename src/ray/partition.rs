@@ -39,7 +39,7 @@ impl Triangles {
         let s = Sheared::new(ray);
         let mut best: Option<Hit> = None;
         for (i, v) in self.v.iter().enumerate() {
-            consider(&s, *v, i as u32, t_max, &mut best);
+            consider(&s, *v, i as u32, (0.0, t_max), &mut best);
         }
         best
     }
@@ -69,10 +69,16 @@ impl Triangles {
 }
 
 /// Tests triangle `i` and keeps it when it beats `best` under the tie rule.
-fn consider(s: &Sheared, v: [DVec3; 3], i: u32, t_max: f64, best: &mut Option<Hit>) {
+fn consider(
+    s: &Sheared,
+    v: [DVec3; 3],
+    i: u32,
+    (t_min, t_max): (f64, f64),
+    best: &mut Option<Hit>,
+) {
     // Inclusive of the current best t, so an equal t with a lower index wins.
     let limit = best.map_or(t_max, |(t, _)| t.next_up());
-    if let Some((t, _)) = s.hit(v, 0.0, limit) {
+    if let Some((t, _)) = s.hit(v, t_min, limit) {
         let better = match *best {
             None => true,
             Some((bt, bi)) => t < bt || (t == bt && i < bi),
@@ -191,6 +197,7 @@ impl Grid {
         t_max: f64,
         work: &mut Work,
     ) -> Option<Hit> {
+        let t_min = 0.0;
         let (t_enter, t_exit) = self.bounds.clip(ray, t_max)?;
         let size = (self.bounds.hi - self.bounds.lo).max(DVec3::splat(1e-12));
         let cell = size / DVec3::new(self.res[0] as f64, self.res[1] as f64, self.res[2] as f64);
@@ -221,7 +228,7 @@ impl Grid {
             let list = &self.cells[(idx[2] * self.res[1] + idx[1]) * self.res[0] + idx[0]];
             for &i in list {
                 work.tests += 1;
-                consider(&s, tris.v[i as usize], i, t_max, &mut best);
+                consider(&s, tris.v[i as usize], i, (t_min, t_max), &mut best);
             }
             let a = if t_next[0] <= t_next[1] && t_next[0] <= t_next[2] {
                 0
@@ -297,6 +304,19 @@ impl KdTree {
         t_max: f64,
         work: &mut Work,
     ) -> Option<Hit> {
+        self.first_hit_between(tris, ray, 0.0, t_max, work)
+    }
+
+    /// [`KdTree::first_hit`] with `t_min < t < t_max` (a secondary ray
+    /// leaving a surface).
+    pub fn first_hit_between(
+        &self,
+        tris: &Triangles,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        work: &mut Work,
+    ) -> Option<Hit> {
         let (t0, t1) = self.bounds.clip(ray, t_max)?;
         let s = Sheared::new(ray);
         let mut best: Option<Hit> = None;
@@ -313,7 +333,7 @@ impl KdTree {
                 Node::Leaf(list) => {
                     for &i in list {
                         work.tests += 1;
-                        consider(&s, tris.v[i as usize], i, t_max, &mut best);
+                        consider(&s, tris.v[i as usize], i, (t_min, t_max), &mut best);
                     }
                 }
                 Node::Inner {

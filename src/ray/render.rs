@@ -15,8 +15,8 @@ use super::cast::{primary, MISS};
 use super::trace::Tracer;
 use crate::raster::cpu::explain::LIGHTING_MARGIN;
 use crate::raster::cpu::mesh::quantise;
-use crate::shade::model::discontinuity_distance_relative;
 use crate::scene::space::Scene3D;
+use crate::shade::model::discontinuity_distance_relative;
 
 /// What each pixel's ray hit, and the image.
 pub struct Cast {

@@ -9,6 +9,7 @@
 use glam::DVec3;
 
 use super::csg::Csg;
+use super::partition::{KdTree, Split, Triangles, Work};
 use super::triangle::Sheared;
 use super::{first_crossing, Ray};
 use crate::scene::space::{Object, Scene3D};
@@ -85,8 +86,15 @@ struct Solid {
 /// The scene's surfaces, camera-relative (as the geometry stage's).
 pub struct World {
     triangles: Vec<Triangle>,
+    /// The triangles' vertices and a kd-tree (SAH) over them, past
+    /// [`INDEXED`] triangles: it returns brute force's first hit, ties
+    /// included (`ray::partition`), so the image does not depend on it.
+    index: Option<(Triangles, KdTree)>,
     solids: Vec<Solid>,
 }
+
+/// Triangles from which the host cast indexes a scene.
+pub const INDEXED: usize = 256;
 
 impl World {
     pub fn new(scene: &Scene3D) -> World {
@@ -107,7 +115,18 @@ impl World {
                 object: k as u32,
             }));
         }
-        World { triangles, solids }
+        let index = (triangles.len() > INDEXED).then(|| {
+            let tris = Triangles {
+                v: triangles.iter().map(|t| t.placed.v).collect(),
+            };
+            let tree = KdTree::build(&tris, Split::Sah);
+            (tris, tree)
+        });
+        World {
+            triangles,
+            index,
+            solids,
+        }
     }
 
     /// The first hit with `t_min < t <= t_max`.
@@ -115,7 +134,17 @@ impl World {
         let mut best: Option<Hit> = None;
         let s = Sheared::new(ray);
         let mut t_best = t_max;
-        for tri in &self.triangles {
+        let indexed = self.index.as_ref().and_then(|(tris, tree)| {
+            // Inclusive of t_max, as the loop below.
+            let mut work = Work::default();
+            tree.first_hit_between(tris, ray, t_min, t_max.next_up(), &mut work)
+        });
+        let candidates: Box<dyn Iterator<Item = &Triangle>> = match (&self.index, indexed) {
+            (None, _) => Box::new(self.triangles.iter()),
+            (Some(_), Some((_, i))) => Box::new(std::iter::once(&self.triangles[i as usize])),
+            (Some(_), None) => Box::new(std::iter::empty()),
+        };
+        for tri in candidates {
             // Strictly nearer only: the earlier triangle keeps a tie.
             let p = &tri.placed;
             let Some((t, w)) = s.hit(p.v, t_min, t_best.next_up()) else {
