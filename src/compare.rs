@@ -465,7 +465,6 @@ fn host_rays(scene: &Scene3D, effects: crate::shade::Effects) -> (MeshFrame, Vec
 /// scene, with the reason. Any other error is returned.
 fn warm_up(
     renderer: &mut Renderer,
-    oracle_refusal: Option<String>,
     mut frame: impl FnMut(&mut Renderer, &StrategyInfo) -> GpuResult<()>,
 ) -> GpuResult<(Vec<StrategyInfo>, Vec<Skipped>)> {
     let mut drawn = Vec::new();
@@ -473,13 +472,7 @@ fn warm_up(
     for info in renderer.strategies() {
         let warm = match info.runs {
             Runs::Device => frame(renderer, &info),
-            Runs::Oracle => match &oracle_refusal {
-                Some(reason) => Err(GpuError::Unsupported {
-                    strategy: info.name,
-                    reason: reason.clone(),
-                }),
-                None => Ok(()),
-            },
+            Runs::Oracle => Ok(()),
         };
         match warm {
             Ok(()) => drawn.push(info),
@@ -542,10 +535,7 @@ fn compare_mesh_with_ids(renderer: &mut Renderer, scene: &Scene3D) -> GpuResult<
         }
     };
     // The driver compiles pipelines on first use; keep that out of the times.
-    // The oracle rasterizes too: it refuses what every rasterizer refuses
-    // (mirrors, refraction without a blend), which only rays draw.
-    let refusal = crate::ray::trace::raster_refusal(&scene);
-    let (drawn, skipped) = warm_up(renderer, refusal, |r, info| {
+    let (drawn, skipped) = warm_up(renderer, |r, info| {
         r.render_mesh(info.name, own_scene(info), Variant::Specialised)?;
         r.render_mesh(info.name, own_scene(info), Variant::AllEffects)?;
         Ok(())
@@ -685,7 +675,7 @@ pub fn compare_flat(renderer: &mut Renderer, scene: &Scene2D) -> GpuResult<FlatC
             None
         }
     };
-    let (drawn, skipped) = warm_up(renderer, None, |r, info| {
+    let (drawn, skipped) = warm_up(renderer, |r, info| {
         r.render(info.name, scene, lines_as(info)).map(|_| ())
     })?;
     let some_bresenham_only = drawn.iter().any(|i| i.draws.lines == Lines::BresenhamOnly);

@@ -323,7 +323,7 @@ impl Renderer {
         readback: bool,
     ) -> GpuResult<(Frame, Option<Vec<u32>>)> {
         let info = self.strategy(name)?;
-        if let Some(reason) = info.draws.refuses(job) {
+        if let Some(reason) = info.refuses(job) {
             return Err(GpuError::Unsupported {
                 strategy: info.name,
                 reason,

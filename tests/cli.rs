@@ -215,6 +215,22 @@ fn default_render_and_compare_every_example() {
                 assert_eq!(code, 2, "{}: {err}", scene.display());
                 assert!(err.contains("needs rays"), "{err}");
                 assert_eq!(err.trim().lines().count(), 1, "{err}");
+                // The CPU oracle traces them on the host.
+                let png = std::env::temp_dir().join(format!(
+                    "trazo-cli-traced-{}-{}.png",
+                    std::process::id(),
+                    scene.file_stem().unwrap().to_string_lossy()
+                ));
+                let (code, _, err) = trazo(&[
+                    "render",
+                    scene.to_str().unwrap(),
+                    "--raster",
+                    "cpu",
+                    "-o",
+                    png.to_str().unwrap(),
+                ]);
+                assert_eq!(code, 0, "{}: {err}", scene.display());
+                assert!(image::open(&png).is_ok(), "{}", png.display());
                 continue;
             }
         }

@@ -34,8 +34,12 @@ width = 24
 height = 16
 [camera]
 type = "look-at"
+projection = "perspective"
 eye = [0.0, 1.0, 5.0]
 center = [0.0, 0.0, 0.0]
+window = [-1.5, -1.0, 1.5, 1.0]
+near = 2.0
+far = 10.0
 [[lights]]
 type = "directional"
 direction = [0.3, -1.0, -0.5]

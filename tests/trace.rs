@@ -89,9 +89,22 @@ fn rasterizers_refuse_mirrors_and_unblended_refraction_by_name() {
         .inner()
         .strategies()
         .iter()
-        .filter(|i| !i.draws.rays)
+        .filter(|i| !i.draws.rays && i.runs == trazo::raster::strategy::Runs::Device)
         .map(|i| i.name)
         .collect();
+    // The CPU oracle draws them with the host tracer: its image is
+    // `ray::render`'s.
+    for scene in [&mirror, &glass] {
+        let cpu = g
+            .inner()
+            .render_mesh("cpu", scene, Variant::Specialised)
+            .unwrap();
+        common::assert_same(
+            "cpu-traces",
+            ("cpu", &cpu.frame.image),
+            ("host tracer", &render(scene).image),
+        );
+    }
     for name in rasterizers {
         for (scene, key) in [(&mirror, "`kr`"), (&glass, "`eta`")] {
             match g.inner().render_mesh(name, scene, Variant::Specialised) {
@@ -111,11 +124,6 @@ fn rasterizers_refuse_mirrors_and_unblended_refraction_by_name() {
             .unwrap_or_else(|e| panic!("{name}: {e}"));
     }
     // The GPU ray caster casts no secondary rays yet: it refuses too.
-    if g.inner().strategy("rays").is_err() {
-        let reg = &trazo::raster::rays::REGISTRATION;
-        let made = (reg.make)(g.inner().gpu()).unwrap();
-        g.inner().register(reg.info, made).unwrap();
-    }
     for (scene, what) in [(&mirror, "mirrors (kr)"), (&glass, "refraction (eta)")] {
         match g.inner().render_mesh("rays", scene, Variant::Specialised) {
             Err(GpuError::Unsupported { reason, .. }) => assert!(reason.contains(what), "{reason}"),

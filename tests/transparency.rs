@@ -119,7 +119,7 @@ fn interpolated_and_filtered_layers_match_hand_computed_pixels() {
     assert!(e.interpolated && e.filtered, "{}", e.describe());
     check_expected("cpu", &cpu_mesh(&scene, Variant::Specialised).frame.image);
     let mut g = gpu();
-    for name in g.device_strategies() {
+    for name in g.raster_device_strategies() {
         let m = g.render_mesh(name, &scene, Variant::Specialised);
         check_expected(name, &m.frame.image);
         let layers = m.frame.layers.expect("a frame with transparent layers");
@@ -134,7 +134,7 @@ fn past_the_layer_bound_only_the_nearest_layers_are_drawn_and_the_rest_counted()
     // Pixels where b lies over a: x in [-0.5, 0), y in [-0.5, 0.5), 4 x 8.
     let overlap = 4 * 8;
     let mut g = gpu();
-    for name in g.device_strategies() {
+    for name in g.raster_device_strategies() {
         let m = g.render_mesh(name, &scene, Variant::Specialised);
         let layers = m.frame.layers.expect("layers");
         assert_eq!(layers.bound, 1, "{name}");
@@ -168,7 +168,7 @@ fn small_asset() -> Scene3D {
 fn shuffling_the_objects_gives_an_identical_image_on_every_path() {
     let base = small_asset();
     let mut g = gpu();
-    let mut names = g.device_strategies();
+    let mut names = g.raster_device_strategies();
     names.push("cpu");
     let render = |g: &mut common::Gpu, name: &str, s: &Scene3D| {
         if name == "cpu" {
@@ -203,7 +203,8 @@ fn the_paths_agree_with_each_other_and_the_oracle() {
         ("asset", small_asset()),
     ] {
         let c = compare_mesh(g.inner(), &scene).unwrap_or_else(|e| panic!("{what}: {e}"));
-        assert!(c.skipped.is_empty(), "{what}: {:?}", c.skipped);
+        // Only the ray casters, which trace no transparency yet, sit out.
+        common::drawn_strategies(what, &g.inner().strategies(), &c.skipped);
         for p in &c.pairs {
             assert!(
                 p.pass,
@@ -240,7 +241,7 @@ fn an_opaque_scene_runs_no_layer_passes() {
     .unwrap();
     assert!(!Effects::of(&scene).transparency());
     let mut g = gpu();
-    for name in g.device_strategies() {
+    for name in g.raster_device_strategies() {
         let m = g.render_mesh(name, &scene, Variant::Specialised);
         assert!(m.frame.layers.is_none(), "{name}");
         assert!(

@@ -157,7 +157,7 @@ pub fn time_scene(
     };
     for info in renderer.strategies() {
         progress(info.name);
-        if let Some(reason) = info.draws.refuses(&job) {
+        if let Some(reason) = info.refuses(&job) {
             out.skipped.push((info.name.into(), reason));
             continue;
         }

@@ -85,6 +85,10 @@ pub struct GpuRayTriangle {
     face: [f32; 4],
 }
 
+/// Bytes of `ray_scene.glsl`'s `RayState` (t, item, a word, the face
+/// normal), one per pixel of a slice.
+pub const RAY_STATE_BYTES: u64 = 32;
+
 /// `ray_scene.glsl`'s `RayLeaf`.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -526,9 +530,9 @@ impl Rays {
             cx.hold(r, b)?;
         }
         let (w, h) = (scene.width, scene.height);
-        let rows = slice_rows(gpu, w, h, 16);
+        let rows = slice_rows(gpu, w, h, RAY_STATE_BYTES);
         self.states
-            .ensure(gpu, u64::from(rows) * u64::from(w) * 32)?;
+            .ensure(gpu, u64::from(rows) * u64::from(w) * RAY_STATE_BYTES)?;
         let chunks = chunks(&packed.costs, LOOP_BUDGET - 1000);
         // Every shadow ray of a pixel walks the chunk: the budget is shared.
         let shadow_budget = (LOOP_BUDGET - 1000) / casters.max(1);

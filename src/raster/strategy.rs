@@ -107,8 +107,6 @@ impl Draws {
                 }
             }
             Job::Mesh(_) if !self.meshes && !self.rays => Some("draws no 3D meshes".into()),
-            // Mirrors and refraction need rays.
-            Job::Mesh(m) if !self.rays => crate::ray::trace::raster_refusal(m.scene),
             Job::Mesh(_) => None,
         }
     }
@@ -158,6 +156,21 @@ pub struct StrategyInfo {
     pub about: &'static str,
     pub draws: Draws,
     pub runs: Runs,
+}
+
+impl StrategyInfo {
+    /// Why this strategy cannot draw `job`, if it cannot: a primitive its
+    /// [`Draws`] leaves out, or, for a device rasterizer, mirrors and
+    /// refraction (the CPU oracle traces those with the host tracer, and
+    /// no device rasterizer can draw them).
+    pub fn refuses(&self, job: &Job) -> Option<String> {
+        self.draws.refuses(job).or_else(|| match job {
+            Job::Mesh(m) if !self.draws.rays && self.runs == Runs::Device => {
+                crate::ray::trace::raster_refusal(m.scene)
+            }
+            _ => None,
+        })
+    }
 }
 
 /// A strategy as shipped: its info and how to make it on a device.

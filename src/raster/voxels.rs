@@ -19,7 +19,7 @@ use glam::{DMat3, DVec3};
 use gpu_allocator::MemoryLocation;
 
 use super::compute::{merge_by_pass, slice_rows};
-use super::rays::{self, Packed};
+use super::rays::{self, Packed, RAY_STATE_BYTES};
 use super::strategy::{
     Context, Drawn, Draws, Job, Lines, MeshJob, RasterStrategy, Registration, Runs, StrategyInfo,
     TargetUse,
@@ -582,7 +582,7 @@ pub fn march_on_device(gpu: &Gpu, scene: &Scene3D, march: March) -> GpuResult<De
         let states = Buffer::new(
             gpu,
             "voxel probe states",
-            u64::from(w) * u64::from(h) * 16,
+            u64::from(w) * u64::from(h) * RAY_STATE_BYTES,
             usage,
             MemoryLocation::GpuToCpu,
         )?;
@@ -625,7 +625,8 @@ pub fn march_on_device(gpu: &Gpu, scene: &Scene3D, march: March) -> GpuResult<De
         let mut truncated = 0;
         let pixels = (0..(w * h) as usize)
             .map(|i| {
-                let s = &raw[i * 16..i * 16 + 16];
+                let at = i * RAY_STATE_BYTES as usize;
+                let s = &raw[at..at + 16];
                 let t = f64::from_le_bytes(s[..8].try_into().expect("8 bytes"));
                 let item = u32::from_le_bytes(s[8..12].try_into().expect("4 bytes"));
                 let word = u32::from_le_bytes(s[12..16].try_into().expect("4 bytes"));
@@ -736,9 +737,9 @@ impl VoxelCaster {
             cx.hold(r, b)?;
         }
         let (w, h) = (scene.width, scene.height);
-        let rows = slice_rows(gpu, w, h, 16);
+        let rows = slice_rows(gpu, w, h, RAY_STATE_BYTES);
         self.states
-            .ensure(gpu, u64::from(rows) * u64::from(w) * 16)?;
+            .ensure(gpu, u64::from(rows) * u64::from(w) * RAY_STATE_BYTES)?;
         let chunks = rays::chunks(&packed.rays.costs, LOOP_BUDGET - 1000);
         let pool = self.pool.begin(gpu, 2)?;
         let r = &self.resident;

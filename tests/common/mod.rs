@@ -110,6 +110,18 @@ impl Gpu {
             .collect()
     }
 
+    /// The device rasterizers (no ray casters), in registry order: what
+    /// the effects the ray casters do not trace yet (transparency,
+    /// textures) are checked on.
+    pub fn raster_device_strategies(&self) -> Vec<&'static str> {
+        self.guard
+            .strategies()
+            .iter()
+            .filter(|s| s.runs == Runs::Device && !s.draws.rays)
+            .map(|s| s.name)
+            .collect()
+    }
+
     /// The device strategies that draw `scene` (the others refuse it).
     pub fn strategies_drawing(&self, scene: &Scene2D) -> Vec<&'static str> {
         let job = Job::Flat {
