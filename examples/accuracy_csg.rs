@@ -22,7 +22,7 @@ fn main() -> anyhow::Result<()> {
     output::write_csv(&dir.join("csg.csv"), &report)?;
     csg::write_plot(&dir, &report)?;
     let text = format!(
-        "# The CSG knob alone\n\n{} rows on {} ({}), {:.0} s; written by `cargo run --release --example accuracy_csg`.\n\nThe classic part of `assets/csg-part.toml` and a bowl with a nut, each CSG tree as voxels marched on the GPU (grid by 3D DDA, octree front to back) and as the voxels' boundary mesh the rasterizers draw, against the exact f64 ray cast. The z-buffer CSG rendering is one more entry of `csg::RENDERINGS` when its strategy lands.\n\n{}\n",
+        "# The CSG knob alone\n\n{} rows on {} ({}), {:.0} s; written by `cargo run --release --example accuracy_csg`.\n\nThe classic part of `assets/csg-part.toml` and a bowl with a nut, each CSG tree as voxels marched on the GPU (grid by 3D DDA, octree front to back), as the voxels' boundary mesh the rasterizers draw, and by z-buffer CSG (`zcsg`: depth peeling with a parity count over the tessellated leaves), against the exact f64 ray cast.\n\n{}\n",
         report.rows.len(),
         report.device,
         report.driver,
