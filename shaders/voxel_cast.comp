@@ -34,7 +34,7 @@ void main() {
         s.item = 0xffffffffu;
         s.pad = 0u;
     }
-    DRay r = voxel_primary_ray(double(g.x) + 0.5LF, double(y) + 0.5LF);
+    DRay r = primary_ray(double(g.x) + 0.5LF, double(y) + 0.5LF);
     const double past_one = 1.0000000000000002LF;
     for (uint k = 0u; k < pc.item_count; ++k) {
         uint item = pc.item_first + k;

@@ -31,7 +31,7 @@ void main() {
         imageStore(target, px, unpackUnorm4x8(pc.background));
         return;
     }
-    DRay r = voxel_primary_ray(double(g.x) + 0.5LF, double(y) + 0.5LF);
+    DRay r = primary_ray(double(g.x) + 0.5LF, double(y) + 0.5LF);
     uvec4 it = items[s.item];
     vec3 normal;
     vec3 face;

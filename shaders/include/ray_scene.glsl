@@ -82,12 +82,21 @@ layout(push_constant) uniform RayPush {
 // The ray through framebuffer point (x, y): the inverse of the
 // rasterizers' mapping, t in [0, 1] spanning the view volume (ray::cast).
 DRay primary_ray(double x, double y) {
-    double ndc_x = (x - viewport.x) / viewport.z * 2.0LF - 1.0LF;
-    double ndc_y = 1.0LF - (y - viewport.y) / viewport.w * 2.0LF;
-    dvec4 near = clip_to_relative * dvec4(ndc_x, ndc_y, 1.0LF, 1.0LF);
-    dvec4 far = clip_to_relative * dvec4(ndc_x, ndc_y, 0.0LF, 1.0LF);
-    dvec3 o = near.xyz / near.w;
-    return DRay(o, far.xyz / far.w - o);
+    // The host's operations in the host's order (glam's column sums), all
+    // `precise`, so every ray equals `ray::cast::primary` bit for bit.
+    precise double ndc_x = (x - viewport.x) / viewport.z * 2.0LF - 1.0LF;
+    precise double ndc_y = 1.0LF - (y - viewport.y) / viewport.w * 2.0LF;
+    precise dvec4 near = clip_to_relative[0] * ndc_x;
+    near = clip_to_relative[1] * ndc_y + near;
+    near = clip_to_relative[2] * 1.0LF + near;
+    near = clip_to_relative[3] * 1.0LF + near;
+    precise dvec4 far = clip_to_relative[0] * ndc_x;
+    far = clip_to_relative[1] * ndc_y + far;
+    far = clip_to_relative[2] * 0.0LF + far;
+    far = clip_to_relative[3] * 1.0LF + far;
+    precise dvec3 o = near.xyz / near.w;
+    precise dvec3 f = far.xyz / far.w;
+    return DRay(o, f - o);
 }
 
 dvec3[3] triangle_vertices(RayTriangle tri) {

@@ -39,27 +39,6 @@ layout(std430, set = 0, binding = VOXEL_BINDING + 1) readonly buffer VoxelData {
     uint voxel_data[];
 };
 
-// The ray through framebuffer point (x, y): ray_scene.glsl's primary_ray
-// with `precise` and glam's order (mul_vec4: columns summed x, y, z, w),
-// so it is the host's (ray::cast::primary) bit for bit. The unqualified
-// product there differs from the host by an ulp on about one pixel in
-// six on lavapipe, which moves t by an ulp.
-DRay voxel_primary_ray(double x, double y) {
-    precise double ndc_x = (x - viewport.x) / viewport.z * 2.0LF - 1.0LF;
-    precise double ndc_y = 1.0LF - (y - viewport.y) / viewport.w * 2.0LF;
-    precise dvec4 near = clip_to_relative[0] * ndc_x;
-    near = clip_to_relative[1] * ndc_y + near;
-    near = clip_to_relative[2] * 1.0LF + near;
-    near = clip_to_relative[3] * 1.0LF + near;
-    precise dvec4 far = clip_to_relative[0] * ndc_x;
-    far = clip_to_relative[1] * ndc_y + far;
-    far = clip_to_relative[2] * 0.0LF + far;
-    far = clip_to_relative[3] * 1.0LF + far;
-    precise dvec3 o = near.xyz / near.w;
-    precise dvec3 f = far.xyz / far.w;
-    return DRay(o, f - o);
-}
-
 // `r` in the object's own space (glam's transform_point3 / _vector3 order).
 DRay voxel_ray(VoxelObject o, DRay r) {
     precise dvec3 org = o.inv0.xyz * r.origin.x;
