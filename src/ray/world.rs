@@ -139,10 +139,11 @@ impl World {
             let mut work = Work::default();
             tree.first_hit_between(tris, ray, t_min, t_max.next_up(), &mut work)
         });
-        let candidates: Box<dyn Iterator<Item = &Triangle>> = match (&self.index, indexed) {
-            (None, _) => Box::new(self.triangles.iter()),
-            (Some(_), Some((_, i))) => Box::new(std::iter::once(&self.triangles[i as usize])),
-            (Some(_), None) => Box::new(std::iter::empty()),
+        // The indexed winner alone, or every triangle.
+        let candidates: &[Triangle] = match (&self.index, indexed) {
+            (None, _) => &self.triangles,
+            (Some(_), Some((_, i))) => std::slice::from_ref(&self.triangles[i as usize]),
+            (Some(_), None) => &[],
         };
         for tri in candidates {
             // Strictly nearer only: the earlier triangle keeps a tie.

@@ -252,21 +252,7 @@ fn shade(
     // image is the host tracer's (one ray per pixel centre), with no
     // visible triangle.
     if crate::ray::trace::raster_refusal(scene).is_some() {
-        let tracer = crate::ray::trace::Tracer::new(scene);
-        let inverse = scene.camera.clip_from_relative().inverse();
-        for y in 0..scene.height {
-            for x in 0..scene.width {
-                let ray = crate::ray::cast::primary(
-                    scene,
-                    &inverse,
-                    f64::from(x) + 0.5,
-                    f64::from(y) + 0.5,
-                );
-                if let Some((_, c)) = tracer.primary(ray) {
-                    put(x, y, c);
-                }
-            }
-        }
+        crate::ray::render::trace_pixels(scene, |x, y, _, c| put(x, y, c));
         return vec![u32::MAX; (scene.width * scene.height) as usize];
     }
     let split = transparency::split(scene, triangles);
