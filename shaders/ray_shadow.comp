@@ -24,28 +24,47 @@ layout(std430, set = 0, binding = 9) buffer Masks {
     uint masks[];
 };
 
-// Whether the ray meets an item of the chunk with 0 < t < t_max.
-bool blocked(DRay r, double t_max) {
+// Whether the ray meets an item of the chunk with 0 < t < t_max; one loop
+// per kind of run, as in ray_cast.comp.
+bool blocked_by_triangles(DRay r, double t_max) {
     for (uint k = 0u; k < pc.item_count; ++k) {
         uvec4 it = items[pc.item_first + k];
-        double t;
         if (it.x == RAY_ITEM_BOUNDS) {
             if (!box_hit(r, it.y, t_max)) {
                 k += min(it.w, pc.item_count - 1u - k);
             }
-        } else if (it.x == RAY_ITEM_TRIANGLE) {
-            dvec3 w;
-            if (triangle_hit(r, triangle_vertices(triangles[it.y]), 0.0LF, t_max, t, w)) {
-                return true;
-            }
-        } else {
-            vec3 n;
-            if (solid_first_hit(solids[it.y], r, 0.0LF, t, n) && t < t_max) {
-                return true;
-            }
+            continue;
+        }
+        double t;
+        dvec3 w;
+        if (triangle_hit(r, triangle_vertices(triangles[it.y]), 0.0LF, t_max, t, w)) {
+            return true;
         }
     }
     return false;
+}
+
+bool blocked_by_solids(DRay r, double t_max) {
+    for (uint k = 0u; k < pc.item_count; ++k) {
+        uvec4 it = items[pc.item_first + k];
+        if (it.x == RAY_ITEM_BOUNDS) {
+            if (!box_hit(r, it.y, t_max)) {
+                k += min(it.w, pc.item_count - 1u - k);
+            }
+            continue;
+        }
+        double t;
+        vec3 n;
+        if (solid_first_hit(solids[it.y], r, 0.0LF, t, n) && t < t_max) {
+            return true;
+        }
+    }
+    return false;
+}
+
+bool blocked(DRay r, double t_max) {
+    return (pc.first & RAY_WALK_SOLIDS) != 0u ? blocked_by_solids(r, t_max)
+                                               : blocked_by_triangles(r, t_max);
 }
 
 void main() {
@@ -54,7 +73,7 @@ void main() {
         return;
     }
     uint i = g.y * pc.width + g.x;
-    uint mask = pc.first != 0u ? 0u : masks[i];
+    uint mask = (pc.first & RAY_WALK_FIRST) != 0u ? 0u : masks[i];
     RayState s = states[i];
     if (s.item != 0xffffffffu) {
         DRay r = primary_ray(double(g.x) + 0.5LF, double(pc.slice_row0 + g.y) + 0.5LF);

@@ -1,8 +1,8 @@
 // Voxel strategies, pass 1: ray_cast.comp's loop over chunks of items
 // (triangles and exact primitives as there), with voxelised CSG objects
 // marched through their grid or octree (voxel_march.glsl). The hit's face
-// code goes in the state's spare word for the shading pass. Strictly
-// nearer wins, so ties go to the earlier item, as in `rays`.
+// code goes in the state's spare word for the shading pass. Ties go to the
+// earlier object (ray_beats), as in `rays`.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "trazo_constants.glsl"
@@ -35,11 +35,10 @@ void main() {
         s.pad = 0u;
     }
     DRay r = primary_ray(double(g.x) + 0.5LF, double(y) + 0.5LF);
-    const double past_one = 1.0000000000000002LF;
     for (uint k = 0u; k < pc.item_count; ++k) {
         uint item = pc.item_first + k;
         uvec4 it = items[item];
-        double limit = s.item == 0xffffffffu ? past_one : s.t;
+        double limit = ray_limit(s);
         double t;
         if (it.x == RAY_ITEM_BOUNDS) {
             if (!box_hit(r, it.y, limit)) {
@@ -47,7 +46,7 @@ void main() {
             }
         } else if (it.x == RAY_ITEM_TRIANGLE) {
             dvec3 w;
-            if (triangle_hit(r, triangle_vertices(triangles[it.y]), 0.0LF, limit, t, w)) {
+            if (triangle_hit(r, triangle_vertices(triangles[it.y]), 0.0LF, limit, t, w) && ray_beats(t, item, s)) {
                 s.t = t;
                 s.item = item;
             }
@@ -58,7 +57,7 @@ void main() {
             // if any walk ran out of steps.
             uint face;
             if (voxel_hit(voxel_objects[it.y], r, 1.0LF, t, face)) {
-                if (t < limit) {
+                if (t < limit && ray_beats(t, item, s)) {
                     s.t = t;
                     s.item = item;
                     s.pad = (s.pad & VOXEL_TRUNCATED) | face;
@@ -68,7 +67,7 @@ void main() {
             }
         } else {
             vec3 n;
-            if (solid_first_hit(solids[it.y], r, 0.0LF, t, n) && t < limit) {
+            if (solid_first_hit(solids[it.y], r, 0.0LF, t, n) && t < limit && ray_beats(t, item, s)) {
                 s.t = t;
                 s.item = item;
             }

@@ -135,9 +135,14 @@ pub const RAY_STACK: u32 = 8;
 pub const RAY_ITEM_TRIANGLE: u32 = 0;
 pub const RAY_ITEM_SOLID: u32 = 1;
 pub const RAY_ITEM_BOUNDS: u32 = 2;
-/// Consecutive triangles of one mesh under one ray-caster box.
-pub const RAY_GROUP: usize = 32;
-/// Runs a box of the ray caster's mesh hierarchy splits into.
+/// Bits of the ray caster's per-dispatch `first` word: the slice's first
+/// dispatch, and a run of solids (else of mesh triangles).
+pub const RAY_WALK_FIRST: u32 = 1;
+pub const RAY_WALK_SOLIDS: u32 = 2;
+/// Most triangles of one mesh under a leaf box of the ray caster's
+/// hierarchy (12 was fastest on lavapipe for teapot.toml, against 6 and 32).
+pub const RAY_GROUP: usize = 12;
+/// Children a box of the ray caster's mesh hierarchy splits into.
 pub const RAY_FANOUT: usize = 8;
 /// CSG program codes: a primitive leaf, or an operation on the top two
 /// lists of the stack.
@@ -214,6 +219,8 @@ pub fn glsl_header() -> String {
         ("RAY_ITEM_TRIANGLE", RAY_ITEM_TRIANGLE as i64),
         ("RAY_ITEM_SOLID", RAY_ITEM_SOLID as i64),
         ("RAY_ITEM_BOUNDS", RAY_ITEM_BOUNDS as i64),
+        ("RAY_WALK_FIRST", RAY_WALK_FIRST as i64),
+        ("RAY_WALK_SOLIDS", RAY_WALK_SOLIDS as i64),
         ("RAY_LEAF_SPHERE", RAY_LEAF_SPHERE as i64),
         ("RAY_LEAF_BOX", RAY_LEAF_BOX as i64),
         ("RAY_LEAF_CYLINDER", RAY_LEAF_CYLINDER as i64),

@@ -86,16 +86,6 @@ dvec3[3] tri(uint i) {
     return dvec3[3](tri_v[3u * i].xyz, tri_v[3u * i + 1u].xyz, tri_v[3u * i + 2u].xyz);
 }
 
-// The next double above a positive finite t (f64::next_up).
-double next_up(double t) {
-    uvec2 b = unpackDouble2x32(t);
-    b.x += 1u;
-    if (b.x == 0u) {
-        b.y += 1u;
-    }
-    return packDouble2x32(b);
-}
-
 // partition::consider: test triangle i, keep it when it beats the best by
 // the tie rule (smallest t, then lowest index).
 void consider(DRay r, uint i, double t_max, inout Progress s) {

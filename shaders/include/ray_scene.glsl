@@ -135,3 +135,24 @@ dvec3 offset_origin(dvec3 p, dvec3 n, dvec3 dir) {
     precise double eps = 1e-9LF * scale;
     return dot(dir, n) >= 0.0LF ? p + n * eps : p - n * eps;
 }
+
+// The first hit's bound: just past the back plane (t = 1) before any hit,
+// then up to and including the best t, so ray_beats settles a tie.
+double ray_limit(RayState s) {
+    return s.item == 0xffffffffu ? 1.0000000000000002LF : next_up(s.t);
+}
+
+// Whether `item`, hit at t within ray_limit(s), beats the state's hit:
+// nearer, or as near and earlier in scene order (object, then triangle in
+// mesh order), the host's rule whatever order the hierarchy walks in.
+bool ray_beats(double t, uint item, RayState s) {
+    if (s.item == 0xffffffffu || t < s.t) {
+        return true;
+    }
+    if (t > s.t) {
+        return false;
+    }
+    uvec4 a = items[item];
+    uvec4 b = items[s.item];
+    return a.z != b.z ? a.z < b.z : a.y < b.y;
+}

@@ -73,3 +73,13 @@ bool triangle_hit(DRay r, dvec3 v[3], double t_min, double t_max, out double t, 
     w = dvec3(u / det, w1 / det, w2 / det);
     return true;
 }
+
+// The next double above a positive finite t (f64::next_up).
+double next_up(double t) {
+    uvec2 b = unpackDouble2x32(t);
+    b.x += 1u;
+    if (b.x == 0u) {
+        b.y += 1u;
+    }
+    return packDouble2x32(b);
+}

@@ -11,9 +11,11 @@
 //! edges (they snap vertices to 1/256 px, rays do not), and it writes no
 //! visible-triangle ids.
 //!
-//! Pass 1 (`ray_cast.comp`) runs once per chunk of items, in scene order,
-//! keeping each pixel's nearest hit; chunks are sized by a loop-cost model
-//! so no invocation reaches lavapipe's loop limit (`LOOP_BUDGET`). Pass 2
+//! Pass 1 (`ray_cast.comp`) runs once per chunk of items, keeping each
+//! pixel's nearest hit (ties by scene order); chunks are sized by a
+//! loop-cost model so no invocation reaches lavapipe's loop limit
+//! (`LOOP_BUDGET`), and hold either solids or mesh triangles (under a SAH
+//! hierarchy of boxes), each kind walked by its own loop. Pass 2
 //! (`ray_shade.comp`) finds each pixel's winning item again for its normal
 //! and lights it. The scene's buffers stay resident while it is unchanged.
 //!
@@ -233,37 +235,158 @@ pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
     Ok(p)
 }
 
-/// Appends `tris` (in mesh order) under a hierarchy of boxes: one around
-/// them all, split into up to RAY_FANOUT consecutive runs until a run holds
-/// at most RAY_GROUP triangles, so a ray tests a few boxes per level
-/// instead of one per group. Mesh order is what makes the runs compact:
-/// generated and loaded meshes keep neighbours together.
+/// Appends `tris` to the triangle buffer in mesh order (the order ties are
+/// broken by, as on the host) and their items under a bounding volume
+/// hierarchy: one box around them all, split by binned SAH on centroids
+/// into up to RAY_FANOUT children until a node holds at most RAY_GROUP
+/// triangles, so a ray tests a few boxes per level and skips whole
+/// subtrees it misses. Spatial splits rather than runs of mesh order: a
+/// mesh's order need not keep neighbours together.
 fn bound_tree(p: &mut Packed, tris: &[Placed], object: u32) {
-    let at = p.items.len();
-    let boxed = p.bound(tris.iter().flat_map(|t| t.v), object, 0);
-    if tris.len() <= RAY_GROUP {
-        for t in tris {
-            p.items.push([
-                RAY_ITEM_TRIANGLE,
-                p.triangles.len() as u32,
-                object,
-                t.material,
-            ]);
-            p.triangles.push(GpuRayTriangle {
-                v: t.v.map(|x| v4(x, 0.0)),
-                n: t.n.map(f4),
-                face: f4(t.face),
-            });
-            p.costs.push(COST_TRIANGLE);
+    let base = p.triangles.len() as u32;
+    for t in tris {
+        p.triangles.push(GpuRayTriangle {
+            v: t.v.map(|x| v4(x, 0.0)),
+            n: t.n.map(f4),
+            face: f4(t.face),
+        });
+    }
+    let centroids: Vec<DVec3> = tris
+        .iter()
+        .map(|t| (t.v[0] + t.v[1] + t.v[2]) / 3.0)
+        .collect();
+    let mut order: Vec<u32> = (0..tris.len() as u32).collect();
+    let tree = Tree {
+        tris,
+        centroids: &centroids,
+        base,
+        object,
+    };
+    tree.emit(p, &mut order);
+}
+
+/// One object's triangles while its hierarchy is built.
+struct Tree<'a> {
+    tris: &'a [Placed],
+    centroids: &'a [DVec3],
+    /// Where the object's triangles start in the triangle buffer.
+    base: u32,
+    object: u32,
+}
+
+impl Tree<'_> {
+    /// Appends the node holding `idx` (indices into `tris`) and its subtree.
+    fn emit(&self, p: &mut Packed, idx: &mut [u32]) {
+        let at = p.items.len();
+        let boxed = p.bound(
+            idx.iter().flat_map(|&i| self.tris[i as usize].v),
+            self.object,
+            0,
+        );
+        if idx.len() <= RAY_GROUP {
+            idx.sort_unstable();
+            for &i in idx.iter() {
+                p.items.push([
+                    RAY_ITEM_TRIANGLE,
+                    self.base + i,
+                    self.object,
+                    self.tris[i as usize].material,
+                ]);
+                p.costs.push(COST_TRIANGLE);
+            }
+        } else {
+            // Split the largest part in two until there are RAY_FANOUT.
+            let mut parts = vec![(0, idx.len())];
+            while parts.len() < RAY_FANOUT {
+                let (k, &(a, b)) = parts
+                    .iter()
+                    .enumerate()
+                    .max_by_key(|(_, (a, b))| b - a)
+                    .expect("one part");
+                if b - a <= RAY_GROUP {
+                    break;
+                }
+                let mid = a + self.split(&mut idx[a..b]);
+                parts[k] = (a, mid);
+                parts.insert(k + 1, (mid, b));
+            }
+            for (a, b) in parts {
+                self.emit(p, &mut idx[a..b]);
+            }
         }
-    } else {
-        let run = tris.len().div_ceil(RAY_FANOUT).max(RAY_GROUP);
-        for c in tris.chunks(run) {
-            bound_tree(p, c, object);
+        if boxed {
+            p.items[at][3] = (p.items.len() - at - 1) as u32;
         }
     }
-    if boxed {
-        p.items[at][3] = (p.items.len() - at - 1) as u32;
+
+    /// Reorders `idx` into two non-empty parts and returns the first's
+    /// length: the binned surface-area heuristic on the longest axis of the
+    /// centroids' box, or halves where every centroid is the same point.
+    fn split(&self, idx: &mut [u32]) -> usize {
+        const BINS: usize = 16;
+        let c = |i: u32| self.centroids[i as usize];
+        let (lo, hi) = idx
+            .iter()
+            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), &i| {
+                (a.min(c(i)), b.max(c(i)))
+            });
+        let extent = hi - lo;
+        let axis = if extent.x >= extent.y && extent.x >= extent.z {
+            0
+        } else if extent.y >= extent.z {
+            1
+        } else {
+            2
+        };
+        if !(extent[axis] > 0.0 && extent[axis].is_finite()) {
+            return idx.len() / 2;
+        }
+        let bin = |i: u32| {
+            let f = (c(i)[axis] - lo[axis]) / extent[axis] * BINS as f64;
+            (f as usize).min(BINS - 1)
+        };
+        let mut count = [0usize; BINS];
+        let mut boxes = [(DVec3::INFINITY, DVec3::NEG_INFINITY); BINS];
+        for &i in idx.iter() {
+            let b = bin(i);
+            count[b] += 1;
+            for v in self.tris[i as usize].v {
+                boxes[b] = (boxes[b].0.min(v), boxes[b].1.max(v));
+            }
+        }
+        let area = |(a, b): (DVec3, DVec3)| {
+            let d = (b - a).max(DVec3::ZERO);
+            d.x * d.y + d.y * d.z + d.z * d.x
+        };
+        let grow = |x: (DVec3, DVec3), y: (DVec3, DVec3)| (x.0.min(y.0), x.1.max(y.1));
+        let mut right = [(0usize, 0.0f64); BINS];
+        let (mut n, mut bx) = (0, (DVec3::INFINITY, DVec3::NEG_INFINITY));
+        for k in (1..BINS).rev() {
+            n += count[k];
+            bx = grow(bx, boxes[k]);
+            right[k] = (n, area(bx));
+        }
+        let (mut n, mut bx) = (0, (DVec3::INFINITY, DVec3::NEG_INFINITY));
+        let mut best = (f64::INFINITY, 0);
+        for k in 1..BINS {
+            n += count[k - 1];
+            bx = grow(bx, boxes[k - 1]);
+            let (m, ra) = right[k];
+            if n > 0 && m > 0 {
+                let cost = n as f64 * area(bx) + m as f64 * ra;
+                if cost < best.0 {
+                    best = (cost, k);
+                }
+            }
+        }
+        if best.1 == 0 {
+            return idx.len() / 2;
+        }
+        let (left, rest): (Vec<u32>, Vec<u32>) = idx.iter().partition(|&&i| bin(i) < best.1);
+        let mid = left.len();
+        idx[..mid].copy_from_slice(&left);
+        idx[mid..].copy_from_slice(&rest);
+        mid
     }
 }
 
@@ -326,18 +449,83 @@ fn flatten(
     }
 }
 
+/// A dispatch's run of items: they are all solids (and their boxes) or all
+/// mesh triangles (and theirs), so the shader walks them with a loop over
+/// that kind alone. lavapipe runs every branch of a loop body for the whole
+/// SIMD group, so a loop that could meet both pays for the CSG evaluator on
+/// every triangle (4x slower on `teapot.toml`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Chunk {
+    pub first: u32,
+    pub count: u32,
+    pub solids: bool,
+}
+
+impl Chunk {
+    /// The push constant's `first` word: bit 0 on a slice's first dispatch,
+    /// bit 1 for a run of solids (`ray_scene.glsl`'s RAY_WALK_*).
+    pub fn flags(&self, initial: bool) -> u32 {
+        (if initial { RAY_WALK_FIRST } else { 0 }) | (if self.solids { RAY_WALK_SOLIDS } else { 0 })
+    }
+}
+
+/// The run an empty scene dispatches (to clear its states).
+const NO_ITEMS: Chunk = Chunk {
+    first: 0,
+    count: 0,
+    solids: false,
+};
+
 /// The shadow pass's chunks (at least one, so an empty scene still clears
 /// the masks), none without shadows.
-fn chunks_for_shadows(shadows: bool, costs: &[u64], budget: u64) -> Vec<(u32, u32)> {
+fn chunks_for_shadows(shadows: bool, items: &[[u32; 4]], costs: &[u64], budget: u64) -> Vec<Chunk> {
     if !shadows {
         return Vec::new();
     }
-    let c = chunks(costs, budget);
+    let c = walk_chunks(items, costs, budget);
     if c.is_empty() {
-        vec![(0, 0)]
+        vec![NO_ITEMS]
     } else {
         c
     }
+}
+
+/// Whether each item is a solid or a solid's box (a box belongs to what
+/// follows it).
+fn solid_items(items: &[[u32; 4]]) -> Vec<bool> {
+    let mut out = vec![false; items.len()];
+    for i in (0..items.len()).rev() {
+        out[i] = match items[i][0] {
+            RAY_ITEM_SOLID => true,
+            RAY_ITEM_BOUNDS => out.get(i + 1).copied().unwrap_or(false),
+            _ => false,
+        };
+    }
+    out
+}
+
+/// [`chunks`], also cut where the items change between solids and mesh
+/// triangles (never inside an object: a box bounds one object's items).
+pub fn walk_chunks(items: &[[u32; 4]], costs: &[u64], budget: u64) -> Vec<Chunk> {
+    let solid = solid_items(items);
+    let mut out = Vec::new();
+    let mut start = 0;
+    while start < items.len() {
+        let end = (start..items.len())
+            .find(|&i| solid[i] != solid[start])
+            .unwrap_or(items.len());
+        out.extend(
+            chunks(&costs[start..end], budget)
+                .into_iter()
+                .map(|(first, count)| Chunk {
+                    first: first + start as u32,
+                    count,
+                    solids: solid[start],
+                }),
+        );
+        start = end;
+    }
+    out
 }
 
 /// Consecutive item ranges whose loop cost stays within the budget.
@@ -533,7 +721,7 @@ impl Rays {
         let rows = slice_rows(gpu, w, h, RAY_STATE_BYTES);
         self.states
             .ensure(gpu, u64::from(rows) * u64::from(w) * RAY_STATE_BYTES)?;
-        let chunks = chunks(&packed.costs, LOOP_BUDGET - 1000);
+        let chunks = walk_chunks(&packed.items, &packed.costs, LOOP_BUDGET - 1000);
         // Every shadow ray of a pixel walks the chunk: the budget is shared.
         let shadow_budget = (LOOP_BUDGET - 1000) / casters.max(1);
         if shadows && packed.costs.iter().any(|&c| c > shadow_budget) {
@@ -544,7 +732,8 @@ impl Rays {
                 ),
             });
         }
-        let shadow_chunks = chunks_for_shadows(shadows, &packed.costs, shadow_budget);
+        let shadow_chunks =
+            chunks_for_shadows(shadows, &packed.items, &packed.costs, shadow_budget);
         if shadows {
             self.masks.ensure(gpu, u64::from(rows) * u64::from(w) * 4)?;
         }
@@ -599,29 +788,29 @@ impl Rays {
             );
             let mut row0 = 0;
             while row0 < h {
-                let push = |first: u32, count: u32, initial: bool| RayPush {
+                let push = |c: Chunk, initial: bool| RayPush {
                     width: w,
                     height: h,
                     slice_row0: row0,
                     slice_rows: rows.min(h - row0),
-                    item_first: first,
-                    item_count: count,
+                    item_first: c.first,
+                    item_count: c.count,
                     background,
-                    first: u32::from(initial),
+                    first: c.flags(initial),
                 };
                 let groups = (w.div_ceil(8), rows.min(h - row0).div_ceil(8));
                 cast.bind(gpu, cmd, Some(cast_set));
                 // An empty scene still clears the states once.
                 let runs = if chunks.is_empty() {
-                    vec![(0, 0)]
+                    vec![NO_ITEMS]
                 } else {
                     chunks.clone()
                 };
-                for (i, &(first, count)) in runs.iter().enumerate() {
+                for (i, &c) in runs.iter().enumerate() {
                     if i > 0 {
                         barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
                     }
-                    cast.push(gpu, cmd, stage, &push(first, count, i == 0));
+                    cast.push(gpu, cmd, stage, &push(c, i == 0));
                     // SAFETY: recording state; bound compute pipeline and set.
                     unsafe { d.cmd_dispatch(cmd, groups.0, groups.1, 1) };
                 }
@@ -629,14 +818,14 @@ impl Rays {
                 barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
                 if let Some((p, set)) = &shadow_set {
                     p.bind(gpu, cmd, Some(*set));
-                    for (i, &(first, count)) in shadow_chunks.iter().enumerate() {
+                    for (i, &c) in shadow_chunks.iter().enumerate() {
                         if i > 0 {
                             barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
                         }
                         // `background` carries the light count here.
                         let lights = RayPush {
                             background: lit_by.len() as u32,
-                            ..push(first, count, i == 0)
+                            ..push(c, i == 0)
                         };
                         p.push(gpu, cmd, stage, &lights);
                         // SAFETY: recording state; bound compute pipeline and set.
@@ -646,7 +835,7 @@ impl Rays {
                     barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
                 }
                 shade.bind(gpu, cmd, Some(shade_set));
-                shade.push(gpu, cmd, stage, &push(0, 0, false));
+                shade.push(gpu, cmd, stage, &push(NO_ITEMS, false));
                 // SAFETY: as above.
                 unsafe { d.cmd_dispatch(cmd, groups.0, groups.1, 1) };
                 timer.mark(gpu, cmd, "shade")?;
@@ -705,5 +894,30 @@ mod tests {
         let c = chunks(&costs, 30004);
         assert_eq!(c, vec![(0, 4), (4, 1), (5, 2)]);
         assert!(chunks(&[], 10).is_empty());
+    }
+
+    #[test]
+    fn walk_chunks_never_mix_solids_and_triangles() {
+        let (b, t, s) = (RAY_ITEM_BOUNDS, RAY_ITEM_TRIANGLE, RAY_ITEM_SOLID);
+        // a mesh (box, 3 triangles), a bounded solid, an unbounded solid,
+        // another mesh
+        let kinds = [b, t, t, t, b, s, s, b, t];
+        let items: Vec<[u32; 4]> = kinds.iter().map(|&k| [k, 0, 0, 0]).collect();
+        let costs = [6, 4, 4, 4, 6, 24, 24, 6, 4];
+        let c = walk_chunks(&items, &costs, 14);
+        let runs: Vec<(u32, u32, bool)> = c.iter().map(|c| (c.first, c.count, c.solids)).collect();
+        assert_eq!(
+            runs,
+            vec![
+                (0, 3, false),
+                (3, 1, false),
+                (4, 1, true),
+                (5, 1, true),
+                (6, 1, true),
+                (7, 2, false)
+            ]
+        );
+        assert_eq!(c[2].flags(true), RAY_WALK_FIRST | RAY_WALK_SOLIDS);
+        assert_eq!(c[0].flags(false), 0);
     }
 }
