@@ -78,8 +78,9 @@ enum Command {
         /// rendering; an existing file is replaced only by a complete image.
         #[arg(short, long, default_value = "out.png", value_name = "FILE")]
         output: PathBuf,
-        /// Any registered strategy (`trazo info` lists them).
-        #[arg(long, default_value = "compute", value_parser = clap::builder::PossibleValuesParser::new(strategy::builtin_names()))]
+        /// Any shipped strategy (`trazo info` lists them); `zcsg`, `voxels`
+        /// and `voxels-octree` are the optional CSG renderings.
+        #[arg(long, default_value = "compute", value_parser = clap::builder::PossibleValuesParser::new(strategy::shipped_names()))]
         raster: String,
         /// Print the GPU time of each pass (and, for 3D scenes, the shader
         /// variant and what the geometry stage did).
@@ -389,7 +390,7 @@ fn render(
         aa,
         frames,
     } = options;
-    let info = strategy::builtin(raster)
+    let info = strategy::shipped(raster)
         .map(|r| r.info)
         .ok_or_else(|| Failure::Input(format!("--raster: no strategy called '{raster}'")))?;
     if let Some(n) = frames {
@@ -418,7 +419,9 @@ fn render(
     let mut renderer = if info.runs == Runs::Oracle {
         None
     } else {
-        Some(device.renderer()?)
+        let mut r = device.renderer()?;
+        r.enable(raster)?;
+        Some(r)
     };
     let (scene, settings) = load(path, &limits(renderer.as_ref()))?;
     let aa = settings.antialias(aa.aa, aa.seed);
@@ -548,7 +551,9 @@ fn render_frames(
     let mut renderer = if runs == Runs::Oracle {
         None
     } else {
-        Some(device.renderer()?)
+        let mut r = device.renderer()?;
+        r.enable(raster)?;
+        Some(r)
     };
     let (scene, _) = load(path, &limits(renderer.as_ref()))?;
     let AnyScene::Space(mut scene) = scene else {
@@ -1308,13 +1313,20 @@ fn info(device: &mut Device) -> Result<u8, Failure> {
         sample_counts(c.integer_color)
     );
     println!("raster strategies (--raster NAME):");
-    for s in renderer.strategies() {
+    let line = |s: &strategy::StrategyInfo| {
         println!(
             "  {:<14} {} [draws {}]",
             s.name,
             s.about,
             s.draws.describe()
-        );
+        )
+    };
+    for s in renderer.strategies() {
+        line(&s);
+    }
+    println!("optional CSG renderings (--raster NAME; not run by compare or bench):");
+    for r in strategy::OPTIONAL {
+        line(&r.info);
     }
     Ok(0)
 }

@@ -208,6 +208,23 @@ impl Renderer {
         Ok(())
     }
 
+    /// Registers the optional shipped strategy `name`
+    /// ([`OPTIONAL`](crate::raster::strategy::OPTIONAL)) if it is not
+    /// registered yet; a built-in or already registered name is a no-op.
+    pub fn enable(&mut self, name: &str) -> GpuResult<()> {
+        if self.strategy(name).is_ok() {
+            return Ok(());
+        }
+        let Some(r) = crate::raster::strategy::OPTIONAL
+            .iter()
+            .find(|r| r.info.name == name)
+        else {
+            return self.strategy(name).map(|_| ());
+        };
+        let made = (r.make)(&self.gpu)?;
+        self.register(r.info, made)
+    }
+
     /// Every registered strategy, in registry order.
     pub fn strategies(&self) -> Vec<StrategyInfo> {
         self.parts.as_ref().map_or(Vec::new(), |p| {

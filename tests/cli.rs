@@ -1451,3 +1451,46 @@ fn every_subcommand_help_names_and_explains_every_option() {
         "{render}"
     );
 }
+
+#[test]
+fn the_optional_csg_renderings_render_from_the_cli() {
+    let (code, out, err) = trazo(&["info"]);
+    assert_eq!(code, 0, "{err}");
+    let dir = std::env::temp_dir().join("trazo-cli-optional");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/csg-part.toml");
+    for name in ["zcsg", "voxels", "voxels-octree"] {
+        assert!(
+            out.contains(&format!("  {name} ")),
+            "info lists {name}:\n{out}"
+        );
+        let png = dir.join(format!("{name}.png"));
+        let (code, _, err) = trazo(&[
+            "render",
+            scene.to_str().unwrap(),
+            "--raster",
+            name,
+            "-o",
+            png.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{name}: {err}");
+        let img = image::open(&png).unwrap().to_rgba8();
+        let bg = [12, 14, 22, 255];
+        let drawn = img.pixels().filter(|p| p.0 != bg).count();
+        assert!(drawn > 2000, "{name}: {drawn} pixels drawn");
+    }
+    // What it cannot draw is refused with a one-line error, exit 2.
+    let lines = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/lines.toml");
+    let png = dir.join("lines.png");
+    let (code, _, err) = trazo(&[
+        "render",
+        lines.to_str().unwrap(),
+        "--raster",
+        "zcsg",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("zcsg"), "{err}");
+}

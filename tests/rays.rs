@@ -148,7 +148,10 @@ fn jittered_and_random_rays_match_the_host_cast_at_the_same_samples() {
         assert_eq!(device.samples_per_pixel, a.samples_per_pixel());
         let mut acc = Accumulator::new(scene.width, scene.height);
         for s in a.samples() {
-            acc.add_weighted(&render::render(&shifted_3d(&scene, s.dx, s.dy)).image, s.weight);
+            acc.add_weighted(
+                &render::render(&shifted_3d(&scene, s.dx, s.dy)).image,
+                s.weight,
+            );
         }
         let host = acc.image();
         // Each sample within SHADING_BOUND with identical coverage (the test
@@ -161,14 +164,20 @@ fn jittered_and_random_rays_match_the_host_cast_at_the_same_samples() {
             .flat_map(|(a, b)| a.0.into_iter().zip(b.0).map(|(x, y)| x.abs_diff(y)))
             .max()
             .unwrap();
-        assert!(worst <= SHADING_BOUND + 1, "{method}: {worst}/255 off the host");
+        assert!(
+            worst <= SHADING_BOUND + 1,
+            "{method}: {worst}/255 off the host"
+        );
         let smoothed = device
             .image
             .pixels()
             .zip(plain.pixels())
             .filter(|(a, b)| a != b)
             .count();
-        assert!(smoothed > 50, "{method}: only {smoothed} pixels changed by sampling");
+        assert!(
+            smoothed > 50,
+            "{method}: only {smoothed} pixels changed by sampling"
+        );
         eprintln!("{method}: max {worst}/255 off the host, {smoothed} pixels anti-aliased");
     }
 }

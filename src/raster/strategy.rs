@@ -193,9 +193,35 @@ pub const BUILTIN: &[Registration] = &[
     crate::raster::cpu::REGISTRATION,
 ];
 
+/// Strategies trazo ships but does not run unless named (`--raster NAME`;
+/// `trazo info` lists them): the CSG renderings by z-buffer and by voxels.
+/// Each draws a tree its own approximate way, so `compare`'s pair rules
+/// (identical coverage) cannot hold for them; their agreement with the
+/// exact cast is measured by the accuracy report's csg family instead.
+/// [`Renderer::enable`](crate::render::Renderer::enable) adds one.
+pub const OPTIONAL: &[Registration] = &[
+    crate::raster::zcsg::REGISTRATION,
+    crate::raster::voxels::REGISTRATION,
+    crate::raster::voxels::REGISTRATION_OCTREE,
+];
+
 /// The built-in strategy called `name`.
 pub fn builtin(name: &str) -> Option<&'static Registration> {
     BUILTIN.iter().find(|r| r.info.name == name)
+}
+
+/// The shipped strategy called `name`: built in or optional.
+pub fn shipped(name: &str) -> Option<&'static Registration> {
+    BUILTIN.iter().chain(OPTIONAL).find(|r| r.info.name == name)
+}
+
+/// The names of every shipped strategy: the built-ins, then the optional.
+pub fn shipped_names() -> Vec<&'static str> {
+    BUILTIN
+        .iter()
+        .chain(OPTIONAL)
+        .map(|r| r.info.name)
+        .collect()
 }
 
 /// The names of the built-in strategies, in registry order.
