@@ -128,7 +128,7 @@ pub const GEOMETRY_ERROR_SUBGROUPS: u32 = 4;
 /// The ray caster (`rays`): intervals one CSG operand's list holds along a
 /// ray, and operand lists on the evaluation stack. Trees that could need
 /// more are refused on the host (`raster::rays`), never cut short.
-pub const RAY_SPANS: u32 = 8;
+pub const RAY_SPANS: u32 = 16;
 pub const RAY_STACK: u32 = 8;
 /// Ray-caster item kinds: a triangle, a solid (a CSG program), or a box
 /// bounding the items that follow it (skipped together when a ray misses).
