@@ -5,12 +5,10 @@
 #extension GL_GOOGLE_include_directive : require
 #include "partition_common.glsl"
 
-// Per cell: the first index into `cell_items`; one more at the end.
+// Per cell: the first index into the lists (`list_item`); one more at the
+// end.
 layout(std430, set = 0, binding = 8) readonly buffer CellOffsets {
     uint cell_first[];
-};
-layout(std430, set = 0, binding = 10) readonly buffer CellItems {
-    uint cell_items[];
 };
 
 void main() {
@@ -77,7 +75,7 @@ void main() {
         uint k = cell_first[ci] + s.cursor;
         if (k < cell_first[ci + 1u]) {
             spent += COST_TEST;
-            consider(r, cell_items[k], t_max, s);
+            consider(r, list_item(k), t_max, s);
             s.cursor += 1u;
             continue;
         }

@@ -7,15 +7,12 @@
 #include "partition_common.glsl"
 
 // x: axis, or 3 for a leaf; inner: y, z = the children below and above the
-// plane; leaf: y = first index into `leaf_items`, z = count.
+// plane; leaf: y = first index into the lists (`list_item`), z = count.
 layout(std430, set = 0, binding = 8) readonly buffer Nodes {
     uvec4 nodes[];
 };
 layout(std430, set = 0, binding = 9) readonly buffer Splits {
     double split_at[];
-};
-layout(std430, set = 0, binding = 10) readonly buffer LeafItems {
-    uint leaf_items[];
 };
 
 void main() {
@@ -68,7 +65,7 @@ void main() {
             uvec4 n = nodes[leaf];
             if (s.cursor < n.z) {
                 spent += COST_TEST;
-                consider(r, leaf_items[n.y + s.cursor], t_max, s);
+                consider(r, list_item(n.y + s.cursor), t_max, s);
                 s.cursor += 1u;
                 continue;
             }

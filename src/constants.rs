@@ -164,6 +164,16 @@ pub const CIRCLE_MIDPOINT: u32 = 2;
 /// Fractional bits of the DDA circle's fixed-point position.
 pub const CIRCLE_DDA_BITS: u32 = 16;
 
+/// The partition traversals (`raster::partitions`, `partition_*.comp`):
+/// entries of the kd traversal's stack (a deeper tree is refused on the
+/// host), loop steps charged per triangle test, and the storage-buffer
+/// bindings one structure's index lists may span (one binding is limited
+/// to maxStorageBufferRange: 128 MiB on lavapipe, less than the lists of a
+/// median-split tree over a million triangles).
+pub const PARTITION_KD_STACK: u32 = 32;
+pub const PARTITION_COST_TEST: u32 = 5;
+pub const PARTITION_LIST_CHUNKS: u32 = 4;
+
 /// The `#define` block for GLSL: one line per constant above.
 pub fn glsl_header() -> String {
     let items: &[(&str, i64)] = &[
@@ -234,6 +244,9 @@ pub fn glsl_header() -> String {
         ("CIRCLE_DDA", CIRCLE_DDA as i64),
         ("CIRCLE_MIDPOINT", CIRCLE_MIDPOINT as i64),
         ("CIRCLE_DDA_BITS", CIRCLE_DDA_BITS as i64),
+        ("PARTITION_KD_STACK", PARTITION_KD_STACK as i64),
+        ("PARTITION_COST_TEST", PARTITION_COST_TEST as i64),
+        ("PARTITION_LIST_CHUNKS", PARTITION_LIST_CHUNKS as i64),
     ];
     let mut s = String::from("// Generated from src/constants.rs; do not edit.\n");
     for (name, value) in items {

@@ -4,14 +4,15 @@
 //! with exact ties (coplanar squares drawn twice), every structure must
 //! return brute force's first hit exactly (t bits and triangle index), and
 //! its work counters must equal the host traversal's (it is the same
-//! algorithm). Checked at the default loop budget and at a tiny one, where
-//! every ray suspends and resumes many times.
+//! algorithm). Checked at the default loop budget, at a tiny one, where
+//! every ray suspends and resumes many times, and with each structure's
+//! index lists spread over three or four storage-buffer bindings.
 
 mod common;
 
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
-use trazo::raster::partitions::{PartitionCaster, KD_STACK};
+use trazo::raster::partitions::{PartitionCaster, KD_STACK, LIST_CHUNKS};
 use trazo::ray::partition::{Flat, FlatKind, Grid, KdTree, Split, Triangles, Work};
 use trazo::ray::Ray;
 
@@ -133,7 +134,17 @@ fn host(
     (hit, w)
 }
 
-fn check(budget: Option<u32>, n: usize, seed: u64) {
+/// How a check loads its structures.
+#[derive(Clone, Copy)]
+enum Setup {
+    Default,
+    /// Loop steps a ray may run per pass.
+    Budget(u32),
+    /// Lists cut into three or four binding-sized chunks.
+    SpreadLists,
+}
+
+fn check(setup: Setup, n: usize, seed: u64) {
     let tris = soup();
     let rays = rays(&tris, n, seed);
     let grid = Grid::build(&tris, 2.0);
@@ -144,14 +155,22 @@ fn check(budget: Option<u32>, n: usize, seed: u64) {
     let mut g = common::gpu();
     let gpu = g.inner().gpu();
     let mut caster = PartitionCaster::new(gpu, &tris).unwrap();
-    if let Some(b) = budget {
+    if let Setup::Budget(b) = setup {
         caster.set_budget(b);
     }
     for (name, flat) in structures(&tris) {
+        if let (Setup::SpreadLists, Some(f)) = (setup, &flat) {
+            let per = f.items.len().div_ceil(LIST_CHUNKS).next_power_of_two();
+            assert!(
+                2 * per < f.items.len(),
+                "{name}: lists in fewer than 3 chunks"
+            );
+            caster.set_list_chunk(per as u32);
+        }
         caster.load(gpu, flat.as_ref()).unwrap();
         let cast = caster.cast(gpu, &rays, T_MAX).unwrap();
         assert_eq!(cast.hits.len(), n);
-        if budget.is_some() {
+        if let Setup::Budget(_) = setup {
             assert!(cast.passes > 1, "{name}: no ray was suspended");
         }
         for (k, ray) in rays.iter().enumerate() {
@@ -168,12 +187,30 @@ fn check(budget: Option<u32>, n: usize, seed: u64) {
 
 #[test]
 fn every_structure_on_the_gpu_returns_brute_force_s_first_hit() {
-    check(None, 3000, 7);
+    check(Setup::Default, 3000, 7);
 }
 
 #[test]
 fn suspended_and_resumed_rays_return_the_same_hits_and_work() {
-    check(Some(100), 400, 8);
+    check(Setup::Budget(100), 400, 8);
+}
+
+#[test]
+fn lists_spread_over_several_bindings_return_the_same_hits_and_work() {
+    check(Setup::SpreadLists, 400, 9);
+}
+
+#[test]
+fn lists_past_every_binding_are_refused() {
+    let tris = soup();
+    let flat = KdTree::build(&tris, Split::Sah).flatten();
+    let mut g = common::gpu();
+    let gpu = g.inner().gpu();
+    let mut caster = PartitionCaster::new(gpu, &tris).unwrap();
+    caster.set_list_chunk((flat.items.len() / (LIST_CHUNKS + 1)) as u32);
+    let err = caster.load(gpu, Some(&flat)).unwrap_err().to_string();
+    assert!(err.contains("storage-buffer bindings"), "{err}");
+    caster.destroy(gpu);
 }
 
 #[test]

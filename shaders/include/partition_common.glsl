@@ -9,17 +9,19 @@
 // iterations in all) and then saves its progress and counts itself
 // unfinished; the host dispatches passes until no ray is.
 
+#include "trazo_constants.glsl"
 #include "ray_triangle.glsl"
 
-// Entries of the kd traversal's stack; the host refuses a deeper tree.
-#define KD_STACK 32
+// Entries of the kd traversal's stack (src/constants.rs); the host refuses
+// a deeper tree.
+#define KD_STACK PARTITION_KD_STACK
 #define NO_HIT 0xffffffffu
 #define RUNNING 1u
 #define DONE 2u
 #define OVERFLOW 3u
-// Loop steps charged per triangle test (its own loop and the shear) and
-// per node or cell.
-#define COST_TEST 5u
+// Loop steps charged per triangle test (its own loop and the shear,
+// src/constants.rs) and per node or cell.
+#define COST_TEST uint(PARTITION_COST_TEST)
 #define COST_STEP 2u
 
 layout(local_size_x = 64) in;
@@ -74,13 +76,49 @@ layout(std430, set = 0, binding = 7) readonly buffer Structure {
     uvec4 grid_res;
 };
 
+// The structure's index lists (cells' or leaves' triangles in turn), split
+// over PARTITION_LIST_CHUNKS bindings of 2^pc.list_shift entries each, as
+// one binding is limited to maxStorageBufferRange.
+#if PARTITION_LIST_CHUNKS != 4
+#error "partition_common.glsl declares four list bindings"
+#endif
+layout(std430, set = 0, binding = 10) readonly buffer Items0 {
+    uint items0[];
+};
+layout(std430, set = 0, binding = 11) readonly buffer Items1 {
+    uint items1[];
+};
+layout(std430, set = 0, binding = 12) readonly buffer Items2 {
+    uint items2[];
+};
+layout(std430, set = 0, binding = 13) readonly buffer Items3 {
+    uint items3[];
+};
+
 layout(push_constant) uniform PartitionPush {
     uint ray_count;
     uint budget;
     uint pass;
     uint first; // 1 on a batch's first pass
     uint tri_count;
+    uint list_shift; // log2 of the entries in one list binding
 } pc;
+
+// Entry k of the index lists.
+uint list_item(uint k) {
+    uint c = k >> pc.list_shift;
+    uint o = k - (c << pc.list_shift);
+    if (c == 0u) {
+        return items0[o];
+    }
+    if (c == 1u) {
+        return items1[o];
+    }
+    if (c == 2u) {
+        return items2[o];
+    }
+    return items3[o];
+}
 
 dvec3[3] tri(uint i) {
     return dvec3[3](tri_v[3u * i].xyz, tri_v[3u * i + 1u].xyz, tri_v[3u * i + 2u].xyz);

@@ -19,7 +19,9 @@ use ash::vk;
 use glam::DVec3;
 use gpu_allocator::MemoryLocation;
 
-use crate::constants::LOOP_BUDGET;
+use crate::constants::{
+    LOOP_BUDGET, PARTITION_COST_TEST, PARTITION_KD_STACK, PARTITION_LIST_CHUNKS,
+};
 use crate::gpu::buffer::Buffer;
 use crate::gpu::commands::{Submitter, Timer};
 use crate::gpu::descriptors::{DescriptorPool, Resource};
@@ -29,8 +31,8 @@ use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::ray::partition::{Flat, FlatKind, Hit, Triangles, Work};
 use crate::ray::Ray;
 
-/// `partition_common.glsl`'s KD_STACK: stack entries of the kd traversal.
-pub const KD_STACK: usize = 32;
+/// Stack entries of the kd traversal (`partition_common.glsl`'s KD_STACK).
+pub const KD_STACK: usize = PARTITION_KD_STACK as usize;
 /// Rays per batch (sizes the per-ray progress and stack buffers).
 pub const BATCH: usize = 32_768;
 /// Loop steps one invocation may run in one pass.
@@ -38,8 +40,12 @@ const BUDGET: u32 = (LOOP_BUDGET - 1000) as u32;
 /// The smallest budget that still makes progress after restoring a full
 /// kd stack.
 const MIN_BUDGET: u32 = 2 * KD_STACK as u32 + 4 * COST_TEST;
-/// `partition_common.glsl`'s COST_TEST.
-const COST_TEST: u32 = 5;
+/// Loop steps charged per triangle test (`partition_common.glsl`'s COST_TEST).
+const COST_TEST: u32 = PARTITION_COST_TEST;
+/// Storage-buffer bindings the index lists may span.
+pub const LIST_CHUNKS: usize = PARTITION_LIST_CHUNKS as usize;
+/// Most entries of one list binding: 2^30 u32s, a whole 4 GiB binding.
+const MAX_LIST_SHIFT: u32 = 30;
 /// Pass counters per submission (one u32 each).
 const PASSES_PER_SUBMIT: u32 = 256;
 /// More passes than this means something is wrong, not slow.
@@ -48,7 +54,9 @@ const WORKGROUP: u32 = 64;
 const STATUS_DONE: u32 = 2;
 const STATUS_OVERFLOW: u32 = 3;
 const NO_HIT: u32 = u32::MAX;
-const BINDINGS: usize = 11;
+/// Header, nodes or cell offsets, planes, then the list chunks.
+const STRUCTURE_BUFFERS: usize = 3 + LIST_CHUNKS;
+const BINDINGS: usize = 7 + STRUCTURE_BUFFERS;
 
 /// `partition_common.glsl`'s PartitionRay.
 #[repr(C)]
@@ -90,6 +98,7 @@ struct Push {
     pass: u32,
     first: u32,
     tri_count: u32,
+    list_shift: u32,
 }
 
 /// Which traversal a loaded structure runs.
@@ -186,10 +195,12 @@ impl Scratch {
     }
 }
 
-/// A loaded structure: its header, nodes or cell offsets, planes, lists.
+/// A loaded structure: its header, nodes or cell offsets, planes, and its
+/// index lists in chunks of 2^list_shift entries (empty chunks padded).
 struct Loaded {
     kind: Kind,
-    buffers: [Buffer; 4],
+    buffers: [Buffer; STRUCTURE_BUFFERS],
+    list_shift: u32,
 }
 
 /// First-hit queries over one triangle set on the GPU, through a structure
@@ -203,6 +214,9 @@ pub struct PartitionCaster {
     loaded: Loaded,
     scratch: Scratch,
     budget: u32,
+    /// log2 of the entries one list binding holds, and the device's most.
+    list_shift: u32,
+    list_cap: u32,
 }
 
 fn bytes_or_pad<T: bytemuck::Pod>(v: &[T]) -> Vec<u8> {
@@ -231,6 +245,39 @@ fn fits(gpu: &Gpu, name: &str, bytes: usize) -> GpuResult<()> {
     Ok(())
 }
 
+/// log2 of the most u32 entries one storage-buffer binding holds.
+fn device_list_shift(gpu: &Gpu) -> u32 {
+    let entries = u64::from(gpu.info.max_storage_buffer_range) / 4;
+    (63 - entries.max(1).leading_zeros()).min(MAX_LIST_SHIFT)
+}
+
+/// `items` cut into LIST_CHUNKS binding-sized chunks of 2^shift entries;
+/// refuses lists past all of them.
+fn list_chunks(items: &[u32], shift: u32) -> GpuResult<Vec<(&'static str, Vec<u8>)>> {
+    const NAMES: [&str; LIST_CHUNKS] = [
+        "partition lists 0",
+        "partition lists 1",
+        "partition lists 2",
+        "partition lists 3",
+    ];
+    let per = 1usize << shift;
+    if items.len() > LIST_CHUNKS * per {
+        return Err(GpuError::Limit(format!(
+            "partition lists: {} MiB exceed {LIST_CHUNKS} storage-buffer bindings of {} MiB",
+            (4 * items.len() as u64).div_ceil(1 << 20),
+            (4 * per as u64) >> 20
+        )));
+    }
+    Ok(NAMES
+        .iter()
+        .enumerate()
+        .map(|(k, &name)| {
+            let part = items.get(k * per..).unwrap_or(&[]);
+            (name, bytes_or_pad(&part[..part.len().min(per)]))
+        })
+        .collect())
+}
+
 /// Uploads `lists` as storage buffers, all or none.
 fn upload(gpu: &Gpu, lists: &[(&str, Vec<u8>)]) -> GpuResult<Vec<Buffer>> {
     for (name, data) in lists {
@@ -251,21 +298,24 @@ fn upload(gpu: &Gpu, lists: &[(&str, Vec<u8>)]) -> GpuResult<Vec<Buffer>> {
     Ok(made)
 }
 
-fn load_flat(gpu: &Gpu, flat: Option<&Flat>, tri_count: u32) -> GpuResult<Loaded> {
+fn load_flat(gpu: &Gpu, flat: Option<&Flat>, tri_count: u32, list_shift: u32) -> GpuResult<Loaded> {
+    let loaded = |kind, b: Vec<Buffer>| -> GpuResult<Loaded> {
+        Ok(Loaded {
+            kind,
+            buffers: b
+                .try_into()
+                .map_err(|_| GpuError::Limit("a buffer per structure array".into()))?,
+            list_shift,
+        })
+    };
     let Some(flat) = flat else {
-        let b = upload(
-            gpu,
-            &[
-                ("partition header", vec![0; 96]),
-                ("partition nodes", vec![0; 16]),
-                ("partition planes", vec![0; 16]),
-                ("partition lists", vec![0; 16]),
-            ],
-        )?;
-        return Ok(Loaded {
-            kind: Kind::Brute,
-            buffers: b.try_into().map_err(|_| GpuError::Limit("four".into()))?,
-        });
+        let mut lists = vec![
+            ("partition header", vec![0; 96]),
+            ("partition nodes", vec![0; 16]),
+            ("partition planes", vec![0; 16]),
+        ];
+        lists.extend(list_chunks(&[], list_shift)?);
+        return loaded(Kind::Brute, upload(gpu, &lists)?);
     };
     if let Some(&bad) = flat.items.iter().find(|&&i| i >= tri_count) {
         return Err(GpuError::Limit(format!(
@@ -293,19 +343,13 @@ fn load_flat(gpu: &Gpu, flat: Option<&Flat>, tri_count: u32) -> GpuResult<Loaded
             (Kind::Tree, bytes_or_pad(nodes), bytes_or_pad(at))
         }
     };
-    let b = upload(
-        gpu,
-        &[
-            ("partition header", bytemuck::bytes_of(&header).to_vec()),
-            ("partition nodes", nodes),
-            ("partition planes", planes),
-            ("partition lists", bytes_or_pad(&flat.items)),
-        ],
-    )?;
-    Ok(Loaded {
-        kind,
-        buffers: b.try_into().map_err(|_| GpuError::Limit("four".into()))?,
-    })
+    let mut lists = vec![
+        ("partition header", bytemuck::bytes_of(&header).to_vec()),
+        ("partition nodes", nodes),
+        ("partition planes", planes),
+    ];
+    lists.extend(list_chunks(&flat.items, list_shift)?);
+    loaded(kind, upload(gpu, &lists)?)
 }
 
 impl PartitionCaster {
@@ -351,7 +395,7 @@ impl PartitionCaster {
                 &bytes_or_pad(&v),
                 vk::BufferUsageFlags::STORAGE_BUFFER,
             )?);
-            parts.loaded = Some(load_flat(gpu, None, tri_count)?);
+            parts.loaded = Some(load_flat(gpu, None, tri_count, device_list_shift(gpu))?);
             parts.scratch = Some(Scratch::new(gpu)?);
             Ok(PartitionCaster {
                 pipelines: std::mem::take(&mut parts.pipelines),
@@ -362,6 +406,8 @@ impl PartitionCaster {
                 loaded: parts.loaded.take().expect("made"),
                 scratch: parts.scratch.take().expect("made"),
                 budget: BUDGET,
+                list_shift: device_list_shift(gpu),
+                list_cap: device_list_shift(gpu),
             })
         })();
         if made.is_err() {
@@ -374,7 +420,7 @@ impl PartitionCaster {
     /// or tree over this caster's triangles. Refuses a tree deeper than the
     /// traversal's fixed stack.
     pub fn load(&mut self, gpu: &Gpu, flat: Option<&Flat>) -> GpuResult<()> {
-        let loaded = load_flat(gpu, flat, self.tri_count)?;
+        let loaded = load_flat(gpu, flat, self.tri_count, self.list_shift)?;
         let old = std::mem::replace(&mut self.loaded, loaded);
         for b in old.buffers {
             b.destroy(gpu);
@@ -387,6 +433,16 @@ impl PartitionCaster {
     /// which tests use to check that resuming changes nothing.
     pub fn set_budget(&mut self, steps: u32) {
         self.budget = steps.clamp(MIN_BUDGET, BUDGET);
+    }
+
+    /// Entries one list binding holds for the next [`PartitionCaster::load`]:
+    /// a power of two, at least 1, at most what the device's binding range
+    /// allows (the default). A small one spreads a small structure's lists
+    /// over several bindings, which tests use to check that chunking
+    /// changes nothing.
+    pub fn set_list_chunk(&mut self, entries: u32) {
+        let shift = 31 - entries.max(1).leading_zeros();
+        self.list_shift = shift.min(self.list_cap);
     }
 
     /// The first hit of every ray within `t < t_max` (each ray's `t` is in
@@ -412,8 +468,7 @@ impl PartitionCaster {
         out: &mut Cast,
     ) -> GpuResult<()> {
         let s = &self.scratch;
-        let l = &self.loaded.buffers;
-        let resources = [
+        let resources: Vec<Resource> = [
             &s.rays,
             &self.tris,
             &s.progress,
@@ -421,12 +476,11 @@ impl PartitionCaster {
             &s.stack_range,
             &s.stack_node,
             &s.counters,
-            &l[0],
-            &l[1],
-            &l[2],
-            &l[3],
         ]
-        .map(Resource::Buffer);
+        .into_iter()
+        .chain(&self.loaded.buffers)
+        .map(Resource::Buffer)
+        .collect();
         let pipe = &self.pipelines[match self.loaded.kind {
             Kind::Brute => 0,
             Kind::Grid => 1,
@@ -485,6 +539,7 @@ impl PartitionCaster {
                             pass: p,
                             first: u32::from(first_pass + p == 0),
                             tri_count: self.tri_count,
+                            list_shift: self.loaded.list_shift,
                         };
                         pipe.push(gpu, cmd, vk::ShaderStageFlags::COMPUTE, &push);
                         // SAFETY: recording state; bound compute pipeline and set.
