@@ -1237,7 +1237,7 @@ fn bench_partitions(
         bench::partitions::Plan::standard()
     };
     if let Some(r) = runs {
-        plan.runs = r;
+        plan.set_runs(r);
     }
     let start = std::time::Instant::now();
     let bar = progress_bar(0);
@@ -1248,7 +1248,8 @@ fn bench_partitions(
     })
     .map_err(|e| in_scene(None, e))?;
     bar.finish_and_clear();
-    let md = bench::partitions::write_all(dir, &rows).map_err(|e| Failure::Io(e.to_string()))?;
+    let md = bench::partitions::write_all(dir, &rows, &bench::partitions::host_cpu())
+        .map_err(|e| Failure::Io(e.to_string()))?;
     println!("{md}");
     println!(
         "wrote {}/partitions.csv, partitions.md, partitions.svg ({} measurements on {device} in {:.0} s)",

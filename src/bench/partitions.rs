@@ -7,9 +7,11 @@
 //! arrays, triangles not counted) and traversed on the GPU by
 //! `raster::partitions` (rays per second: median GPU timestamps of resident
 //! data). The rays are the primary rays of a fixed camera over the mesh plus
-//! as many random rays; brute force, whose cost grows with rays times
-//! triangles, casts an evenly spaced subset of them, on which every
-//! structure's hits are checked against it (`mismatches`, 0 when right).
+//! as many random rays, fewer at the biggest size so the run stays
+//! affordable on a CPU driver (rays per second stay comparable); brute
+//! force, whose cost grows with rays times triangles, casts an evenly
+//! spaced subset of them within a test budget, on which every structure's
+//! hits are checked against it (`mismatches`, 0 when right).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -34,35 +36,63 @@ pub const GRID_PER_CELL: f64 = 2.0;
 /// Rays are cast to `t < T_MAX` (they span the scene at t = 1).
 const T_MAX: f64 = 1e30;
 
-/// What to measure.
+/// One mesh size of a plan.
 #[derive(Clone, Debug)]
-pub struct Plan {
-    /// Mesh sizes (triangles, about).
-    pub sizes: Vec<usize>,
+pub struct Size {
+    /// Triangles, about.
+    pub triangles: usize,
     /// The camera's rays are side x side; as many random rays again.
     pub side: u32,
     /// Timed casts per structure (after one warm-up); the median is kept.
     pub runs: usize,
-    /// Brute force casts at most this many ray-triangle tests per run.
+}
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub sizes: Vec<Size>,
+    /// Brute force casts at most this many ray-triangle tests per run (and
+    /// at least 16 rays).
     pub brute_tests: u64,
 }
 
 impl Plan {
+    /// 1k to 1M triangles: 18 432 rays a structure up to 100k, 8 192 and 3
+    /// timed casts at 1M (a cast there takes seconds on lavapipe).
     pub fn standard() -> Plan {
+        let size = |triangles, side, runs| Size {
+            triangles,
+            side,
+            runs,
+        };
         Plan {
-            sizes: vec![1_000, 10_000, 100_000, 1_000_000],
-            side: 96,
-            runs: 5,
-            brute_tests: 40_000_000,
+            sizes: vec![
+                size(1_000, 96, 5),
+                size(10_000, 96, 5),
+                size(100_000, 96, 5),
+                size(1_000_000, 64, 3),
+            ],
+            brute_tests: 20_000_000,
         }
     }
 
     pub fn quick() -> Plan {
         Plan {
-            sizes: vec![1_000, 10_000, 100_000],
-            side: 48,
-            runs: 3,
+            sizes: [1_000, 10_000, 100_000]
+                .map(|triangles| Size {
+                    triangles,
+                    side: 48,
+                    runs: 3,
+                })
+                .to_vec(),
             brute_tests: 10_000_000,
+        }
+    }
+
+    /// Every size's timed casts (`--runs`).
+    pub fn set_runs(&mut self, runs: usize) {
+        for s in &mut self.sizes {
+            s.runs = runs;
         }
     }
 }
@@ -92,6 +122,34 @@ pub struct Row {
     /// Why the structure was not traversed (empty when it was): a device
     /// limit, such as an array past one storage-buffer binding.
     pub note: String,
+    /// The host's 1-minute load average when the row was measured (0 where
+    /// the system does not say): other work on a CPU driver's cores slows
+    /// every figure.
+    pub load: f64,
+}
+
+/// The host's 1-minute load average (Linux), or 0.
+pub fn load_average() -> f64 {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse().ok())
+        .unwrap_or(0.0)
+}
+
+/// The host's CPU model and core count, for the report (Linux; "unknown
+/// CPU" elsewhere).
+pub fn host_cpu() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    format!("{model}, {cores} cores available")
 }
 
 /// A wavy vase by revolution with about `triangles` triangles: a profile of
@@ -189,20 +247,23 @@ pub fn run(
     let device = format!("{} ({})", gpu.info.name, gpu.info.driver_info);
     let total = plan.sizes.len() * STRUCTURES.len();
     let mut rows = Vec::new();
-    for &size in &plan.sizes {
-        let m = large_mesh(size).map_err(|e| GpuError::Limit(e.to_string()))?;
+    for size in &plan.sizes {
+        let m = large_mesh(size.triangles).map_err(|e| GpuError::Limit(e.to_string()))?;
         let tris = triangles_of(&m);
         let n = tris.v.len();
-        let rays = bench_rays(&tris, plan.side, 11);
+        let rays = bench_rays(&tris, size.side, 11);
         // Brute force's subset: evenly spaced, within the test budget.
         let keep = ((plan.brute_tests / n.max(1) as u64) as usize).clamp(16, rays.len());
         let stride = rays.len().div_ceil(keep);
         let subset: Vec<Ray> = rays.iter().step_by(stride).copied().collect();
         let mut caster = PartitionCaster::new(gpu, &tris)?;
         let result = (|| -> GpuResult<()> {
+            // Brute force's first cast: the truth, and its warm-up.
+            progress(rows.len(), total, &format!("brute, {n} triangles"));
             let truth = caster.cast(gpu, &subset, T_MAX)?.hits;
             for name in STRUCTURES {
                 progress(rows.len(), total, &format!("{name}, {n} triangles"));
+                let load = load_average();
                 let builds = if n > 200_000 { 1 } else { 3 };
                 let mut times = Vec::new();
                 let mut flat = None;
@@ -233,30 +294,39 @@ pub fn run(
                             hit_fraction: 0.0,
                             mismatches: 0,
                             note: format!("not traversed: {e}"),
+                            load,
                         });
                         continue;
                     }
                     other => other?,
                 }
-                let these = if flat.is_some() { &rays } else { &subset };
-                let check = caster.cast(gpu, &subset, T_MAX)?;
-                let mismatches = check
+                // A structure casts every ray (the subset is every
+                // stride-th), brute force the subset (its truth cast was
+                // the warm-up).
+                let (these, step) = if flat.is_some() {
+                    (&rays, stride)
+                } else {
+                    (&subset, 1)
+                };
+                let warm_up = usize::from(flat.is_some());
+                let mut ms = Vec::new();
+                let mut last = None;
+                for _ in 0..size.runs.max(1) + warm_up {
+                    let c = caster.cast(gpu, these, T_MAX)?;
+                    ms.push(c.gpu_ms);
+                    last = Some(c);
+                }
+                ms.drain(..warm_up);
+                let c = last.expect("at least one run");
+                let mismatches = c
                     .hits
                     .iter()
+                    .step_by(step)
                     .zip(&truth)
                     .filter(|(a, b)| {
                         a.map(|(t, i)| (t.to_bits(), i)) != b.map(|(t, i)| (t.to_bits(), i))
                     })
                     .count();
-                let mut ms = Vec::new();
-                let mut last = None;
-                for _ in 0..plan.runs.max(1) + 1 {
-                    let c = caster.cast(gpu, these, T_MAX)?;
-                    ms.push(c.gpu_ms);
-                    last = Some(c);
-                }
-                ms.remove(0);
-                let c = last.expect("at least one run");
                 let gpu_ms = median(&mut ms);
                 let count = these.len().max(1) as f64;
                 rows.push(Row {
@@ -273,6 +343,7 @@ pub fn run(
                     hit_fraction: c.hits.iter().filter(|h| h.is_some()).count() as f64 / count,
                     mismatches,
                     note: String::new(),
+                    load,
                 });
             }
             Ok(())
@@ -291,12 +362,26 @@ fn write_error(path: &Path, e: impl std::fmt::Display) -> ReportError {
     }
 }
 
-/// The table: one row per (size, structure).
-pub fn markdown(rows: &[Row]) -> String {
+/// The table: one row per (size, structure), after the device, the host
+/// (`host`: its CPU) and the load the run shared it with.
+pub fn markdown(rows: &[Row], host: &str) -> String {
     let mut s = String::new();
     let mut notes = Vec::new();
     if let Some(r) = rows.first() {
         let _ = writeln!(s, "Device: {}\n", r.device);
+        let (lo, hi) = rows.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {
+            (a.min(r.load), b.max(r.load))
+        });
+        let _ = writeln!(
+            s,
+            "Host: {host}; 1-minute load average {lo:.1} to {hi:.1} during the run.\n"
+        );
+        s.push_str(
+            "`rays` is what each structure casts at that size (half the primary rays of a fixed camera, \
+             half random rays); rays/s stay comparable across sizes. Brute force casts an evenly spaced \
+             subset within a budget of ray-triangle tests (its `rays`), and each structure's first hits \
+             on that subset must equal brute force's bit for bit (`mismatches`).\n\n",
+        );
     }
     s.push_str("| triangles | structure | build (ms) | memory (bytes) | rays | rays/s | steps/ray | tests/ray | hit | mismatches |\n");
     s.push_str("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
@@ -416,8 +501,8 @@ pub fn plot_svg(path: &Path, rows: &[Row]) -> Result<(), ReportError> {
 }
 
 /// Writes `partitions.csv`, `partitions.md` and `partitions.svg` into `dir`
-/// (made if missing); returns the Markdown.
-pub fn write_all(dir: &Path, rows: &[Row]) -> Result<String, ReportError> {
+/// (made if missing); returns the Markdown. `host` names the CPU.
+pub fn write_all(dir: &Path, rows: &[Row], host: &str) -> Result<String, ReportError> {
     std::fs::create_dir_all(dir).map_err(|e| write_error(dir, e))?;
     let csv_path = dir.join("partitions.csv");
     let mut w = csv::Writer::from_path(&csv_path).map_err(|e| write_error(&csv_path, e))?;
@@ -425,7 +510,7 @@ pub fn write_all(dir: &Path, rows: &[Row]) -> Result<String, ReportError> {
         w.serialize(r).map_err(|e| write_error(&csv_path, e))?;
     }
     w.flush().map_err(|e| write_error(&csv_path, e))?;
-    let md = markdown(rows);
+    let md = markdown(rows, host);
     let md_path = dir.join("partitions.md");
     std::fs::write(&md_path, &md).map_err(|e| write_error(&md_path, e))?;
     plot_svg(&dir.join("partitions.svg"), rows)?;
@@ -460,8 +545,13 @@ mod tests {
             hit_fraction: 0.0,
             mismatches: 0,
             note: "not traversed: too big".into(),
+            load: 1.0,
         };
-        let md = markdown(&[row]);
+        let md = markdown(&[row], "a CPU");
+        assert!(
+            md.contains("Host: a CPU; 1-minute load average 1.0 to 1.0"),
+            "{md}"
+        );
         assert!(md.contains("| 10 | kd-median | 1.0 | 99 | - |"), "{md}");
         assert!(
             md.contains("- kd-median at 10 triangles: not traversed: too big"),

@@ -410,6 +410,7 @@ pub fn markdown(report: &Report) -> String {
             ("maps ms", "maps_ms"),
         ],
     );
+    csg_section(&mut s, report);
     let _ = writeln!(s, "## Plots\n");
     for (file, what) in PLOTS {
         let _ = writeln!(s, "- [{file}]({file}): {what}");
@@ -497,6 +498,19 @@ fn flicker_table(s: &mut String, report: &Report) {
 }
 
 fn generic_table(s: &mut String, report: &Report, knob: &str, title: &str, extra: &[(&str, &str)]) {
+    table_of(s, report, knob, title, extra, &|_, v| fmt(v));
+}
+
+/// `generic_table`, each value written by `format(metric, value)` (the
+/// metric "error" for the error column).
+fn table_of(
+    s: &mut String,
+    report: &Report,
+    knob: &str,
+    title: &str,
+    extra: &[(&str, &str)],
+    format: &dyn Fn(&str, f64) -> String,
+) {
     let rows = rows_of(report, knob);
     if rows.is_empty() {
         return;
@@ -516,9 +530,13 @@ fn generic_table(s: &mut String, report: &Report, knob: &str, title: &str, extra
                 r.scene.clone(),
                 r.setting.clone(),
                 r.strategy.clone(),
-                fmt(r.error),
+                format("error", r.error),
             ];
-            v.extend(extra.iter().map(|e| opt(r.metric(e.1))));
+            v.extend(
+                extra
+                    .iter()
+                    .map(|e| r.metric(e.1).map_or("-".into(), |v| format(e.1, v))),
+            );
             v.push(opt(r.time_ms));
             v
         })
@@ -527,11 +545,43 @@ fn generic_table(s: &mut String, report: &Report, knob: &str, title: &str, extra
     let _ = writeln!(s, "![{knob}]({knob}.svg)\n");
 }
 
+/// The CSG family: every rendering against the exact ray cast, with its
+/// memory and time, then its two plots.
+fn csg_section(s: &mut String, report: &Report) {
+    if rows_of(report, "csg").is_empty() {
+        return;
+    }
+    // Pixel counts, resolutions and bytes are whole numbers.
+    let counts = ["error", "voxels", "compared_px", "bytes"];
+    let format = |metric: &str, v: f64| {
+        if counts.contains(&metric) {
+            format!("{v:.0}")
+        } else {
+            fmt(v)
+        }
+    };
+    table_of(
+        s,
+        report,
+        "csg",
+        "CSG rendered as voxels (grid by 3D DDA, octree front to back), as the voxels' boundary mesh on the rasterizers, and by z-buffer CSG (depth peeling with a parity count), against the exact f64 ray cast (Roth's classification; the `rays` strategy matches it), which is the reference and so has no row of its own. Depth errors are distances along the pixel's ray in scene units, over pixels where both see the same object; voxels 0: the rendering has no voxel resolution",
+        &[
+            ("voxels", "voxels"),
+            ("compared px", "compared_px"),
+            ("mean depth error", "mean_depth_error"),
+            ("max depth error", "max_depth_error"),
+            ("bytes", "bytes"),
+        ],
+        &format,
+    );
+    let _ = writeln!(s, "![csg cost](csg-cost.svg)\n");
+}
+
 /// How many plots `write_plots` writes.
 pub const PLOT_COUNT: usize = PLOTS.len();
 
 /// The plots, and what each shows.
-const PLOTS: [(&str, &str); 13] = [
+const PLOTS: [(&str, &str); 15] = [
     ("aa-2d.svg", "anti-aliasing on the 2D scenes: mean RMSE against summed raster time, per method and strategy"),
     ("aa-3d.svg", "the same on the 3D scenes"),
     ("flicker.svg", "flicker (std of total intensity / area) against time per frame"),
@@ -544,6 +594,8 @@ const PLOTS: [(&str, &str); 13] = [
     ("transparency.svg", "transparency: largest error against the f64 oracle against time, per pane count and layer bound"),
     ("textures.svg", "texture filtering on a steep plane: RMSE against time"),
     ("shadows.svg", "shadow maps: share of pixels whose shadow state differs from the rays against time"),
+    ("csg.svg", "CSG: mean depth error and differing pixels against the voxel resolution"),
+    ("csg-cost.svg", "CSG: differing pixels and mean depth error against bytes and GPU time, per scene and rendering"),
     ("overall.svg", "every knob, error over the knob's largest against time over the knob's fastest"),
 ];
 
@@ -639,6 +691,31 @@ fn plot(
     points: &[Point],
     front_per_series: bool,
 ) -> Result<(), ReportError> {
+    let e = |err: &dyn std::fmt::Display| write_error(path, err);
+    let root = SVGBackend::new(path, (1000, 680)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    plot_on(
+        &root,
+        path,
+        caption,
+        x_desc,
+        y_desc,
+        points,
+        front_per_series,
+    )?;
+    root.present().map_err(|x| e(&x))
+}
+
+/// `plot`'s chart, drawn into `area` (of the SVG at `path`).
+fn plot_on(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    path: &Path,
+    caption: &str,
+    x_desc: &str,
+    y_desc: &str,
+    points: &[Point],
+    front_per_series: bool,
+) -> Result<(), ReportError> {
     let front_of = |p: &Point| {
         if front_per_series {
             p.series.clone()
@@ -647,12 +724,10 @@ fn plot(
         }
     };
     let e = |err: &dyn std::fmt::Display| write_error(path, err);
-    let root = SVGBackend::new(path, (1000, 680)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
     if points.is_empty() {
-        root.titled(&format!("{caption}: nothing measured"), ("sans-serif", 18))
+        area.titled(&format!("{caption}: nothing measured"), ("sans-serif", 18))
             .map_err(|x| e(&x))?;
-        return root.present().map_err(|x| e(&x));
+        return Ok(());
     }
     let min_pos = points
         .iter()
@@ -677,7 +752,7 @@ fn plot(
     } else {
         caption.to_string()
     };
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(area)
         .caption(caption, ("sans-serif", 17))
         .margin(14)
         .x_label_area_size(44)
@@ -764,7 +839,94 @@ fn plot(
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
-        .map_err(|x| e(&x))?;
+        .map_err(|x| e(&x))
+}
+
+/// The CSG family's cost plot's points on `scene`: `y` (a metric) against
+/// `x` (a metric, or the GPU time when `None`), one series per rendering
+/// and strategy, each point labelled with its voxel resolution.
+fn csg_points(report: &Report, scene: &str, x: Option<&str>, y: &str) -> Vec<Point> {
+    rows_of(report, "csg")
+        .into_iter()
+        .filter(|r| r.scene == scene)
+        .filter_map(|r| {
+            let xv = match x {
+                Some(m) => r.metric(m)?,
+                None => r.time_ms?,
+            };
+            let yv = r.metric(y)?;
+            let voxels = r.metric("voxels").unwrap_or(0.0);
+            let rendering = if voxels > 0.0 {
+                r.setting
+                    .rsplit_once(' ')
+                    .map_or(r.setting.as_str(), |p| p.0)
+            } else {
+                r.setting.as_str()
+            };
+            (xv > 0.0).then(|| Point {
+                label: if voxels > 0.0 {
+                    fmt(voxels)
+                } else {
+                    String::new()
+                },
+                series: format!("{rendering} ({})", r.strategy),
+                x: xv,
+                y: yv,
+            })
+        })
+        .collect()
+}
+
+/// `csg-cost.svg`: per scene (a row of panels), differing pixels and mean
+/// depth error against bytes and against GPU time.
+pub fn write_csg_cost(dir: &Path, report: &Report) -> Result<(), ReportError> {
+    let path = dir.join("csg-cost.svg");
+    let e = |err: &dyn std::fmt::Display| write_error(&path, err);
+    let scenes = scenes_of(&rows_of(report, "csg"));
+    let root = SVGBackend::new(&path, (1800, 560 * scenes.len().max(1) as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let panels = root.split_evenly((scenes.len().max(1), 4));
+    for (k, scene) in scenes.iter().enumerate() {
+        for (j, (x, x_desc, y, y_desc)) in [
+            (
+                Some("bytes"),
+                "bytes (log)",
+                "differing_px",
+                "differing px (log)",
+            ),
+            (
+                Some("bytes"),
+                "bytes (log)",
+                "mean_depth_error",
+                "mean depth error (log)",
+            ),
+            (
+                None,
+                "GPU time (ms, log)",
+                "differing_px",
+                "differing px (log)",
+            ),
+            (
+                None,
+                "GPU time (ms, log)",
+                "mean_depth_error",
+                "mean depth error (log)",
+            ),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            plot_on(
+                &panels[4 * k + j],
+                &path,
+                &format!("csg {scene}"),
+                x_desc,
+                y_desc,
+                &csg_points(report, scene, x, y),
+                true,
+            )?;
+        }
+    }
     root.present().map_err(|x| e(&x))
 }
 
@@ -786,6 +948,7 @@ fn overall_points(report: &Report) -> Vec<Point> {
         "transparency",
         "textures",
         "shadows",
+        "csg",
     ] {
         let p = points(report, knob);
         let fastest = p.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
@@ -911,6 +1074,8 @@ pub fn write_all(dir: &Path, report: &Report) -> Result<String, ReportError> {
     write_csv(&dir.join("accuracy.csv"), report)?;
     write_plots(dir, report)?;
     super::patches::write_plot(dir, report)?;
+    super::csg::write_plot(dir, report)?;
+    write_csg_cost(dir, report)?;
     for s in &report.strips {
         let path = dir.join(format!("{}.png", s.name));
         s.image.save(&path).map_err(|e| write_error(&path, e))?;
