@@ -6,14 +6,31 @@
 #extension GL_GOOGLE_include_directive : require
 #include "partition_common.glsl"
 
-// x: axis, or 3 for a leaf; inner: y, z = the children below and above the
-// plane; leaf: y = first index into the lists (`list_item`), z = count.
-layout(std430, set = 0, binding = 8) readonly buffer Nodes {
-    uvec4 nodes[];
+// Node records (Flat's), over PARTITION_NODE_CHUNKS bindings of
+// 2^pc.node_shift records each: inner: x = the child below the plane,
+// y = the child above | axis << PARTITION_AXIS_SHIFT, zw = the plane's f64
+// bits; leaf: x = first index into the lists (`list_item`), y = count |
+// PARTITION_LEAF << PARTITION_AXIS_SHIFT.
+#if PARTITION_NODE_CHUNKS != 2
+#error "partition_kd.comp declares two node bindings"
+#endif
+layout(std430, set = 0, binding = 8) readonly buffer Nodes0 {
+    uvec4 nodes0[];
 };
-layout(std430, set = 0, binding = 9) readonly buffer Splits {
-    double split_at[];
+layout(std430, set = 0, binding = 9) readonly buffer Nodes1 {
+    uvec4 nodes1[];
 };
+
+#define CHILD_MASK ((1u << PARTITION_AXIS_SHIFT) - 1u)
+
+uvec4 node_record(uint i) {
+    uint c = i >> pc.node_shift;
+    uint o = i - (c << pc.node_shift);
+    if (c == 0u) {
+        return nodes0[o];
+    }
+    return nodes1[o];
+}
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
@@ -62,10 +79,10 @@ void main() {
             return;
         }
         if (leaf != NO_HIT) {
-            uvec4 n = nodes[leaf];
-            if (s.cursor < n.z) {
+            uvec4 n = node_record(leaf);
+            if (s.cursor < (n.y & CHILD_MASK)) {
                 spent += COST_TEST;
-                consider(r, list_item(n.y + s.cursor), t_max, s);
+                consider(r, list_item(n.x + s.cursor), t_max, s);
                 s.cursor += 1u;
                 continue;
             }
@@ -83,8 +100,9 @@ void main() {
             continue;
         }
         s.steps += 1u;
-        uvec4 n = nodes[node];
-        if (n.x == 3u) {
+        uvec4 n = node_record(node);
+        uint axis = n.y >> PARTITION_AXIS_SHIFT;
+        if (axis == uint(PARTITION_LEAF)) {
             leaf = node;
             s.cursor = 0u;
             continue;
@@ -94,13 +112,12 @@ void main() {
             progress[i] = s;
             return;
         }
-        uint axis = n.x;
-        double at = split_at[node];
+        double at = packDouble2x32(n.zw);
         double o = r.origin[axis];
         double d = r.dir[axis];
         bool below_first = o < at || (o == at && d <= 0.0LF);
-        uint near = below_first ? n.y : n.z;
-        uint far = below_first ? n.z : n.y;
+        uint near = below_first ? n.x : (n.y & CHILD_MASK);
+        uint far = below_first ? (n.y & CHILD_MASK) : n.x;
         if (d == 0.0LF) {
             range[sp] = dvec2(lo, hi);
             node_at[sp] = near;

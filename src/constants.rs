@@ -173,6 +173,12 @@ pub const CIRCLE_DDA_BITS: u32 = 16;
 pub const PARTITION_KD_STACK: u32 = 32;
 pub const PARTITION_COST_TEST: u32 = 5;
 pub const PARTITION_LIST_CHUNKS: u32 = 4;
+/// ... and the bindings a kd-tree's or octree's node records may span.
+pub const PARTITION_NODE_CHUNKS: u32 = 2;
+/// A flattened tree node's axis sits above this bit of its second word
+/// (`ray::partition::FlatKind::Tree`); a leaf's axis is PARTITION_LEAF.
+pub const PARTITION_AXIS_SHIFT: u32 = 30;
+pub const PARTITION_LEAF: u32 = 3;
 
 /// The `#define` block for GLSL: one line per constant above.
 pub fn glsl_header() -> String {
@@ -247,6 +253,9 @@ pub fn glsl_header() -> String {
         ("PARTITION_KD_STACK", PARTITION_KD_STACK as i64),
         ("PARTITION_COST_TEST", PARTITION_COST_TEST as i64),
         ("PARTITION_LIST_CHUNKS", PARTITION_LIST_CHUNKS as i64),
+        ("PARTITION_NODE_CHUNKS", PARTITION_NODE_CHUNKS as i64),
+        ("PARTITION_AXIS_SHIFT", PARTITION_AXIS_SHIFT as i64),
+        ("PARTITION_LEAF", PARTITION_LEAF as i64),
     ];
     let mut s = String::from("// Generated from src/constants.rs; do not edit.\n");
     for (name, value) in items {

@@ -6,13 +6,14 @@
 //! its work counters must equal the host traversal's (it is the same
 //! algorithm). Checked at the default loop budget, at a tiny one, where
 //! every ray suspends and resumes many times, and with each structure's
-//! index lists spread over three or four storage-buffer bindings.
+//! index lists spread over three or four storage-buffer bindings and a
+//! tree's nodes over two.
 
 mod common;
 
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
-use trazo::raster::partitions::{PartitionCaster, KD_STACK, LIST_CHUNKS};
+use trazo::raster::partitions::{PartitionCaster, KD_STACK, LIST_CHUNKS, NODE_CHUNKS};
 use trazo::ray::partition::{Flat, FlatKind, Grid, KdTree, Split, Triangles, Work};
 use trazo::ray::Ray;
 
@@ -140,8 +141,9 @@ enum Setup {
     Default,
     /// Loop steps a ray may run per pass.
     Budget(u32),
-    /// Lists cut into three or four binding-sized chunks.
-    SpreadLists,
+    /// Lists cut into three or four binding-sized chunks, a tree's nodes
+    /// into two.
+    Spread,
 }
 
 fn check(setup: Setup, n: usize, seed: u64) {
@@ -159,13 +161,21 @@ fn check(setup: Setup, n: usize, seed: u64) {
         caster.set_budget(b);
     }
     for (name, flat) in structures(&tris) {
-        if let (Setup::SpreadLists, Some(f)) = (setup, &flat) {
+        if let (Setup::Spread, Some(f)) = (setup, &flat) {
             let per = f.items.len().div_ceil(LIST_CHUNKS).next_power_of_two();
             assert!(
                 2 * per < f.items.len(),
                 "{name}: lists in fewer than 3 chunks"
             );
-            caster.set_list_chunk(per as u32);
+            let per_node = match &f.kind {
+                FlatKind::Tree { nodes, .. } => {
+                    let n = nodes.len().div_ceil(NODE_CHUNKS).next_power_of_two();
+                    assert!(n < nodes.len(), "{name}: nodes in one chunk");
+                    n
+                }
+                FlatKind::Grid { .. } => 1,
+            };
+            caster.set_chunks(per as u32, per_node as u32);
         }
         caster.load(gpu, flat.as_ref()).unwrap();
         let cast = caster.cast(gpu, &rays, T_MAX).unwrap();
@@ -196,20 +206,33 @@ fn suspended_and_resumed_rays_return_the_same_hits_and_work() {
 }
 
 #[test]
-fn lists_spread_over_several_bindings_return_the_same_hits_and_work() {
-    check(Setup::SpreadLists, 400, 9);
+fn structures_spread_over_several_bindings_return_the_same_hits_and_work() {
+    check(Setup::Spread, 400, 9);
 }
 
 #[test]
-fn lists_past_every_binding_are_refused() {
+fn lists_or_nodes_past_every_binding_are_refused() {
     let tris = soup();
     let flat = KdTree::build(&tris, Split::Sah).flatten();
+    let FlatKind::Tree { nodes, .. } = &flat.kind else {
+        panic!("a tree flattens to nodes");
+    };
     let mut g = common::gpu();
     let gpu = g.inner().gpu();
     let mut caster = PartitionCaster::new(gpu, &tris).unwrap();
-    caster.set_list_chunk((flat.items.len() / (LIST_CHUNKS + 1)) as u32);
-    let err = caster.load(gpu, Some(&flat)).unwrap_err().to_string();
-    assert!(err.contains("storage-buffer bindings"), "{err}");
+    let lists = (flat.items.len() / (LIST_CHUNKS + 1)) as u32;
+    let records = (nodes.len() / (NODE_CHUNKS + 1)) as u32;
+    for (list, node, what) in [
+        (lists, u32::MAX, "partition lists"),
+        (u32::MAX, records, "partition nodes"),
+    ] {
+        caster.set_chunks(list, node);
+        let err = caster.load(gpu, Some(&flat)).unwrap_err().to_string();
+        assert!(
+            err.starts_with(what) && err.contains("storage-buffer bindings"),
+            "{err}"
+        );
+    }
     caster.destroy(gpu);
 }
 

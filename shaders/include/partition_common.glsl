@@ -102,6 +102,7 @@ layout(push_constant) uniform PartitionPush {
     uint first; // 1 on a batch's first pass
     uint tri_count;
     uint list_shift; // log2 of the entries in one list binding
+    uint node_shift; // log2 of the node records in one node binding
 } pc;
 
 // Entry k of the index lists.

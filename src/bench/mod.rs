@@ -10,6 +10,7 @@
 //! accuracy knob costs in time.
 
 pub mod accuracy;
+pub mod chart;
 pub mod partitions;
 pub mod report;
 pub mod workload;

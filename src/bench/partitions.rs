@@ -18,11 +18,12 @@ use std::path::Path;
 use std::time::Instant;
 
 use glam::{DVec2, DVec3};
-use plotters::prelude::*;
+use plotters::style::RGBColor;
 use rand::{Rng, SeedableRng};
 
+use super::chart::{log_lines, LogChart};
 use super::median;
-use super::report::ReportError;
+use super::report::{write_error, ReportError};
 use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::raster::partitions::PartitionCaster;
 use crate::ray::partition::{Flat, Grid, KdTree, Split, Triangles};
@@ -355,13 +356,6 @@ pub fn run(
     Ok(rows)
 }
 
-fn write_error(path: &Path, e: impl std::fmt::Display) -> ReportError {
-    ReportError::Write {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    }
-}
-
 /// The table: one row per (size, structure), after the device, the host
 /// (`host`: its CPU) and the load the run shared it with.
 pub fn markdown(rows: &[Row], host: &str) -> String {
@@ -433,71 +427,32 @@ const PALETTE: [RGBColor; 5] = [
 /// Rays per second against triangles, log-log, one curve per structure.
 pub fn plot_svg(path: &Path, rows: &[Row]) -> Result<(), ReportError> {
     let these: Vec<&Row> = rows.iter().filter(|r| r.rays_per_s > 0.0).collect();
-    if these.is_empty() {
+    let Some(first) = these.first() else {
         return Ok(());
-    }
-    let span = |f: &dyn Fn(&Row) -> f64| {
-        these
-            .iter()
-            .map(|r| f(r))
-            .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)))
     };
-    let (x0, x1) = span(&|r| r.triangles as f64);
-    let (y0, y1) = span(&|r| r.rays_per_s);
-    let e = |err: &dyn std::fmt::Display| write_error(path, err);
-    let root = SVGBackend::new(path, (960, 640)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "first-hit rays per second vs triangles ({}, gpu timestamps)",
-                these[0].device
-            ),
-            ("sans-serif", 18),
-        )
-        .margin(12)
-        .x_label_area_size(44)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            (x0 / 1.5..x1 * 1.5).log_scale(),
-            (y0 / 2.0..y1 * 2.0).log_scale(),
-        )
-        .map_err(|x| e(&x))?;
-    chart
-        .configure_mesh()
-        .x_desc("triangles")
-        .y_desc("rays per second (median)")
-        .draw()
-        .map_err(|x| e(&x))?;
-    for (k, name) in STRUCTURES.iter().enumerate() {
-        let points: Vec<(f64, f64)> = these
-            .iter()
-            .filter(|r| r.structure == *name)
-            .map(|r| (r.triangles as f64, r.rays_per_s))
-            .collect();
-        if points.is_empty() {
-            continue;
-        }
-        let color = PALETTE[k % PALETTE.len()];
-        chart
-            .draw_series(LineSeries::new(
-                points.iter().copied(),
-                color.stroke_width(2),
-            ))
-            .map_err(|x| e(&x))?
-            .label(*name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-        chart
-            .draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))
-            .map_err(|x| e(&x))?;
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .draw()
-        .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))
+    let series: Vec<(String, Vec<(f64, f64)>)> = STRUCTURES
+        .iter()
+        .map(|name| {
+            let points = these
+                .iter()
+                .filter(|r| r.structure == *name)
+                .map(|r| (r.triangles as f64, r.rays_per_s))
+                .collect();
+            (name.to_string(), points)
+        })
+        .collect();
+    let chart = LogChart {
+        caption: format!(
+            "first-hit rays per second vs triangles ({}, gpu timestamps)",
+            first.device
+        ),
+        x_desc: "triangles",
+        y_desc: "rays per second (median)",
+        y_margin: 2.0,
+        palette: &PALETTE,
+        extent: None,
+    };
+    log_lines(path, &chart, &series)
 }
 
 /// Writes `partitions.csv`, `partitions.md` and `partitions.svg` into `dir`

@@ -7,7 +7,9 @@ use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use plotters::prelude::*;
+use plotters::style::RGBColor;
+
+use super::chart::{log_lines, LogChart};
 
 use super::{Dim, Measurement};
 
@@ -23,7 +25,8 @@ pub enum ReportError {
     Write { path: String, message: String },
 }
 
-fn write_error(path: &Path, e: impl std::fmt::Display) -> ReportError {
+/// A write failure of `path`, as the benches' outputs report it.
+pub(crate) fn write_error(path: &Path, e: impl std::fmt::Display) -> ReportError {
     ReportError::Write {
         path: path.display().to_string(),
         message: e.to_string(),
@@ -146,9 +149,9 @@ pub fn plot_svg(path: &Path, rows: &[Measurement], dim: Dim) -> Result<(), Repor
         .iter()
         .filter(|r| r.dim == dim && r.median_ms > 0.0)
         .collect();
-    if these.is_empty() {
+    let Some(first) = these.first() else {
         return Ok(());
-    }
+    };
     let bounds = |f: &dyn Fn(&Measurement) -> f64| {
         these
             .iter()
@@ -157,70 +160,37 @@ pub fn plot_svg(path: &Path, rows: &[Measurement], dim: Dim) -> Result<(), Repor
                 (lo.min(v), hi.max(v))
             })
     };
-    let (x0, x1) = bounds(&|r| r.area_px);
-    let (y0, y1) = bounds(&|r| r.us_per_triangle);
-    let root = SVGBackend::new(path, (960, 640)).into_drawing_area();
-    let e = |err: &dyn std::fmt::Display| write_error(path, err);
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let caption = format!(
-        "{}: time per triangle vs area ({}, {})",
-        dim.name(),
-        these[0].device,
-        these[0].clock
-    );
-    let mut chart = ChartBuilder::on(&root)
-        .caption(caption, ("sans-serif", 18))
-        .margin(12)
-        .x_label_area_size(44)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            (x0 / 1.5..x1 * 1.5).log_scale(),
-            (y0 / 1.5..y1 * 1.5).log_scale(),
-        )
-        .map_err(|x| e(&x))?;
-    chart
-        .configure_mesh()
-        .x_desc("triangle area (px²)")
-        .y_desc("µs per triangle (median)")
-        .draw()
-        .map_err(|x| e(&x))?;
-    for (i, name) in strategies(rows).iter().enumerate() {
-        let mut points: Vec<(f64, f64, usize)> = Vec::new();
-        for r in these.iter().filter(|r| &r.strategy == name) {
-            match points.iter_mut().find(|p| p.0 == r.area_px) {
-                Some(p) if p.2 < r.count => *p = (r.area_px, r.us_per_triangle, r.count),
-                Some(_) => {}
-                None => points.push((r.area_px, r.us_per_triangle, r.count)),
+    // Every measurement's extent, not only the largest counts plotted.
+    let extent = Some((bounds(&|r| r.area_px), bounds(&|r| r.us_per_triangle)));
+    let series: Vec<(String, Vec<(f64, f64)>)> = strategies(rows)
+        .into_iter()
+        .map(|name| {
+            let mut points: Vec<(f64, f64, usize)> = Vec::new();
+            for r in these.iter().filter(|r| r.strategy == name) {
+                match points.iter_mut().find(|p| p.0 == r.area_px) {
+                    Some(p) if p.2 < r.count => *p = (r.area_px, r.us_per_triangle, r.count),
+                    Some(_) => {}
+                    None => points.push((r.area_px, r.us_per_triangle, r.count)),
+                }
             }
-        }
-        if points.is_empty() {
-            continue;
-        }
-        points.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let color = PALETTE[i % PALETTE.len()];
-        chart
-            .draw_series(LineSeries::new(
-                points.iter().map(|p| (p.0, p.1)),
-                color.stroke_width(2),
-            ))
-            .map_err(|x| e(&x))?
-            .label(name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-        chart
-            .draw_series(
-                points
-                    .iter()
-                    .map(|p| Circle::new((p.0, p.1), 3, color.filled())),
-            )
-            .map_err(|x| e(&x))?;
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .draw()
-        .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            (name, points.into_iter().map(|p| (p.0, p.1)).collect())
+        })
+        .collect();
+    let chart = LogChart {
+        caption: format!(
+            "{}: time per triangle vs area ({}, {})",
+            dim.name(),
+            first.device,
+            first.clock
+        ),
+        x_desc: "triangle area (px²)",
+        y_desc: "µs per triangle (median)",
+        y_margin: 1.5,
+        palette: &PALETTE,
+        extent,
+    };
+    log_lines(path, &chart, &series)
 }
 
 /// Writes `sweep.csv`, `sweep.md` and `sweep-2d.svg` / `sweep-3d.svg` into

@@ -21,6 +21,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::constants::{
     LOOP_BUDGET, PARTITION_COST_TEST, PARTITION_KD_STACK, PARTITION_LIST_CHUNKS,
+    PARTITION_NODE_CHUNKS,
 };
 use crate::gpu::buffer::Buffer;
 use crate::gpu::commands::{Submitter, Timer};
@@ -44,8 +45,13 @@ const MIN_BUDGET: u32 = 2 * KD_STACK as u32 + 4 * COST_TEST;
 const COST_TEST: u32 = PARTITION_COST_TEST;
 /// Storage-buffer bindings the index lists may span.
 pub const LIST_CHUNKS: usize = PARTITION_LIST_CHUNKS as usize;
-/// Most entries of one list binding: 2^30 u32s, a whole 4 GiB binding.
-const MAX_LIST_SHIFT: u32 = 30;
+/// Storage-buffer bindings a tree's node records may span.
+pub const NODE_CHUNKS: usize = PARTITION_NODE_CHUNKS as usize;
+/// Most entries of one chunk: 2^30, within u32 indexing of any binding.
+const MAX_CHUNK_SHIFT: u32 = 30;
+/// Bytes of a list entry (u32) and of a node record (uvec4).
+const LIST_ENTRY: u64 = 4;
+const NODE_RECORD: u64 = 16;
 /// Pass counters per submission (one u32 each).
 const PASSES_PER_SUBMIT: u32 = 256;
 /// More passes than this means something is wrong, not slow.
@@ -54,8 +60,8 @@ const WORKGROUP: u32 = 64;
 const STATUS_DONE: u32 = 2;
 const STATUS_OVERFLOW: u32 = 3;
 const NO_HIT: u32 = u32::MAX;
-/// Header, nodes or cell offsets, planes, then the list chunks.
-const STRUCTURE_BUFFERS: usize = 3 + LIST_CHUNKS;
+/// Header, node chunks (the grid: cell offsets, then a pad), list chunks.
+const STRUCTURE_BUFFERS: usize = 1 + NODE_CHUNKS + LIST_CHUNKS;
 const BINDINGS: usize = 7 + STRUCTURE_BUFFERS;
 
 /// `partition_common.glsl`'s PartitionRay.
@@ -99,6 +105,7 @@ struct Push {
     first: u32,
     tri_count: u32,
     list_shift: u32,
+    node_shift: u32,
 }
 
 /// Which traversal a loaded structure runs.
@@ -195,12 +202,34 @@ impl Scratch {
     }
 }
 
-/// A loaded structure: its header, nodes or cell offsets, planes, and its
-/// index lists in chunks of 2^list_shift entries (empty chunks padded).
+/// A loaded structure: its header, node records in chunks of 2^node_shift
+/// (or cell offsets), and its index lists in chunks of 2^list_shift
+/// entries (empty chunks padded).
 struct Loaded {
     kind: Kind,
     buffers: [Buffer; STRUCTURE_BUFFERS],
-    list_shift: u32,
+    shifts: Shifts,
+}
+
+/// log2 of the entries one chunk binding holds: list entries, node records.
+#[derive(Clone, Copy, Debug)]
+struct Shifts {
+    list: u32,
+    node: u32,
+}
+
+impl Shifts {
+    /// The most the device's binding range allows.
+    fn device(gpu: &Gpu) -> Shifts {
+        let shift = |bytes: u64| {
+            let entries = u64::from(gpu.info.max_storage_buffer_range) / bytes;
+            (63 - entries.max(1).leading_zeros()).min(MAX_CHUNK_SHIFT)
+        };
+        Shifts {
+            list: shift(LIST_ENTRY),
+            node: shift(NODE_RECORD),
+        }
+    }
 }
 
 /// First-hit queries over one triangle set on the GPU, through a structure
@@ -214,9 +243,9 @@ pub struct PartitionCaster {
     loaded: Loaded,
     scratch: Scratch,
     budget: u32,
-    /// log2 of the entries one list binding holds, and the device's most.
-    list_shift: u32,
-    list_cap: u32,
+    /// Chunk sizes for the next load, and the device's largest.
+    shifts: Shifts,
+    device_shifts: Shifts,
 }
 
 fn bytes_or_pad<T: bytemuck::Pod>(v: &[T]) -> Vec<u8> {
@@ -245,30 +274,25 @@ fn fits(gpu: &Gpu, name: &str, bytes: usize) -> GpuResult<()> {
     Ok(())
 }
 
-/// log2 of the most u32 entries one storage-buffer binding holds.
-fn device_list_shift(gpu: &Gpu) -> u32 {
-    let entries = u64::from(gpu.info.max_storage_buffer_range) / 4;
-    (63 - entries.max(1).leading_zeros()).min(MAX_LIST_SHIFT)
-}
-
-/// `items` cut into LIST_CHUNKS binding-sized chunks of 2^shift entries;
-/// refuses lists past all of them.
-fn list_chunks(items: &[u32], shift: u32) -> GpuResult<Vec<(&'static str, Vec<u8>)>> {
-    const NAMES: [&str; LIST_CHUNKS] = [
-        "partition lists 0",
-        "partition lists 1",
-        "partition lists 2",
-        "partition lists 3",
-    ];
+/// `items` cut into one chunk a name, of 2^shift entries each (empty ones
+/// padded); refuses an array past all of them.
+fn chunks<T: bytemuck::Pod>(
+    what: &str,
+    names: &[&'static str],
+    items: &[T],
+    shift: u32,
+) -> GpuResult<Vec<(&'static str, Vec<u8>)>> {
     let per = 1usize << shift;
-    if items.len() > LIST_CHUNKS * per {
+    let size = std::mem::size_of::<T>() as u64;
+    if items.len() > names.len() * per {
         return Err(GpuError::Limit(format!(
-            "partition lists: {} MiB exceed {LIST_CHUNKS} storage-buffer bindings of {} MiB",
-            (4 * items.len() as u64).div_ceil(1 << 20),
-            (4 * per as u64) >> 20
+            "{what}: {} MiB exceed {} storage-buffer bindings of {} MiB",
+            (size * items.len() as u64).div_ceil(1 << 20),
+            names.len(),
+            (size * per as u64) >> 20
         )));
     }
-    Ok(NAMES
+    Ok(names
         .iter()
         .enumerate()
         .map(|(k, &name)| {
@@ -277,6 +301,14 @@ fn list_chunks(items: &[u32], shift: u32) -> GpuResult<Vec<(&'static str, Vec<u8
         })
         .collect())
 }
+
+const LIST_NAMES: [&str; LIST_CHUNKS] = [
+    "partition lists 0",
+    "partition lists 1",
+    "partition lists 2",
+    "partition lists 3",
+];
+const NODE_NAMES: [&str; NODE_CHUNKS] = ["partition nodes 0", "partition nodes 1"];
 
 /// Uploads `lists` as storage buffers, all or none.
 fn upload(gpu: &Gpu, lists: &[(&str, Vec<u8>)]) -> GpuResult<Vec<Buffer>> {
@@ -298,23 +330,20 @@ fn upload(gpu: &Gpu, lists: &[(&str, Vec<u8>)]) -> GpuResult<Vec<Buffer>> {
     Ok(made)
 }
 
-fn load_flat(gpu: &Gpu, flat: Option<&Flat>, tri_count: u32, list_shift: u32) -> GpuResult<Loaded> {
+fn load_flat(gpu: &Gpu, flat: Option<&Flat>, tri_count: u32, shifts: Shifts) -> GpuResult<Loaded> {
     let loaded = |kind, b: Vec<Buffer>| -> GpuResult<Loaded> {
         Ok(Loaded {
             kind,
             buffers: b
                 .try_into()
                 .map_err(|_| GpuError::Limit("a buffer per structure array".into()))?,
-            list_shift,
+            shifts,
         })
     };
     let Some(flat) = flat else {
-        let mut lists = vec![
-            ("partition header", vec![0; 96]),
-            ("partition nodes", vec![0; 16]),
-            ("partition planes", vec![0; 16]),
-        ];
-        lists.extend(list_chunks(&[], list_shift)?);
+        let mut lists = vec![("partition header", vec![0; 96])];
+        lists.extend(chunks::<[u32; 4]>("", &NODE_NAMES, &[], shifts.node)?);
+        lists.extend(chunks::<u32>("", &LIST_NAMES, &[], shifts.list)?);
         return loaded(Kind::Brute, upload(gpu, &lists)?);
     };
     if let Some(&bad) = flat.items.iter().find(|&&i| i >= tri_count) {
@@ -328,27 +357,34 @@ fn load_flat(gpu: &Gpu, flat: Option<&Flat>, tri_count: u32, list_shift: u32) ->
         res: [1; 4],
         pad: [0; 4],
     };
-    let (kind, nodes, planes) = match &flat.kind {
+    let (kind, nodes) = match &flat.kind {
         FlatKind::Grid { res, first } => {
             header.res = [res[0], res[1], res[2], 0];
-            (Kind::Grid, bytes_or_pad(first), vec![0; 16])
+            let offsets = vec![
+                (NODE_NAMES[0], bytes_or_pad(first)),
+                (NODE_NAMES[1], vec![0; 16]),
+            ];
+            (Kind::Grid, offsets)
         }
-        FlatKind::Tree { nodes, at, depth } => {
+        FlatKind::Tree { nodes, depth } => {
             if depth + 1 > KD_STACK {
                 return Err(GpuError::Limit(format!(
                     "a tree {depth} levels deep needs {} stack entries; the GPU traversal keeps {KD_STACK}",
                     depth + 1
                 )));
             }
-            (Kind::Tree, bytes_or_pad(nodes), bytes_or_pad(at))
+            let records = chunks("partition nodes", &NODE_NAMES, nodes, shifts.node)?;
+            (Kind::Tree, records)
         }
     };
-    let mut lists = vec![
-        ("partition header", bytemuck::bytes_of(&header).to_vec()),
-        ("partition nodes", nodes),
-        ("partition planes", planes),
-    ];
-    lists.extend(list_chunks(&flat.items, list_shift)?);
+    let mut lists = vec![("partition header", bytemuck::bytes_of(&header).to_vec())];
+    lists.extend(nodes);
+    lists.extend(chunks(
+        "partition lists",
+        &LIST_NAMES,
+        &flat.items,
+        shifts.list,
+    )?);
     loaded(kind, upload(gpu, &lists)?)
 }
 
@@ -395,7 +431,7 @@ impl PartitionCaster {
                 &bytes_or_pad(&v),
                 vk::BufferUsageFlags::STORAGE_BUFFER,
             )?);
-            parts.loaded = Some(load_flat(gpu, None, tri_count, device_list_shift(gpu))?);
+            parts.loaded = Some(load_flat(gpu, None, tri_count, Shifts::device(gpu))?);
             parts.scratch = Some(Scratch::new(gpu)?);
             Ok(PartitionCaster {
                 pipelines: std::mem::take(&mut parts.pipelines),
@@ -406,8 +442,8 @@ impl PartitionCaster {
                 loaded: parts.loaded.take().expect("made"),
                 scratch: parts.scratch.take().expect("made"),
                 budget: BUDGET,
-                list_shift: device_list_shift(gpu),
-                list_cap: device_list_shift(gpu),
+                shifts: Shifts::device(gpu),
+                device_shifts: Shifts::device(gpu),
             })
         })();
         if made.is_err() {
@@ -420,7 +456,7 @@ impl PartitionCaster {
     /// or tree over this caster's triangles. Refuses a tree deeper than the
     /// traversal's fixed stack.
     pub fn load(&mut self, gpu: &Gpu, flat: Option<&Flat>) -> GpuResult<()> {
-        let loaded = load_flat(gpu, flat, self.tri_count, self.list_shift)?;
+        let loaded = load_flat(gpu, flat, self.tri_count, self.shifts)?;
         let old = std::mem::replace(&mut self.loaded, loaded);
         for b in old.buffers {
             b.destroy(gpu);
@@ -435,14 +471,17 @@ impl PartitionCaster {
         self.budget = steps.clamp(MIN_BUDGET, BUDGET);
     }
 
-    /// Entries one list binding holds for the next [`PartitionCaster::load`]:
-    /// a power of two, at least 1, at most what the device's binding range
-    /// allows (the default). A small one spreads a small structure's lists
-    /// over several bindings, which tests use to check that chunking
-    /// changes nothing.
-    pub fn set_list_chunk(&mut self, entries: u32) {
-        let shift = 31 - entries.max(1).leading_zeros();
-        self.list_shift = shift.min(self.list_cap);
+    /// List entries and node records one binding holds for the next
+    /// [`PartitionCaster::load`]: powers of two (rounded down), at least 1,
+    /// at most what the device's binding range allows (the default). Small
+    /// ones spread a small structure over several bindings, which tests use
+    /// to check that chunking changes nothing.
+    pub fn set_chunks(&mut self, list_entries: u32, node_records: u32) {
+        let shift = |n: u32| 31 - n.max(1).leading_zeros();
+        self.shifts = Shifts {
+            list: shift(list_entries).min(self.device_shifts.list),
+            node: shift(node_records).min(self.device_shifts.node),
+        };
     }
 
     /// The first hit of every ray within `t < t_max` (each ray's `t` is in
@@ -539,7 +578,8 @@ impl PartitionCaster {
                             pass: p,
                             first: u32::from(first_pass + p == 0),
                             tri_count: self.tri_count,
-                            list_shift: self.loaded.list_shift,
+                            list_shift: self.loaded.shifts.list,
+                            node_shift: self.loaded.shifts.node,
                         };
                         pipe.push(gpu, cmd, vk::ShaderStageFlags::COMPUTE, &push);
                         // SAFETY: recording state; bound compute pipeline and set.

@@ -478,17 +478,18 @@ pub struct Flat {
 pub enum FlatKind {
     /// `first[c]..first[c + 1]` is cell c's list, cells x fastest.
     Grid { res: [u32; 3], first: Vec<u32> },
-    /// Pre-order nodes: `[axis, below, above, 0]` for an inner node (its
-    /// plane in `at`), `[FLAT_LEAF, first item, count, 0]` for a leaf.
-    Tree {
-        nodes: Vec<[u32; 4]>,
-        at: Vec<f64>,
-        depth: usize,
-    },
+    /// Pre-order nodes, 16 bytes each (one record, so a million-triangle
+    /// tree's nodes need few storage-buffer bindings): `[below, above |
+    /// axis << 30, plane's f64 bits low, high]` for an inner node, `[first
+    /// item, count | FLAT_LEAF << 30, 0, 0]` for a leaf (indices and
+    /// counts below 2^30).
+    Tree { nodes: Vec<[u32; 4]>, depth: usize },
 }
 
 /// The `axis` a flattened leaf carries.
-pub const FLAT_LEAF: u32 = 3;
+pub const FLAT_LEAF: u32 = crate::constants::PARTITION_LEAF;
+/// The bit above a flattened node's child or count where its axis starts.
+pub const FLAT_AXIS_SHIFT: u32 = crate::constants::PARTITION_AXIS_SHIFT;
 
 impl Flat {
     /// Bytes of the arrays (not counting the triangles themselves).
@@ -497,7 +498,7 @@ impl Flat {
         lists
             + match &self.kind {
                 FlatKind::Grid { first, .. } => 4 * first.len(),
-                FlatKind::Tree { nodes, at, .. } => 16 * nodes.len() + 8 * at.len(),
+                FlatKind::Tree { nodes, .. } => 16 * nodes.len(),
             }
     }
 }
@@ -525,12 +526,12 @@ impl Grid {
 
 impl KdTree {
     pub fn flatten(&self) -> Flat {
-        let (mut nodes, mut at, mut items) = (Vec::new(), Vec::new(), Vec::new());
-        let depth = flatten_node(&self.root, 0, &mut nodes, &mut at, &mut items);
+        let (mut nodes, mut items) = (Vec::new(), Vec::new());
+        let depth = flatten_node(&self.root, 0, &mut nodes, &mut items);
         Flat {
             lo: self.bounds.lo,
             hi: self.bounds.hi,
-            kind: FlatKind::Tree { nodes, at, depth },
+            kind: FlatKind::Tree { nodes, depth },
             items,
         }
     }
@@ -542,14 +543,17 @@ fn flatten_node(
     node: &Node,
     depth: usize,
     nodes: &mut Vec<[u32; 4]>,
-    at: &mut Vec<f64>,
     items: &mut Vec<u32>,
 ) -> usize {
     let me = nodes.len();
     match node {
         Node::Leaf(list) => {
-            nodes.push([FLAT_LEAF, items.len() as u32, list.len() as u32, 0]);
-            at.push(0.0);
+            nodes.push([
+                items.len() as u32,
+                list.len() as u32 | FLAT_LEAF << FLAT_AXIS_SHIFT,
+                0,
+                0,
+            ]);
             items.extend_from_slice(list);
             depth
         }
@@ -559,12 +563,12 @@ fn flatten_node(
             below,
             above,
         } => {
-            nodes.push([*axis as u32, 0, 0, 0]);
-            at.push(*plane);
-            nodes[me][1] = nodes.len() as u32;
-            let a = flatten_node(below, depth + 1, nodes, at, items);
-            nodes[me][2] = nodes.len() as u32;
-            let b = flatten_node(above, depth + 1, nodes, at, items);
+            let bits = plane.to_bits();
+            nodes.push([0, 0, bits as u32, (bits >> 32) as u32]);
+            nodes[me][0] = nodes.len() as u32;
+            let a = flatten_node(below, depth + 1, nodes, items);
+            nodes[me][1] = nodes.len() as u32 | (*axis as u32) << FLAT_AXIS_SHIFT;
+            let b = flatten_node(above, depth + 1, nodes, items);
             a.max(b)
         }
     }

@@ -15,14 +15,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::{Report, Row};
-use crate::bench::report::ReportError;
-
-fn write_error(path: &Path, e: impl std::fmt::Display) -> ReportError {
-    ReportError::Write {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    }
-}
+use crate::bench::report::{write_error, ReportError};
 
 /// The fixed columns, then every metric in first-seen order.
 const FIXED: [&str; 10] = [
