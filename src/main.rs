@@ -1059,6 +1059,49 @@ fn progress_bar(len: u64) -> indicatif::ProgressBar {
     }
 }
 
+/// What `bench accuracy` and `bench partitions` take from the command line.
+struct BenchArgs<'a> {
+    out: Option<&'a Path>,
+    runs: Option<usize>,
+    quick: bool,
+    /// The device and driver, for the closing line.
+    device: &'a str,
+}
+
+impl BenchArgs<'_> {
+    /// The quick or the standard plan, as `--quick` says.
+    fn plan<P>(&self, quick: fn() -> P, standard: fn() -> P) -> P {
+        if self.quick {
+            quick()
+        } else {
+            standard()
+        }
+    }
+}
+
+/// `bench NAME`'s `--out DIR`, required: what goes there (`files`) is in
+/// the error.
+fn out_dir<'a>(name: &str, files: &str, out: Option<&'a Path>) -> Result<&'a Path, Failure> {
+    out.ok_or_else(|| {
+        Failure::Input(format!(
+            "bench {name}: --out DIR is required (where {files} go)"
+        ))
+    })
+}
+
+/// Runs `f` with a progress callback `(done, total, what)` that drives a
+/// bar on a terminal, cleared when `f` returns.
+fn with_progress<T>(f: impl FnOnce(&mut dyn FnMut(usize, usize, &str)) -> T) -> T {
+    let bar = progress_bar(0);
+    let out = f(&mut |done, total, what| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        bar.set_message(what.to_string());
+    });
+    bar.finish_and_clear();
+    out
+}
+
 /// Frames `bench` times unless `--runs` says otherwise.
 const BENCH_RUNS: usize = 11;
 
@@ -1073,32 +1116,29 @@ fn bench(
     let mut renderer = device.renderer()?;
     let info = &renderer.gpu().info;
     let device = format!("{} ({} {})", info.name, info.driver_name, info.driver_info);
+    let args = BenchArgs {
+        out,
+        runs,
+        quick,
+        device: &device,
+    };
     if what == Path::new("accuracy") {
-        return bench_accuracy(&mut renderer, out, runs, quick, &device);
+        return bench_accuracy(&mut renderer, &args);
     }
     if what == Path::new("partitions") {
-        return bench_partitions(&renderer, out, runs, quick, &device);
+        return bench_partitions(&renderer, &args);
     }
     let runs = runs.unwrap_or(BENCH_RUNS);
     if what == Path::new("strategies") {
-        let Some(dir) = out else {
-            return Err(Failure::Input(
-                "bench strategies: --out DIR is required (where sweep.csv, sweep.md and the plots go)".into(),
-            ));
-        };
+        let dir = out_dir("strategies", "sweep.csv, sweep.md and the plots", out)?;
         let mut plan = if quick {
             bench::SweepPlan::quick()
         } else {
             bench::SweepPlan::standard()
         };
         plan.runs = runs;
-        let bar = progress_bar(plan.cases().len() as u64);
-        let rows = bench::sweep(&mut renderer, &plan, |done, _, what| {
-            bar.set_position(done as u64);
-            bar.set_message(what.to_string());
-        })
-        .map_err(|e| in_scene(None, e))?;
-        bar.finish_and_clear();
+        let rows = with_progress(|progress| bench::sweep(&mut renderer, &plan, progress))
+            .map_err(|e| in_scene(None, e))?;
         let md = bench::report::write_all(dir, &rows).map_err(|e| Failure::Io(e.to_string()))?;
         println!("{md}");
         println!(
@@ -1176,42 +1216,28 @@ fn sample_counts(mask: ash::vk::SampleCountFlags) -> String {
 }
 
 /// `bench accuracy --out DIR`: every accuracy knob's error and time.
-fn bench_accuracy(
-    renderer: &mut Renderer,
-    out: Option<&Path>,
-    runs: Option<usize>,
-    quick: bool,
-    device: &str,
-) -> Result<u8, Failure> {
-    let Some(dir) = out else {
-        return Err(Failure::Input(
-            "bench accuracy: --out DIR is required (where accuracy.csv, report.md, the plots and the strips go)".into(),
-        ));
-    };
-    let mut plan = if quick {
-        bench::accuracy::Plan::quick()
-    } else {
-        bench::accuracy::Plan::standard()
-    };
-    if let Some(r) = runs {
+fn bench_accuracy(renderer: &mut Renderer, args: &BenchArgs) -> Result<u8, Failure> {
+    let files = "accuracy.csv, report.md, the plots and the strips";
+    let dir = out_dir("accuracy", files, args.out)?;
+    let mut plan = args.plan(
+        bench::accuracy::Plan::quick,
+        bench::accuracy::Plan::standard,
+    );
+    if let Some(r) = args.runs {
         plan.runs = r;
     }
-    let bar = progress_bar(0);
-    let report = bench::accuracy::run(renderer, &plan, quick, &mut |done, total, what| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-        bar.set_message(what.to_string());
-    })
-    .map_err(|e| in_scene(None, e))?;
-    bar.finish_and_clear();
+    let quick = args.quick;
+    let report = with_progress(|progress| bench::accuracy::run(renderer, &plan, quick, progress))
+        .map_err(|e| in_scene(None, e))?;
     bench::accuracy::output::write_all(dir, &report).map_err(|e| Failure::Io(e.to_string()))?;
     println!("{}", bench::accuracy::output::headline(&report));
     println!(
-        "wrote {}/accuracy.csv, report.md, {} plots and {} strips ({} measurements on {device} in {:.0} s)",
+        "wrote {}/accuracy.csv, report.md, {} plots and {} strips ({} measurements on {} in {:.0} s)",
         dir.display(),
         bench::accuracy::output::PLOT_COUNT,
         report.strips.len(),
         report.rows.len(),
+        args.device,
         report.wall_s
     );
     Ok(0)
@@ -1219,42 +1245,27 @@ fn bench_accuracy(
 
 /// `bench partitions --out DIR`: build time, memory, rays per second and
 /// work per ray of each spatial partition, per mesh size.
-fn bench_partitions(
-    renderer: &Renderer,
-    out: Option<&Path>,
-    runs: Option<usize>,
-    quick: bool,
-    device: &str,
-) -> Result<u8, Failure> {
-    let Some(dir) = out else {
-        return Err(Failure::Input(
-            "bench partitions: --out DIR is required (where partitions.csv, partitions.md and partitions.svg go)".into(),
-        ));
-    };
-    let mut plan = if quick {
-        bench::partitions::Plan::quick()
-    } else {
-        bench::partitions::Plan::standard()
-    };
-    if let Some(r) = runs {
+fn bench_partitions(renderer: &Renderer, args: &BenchArgs) -> Result<u8, Failure> {
+    let files = "partitions.csv, partitions.md and partitions.svg";
+    let dir = out_dir("partitions", files, args.out)?;
+    let mut plan = args.plan(
+        bench::partitions::Plan::quick,
+        bench::partitions::Plan::standard,
+    );
+    if let Some(r) = args.runs {
         plan.set_runs(r);
     }
     let start = std::time::Instant::now();
-    let bar = progress_bar(0);
-    let rows = bench::partitions::run(renderer.gpu(), &plan, &mut |done, total, what| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-        bar.set_message(what.to_string());
-    })
-    .map_err(|e| in_scene(None, e))?;
-    bar.finish_and_clear();
+    let rows = with_progress(|progress| bench::partitions::run(renderer.gpu(), &plan, progress))
+        .map_err(|e| in_scene(None, e))?;
     let md = bench::partitions::write_all(dir, &rows, &bench::partitions::host_cpu())
         .map_err(|e| Failure::Io(e.to_string()))?;
     println!("{md}");
     println!(
-        "wrote {}/partitions.csv, partitions.md, partitions.svg ({} measurements on {device} in {:.0} s)",
+        "wrote {}/partitions.csv, partitions.md, partitions.svg ({} measurements on {} in {:.0} s)",
         dir.display(),
         rows.len(),
+        args.device,
         start.elapsed().as_secs_f64()
     );
     Ok(0)

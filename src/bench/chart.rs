@@ -9,6 +9,18 @@ use plotters::prelude::*;
 
 use super::report::{write_error, ReportError};
 
+/// The benches' series colours (matplotlib's first eight).
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
+
 /// What one chart shows.
 pub struct LogChart<'a> {
     pub caption: String,

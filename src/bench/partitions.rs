@@ -129,6 +129,29 @@ pub struct Row {
     pub load: f64,
 }
 
+impl Row {
+    /// A structure built but not traversed, and why (`note`, after "not
+    /// traversed: "); build time, bytes and load 0 until set.
+    pub fn not_traversed(device: &str, structure: &str, triangles: usize, why: String) -> Row {
+        Row {
+            device: device.to_string(),
+            structure: structure.to_string(),
+            triangles,
+            build_ms: 0.0,
+            bytes: 0,
+            rays: 0,
+            gpu_ms: 0.0,
+            rays_per_s: 0.0,
+            steps_per_ray: 0.0,
+            tests_per_ray: 0.0,
+            hit_fraction: 0.0,
+            mismatches: 0,
+            note: format!("not traversed: {why}"),
+            load: 0.0,
+        }
+    }
+}
+
 /// The host's 1-minute load average (Linux), or 0.
 pub fn load_average() -> f64 {
     std::fs::read_to_string("/proc/loadavg")
@@ -281,22 +304,9 @@ pub fn run(
                 let bytes = flat.as_ref().map_or(0, Flat::bytes);
                 match caster.load(gpu, flat.as_ref()) {
                     Err(e @ GpuError::Limit(_)) => {
-                        rows.push(Row {
-                            device: device.clone(),
-                            structure: name.to_string(),
-                            triangles: n,
-                            build_ms,
-                            bytes,
-                            rays: 0,
-                            gpu_ms: 0.0,
-                            rays_per_s: 0.0,
-                            steps_per_ray: 0.0,
-                            tests_per_ray: 0.0,
-                            hit_fraction: 0.0,
-                            mismatches: 0,
-                            note: format!("not traversed: {e}"),
-                            load,
-                        });
+                        let mut row = Row::not_traversed(&device, name, n, format!("{e}"));
+                        (row.build_ms, row.bytes, row.load) = (build_ms, bytes, load);
+                        rows.push(row);
                         continue;
                     }
                     other => other?,
@@ -486,22 +496,8 @@ mod tests {
 
     #[test]
     fn a_structure_not_traversed_is_a_row_with_its_reason() {
-        let row = Row {
-            device: "d".into(),
-            structure: "kd-median".into(),
-            triangles: 10,
-            build_ms: 1.0,
-            bytes: 99,
-            rays: 0,
-            gpu_ms: 0.0,
-            rays_per_s: 0.0,
-            steps_per_ray: 0.0,
-            tests_per_ray: 0.0,
-            hit_fraction: 0.0,
-            mismatches: 0,
-            note: "not traversed: too big".into(),
-            load: 1.0,
-        };
+        let mut row = Row::not_traversed("d", "kd-median", 10, "too big".into());
+        (row.build_ms, row.bytes, row.load) = (1.0, 99, 1.0);
         let md = markdown(&[row], "a CPU");
         assert!(
             md.contains("Host: a CPU; 1-minute load average 1.0 to 1.0"),

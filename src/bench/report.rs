@@ -7,9 +7,7 @@ use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use plotters::style::RGBColor;
-
-use super::chart::{log_lines, LogChart};
+use super::chart::{log_lines, LogChart, PALETTE};
 
 use super::{Dim, Measurement};
 
@@ -130,17 +128,6 @@ pub fn markdown(rows: &[Measurement]) -> String {
     }
     s
 }
-
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
-];
 
 /// Time per triangle against area, log-log, one curve per strategy; at
 /// each area the largest triangle count measured there.

@@ -15,6 +15,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::{Report, Row};
+use crate::bench::chart::PALETTE;
 use crate::bench::report::{write_error, ReportError};
 
 /// The fixed columns, then every metric in first-seen order.
@@ -652,17 +653,6 @@ fn pareto(points: &[Point]) -> Vec<usize> {
     front
 }
 
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
-];
-
 /// A log axis's tick label: short, whatever the decade.
 fn tick(v: f64) -> String {
     if (1e-2..1e4).contains(&v.abs()) {
@@ -690,22 +680,19 @@ fn plot(
     plot_on(
         &root,
         path,
-        caption,
-        x_desc,
-        y_desc,
+        [caption, x_desc, y_desc],
         points,
         front_per_series,
     )?;
     root.present().map_err(|x| e(&x))
 }
 
-/// `plot`'s chart, drawn into `area` (of the SVG at `path`).
+/// `plot`'s chart, drawn into `area` (of the SVG at `path`), with its
+/// caption and axis descriptions.
 fn plot_on(
     area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
     path: &Path,
-    caption: &str,
-    x_desc: &str,
-    y_desc: &str,
+    [caption, x_desc, y_desc]: [&str; 3],
     points: &[Point],
     front_per_series: bool,
 ) -> Result<(), ReportError> {
@@ -858,7 +845,7 @@ fn csg_points(report: &Report, scene: &str, x: Option<&str>, y: &str) -> Vec<Poi
             };
             (xv > 0.0).then(|| Point {
                 label: if voxels > 0.0 {
-                    fmt(voxels)
+                    format!("{voxels:.0}")
                 } else {
                     String::new()
                 },
@@ -912,9 +899,7 @@ pub fn write_csg_cost(dir: &Path, report: &Report) -> Result<(), ReportError> {
             plot_on(
                 &panels[4 * k + j],
                 &path,
-                &format!("csg {scene}"),
-                x_desc,
-                y_desc,
+                [&format!("csg {scene}"), x_desc, y_desc],
                 &csg_points(report, scene, x, y),
                 true,
             )?;
@@ -1058,6 +1043,49 @@ pub fn write_plots(dir: &Path, report: &Report) -> Result<(), ReportError> {
         &overall_points(report),
         true,
     )
+}
+
+/// One family's share of docs/accuracy, for its example (`cargo run
+/// --release --example accuracy_KNOB`): `KNOB.csv`, the family's plots and
+/// `KNOB.md` (the report's section under `title`) in `dir` (made if
+/// missing); returns what it wrote, for the example to say.
+pub fn write_family(
+    dir: &Path,
+    report: &Report,
+    knob: &str,
+    title: &str,
+) -> Result<String, ReportError> {
+    std::fs::create_dir_all(dir).map_err(|e| write_error(dir, e))?;
+    write_csv(&dir.join(format!("{knob}.csv")), report)?;
+    let plots = match knob {
+        "patches" => {
+            super::patches::write_plot(dir, report)?;
+            "patches.svg"
+        }
+        "csg" => {
+            super::csg::write_plot(dir, report)?;
+            write_csg_cost(dir, report)?;
+            "csg.svg, csg-cost.svg"
+        }
+        _ => "no plot",
+    };
+    let md = markdown(report);
+    let section = md
+        .split("\n## ")
+        .find(|s| s.starts_with(&format!("{knob}: ")))
+        .map(|s| format!("## {s}"))
+        .unwrap_or_default();
+    let notes: String = report.notes.iter().map(|n| format!("- {n}\n")).collect();
+    let text = format!(
+        "# {title}\n\n{} rows on {} ({}), {:.0} s; written by `cargo run --release --example accuracy_{knob}`.\n\n{section}\n{notes}",
+        report.rows.len(),
+        report.device,
+        report.driver,
+        report.wall_s
+    );
+    let path = dir.join(format!("{knob}.md"));
+    std::fs::write(&path, text).map_err(|e| write_error(&path, e))?;
+    Ok(format!("{0}/{knob}.csv, {knob}.md, {plots}", dir.display()))
 }
 
 /// Writes the CSV, the Markdown, the plots and the strips into `dir` (made
