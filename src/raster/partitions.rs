@@ -19,7 +19,10 @@ use ash::vk;
 use glam::DVec3;
 use gpu_allocator::MemoryLocation;
 
-use crate::constants::LOOP_BUDGET;
+use crate::constants::{
+    LOOP_BUDGET, PARTITION_COST_TEST, PARTITION_KD_STACK, PARTITION_LIST_CHUNKS,
+    PARTITION_NODE_CHUNKS,
+};
 use crate::gpu::buffer::Buffer;
 use crate::gpu::commands::{Submitter, Timer};
 use crate::gpu::descriptors::{DescriptorPool, Resource};
@@ -29,8 +32,8 @@ use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::ray::partition::{Flat, FlatKind, Hit, Triangles, Work};
 use crate::ray::Ray;
 
-/// `partition_common.glsl`'s KD_STACK: stack entries of the kd traversal.
-pub const KD_STACK: usize = 32;
+/// Stack entries of the kd traversal (`partition_common.glsl`'s KD_STACK).
+pub const KD_STACK: usize = PARTITION_KD_STACK as usize;
 /// Rays per batch (sizes the per-ray progress and stack buffers).
 pub const BATCH: usize = 32_768;
 /// Loop steps one invocation may run in one pass.
@@ -38,8 +41,17 @@ const BUDGET: u32 = (LOOP_BUDGET - 1000) as u32;
 /// The smallest budget that still makes progress after restoring a full
 /// kd stack.
 const MIN_BUDGET: u32 = 2 * KD_STACK as u32 + 4 * COST_TEST;
-/// `partition_common.glsl`'s COST_TEST.
-const COST_TEST: u32 = 5;
+/// Loop steps charged per triangle test (`partition_common.glsl`'s COST_TEST).
+const COST_TEST: u32 = PARTITION_COST_TEST;
+/// Storage-buffer bindings the index lists may span.
+pub const LIST_CHUNKS: usize = PARTITION_LIST_CHUNKS as usize;
+/// Storage-buffer bindings a tree's node records may span.
+pub const NODE_CHUNKS: usize = PARTITION_NODE_CHUNKS as usize;
+/// Most entries of one chunk: 2^30, within u32 indexing of any binding.
+const MAX_CHUNK_SHIFT: u32 = 30;
+/// Bytes of a list entry (u32) and of a node record (uvec4).
+const LIST_ENTRY: u64 = 4;
+const NODE_RECORD: u64 = 16;
 /// Pass counters per submission (one u32 each).
 const PASSES_PER_SUBMIT: u32 = 256;
 /// More passes than this means something is wrong, not slow.
@@ -48,7 +60,9 @@ const WORKGROUP: u32 = 64;
 const STATUS_DONE: u32 = 2;
 const STATUS_OVERFLOW: u32 = 3;
 const NO_HIT: u32 = u32::MAX;
-const BINDINGS: usize = 11;
+/// Header, node chunks (the grid: cell offsets, then a pad), list chunks.
+const STRUCTURE_BUFFERS: usize = 1 + NODE_CHUNKS + LIST_CHUNKS;
+const BINDINGS: usize = 7 + STRUCTURE_BUFFERS;
 
 /// `partition_common.glsl`'s PartitionRay.
 #[repr(C)]
@@ -90,6 +104,8 @@ struct Push {
     pass: u32,
     first: u32,
     tri_count: u32,
+    list_shift: u32,
+    node_shift: u32,
 }
 
 /// Which traversal a loaded structure runs.
@@ -186,10 +202,34 @@ impl Scratch {
     }
 }
 
-/// A loaded structure: its header, nodes or cell offsets, planes, lists.
+/// A loaded structure: its header, node records in chunks of 2^node_shift
+/// (or cell offsets), and its index lists in chunks of 2^list_shift
+/// entries (empty chunks padded).
 struct Loaded {
     kind: Kind,
-    buffers: [Buffer; 4],
+    buffers: [Buffer; STRUCTURE_BUFFERS],
+    shifts: Shifts,
+}
+
+/// log2 of the entries one chunk binding holds: list entries, node records.
+#[derive(Clone, Copy, Debug)]
+struct Shifts {
+    list: u32,
+    node: u32,
+}
+
+impl Shifts {
+    /// The most the device's binding range allows.
+    fn device(gpu: &Gpu) -> Shifts {
+        let shift = |bytes: u64| {
+            let entries = u64::from(gpu.info.max_storage_buffer_range) / bytes;
+            (63 - entries.max(1).leading_zeros()).min(MAX_CHUNK_SHIFT)
+        };
+        Shifts {
+            list: shift(LIST_ENTRY),
+            node: shift(NODE_RECORD),
+        }
+    }
 }
 
 /// First-hit queries over one triangle set on the GPU, through a structure
@@ -203,6 +243,9 @@ pub struct PartitionCaster {
     loaded: Loaded,
     scratch: Scratch,
     budget: u32,
+    /// Chunk sizes for the next load, and the device's largest.
+    shifts: Shifts,
+    device_shifts: Shifts,
 }
 
 fn bytes_or_pad<T: bytemuck::Pod>(v: &[T]) -> Vec<u8> {
@@ -231,6 +274,42 @@ fn fits(gpu: &Gpu, name: &str, bytes: usize) -> GpuResult<()> {
     Ok(())
 }
 
+/// `items` cut into one chunk a name, of 2^shift entries each (empty ones
+/// padded); refuses an array past all of them.
+fn chunks<T: bytemuck::Pod>(
+    what: &str,
+    names: &[&'static str],
+    items: &[T],
+    shift: u32,
+) -> GpuResult<Vec<(&'static str, Vec<u8>)>> {
+    let per = 1usize << shift;
+    let size = std::mem::size_of::<T>() as u64;
+    if items.len() > names.len() * per {
+        return Err(GpuError::Limit(format!(
+            "{what}: {} MiB exceed {} storage-buffer bindings of {} MiB",
+            (size * items.len() as u64).div_ceil(1 << 20),
+            names.len(),
+            (size * per as u64) >> 20
+        )));
+    }
+    Ok(names
+        .iter()
+        .enumerate()
+        .map(|(k, &name)| {
+            let part = items.get(k * per..).unwrap_or(&[]);
+            (name, bytes_or_pad(&part[..part.len().min(per)]))
+        })
+        .collect())
+}
+
+const LIST_NAMES: [&str; LIST_CHUNKS] = [
+    "partition lists 0",
+    "partition lists 1",
+    "partition lists 2",
+    "partition lists 3",
+];
+const NODE_NAMES: [&str; NODE_CHUNKS] = ["partition nodes 0", "partition nodes 1"];
+
 /// Uploads `lists` as storage buffers, all or none.
 fn upload(gpu: &Gpu, lists: &[(&str, Vec<u8>)]) -> GpuResult<Vec<Buffer>> {
     for (name, data) in lists {
@@ -251,21 +330,21 @@ fn upload(gpu: &Gpu, lists: &[(&str, Vec<u8>)]) -> GpuResult<Vec<Buffer>> {
     Ok(made)
 }
 
-fn load_flat(gpu: &Gpu, flat: Option<&Flat>, tri_count: u32) -> GpuResult<Loaded> {
+fn load_flat(gpu: &Gpu, flat: Option<&Flat>, tri_count: u32, shifts: Shifts) -> GpuResult<Loaded> {
+    let loaded = |kind, b: Vec<Buffer>| -> GpuResult<Loaded> {
+        Ok(Loaded {
+            kind,
+            buffers: b
+                .try_into()
+                .map_err(|_| GpuError::Limit("a buffer per structure array".into()))?,
+            shifts,
+        })
+    };
     let Some(flat) = flat else {
-        let b = upload(
-            gpu,
-            &[
-                ("partition header", vec![0; 96]),
-                ("partition nodes", vec![0; 16]),
-                ("partition planes", vec![0; 16]),
-                ("partition lists", vec![0; 16]),
-            ],
-        )?;
-        return Ok(Loaded {
-            kind: Kind::Brute,
-            buffers: b.try_into().map_err(|_| GpuError::Limit("four".into()))?,
-        });
+        let mut lists = vec![("partition header", vec![0; 96])];
+        lists.extend(chunks::<[u32; 4]>("", &NODE_NAMES, &[], shifts.node)?);
+        lists.extend(chunks::<u32>("", &LIST_NAMES, &[], shifts.list)?);
+        return loaded(Kind::Brute, upload(gpu, &lists)?);
     };
     if let Some(&bad) = flat.items.iter().find(|&&i| i >= tri_count) {
         return Err(GpuError::Limit(format!(
@@ -278,34 +357,35 @@ fn load_flat(gpu: &Gpu, flat: Option<&Flat>, tri_count: u32) -> GpuResult<Loaded
         res: [1; 4],
         pad: [0; 4],
     };
-    let (kind, nodes, planes) = match &flat.kind {
+    let (kind, nodes) = match &flat.kind {
         FlatKind::Grid { res, first } => {
             header.res = [res[0], res[1], res[2], 0];
-            (Kind::Grid, bytes_or_pad(first), vec![0; 16])
+            let offsets = vec![
+                (NODE_NAMES[0], bytes_or_pad(first)),
+                (NODE_NAMES[1], vec![0; 16]),
+            ];
+            (Kind::Grid, offsets)
         }
-        FlatKind::Tree { nodes, at, depth } => {
+        FlatKind::Tree { nodes, depth } => {
             if depth + 1 > KD_STACK {
                 return Err(GpuError::Limit(format!(
                     "a tree {depth} levels deep needs {} stack entries; the GPU traversal keeps {KD_STACK}",
                     depth + 1
                 )));
             }
-            (Kind::Tree, bytes_or_pad(nodes), bytes_or_pad(at))
+            let records = chunks("partition nodes", &NODE_NAMES, nodes, shifts.node)?;
+            (Kind::Tree, records)
         }
     };
-    let b = upload(
-        gpu,
-        &[
-            ("partition header", bytemuck::bytes_of(&header).to_vec()),
-            ("partition nodes", nodes),
-            ("partition planes", planes),
-            ("partition lists", bytes_or_pad(&flat.items)),
-        ],
-    )?;
-    Ok(Loaded {
-        kind,
-        buffers: b.try_into().map_err(|_| GpuError::Limit("four".into()))?,
-    })
+    let mut lists = vec![("partition header", bytemuck::bytes_of(&header).to_vec())];
+    lists.extend(nodes);
+    lists.extend(chunks(
+        "partition lists",
+        &LIST_NAMES,
+        &flat.items,
+        shifts.list,
+    )?);
+    loaded(kind, upload(gpu, &lists)?)
 }
 
 impl PartitionCaster {
@@ -351,7 +431,7 @@ impl PartitionCaster {
                 &bytes_or_pad(&v),
                 vk::BufferUsageFlags::STORAGE_BUFFER,
             )?);
-            parts.loaded = Some(load_flat(gpu, None, tri_count)?);
+            parts.loaded = Some(load_flat(gpu, None, tri_count, Shifts::device(gpu))?);
             parts.scratch = Some(Scratch::new(gpu)?);
             Ok(PartitionCaster {
                 pipelines: std::mem::take(&mut parts.pipelines),
@@ -362,6 +442,8 @@ impl PartitionCaster {
                 loaded: parts.loaded.take().expect("made"),
                 scratch: parts.scratch.take().expect("made"),
                 budget: BUDGET,
+                shifts: Shifts::device(gpu),
+                device_shifts: Shifts::device(gpu),
             })
         })();
         if made.is_err() {
@@ -374,7 +456,7 @@ impl PartitionCaster {
     /// or tree over this caster's triangles. Refuses a tree deeper than the
     /// traversal's fixed stack.
     pub fn load(&mut self, gpu: &Gpu, flat: Option<&Flat>) -> GpuResult<()> {
-        let loaded = load_flat(gpu, flat, self.tri_count)?;
+        let loaded = load_flat(gpu, flat, self.tri_count, self.shifts)?;
         let old = std::mem::replace(&mut self.loaded, loaded);
         for b in old.buffers {
             b.destroy(gpu);
@@ -387,6 +469,19 @@ impl PartitionCaster {
     /// which tests use to check that resuming changes nothing.
     pub fn set_budget(&mut self, steps: u32) {
         self.budget = steps.clamp(MIN_BUDGET, BUDGET);
+    }
+
+    /// List entries and node records one binding holds for the next
+    /// [`PartitionCaster::load`]: powers of two (rounded down), at least 1,
+    /// at most what the device's binding range allows (the default). Small
+    /// ones spread a small structure over several bindings, which tests use
+    /// to check that chunking changes nothing.
+    pub fn set_chunks(&mut self, list_entries: u32, node_records: u32) {
+        let shift = |n: u32| 31 - n.max(1).leading_zeros();
+        self.shifts = Shifts {
+            list: shift(list_entries).min(self.device_shifts.list),
+            node: shift(node_records).min(self.device_shifts.node),
+        };
     }
 
     /// The first hit of every ray within `t < t_max` (each ray's `t` is in
@@ -412,8 +507,7 @@ impl PartitionCaster {
         out: &mut Cast,
     ) -> GpuResult<()> {
         let s = &self.scratch;
-        let l = &self.loaded.buffers;
-        let resources = [
+        let resources: Vec<Resource> = [
             &s.rays,
             &self.tris,
             &s.progress,
@@ -421,12 +515,11 @@ impl PartitionCaster {
             &s.stack_range,
             &s.stack_node,
             &s.counters,
-            &l[0],
-            &l[1],
-            &l[2],
-            &l[3],
         ]
-        .map(Resource::Buffer);
+        .into_iter()
+        .chain(&self.loaded.buffers)
+        .map(Resource::Buffer)
+        .collect();
         let pipe = &self.pipelines[match self.loaded.kind {
             Kind::Brute => 0,
             Kind::Grid => 1,
@@ -485,6 +578,8 @@ impl PartitionCaster {
                             pass: p,
                             first: u32::from(first_pass + p == 0),
                             tri_count: self.tri_count,
+                            list_shift: self.loaded.shifts.list,
+                            node_shift: self.loaded.shifts.node,
                         };
                         pipe.push(gpu, cmd, vk::ShaderStageFlags::COMPUTE, &push);
                         // SAFETY: recording state; bound compute pipeline and set.
