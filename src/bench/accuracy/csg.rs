@@ -455,34 +455,6 @@ pub fn standalone(renderer: &mut Renderer, plan: &Plan) -> GpuResult<Report> {
     Ok(report)
 }
 
-/// The family's rows as a Markdown table.
-pub fn markdown(report: &Report) -> String {
-    use std::fmt::Write;
-    let mut s = String::from(
-        "| scene | rendering | strategy | voxels | differing px | mean depth error | max depth error | bytes | GPU ms |\n|---|---|---|---|---|---|---|---|---|\n",
-    );
-    for r in report.rows.iter().filter(|r| r.knob == "csg") {
-        let m = |k| r.metric(k).unwrap_or(f64::NAN);
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {:.4} | {:.4} | {} | {:.2} |",
-            r.scene,
-            r.setting,
-            r.strategy,
-            m("voxels"),
-            m("differing_px"),
-            m("mean_depth_error"),
-            m("max_depth_error"),
-            m("bytes"),
-            r.time_ms.unwrap_or(f64::NAN)
-        );
-    }
-    for n in &report.notes {
-        let _ = writeln!(s, "\n- {n}");
-    }
-    s
-}
-
 /// `csg.svg`: mean depth error (left) and differing pixels (right) against
 /// the voxel resolution, one series per scene and rendering.
 pub fn write_plot(dir: &Path, report: &Report) -> Result<(), ReportError> {
