@@ -41,28 +41,13 @@ void main() {
     }
     DRay r = primary_ray(double(g.x) + 0.5LF, double(y) + 0.5LF);
     uvec4 it = items[s.item];
-    vec3 normal;
-    vec3 face;
-    if (it.x == RAY_ITEM_TRIANGLE) {
-        RayTriangle tri = triangles[it.y];
-        double t;
-        dvec3 w;
-        // The same test as the cast pass, so it hits again.
-        triangle_hit(r, triangle_vertices(tri), 0.0LF, 1.0000000000000002LF, t, w);
-        vec3 n = vec3(w.x) * tri.n0.xyz + vec3(w.y) * tri.n1.xyz + vec3(w.z) * tri.n2.xyz;
-        face = tri.face.xyz;
-        normal = length(n) > 0.0 ? normalize(n) : face;
-    } else {
-        double t;
-        vec3 n;
-        solid_first_hit(solids[it.y], r, 0.0LF, t, n);
-        normal = n;
-        face = n;
-    }
+    dvec3 normal;
+    dvec3 face;
+    hit_normals(r, s, it, 0.0LF, normal, face);
 #ifdef RAY_SHADOWS
     ray_mask = masks[g.y * pc.width + g.x];
 #endif
-    vec3 p = vec3(r.origin + r.dir * s.t);
-    vec3 color = light_point(p, normal, face, it.w);
+    vec3 p = vec3(ray_at(r, s.t));
+    vec3 color = light_point(p, vec3(normal), vec3(face), it.w);
     imageStore(target, px, vec4(clamp(color, 0.0, 1.0), 1.0));
 }

@@ -3,11 +3,16 @@
 // moved off the surface, toward every light that casts shadows; a light
 // whose ray meets any item of the chunk strictly before it is marked
 // blocked in the pixel's mask (bit = light index), as ray::trace::lit.
+// With RAY_TRACE the hit is that of the pixel's current leg.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "trazo_constants.glsl"
 #define RAY_BINDING 0
 #include "ray_scene.glsl"
+#ifdef RAY_TRACE
+#define RAY_TRACE_BINDING 10
+#include "ray_trace.glsl"
+#endif
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
@@ -54,7 +59,7 @@ bool blocked_by_solids(DRay r, double t_max) {
             continue;
         }
         double t;
-        vec3 n;
+        dvec3 n;
         if (solid_first_hit(solids[it.y], r, 0.0LF, t, n) && t < t_max) {
             return true;
         }
@@ -76,9 +81,15 @@ void main() {
     uint mask = (pc.first & RAY_WALK_FIRST) != 0u ? 0u : masks[i];
     RayState s = states[i];
     if (s.item != 0xffffffffu) {
+#ifdef RAY_TRACE
+        RayLeg leg;
+        current_leg(i, g.x, pc.slice_row0 + g.y, false, leg);
+        DRay r = DRay(leg.origin.xyz, leg.dir.xyz);
+#else
         DRay r = primary_ray(double(g.x) + 0.5LF, double(pc.slice_row0 + g.y) + 0.5LF);
-        dvec3 p = r.origin + r.dir * s.t;
-        dvec3 face = dvec3(s.face.xyz);
+#endif
+        dvec3 p = ray_at(r, s.t);
+        dvec3 face = dvec3(s.face[0], s.face[1], s.face[2]);
         // pc.background holds the light count here.
         for (uint l = 0u; l < pc.background; ++l) {
             dvec4 sl = shadow_lights[l];

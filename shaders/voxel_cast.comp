@@ -66,7 +66,7 @@ void main() {
                 s.pad |= face & VOXEL_TRUNCATED;
             }
         } else {
-            vec3 n;
+            dvec3 n;
             if (solid_first_hit(solids[it.y], r, 0.0LF, t, n) && t < limit && ray_beats(t, item, s)) {
                 s.t = t;
                 s.item = item;

@@ -40,18 +40,19 @@ void main() {
         double t;
         dvec3 w;
         triangle_hit(r, triangle_vertices(tri), 0.0LF, 1.0000000000000002LF, t, w);
-        vec3 n = vec3(w.x) * tri.n0.xyz + vec3(w.y) * tri.n1.xyz + vec3(w.z) * tri.n2.xyz;
-        face = tri.face.xyz;
+        vec3 n = vec3(w.x) * vec3(tri.n0.xyz) + vec3(w.y) * vec3(tri.n1.xyz)
+            + vec3(w.z) * vec3(tri.n2.xyz);
+        face = vec3(tri.face.xyz);
         normal = length(n) > 0.0 ? normalize(n) : face;
     } else if (it.x == VOXEL_ITEM) {
         normal = voxel_normal(voxel_objects[it.y], s.pad & ~VOXEL_TRUNCATED);
         face = normal;
     } else {
         double t;
-        vec3 n;
+        dvec3 n;
         solid_first_hit(solids[it.y], r, 0.0LF, t, n);
-        normal = n;
-        face = n;
+        normal = vec3(n);
+        face = normal;
     }
     vec3 p = vec3(r.origin + r.dir * s.t);
     vec3 color = light_point(p, normal, face, it.w);

@@ -123,12 +123,11 @@ fn rasterizers_refuse_mirrors_and_unblended_refraction_by_name() {
             .render_mesh(name, &blended, Variant::Specialised)
             .unwrap_or_else(|e| panic!("{name}: {e}"));
     }
-    // The GPU ray caster casts no secondary rays yet: it refuses too.
-    for (scene, what) in [(&mirror, "mirrors (kr)"), (&glass, "refraction (eta)")] {
-        match g.inner().render_mesh("rays", scene, Variant::Specialised) {
-            Err(GpuError::Unsupported { reason, .. }) => assert!(reason.contains(what), "{reason}"),
-            other => panic!("rays: {what} not refused: {:?}", other.map(|_| ())),
-        }
+    // The GPU ray caster traces them (tests below).
+    for scene in [&mirror, &glass] {
+        rays(&mut g)
+            .render_mesh("rays", scene, Variant::Specialised)
+            .unwrap();
     }
 }
 
@@ -332,4 +331,195 @@ fn the_shadows_example_casts_the_host_s_shadow_rays_on_the_gpu() {
     eprintln!("shadows.toml: coverage {coverage}, shading {shading}");
     assert!(passes.contains(&"shadow rays".to_string()));
     assert_eq!((coverage, shading), (0, 0));
+}
+
+// ---- Secondary rays on the GPU (`rays`) against the host tracer ----
+
+/// A checkered floor of exact tiles under a directional light (shadowing
+/// when `shadows`), `depth` bounces, and `body` (materials and objects).
+fn traced_scene(depth: u32, shadows: bool, body: &str) -> String {
+    let mut s = format!(
+        "width = 48\nheight = 36\nbackground = [10, 20, 40]\n\
+         [camera]\ntype = \"look-at\"\nprojection = \"perspective\"\n\
+         eye = [0.6, 2.4, 4.2]\ncenter = [0.0, 0.4, 0.0]\nwindow = [-1.2, -0.9, 1.2, 0.9]\nnear = 2.0\nfar = 20.0\n\
+         [rays]\ndepth = {depth}\n\
+         [[lights]]\ntype = \"directional\"\ndirection = [-0.4, -1.0, -0.5]\nintensity = [0.8, 0.8, 0.75]\nshadows = {shadows}\n\
+         [materials.light]\nkd = [0.8, 0.8, 0.75]\n[materials.dark]\nkd = [0.3, 0.1, 0.1]\n\
+         [materials.red]\nka = [0.5, 0.1, 0.1]\nkd = [0.8, 0.1, 0.1]\nks = [0.4, 0.4, 0.4]\nns = 20\n\
+         [materials.mirror]\nka = [0.02, 0.02, 0.02]\nkd = [0.05, 0.05, 0.06]\nkr = 0.85\n\
+         [materials.glass]\nka = [0.02, 0.02, 0.02]\nkd = [0.02, 0.02, 0.02]\nks = [0.5, 0.5, 0.5]\nns = 60\nkr = 0.1\nkt = 0.85\neta = 1.5\n\
+         [materials.solid-glass]\nka = [0.02, 0.02, 0.02]\nkd = [0.02, 0.02, 0.02]\nkt = 0.9\neta = 1.5\n\
+         [materials.air]\nka = [0.0, 0.0, 0.0]\nkd = [0.0, 0.0, 0.0]\nkt = 1.0\neta = 1.0\n\
+         {body}"
+    );
+    for i in 0..4 {
+        for j in 0..4 {
+            let m = if (i + j) % 2 == 0 { "light" } else { "dark" };
+            let (x, z) = (-1.5 + f64::from(i), -1.5 + f64::from(j));
+            s += &format!(
+                "[[objects]]\nname = \"tile\"\nmaterial = \"{m}\"\n\
+                 shape = {{ type = \"box\", size = [1.0, 0.1, 1.0] }}\n\
+                 transforms = [{{ translate = [{x:?}, -0.05, {z:?}] }}]\n"
+            );
+        }
+    }
+    s
+}
+
+const BALL: &str = "[[objects]]\nname = \"ball\"\nmaterial = \"red\"\n\
+    shape = { type = \"sphere\", radius = 0.35 }\ntransforms = [{ translate = [-0.7, 0.35, 0.3] }]\n\
+    [[objects]]\nname = \"crate\"\nmaterial = \"red\"\nmesh = { type = \"box\", size = [0.4, 0.4, 0.4] }\n\
+    transforms = [{ rotate_y = 30 }, { translate = [0.9, 0.2, 0.5] }]\n";
+
+const MIRROR: &str = "[[objects]]\nname = \"mirror\"\nmaterial = \"mirror\"\n\
+    shape = { type = \"box\", size = [3.0, 1.6, 0.1] }\n\
+    transforms = [{ rotate_y = 10 }, { translate = [0.0, 0.8, -1.3] }]\n";
+
+const GLASS_BALL: &str = "[[objects]]\nname = \"glass\"\nmaterial = \"glass\"\n\
+    shape = { type = \"sphere\", radius = 0.55 }\ntransforms = [{ translate = [0.1, 0.55, 0.2] }]\n";
+
+/// What the GPU's traced image does against the host tracer's.
+#[derive(Debug, Default, PartialEq)]
+struct Traced {
+    coverage: usize,
+    /// Covered pixels beyond SHADING_BOUND, away from the host's lighting
+    /// edges.
+    beyond: usize,
+    /// Pixels at the host's lighting edges, and the largest channel
+    /// difference elsewhere.
+    edges: usize,
+    max_diff: u8,
+}
+
+fn traced_against_host(
+    g: &mut common::Gpu,
+    scene: &trazo::scene::space::Scene3D,
+) -> (Traced, Vec<String>, image::RgbaImage) {
+    let frame = rays(g)
+        .render_mesh("rays", scene, Variant::Specialised)
+        .unwrap();
+    let host = render(scene);
+    let mut out = Traced::default();
+    for (i, (a, b)) in frame
+        .frame
+        .image
+        .pixels()
+        .zip(host.image.pixels())
+        .enumerate()
+    {
+        let d = a.0.iter().zip(b.0).map(|(x, y)| x.abs_diff(y)).max().unwrap();
+        if (a.0 != scene.background) != (host.object[i] != u32::MAX) {
+            out.coverage += 1;
+        } else if host.lighting_edge[i] {
+            out.edges += 1;
+        } else {
+            out.max_diff = out.max_diff.max(d);
+            if d > trazo::compare::SHADING_BOUND {
+                out.beyond += 1;
+            }
+        }
+    }
+    let mut passes: Vec<String> = frame.frame.passes.iter().map(|p| p.pass.clone()).collect();
+    passes.dedup();
+    (out, passes, frame.frame.image)
+}
+
+fn assert_traced(name: &str, t: &Traced) {
+    eprintln!("{name}: {t:?}");
+    assert_eq!((t.coverage, t.beyond), (0, 0), "{name}: {t:?}");
+}
+
+#[test]
+fn gpu_mirrors_agree_with_the_host_tracer_shadow_rays_seen_in_them_included() {
+    let mut g = common::gpu();
+    for shadows in [false, true] {
+        let s = common::mesh_scene(&traced_scene(2, shadows, &format!("{MIRROR}{BALL}")));
+        let (t, passes, _) = traced_against_host(&mut g, &s);
+        assert_traced(&format!("mirror, shadows {shadows}"), &t);
+        let expect: &[&str] = if shadows {
+            &["geometry (cpu)", "cast", "shadow rays", "shade"]
+        } else {
+            &["geometry (cpu)", "cast", "shade"]
+        };
+        assert_eq!(passes, expect);
+    }
+}
+
+#[test]
+fn gpu_refraction_agrees_with_the_host_tracer_at_every_depth() {
+    let mut g = common::gpu();
+    // A glass ball (mirror and refraction both: 2^(d+1) - 1 waves) on the
+    // checkered floor, at depths 0, 1 and 3.
+    for depth in [0, 1, 3] {
+        let s = common::mesh_scene(&traced_scene(depth, true, &format!("{GLASS_BALL}{BALL}")));
+        let (t, _, _) = traced_against_host(&mut g, &s);
+        assert_traced(&format!("glass ball, depth {depth}"), &t);
+    }
+}
+
+#[test]
+fn gpu_nested_media_and_the_deepest_chain_agree_with_the_host_tracer() {
+    let mut g = common::gpu();
+    // An air bubble in a glass ball in a glass ball of the same index, at
+    // the most bounces a scene may ask for (a chain: no material both
+    // mirrors and refracts).
+    let nested = format!(
+        "{BALL}[[objects]]\nname = \"outer\"\nmaterial = \"solid-glass\"\n\
+         shape = {{ type = \"sphere\", radius = 0.7 }}\ntransforms = [{{ translate = [0.1, 0.7, 0.0] }}]\n\
+         [[objects]]\nname = \"inner\"\nmaterial = \"solid-glass\"\n\
+         shape = {{ type = \"sphere\", radius = 0.45 }}\ntransforms = [{{ translate = [0.15, 0.7, 0.05] }}]\n\
+         [[objects]]\nname = \"bubble\"\nmaterial = \"air\"\n\
+         mesh = {{ type = \"sphere\", radius = 0.2 }}\ntransforms = [{{ translate = [0.2, 0.75, 0.1] }}]\n"
+    );
+    let s = common::mesh_scene(&traced_scene(MAX_DEPTH, false, &nested));
+    assert_eq!(trazo::raster::rays::waves(&s), MAX_DEPTH + 1);
+    let (t, _, _) = traced_against_host(&mut g, &s);
+    assert_traced("nested media, depth 8", &t);
+}
+
+#[test]
+fn an_eta_one_slab_changes_no_gpu_pixel_but_its_coverage() {
+    let mut g = common::gpu();
+    // Kt = 1, eta = 1 and no local light: the same ray goes on past it, so
+    // every pixel is the image without the slab, bit for bit; only which
+    // object the primary ray met first differs.
+    let slab = "[[objects]]\nname = \"slab\"\nmaterial = \"air\"\n\
+        shape = { type = \"box\", size = [1.6, 0.3, 1.6] }\ntransforms = [{ rotate_y = 25 }, { translate = [0.2, 0.4, 0.3] }]\n";
+    let base = common::mesh_scene(&traced_scene(3, false, BALL));
+    let with = common::mesh_scene(&traced_scene(3, false, &format!("{BALL}{slab}")));
+    let (_, plain, a) = traced_against_host(&mut g, &base);
+    let (t, passes, b) = traced_against_host(&mut g, &with);
+    assert_traced("eta 1 slab", &t);
+    assert_eq!(plain, passes);
+    assert!(render(&with).object.contains(&18), "the slab is in view");
+    common::assert_same("eta-one", ("without", &a), ("with the slab", &b));
+}
+
+#[test]
+fn gpu_total_internal_reflection_in_a_glass_block_agrees_with_the_host() {
+    use trazo::ray::trace::{Crossing, Leg, Tracer};
+    let block = "[[objects]]\nname = \"block\"\nmaterial = \"solid-glass\"\n\
+        shape = { type = \"box\", size = [1.2, 0.8, 1.2] }\ntransforms = [{ rotate_y = 40 }, { rotate_x = 15 }, { translate = [0.0, 0.6, 0.0] }]\n";
+    let s = common::mesh_scene(&traced_scene(4, false, &format!("{BALL}{block}")));
+    // Some primary rays are totally reflected inside the block.
+    let tracer = Tracer::new(&s);
+    let inverse = s.camera.clip_from_relative().inverse();
+    let mut tir = 0;
+    for y in 0..s.height {
+        for x in 0..s.width {
+            let ray = trazo::ray::cast::primary(&s, &inverse, f64::from(x) + 0.5, f64::from(y) + 0.5);
+            let leg = Leg {
+                ray,
+                t_min: 0.0,
+                t_max: 1.0,
+                primary: true,
+            };
+            let path = tracer.transmitted_path(leg, 4);
+            tir += usize::from(path.iter().any(|(_, c)| matches!(c, Some(Crossing::Reflected(..)))));
+        }
+    }
+    assert!(tir > 20, "{tir}");
+    let mut g = common::gpu();
+    let (t, _, _) = traced_against_host(&mut g, &s);
+    assert_traced(&format!("glass block ({tir} pixels reflect totally)"), &t);
 }

@@ -94,6 +94,13 @@ vec3 surface_texel = vec3(1.0);
 #endif
 
 vec3 toward_viewer(vec3 p) {
+#ifdef RAY_SEEN_FROM
+    // Ray casters: a secondary ray's hit is lit as seen from where the ray
+    // came from (w = 1: xyz is that unit direction; w = 0: the camera).
+    if (RAY_SEEN_FROM.w != 0.0) {
+        return RAY_SEEN_FROM.xyz;
+    }
+#endif
     if (viewer.w == 0.0) {
         return viewer.xyz;
     }

@@ -7,10 +7,13 @@ struct RayTriangle {
     dvec4 v0;
     dvec4 v1;
     dvec4 v2;
-    vec4 n0;
-    vec4 n1;
-    vec4 n2;
-    vec4 face;
+    // Unit vertex normals and the unit face normal, in f64 as the host's
+    // (ray::world::Placed), so secondary rays leave in the host's
+    // directions bit for bit.
+    dvec4 n0;
+    dvec4 n1;
+    dvec4 n2;
+    dvec4 face;
 };
 
 // A primitive leaf: canonical space from camera-relative space (the
@@ -22,19 +25,18 @@ struct RayLeaf {
     dvec4 inv2;
     dvec4 inv3;
     dvec4 params;
-    vec4 normal0;
-    vec4 normal1;
-    vec4 normal2;
-    vec4 pad;
+    dvec4 normal0;
+    dvec4 normal1;
+    dvec4 normal2;
 };
 
 // Pixel state between passes: the nearest hit's t and item, and its unit
-// geometric normal (what shadow rays leave the surface along).
+// geometric normal in f64 (what shadow rays leave the surface along).
 struct RayState {
     double t;
     uint item;
     uint pad;
-    vec4 face;
+    double face[3];
 };
 
 layout(std430, set = 0, binding = RAY_BINDING) readonly buffer RayParams {
@@ -74,6 +76,12 @@ layout(push_constant) uniform RayPush {
     uint item_count;
     uint background; // RGBA8
     uint first;      // 1 on the first cast dispatch of a slice
+#ifdef RAY_TRACE
+    uint wave;       // secondary rays: the wave (0: the primary rays)
+    uint legs;       // pending legs a pixel may hold
+    uint depth;      // the scene's bounces
+    uint pad_trace;
+#endif
 } pc;
 
 #include "ray_triangle.glsl"
@@ -101,6 +109,32 @@ DRay primary_ray(double x, double y) {
 
 dvec3[3] triangle_vertices(RayTriangle tri) {
     return dvec3[3](tri.v0.xyz, tri.v1.xyz, tri.v2.xyz);
+}
+
+// A triangle hit's unit shading normal and unit face normal, as
+// ray::world's Hit: the vertex normals blended by the weights (glam's
+// order, unfused), made unit, or the face normal where that fails.
+void triangle_normals(RayTriangle tri, dvec3 w, out dvec3 normal, out dvec3 face) {
+    precise dvec3 n = tri.n0.xyz * w.x + tri.n1.xyz * w.y + tri.n2.xyz * w.z;
+    face = tri.face.xyz;
+    normal = glam_normalizable(n) ? glam_normalize(n) : face;
+}
+
+// The unit shading and face normals of the hit in state `s` (item `it`) of
+// ray `r` cast from t_min, found again from its item alone by the cast's
+// own test, in f64 as the host's Hit.
+void hit_normals(DRay r, RayState s, uvec4 it, double t_min, out dvec3 normal, out dvec3 face) {
+    double t;
+    if (it.x == RAY_ITEM_TRIANGLE) {
+        RayTriangle tri = triangles[it.y];
+        dvec3 w;
+        // The same test, so the same t and weights (no upper limit).
+        triangle_hit(r, triangle_vertices(tri), t_min, RAY_INF, t, w);
+        triangle_normals(tri, w, normal, face);
+    } else {
+        solid_first_hit(solids[it.y], r, t_min, t, normal);
+        face = normal;
+    }
 }
 
 // Whether the ray meets box `b` at some t in [0, limit] (slabs; a ray
@@ -133,7 +167,9 @@ dvec3 offset_origin(dvec3 p, dvec3 n, dvec3 dir) {
     dvec3 a = abs(p);
     double scale = max(max(max(a.x, a.y), a.z), 1.0LF);
     precise double eps = 1e-9LF * scale;
-    return dot(dir, n) >= 0.0LF ? p + n * eps : p - n * eps;
+    precise dvec3 up = p + n * eps;
+    precise dvec3 down = p - n * eps;
+    return dot3(dir, n) >= 0.0LF ? up : down;
 }
 
 // The first hit's bound: just past the back plane (t = 1) before any hit,

@@ -11,15 +11,35 @@
 const double RAY_INF = 1.0e300LF;
 const double DBL_EPS = 2.220446049250313e-16LF;
 
+// glam's DVec3::dot, in its order and unfused.
+double dot3(dvec3 a, dvec3 b) {
+    precise double d = a.x * b.x + a.y * b.y + a.z * b.z;
+    return d;
+}
+
+// glam's normalize: v times the reciprocal of its length.
+dvec3 glam_normalize(dvec3 v) {
+    precise double rcp = 1.0LF / sqrt(dot3(v, v));
+    precise dvec3 u = v * rcp;
+    return u;
+}
+
+// Whether glam's try_normalize succeeds (the reciprocal is finite, > 0).
+bool glam_normalizable(dvec3 v) {
+    precise double rcp = 1.0LF / sqrt(dot3(v, v));
+    return rcp > 0.0LF && !isinf(rcp);
+}
+
 struct Span {
     double t0;
     double t1;
-    vec3 n0;
-    vec3 n1;
+    dvec3 n0;
+    dvec3 n1;
 };
 
 dvec3 ray_at(DRay r, double t) {
-    return r.origin + r.dir * t;
+    precise dvec3 p = r.origin + r.dir * t;
+    return p;
 }
 
 // ---- polynomial roots (ray::poly) ----
@@ -118,20 +138,24 @@ int quartic_roots(double c[5], double lo, double hi, out double roots[4]) {
 
 // ---- primitives (ray::shape), in canonical space ----
 
-vec3 unit_or_zero(dvec3 v) {
-    double l = length(v);
-    return l > 0.0LF && l < RAY_INF ? vec3(v / l) : vec3(0.0);
+// glam's normalize_or_zero (v times the reciprocal of its length, zero
+// where that is not finite and positive), unfused, in f64.
+dvec3 unit_or_zero(dvec3 v) {
+    precise double rcp = 1.0LF / sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
+    precise dvec3 u = v * rcp;
+    return rcp > 0.0LF && !isinf(rcp) ? u : dvec3(0.0LF);
 }
 
 // The outward normal of a quadric leaf at canonical point p.
-vec3 quadric_normal(dvec3 p, uint kind) {
+dvec3 quadric_normal(dvec3 p, uint kind) {
     if (kind == RAY_LEAF_SPHERE) {
         return unit_or_zero(p);
     }
     if (kind == RAY_LEAF_CYLINDER) {
         return unit_or_zero(dvec3(p.x, 0.0LF, p.z));
     }
-    return unit_or_zero(dvec3(p.x, 0.5LF * (0.5LF * (1.0LF - p.y)), p.z));
+    precise double k = 0.5LF * (0.5LF * (1.0LF - p.y));
+    return unit_or_zero(dvec3(p.x, k, p.z));
 }
 
 // Spans where a t^2 + b t + c <= 0; `kind` picks the gradient.
@@ -139,20 +163,20 @@ int quadric_spans(double a, double b, double c, DRay r, uint kind, out Span s[2]
     if (a == 0.0LF) {
         if (b == 0.0LF) {
             if (c <= 0.0LF) {
-                s[0] = Span(-RAY_INF, RAY_INF, vec3(0.0), vec3(0.0));
+                s[0] = Span(-RAY_INF, RAY_INF, dvec3(0.0LF), dvec3(0.0LF));
                 return 1;
             }
             return 0;
         }
         double t = -c / b;
-        vec3 n = quadric_normal(ray_at(r, t), kind);
-        s[0] = b > 0.0LF ? Span(-RAY_INF, t, vec3(0.0), n) : Span(t, RAY_INF, n, vec3(0.0));
+        dvec3 n = quadric_normal(ray_at(r, t), kind);
+        s[0] = b > 0.0LF ? Span(-RAY_INF, t, dvec3(0.0LF), n) : Span(t, RAY_INF, n, dvec3(0.0LF));
         return 1;
     }
     precise double disc = b * b - 4.0LF * a * c;
     if (disc <= 0.0LF) {
         if (a < 0.0LF) {
-            s[0] = Span(-RAY_INF, RAY_INF, vec3(0.0), vec3(0.0));
+            s[0] = Span(-RAY_INF, RAY_INF, dvec3(0.0LF), dvec3(0.0LF));
             return 1;
         }
         return 0;
@@ -166,14 +190,14 @@ int quadric_spans(double a, double b, double c, DRay r, uint kind, out Span s[2]
         t0 = t1;
         t1 = tmp;
     }
-    vec3 m0 = quadric_normal(ray_at(r, t0), kind);
-    vec3 m1 = quadric_normal(ray_at(r, t1), kind);
+    dvec3 m0 = quadric_normal(ray_at(r, t0), kind);
+    dvec3 m1 = quadric_normal(ray_at(r, t1), kind);
     if (a > 0.0LF) {
         s[0] = Span(t0, t1, m0, m1);
         return 1;
     }
-    s[0] = Span(-RAY_INF, t0, vec3(0.0), m0);
-    s[1] = Span(t1, RAY_INF, m1, vec3(0.0));
+    s[0] = Span(-RAY_INF, t0, dvec3(0.0LF), m0);
+    s[1] = Span(t1, RAY_INF, m1, dvec3(0.0LF));
     return 2;
 }
 
@@ -181,10 +205,10 @@ int quadric_spans(double a, double b, double c, DRay r, uint kind, out Span s[2]
 bool slab(DRay r, int axis, double lo, double hi, out Span s) {
     double o = r.origin[axis];
     double d = r.dir[axis];
-    vec3 n = vec3(0.0);
-    n[axis] = 1.0;
+    dvec3 n = dvec3(0.0LF);
+    n[axis] = 1.0LF;
     if (d == 0.0LF) {
-        s = Span(-RAY_INF, RAY_INF, vec3(0.0), vec3(0.0));
+        s = Span(-RAY_INF, RAY_INF, dvec3(0.0LF), dvec3(0.0LF));
         return o >= lo && o <= hi;
     }
     double ta = (lo - o) / d;
@@ -211,10 +235,11 @@ double torus_f(dvec3 p, double big2, double r2) {
     return s * s - 4.0LF * big2 * (p.x * p.x + p.z * p.z);
 }
 
-vec3 torus_normal(dvec3 p, double big2, double r2) {
-    precise double s = dot(p, p) + big2 - r2;
-    return unit_or_zero(dvec3(4.0LF * p.x * (s - 2.0LF * big2), 4.0LF * p.y * s,
-                              4.0LF * p.z * (s - 2.0LF * big2)));
+dvec3 torus_normal(dvec3 p, double big2, double r2) {
+    precise double s = dot3(p, p) + big2 - r2;
+    precise dvec3 g = dvec3(4.0LF * p.x * (s - 2.0LF * big2), 4.0LF * p.y * s,
+                            4.0LF * p.z * (s - 2.0LF * big2));
+    return unit_or_zero(g);
 }
 
 int torus_spans(DRay r, double major, double minor, out Span s[2]) {
@@ -280,7 +305,7 @@ void leaf_spans(uint kind, dvec2 params, DRay r, int top) {
     if (kind == RAY_LEAF_SPHERE) {
         n = quadric_spans(dot(d, d), 2.0LF * dot(o, d), dot(o, o) - 1.0LF, r, kind, s);
     } else if (kind == RAY_LEAF_BOX) {
-        Span acc = Span(-RAY_INF, RAY_INF, vec3(0.0), vec3(0.0));
+        Span acc = Span(-RAY_INF, RAY_INF, dvec3(0.0LF), dvec3(0.0LF));
         n = 1;
         for (int axis = 0; axis < 3 && n == 1; ++axis) {
             Span sl;
@@ -317,13 +342,13 @@ void leaf_spans(uint kind, dvec2 params, DRay r, int top) {
     } else if (kind == RAY_LEAF_HALF_SPACE) {
         if (d.y == 0.0LF) {
             if (o.y <= 0.0LF) {
-                s[0] = Span(-RAY_INF, RAY_INF, vec3(0.0), vec3(0.0));
+                s[0] = Span(-RAY_INF, RAY_INF, dvec3(0.0LF), dvec3(0.0LF));
                 n = 1;
             }
         } else {
             double t = -o.y / d.y;
-            s[0] = d.y > 0.0LF ? Span(-RAY_INF, t, vec3(0.0), vec3(0.0, 1.0, 0.0))
-                               : Span(t, RAY_INF, vec3(0.0, 1.0, 0.0), vec3(0.0));
+            s[0] = d.y > 0.0LF ? Span(-RAY_INF, t, dvec3(0.0LF), dvec3(0.0LF, 1.0LF, 0.0LF))
+                               : Span(t, RAY_INF, dvec3(0.0LF, 1.0LF, 0.0LF), dvec3(0.0LF));
             n = 1;
         }
     } else {
@@ -361,7 +386,7 @@ void combine(uint op, int a) {
     bool in_b = false;
     bool open = false;
     double open_t = 0.0LF;
-    vec3 open_n = vec3(0.0);
+    dvec3 open_n = dvec3(0.0LF);
     while (ia < end_a || ib < end_b) {
         double ta = ia < end_a ? boundary_t(a, ia) : 1.0e301LF;
         double tb = ib < end_b ? boundary_t(b, ib) : 1.0e301LF;
@@ -370,7 +395,7 @@ void combine(uint op, int a) {
         // The group at t: at most an exit and an entry per operand.
         bool g_left[4];
         bool g_entering[4];
-        vec3 g_normal[4];
+        dvec3 g_normal[4];
         int g = 0;
         while (ia < end_a && boundary_t(a, ia) == t) {
             Span sp = stack_spans[a][ia >> 1];
@@ -401,7 +426,7 @@ void combine(uint op, int a) {
                     break;
                 }
             }
-            vec3 n = g_normal[pick];
+            dvec3 n = g_normal[pick];
             if (op == RAY_OP_DIFFERENCE && !g_left[pick]) {
                 n = -n;
             }
@@ -423,10 +448,17 @@ void combine(uint op, int a) {
     stack_count[a] = out_n;
 }
 
+// A leaf's normal n mapped to camera-relative space and made unit
+// (ray::csg's map: the normal matrix times n, glam's column order).
+dvec3 to_parent_normal(RayLeaf leaf, dvec3 n) {
+    precise dvec3 m = leaf.normal0.xyz * n.x + leaf.normal1.xyz * n.y + leaf.normal2.xyz * n.z;
+    return unit_or_zero(m);
+}
+
 // The first crossing strictly after t_min of solid `solid` along the
 // camera-relative ray `r` (entering a span, or leaving one the ray starts
 // in), with its outward unit normal.
-bool solid_first_hit(uvec4 solid, DRay r, double t_min, out double t, out vec3 n) {
+bool solid_first_hit(uvec4 solid, DRay r, double t_min, out double t, out dvec3 n) {
     int top = 0;
     for (uint k = 0u; k < solid.y; ++k) {
         uvec4 node = program[solid.x + k];
@@ -436,16 +468,15 @@ bool solid_first_hit(uvec4 solid, DRay r, double t_min, out double t, out vec3 n
             continue;
         }
         RayLeaf leaf = leaves[node.y];
-        DRay local = DRay(
-            (leaf.inv0 * r.origin.x + leaf.inv1 * r.origin.y + leaf.inv2 * r.origin.z + leaf.inv3).xyz,
-            (leaf.inv0 * r.dir.x + leaf.inv1 * r.dir.y + leaf.inv2 * r.dir.z).xyz);
-        leaf_spans(node.x, leaf.params.xy, local, top);
-        mat3 to_parent = mat3(leaf.normal0.xyz, leaf.normal1.xyz, leaf.normal2.xyz);
+        // glam's transform_point3 / transform_vector3 order, unfused.
+        precise dvec3 lo = leaf.inv0.xyz * r.origin.x + leaf.inv1.xyz * r.origin.y
+            + leaf.inv2.xyz * r.origin.z + leaf.inv3.xyz;
+        precise dvec3 ld = leaf.inv0.xyz * r.dir.x + leaf.inv1.xyz * r.dir.y
+            + leaf.inv2.xyz * r.dir.z;
+        leaf_spans(node.x, leaf.params.xy, DRay(lo, ld), top);
         for (int i = 0; i < stack_count[top]; ++i) {
-            vec3 a = to_parent * stack_spans[top][i].n0;
-            vec3 b = to_parent * stack_spans[top][i].n1;
-            stack_spans[top][i].n0 = length(a) > 0.0 ? normalize(a) : vec3(0.0);
-            stack_spans[top][i].n1 = length(b) > 0.0 ? normalize(b) : vec3(0.0);
+            stack_spans[top][i].n0 = to_parent_normal(leaf, stack_spans[top][i].n0);
+            stack_spans[top][i].n1 = to_parent_normal(leaf, stack_spans[top][i].n1);
         }
         top += 1;
     }

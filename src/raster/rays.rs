@@ -23,8 +23,15 @@
 //! `ray_shadow.comp` between the two (chunked like the cast), which casts
 //! from each hit toward every shadowing light and marks the blocked ones in
 //! a per-pixel mask the shade variant reads (`ray::trace::Tracer::lit` is
-//! its host twin). Mirrors and refraction are refused: the host traces
-//! them (`ray::trace`), the device does not yet.
+//! its host twin).
+//!
+//! Mirrors and refraction, on demand: a scene whose materials have Kr or
+//! eta runs waves of the three passes instead (`ray_trace.glsl`): each
+//! pixel keeps a stack of pending legs; a wave casts every pixel's top leg
+//! (`RAY_TRACE` variants of the cast and shadow passes), then
+//! `ray_bounce.comp` adds the leg's weighted light and pushes the legs its
+//! hit spawns, as `ray::trace::Tracer::shade` does. The number of waves is
+//! the most legs one pixel can follow (see [`waves`]).
 
 use std::collections::HashMap;
 
@@ -83,13 +90,14 @@ const COST_BOX: u64 = 6;
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GpuRayTriangle {
     v: [[f64; 4]; 3],
-    n: [[f32; 4]; 3],
-    face: [f32; 4],
+    /// In f64, as the host's, so secondary rays leave in its directions.
+    n: [[f64; 4]; 3],
+    face: [f64; 4],
 }
 
 /// Bytes of `ray_scene.glsl`'s `RayState` (t, item, a word, the face
-/// normal), one per pixel of a slice.
-pub const RAY_STATE_BYTES: u64 = 32;
+/// normal in f64), one per pixel of a slice.
+pub const RAY_STATE_BYTES: u64 = 40;
 
 /// `ray_scene.glsl`'s `RayLeaf`.
 #[repr(C)]
@@ -97,8 +105,7 @@ pub const RAY_STATE_BYTES: u64 = 32;
 pub struct GpuRayLeaf {
     inverse: [[f64; 4]; 4],
     params: [f64; 4],
-    normal: [[f32; 4]; 3],
-    pad: [f32; 4],
+    normal: [[f64; 4]; 3],
 }
 
 /// `ray_scene.glsl`'s `RayParams`.
@@ -107,6 +114,55 @@ pub struct GpuRayLeaf {
 struct GpuRayParams {
     clip_to_relative: [[f64; 4]; 4],
     viewport: [f64; 4],
+}
+
+/// `ray_scene.glsl`'s `RayPush` with RAY_TRACE: the wave, the legs a pixel
+/// may hold, the scene's bounces.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct TracePush {
+    base: RayPush,
+    wave: u32,
+    legs: u32,
+    depth: u32,
+    pad: u32,
+}
+
+/// Bytes of `ray_trace.glsl`'s `RayLeg` and `RayTracePixel` (std430, padded
+/// to their 32-byte alignment).
+pub const RAY_LEG_BYTES: u64 = 192;
+const RAY_TRACE_PIXEL_BYTES: u64 = 64;
+
+/// How many waves of secondary rays `scene` needs: the most legs one pixel
+/// can follow. Each hit above the scene's depth spawns a mirror leg (Kr >
+/// 0) and a transmitted leg (eta), so a tree of 2^(depth+1) - 1 legs when
+/// some material has both, else a chain of depth + 1.
+pub fn waves(scene: &Scene3D) -> u32 {
+    let d = scene.ray_depth;
+    let both = scene
+        .objects
+        .iter()
+        .flat_map(|o| o.materials.iter().copied().chain([o.material]))
+        .map(|m| &scene.materials[m as usize])
+        .any(|m| m.kr > 0.0 && m.refraction.is_some());
+    if both {
+        (1u32 << (d + 1)) - 1
+    } else {
+        d + 1
+    }
+}
+
+/// `ray_bounce.comp`'s `Optics`, per material in f64: Kr, Kt, eta, and 1
+/// if it refracts.
+fn optics(scene: &Scene3D) -> Vec<[f64; 4]> {
+    scene
+        .materials
+        .iter()
+        .map(|m| match m.refraction {
+            Some(r) => [m.kr, r.kt, r.eta, 1.0],
+            None => [m.kr, 0.0, 1.0, 0.0],
+        })
+        .collect()
 }
 
 /// `ray_scene.glsl`'s `RayPush`.
@@ -141,10 +197,6 @@ pub struct Packed {
 
 fn v4(v: DVec3, w: f64) -> [f64; 4] {
     [v.x, v.y, v.z, w]
-}
-
-fn f4(v: DVec3) -> [f32; 4] {
-    [v.x as f32, v.y as f32, v.z as f32, 0.0]
 }
 
 impl Packed {
@@ -247,8 +299,8 @@ fn bound_tree(p: &mut Packed, tris: &[Placed], object: u32) {
     for t in tris {
         p.triangles.push(GpuRayTriangle {
             v: t.v.map(|x| v4(x, 0.0)),
-            n: t.n.map(f4),
-            face: f4(t.face),
+            n: t.n.map(|n| v4(n, 0.0)),
+            face: v4(t.face, 0.0),
         });
     }
     let centroids: Vec<DVec3> = tris
@@ -422,8 +474,7 @@ fn flatten(
             p.leaves.push(GpuRayLeaf {
                 inverse: inverse.to_cols_array_2d(),
                 params: [params[0], params[1], 0.0, 0.0],
-                normal: [normal.x_axis, normal.y_axis, normal.z_axis].map(f4),
-                pad: [0.0; 4],
+                normal: [normal.x_axis, normal.y_axis, normal.z_axis].map(|c| v4(c, 0.0)),
             });
             *depth += 1;
             *max_depth = (*max_depth).max(*depth);
@@ -552,8 +603,18 @@ struct Rays {
     shadow: Option<Pipeline>,
     /// By variant, and whether it reads the shadow masks.
     shades: HashMap<(Effects, bool), Pipeline>,
+    /// Secondary rays: the cast and shadow passes casting each pixel's
+    /// current leg (compiled on first use), and `ray_bounce.comp` by variant
+    /// and shadows.
+    trace_cast: Option<Pipeline>,
+    trace_shadow: Option<Pipeline>,
+    bounces: HashMap<(Effects, bool), Pipeline>,
+    /// Per pixel: the light so far and the pending legs (`ray_trace.glsl`).
+    trace_pixels: Scratch,
+    legs: Scratch,
     /// Params (per frame: the camera), lights (per frame), materials, items,
-    /// triangles, solids, program, leaves, boxes, shadow lights (per frame).
+    /// triangles, solids, program, leaves, boxes, shadow lights (per frame),
+    /// optics.
     resident: Vec<Resident>,
     states: Scratch,
     /// Per pixel, bit i: light i's shadow ray was blocked.
@@ -613,11 +674,17 @@ impl Rays {
             Resident::new("ray leaves", usage),
             Resident::new("ray boxes", usage),
             Resident::per_frame("ray shadow lights", usage),
+            Resident::new("ray optics", usage),
         ];
         Ok(Rays {
             cast,
             shadow,
             shades: HashMap::new(),
+            trace_cast: None,
+            trace_shadow: None,
+            bounces: HashMap::new(),
+            trace_pixels: Scratch::new("ray trace pixels", usage),
+            legs: Scratch::new("ray legs", usage),
             resident,
             states: Scratch::new("ray pixel states", usage),
             masks: Scratch::new("ray shadow masks", usage),
@@ -628,19 +695,17 @@ impl Rays {
     fn render(&mut self, cx: &mut Context, job: &MeshJob) -> GpuResult<Vec<PassTime>> {
         let gpu = cx.gpu;
         let scene = job.scene;
-        let Some(cast) = &self.cast else {
+        if self.cast.is_none() {
             return Err(GpuError::MissingFeature {
                 device: gpu.info.name.clone(),
                 what: "shaderFloat64, which the ray caster (f64 throughout) needs".into(),
             });
-        };
+        }
         // Effects it does not cast rays for yet: refused, not dropped.
         let wanted = Effects::of(scene);
         let missing: Vec<&str> = [
             (wanted.transparency(), "transparency"),
             (wanted.textures, "textures"),
-            (wanted.reflection, "mirrors (kr)"),
-            (wanted.refraction, "refraction (eta)"),
         ]
         .iter()
         .filter(|(on, _)| *on)
@@ -680,7 +745,26 @@ impl Rays {
             let push = std::mem::size_of::<RayPush>() as u32;
             slot.insert(pipeline::compute(gpu, &code, &kinds, push)?);
         }
-        let shade = &self.shades[&key];
+        // Secondary rays on demand: only a scene with Kr or eta runs waves.
+        let traced = wanted.reflection || wanted.refraction;
+        if traced {
+            self.ensure_trace(cx, job, shadows)?;
+        }
+        let (cast, shadow, shade) = if traced {
+            (
+                self.trace_cast.as_ref().expect("compiled"),
+                self.trace_shadow.as_ref(),
+                &self.bounces[&key],
+            )
+        } else {
+            (
+                self.cast.as_ref().expect("checked above"),
+                self.shadow.as_ref(),
+                &self.shades[&key],
+            )
+        };
+        let waves = if traced { waves(scene) } else { 1 };
+        let legs = scene.ray_depth + 1;
         let packed = pack(scene)?;
         let lit_by = shadow_lights(scene);
         let casters = lit_by.iter().filter(|l| l[3] != 0.0).count() as u64;
@@ -713,12 +797,19 @@ impl Rays {
             bytes(&packed.leaves),
             bytes(&packed.boxes),
             bytes(&lit_by),
+            bytes(&optics(scene)),
         ];
         for (r, b) in self.resident.iter_mut().zip(&lists) {
             cx.hold(r, b)?;
         }
         let (w, h) = (scene.width, scene.height);
-        let rows = slice_rows(gpu, w, h, RAY_STATE_BYTES);
+        // The largest per-pixel buffer sets the slice.
+        let per_pixel = if traced {
+            RAY_STATE_BYTES.max(u64::from(legs) * RAY_LEG_BYTES)
+        } else {
+            RAY_STATE_BYTES
+        };
+        let rows = slice_rows(gpu, w, h, per_pixel);
         self.states
             .ensure(gpu, u64::from(rows) * u64::from(w) * RAY_STATE_BYTES)?;
         let chunks = walk_chunks(&packed.items, &packed.costs, LOOP_BUDGET - 1000);
@@ -734,15 +825,31 @@ impl Rays {
         }
         let shadow_chunks =
             chunks_for_shadows(shadows, &packed.items, &packed.costs, shadow_budget);
-        if shadows {
+        if shadows || traced {
             self.masks.ensure(gpu, u64::from(rows) * u64::from(w) * 4)?;
         }
+        let slice_pixels = u64::from(rows) * u64::from(w);
+        if traced {
+            self.trace_pixels
+                .ensure(gpu, slice_pixels * RAY_TRACE_PIXEL_BYTES)?;
+            self.legs
+                .ensure(gpu, slice_pixels * u64::from(legs) * RAY_LEG_BYTES)?;
+        }
+        let trace_res = || {
+            [
+                Resource::Buffer(self.trace_pixels.buffer()),
+                Resource::Buffer(self.legs.buffer()),
+            ]
+        };
         let pool = self.pool.begin(gpu, 2)?;
         let r = &self.resident;
         let scene_buffers = || r[3..9].iter().map(|x| Resource::Buffer(x.buffer()));
         let mut cast_res = vec![Resource::Buffer(r[0].buffer())];
         cast_res.extend(scene_buffers());
         cast_res.push(Resource::Buffer(self.states.buffer()));
+        if traced {
+            cast_res.extend(trace_res());
+        }
         let cast_set = pool.set(gpu, cast.set_layout, &cast_res)?;
         let mut shade_res = vec![
             Resource::Buffer(r[1].buffer()),
@@ -752,21 +859,30 @@ impl Rays {
         shade_res.extend(scene_buffers());
         shade_res.push(Resource::Buffer(self.states.buffer()));
         shade_res.push(Resource::StorageImage(cx.target.color.view));
-        let shadow_set = match (&self.shadow, shadows) {
+        if shadows || traced {
+            shade_res.push(Resource::Buffer(self.masks.buffer()));
+        }
+        if traced {
+            shade_res.push(Resource::Buffer(r[10].buffer()));
+            shade_res.extend(trace_res());
+        }
+        let shadow_set = match (shadow, shadows) {
             (Some(p), true) => {
-                shade_res.push(Resource::Buffer(self.masks.buffer()));
                 let mut res = vec![Resource::Buffer(r[0].buffer())];
                 res.extend(scene_buffers());
                 res.push(Resource::Buffer(self.states.buffer()));
                 res.push(Resource::Buffer(r[9].buffer()));
                 res.push(Resource::Buffer(self.masks.buffer()));
+                if traced {
+                    res.extend(trace_res());
+                }
                 Some((p, pool.set(gpu, p.set_layout, &res)?))
             }
             _ => None,
         };
         let shade_set = pool.set(gpu, shade.set_layout, &shade_res)?;
         let slices = h.div_ceil(rows);
-        cx.timer.ensure_capacity(gpu, 2 + 3 * slices)?;
+        cx.timer.ensure_capacity(gpu, 2 + 3 * slices * waves)?;
         let target = cx.target;
         let d = &gpu.device;
         let compute = Access::COMPUTE_RW_BUFFER;
@@ -799,46 +915,66 @@ impl Rays {
                     first: c.flags(initial),
                 };
                 let groups = (w.div_ceil(8), rows.min(h - row0).div_ceil(8));
-                cast.bind(gpu, cmd, Some(cast_set));
-                // An empty scene still clears the states once.
-                let runs = if chunks.is_empty() {
-                    vec![NO_ITEMS]
-                } else {
-                    chunks.clone()
-                };
-                for (i, &c) in runs.iter().enumerate() {
-                    if i > 0 {
+                for wave in 0..waves {
+                    // The trace variants take the wave after the common words.
+                    let send = |p: &Pipeline, base: RayPush| {
+                        if traced {
+                            let full = TracePush {
+                                base,
+                                wave,
+                                legs,
+                                depth: scene.ray_depth,
+                                pad: 0,
+                            };
+                            p.push(gpu, cmd, stage, &full);
+                        } else {
+                            p.push(gpu, cmd, stage, &base);
+                        }
+                    };
+                    if wave > 0 {
                         barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
                     }
-                    cast.push(gpu, cmd, stage, &push(c, i == 0));
-                    // SAFETY: recording state; bound compute pipeline and set.
-                    unsafe { d.cmd_dispatch(cmd, groups.0, groups.1, 1) };
-                }
-                timer.mark(gpu, cmd, "cast")?;
-                barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
-                if let Some((p, set)) = &shadow_set {
-                    p.bind(gpu, cmd, Some(*set));
-                    for (i, &c) in shadow_chunks.iter().enumerate() {
+                    cast.bind(gpu, cmd, Some(cast_set));
+                    // An empty scene still clears the states once.
+                    let runs = if chunks.is_empty() {
+                        vec![NO_ITEMS]
+                    } else {
+                        chunks.clone()
+                    };
+                    for (i, &c) in runs.iter().enumerate() {
                         if i > 0 {
                             barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
                         }
-                        // `background` carries the light count here.
-                        let lights = RayPush {
-                            background: lit_by.len() as u32,
-                            ..push(c, i == 0)
-                        };
-                        p.push(gpu, cmd, stage, &lights);
+                        send(cast, push(c, i == 0));
                         // SAFETY: recording state; bound compute pipeline and set.
                         unsafe { d.cmd_dispatch(cmd, groups.0, groups.1, 1) };
                     }
-                    timer.mark(gpu, cmd, "shadow rays")?;
+                    timer.mark(gpu, cmd, "cast")?;
                     barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+                    if let Some((p, set)) = &shadow_set {
+                        p.bind(gpu, cmd, Some(*set));
+                        for (i, &c) in shadow_chunks.iter().enumerate() {
+                            if i > 0 {
+                                barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+                            }
+                            // `background` carries the light count here.
+                            let lights = RayPush {
+                                background: lit_by.len() as u32,
+                                ..push(c, i == 0)
+                            };
+                            send(p, lights);
+                            // SAFETY: recording state; bound compute pipeline and set.
+                            unsafe { d.cmd_dispatch(cmd, groups.0, groups.1, 1) };
+                        }
+                        timer.mark(gpu, cmd, "shadow rays")?;
+                        barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
+                    }
+                    shade.bind(gpu, cmd, Some(shade_set));
+                    send(shade, push(NO_ITEMS, false));
+                    // SAFETY: as above.
+                    unsafe { d.cmd_dispatch(cmd, groups.0, groups.1, 1) };
+                    timer.mark(gpu, cmd, "shade")?;
                 }
-                shade.bind(gpu, cmd, Some(shade_set));
-                shade.push(gpu, cmd, stage, &push(NO_ITEMS, false));
-                // SAFETY: as above.
-                unsafe { d.cmd_dispatch(cmd, groups.0, groups.1, 1) };
-                timer.mark(gpu, cmd, "shade")?;
                 row0 += rows;
                 if row0 < h {
                     barrier(d, cmd, &[memory_barrier(compute, compute)], &[]);
@@ -850,6 +986,41 @@ impl Rays {
             })
         })?;
         Ok(merge_by_pass(cx.timer.passes(gpu)?))
+    }
+}
+
+impl Rays {
+    /// Compiles the secondary-ray pipelines `job` needs, once each.
+    fn ensure_trace(&mut self, cx: &mut Context, job: &MeshJob, shadows: bool) -> GpuResult<()> {
+        let gpu = cx.gpu;
+        let sb = vk::DescriptorType::STORAGE_BUFFER;
+        let push = std::mem::size_of::<TracePush>() as u32;
+        let trace: &[(&str, Option<&str>)] = &[("RAY_TRACE", None)];
+        if self.trace_cast.is_none() {
+            let code = cx.compiler.compile("ray_cast.comp", trace)?.to_vec();
+            self.trace_cast = Some(pipeline::compute(gpu, &code, &[sb; 10], push)?);
+        }
+        if self.trace_shadow.is_none() {
+            let code = cx.compiler.compile("ray_shadow.comp", trace)?.to_vec();
+            self.trace_shadow = Some(pipeline::compute(gpu, &code, &[sb; 12], push)?);
+        }
+        let key = (job.effects, shadows);
+        if let std::collections::hash_map::Entry::Vacant(slot) = self.bounces.entry(key) {
+            let extra: &[(&str, Option<&str>)] = if shadows {
+                &[("RAY_SHADOWS", None)]
+            } else {
+                &[]
+            };
+            let code = job
+                .effects
+                .spirv_with(cx.compiler, "ray_bounce.comp", extra)?;
+            // As the shade pass, then the masks (bound even without
+            // shadows), the optics, the trace pixels and the legs.
+            let mut kinds = vec![sb; SHADE_BINDINGS + 4];
+            kinds[SHADE_BINDINGS - 1] = vk::DescriptorType::STORAGE_IMAGE;
+            slot.insert(pipeline::compute(gpu, &code, &kinds, push)?);
+        }
+        Ok(())
     }
 }
 
@@ -881,6 +1052,14 @@ impl RasterStrategy for Rays {
         for (_, s) in me.shades {
             s.destroy(gpu);
         }
+        for (_, s) in me.bounces {
+            s.destroy(gpu);
+        }
+        for p in [me.trace_cast, me.trace_shadow].into_iter().flatten() {
+            p.destroy(gpu);
+        }
+        me.trace_pixels.destroy(gpu);
+        me.legs.destroy(gpu);
     }
 }
 
