@@ -111,7 +111,9 @@ fn rasterizers_refuse_mirrors_and_unblended_refraction_by_name() {
                 Err(GpuError::Unsupported { strategy, reason }) => {
                     assert_eq!(strategy, name);
                     assert!(
-                        reason.contains("object `ball`") && reason.contains(key),
+                        reason.contains("object `ball`")
+                            && reason.contains(key)
+                            && reason.contains("--raster rays"),
                         "{name}: {reason}"
                     );
                 }
@@ -407,7 +409,12 @@ fn traced_against_host(
         .zip(host.image.pixels())
         .enumerate()
     {
-        let d = a.0.iter().zip(b.0).map(|(x, y)| x.abs_diff(y)).max().unwrap();
+        let d =
+            a.0.iter()
+                .zip(b.0)
+                .map(|(x, y)| x.abs_diff(y))
+                .max()
+                .unwrap();
         if (a.0 != scene.background) != (host.object[i] != u32::MAX) {
             out.coverage += 1;
         } else if host.lighting_edge[i] {
@@ -424,6 +431,18 @@ fn traced_against_host(
     (out, passes, frame.frame.image)
 }
 
+/// Pixels of the host's trace that the effects change (against depth 0).
+fn effect_pixels(scene: &trazo::scene::space::Scene3D) -> usize {
+    let mut flat = scene.clone();
+    flat.ray_depth = 0;
+    render(scene)
+        .image
+        .pixels()
+        .zip(render(&flat).image.pixels())
+        .filter(|(a, b)| a != b)
+        .count()
+}
+
 fn assert_traced(name: &str, t: &Traced) {
     eprintln!("{name}: {t:?}");
     assert_eq!((t.coverage, t.beyond), (0, 0), "{name}: {t:?}");
@@ -434,6 +453,7 @@ fn gpu_mirrors_agree_with_the_host_tracer_shadow_rays_seen_in_them_included() {
     let mut g = common::gpu();
     for shadows in [false, true] {
         let s = common::mesh_scene(&traced_scene(2, shadows, &format!("{MIRROR}{BALL}")));
+        assert!(effect_pixels(&s) > 200, "the mirror shows something");
         let (t, passes, _) = traced_against_host(&mut g, &s);
         assert_traced(&format!("mirror, shadows {shadows}"), &t);
         let expect: &[&str] = if shadows {
@@ -452,6 +472,7 @@ fn gpu_refraction_agrees_with_the_host_tracer_at_every_depth() {
     // checkered floor, at depths 0, 1 and 3.
     for depth in [0, 1, 3] {
         let s = common::mesh_scene(&traced_scene(depth, true, &format!("{GLASS_BALL}{BALL}")));
+        assert_eq!(effect_pixels(&s) > 100, depth > 0, "{depth}");
         let (t, _, _) = traced_against_host(&mut g, &s);
         assert_traced(&format!("glass ball, depth {depth}"), &t);
     }
@@ -473,6 +494,7 @@ fn gpu_nested_media_and_the_deepest_chain_agree_with_the_host_tracer() {
     );
     let s = common::mesh_scene(&traced_scene(MAX_DEPTH, false, &nested));
     assert_eq!(trazo::raster::rays::waves(&s), MAX_DEPTH + 1);
+    assert!(effect_pixels(&s) > 100);
     let (t, _, _) = traced_against_host(&mut g, &s);
     assert_traced("nested media, depth 8", &t);
 }
@@ -507,7 +529,8 @@ fn gpu_total_internal_reflection_in_a_glass_block_agrees_with_the_host() {
     let mut tir = 0;
     for y in 0..s.height {
         for x in 0..s.width {
-            let ray = trazo::ray::cast::primary(&s, &inverse, f64::from(x) + 0.5, f64::from(y) + 0.5);
+            let ray =
+                trazo::ray::cast::primary(&s, &inverse, f64::from(x) + 0.5, f64::from(y) + 0.5);
             let leg = Leg {
                 ray,
                 t_min: 0.0,
@@ -515,7 +538,10 @@ fn gpu_total_internal_reflection_in_a_glass_block_agrees_with_the_host() {
                 primary: true,
             };
             let path = tracer.transmitted_path(leg, 4);
-            tir += usize::from(path.iter().any(|(_, c)| matches!(c, Some(Crossing::Reflected(..)))));
+            tir += usize::from(
+                path.iter()
+                    .any(|(_, c)| matches!(c, Some(Crossing::Reflected(..)))),
+            );
         }
     }
     assert!(tir > 20, "{tir}");

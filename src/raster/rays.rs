@@ -883,6 +883,11 @@ impl Rays {
         let shade_set = pool.set(gpu, shade.set_layout, &shade_res)?;
         let slices = h.div_ceil(rows);
         cx.timer.ensure_capacity(gpu, 2 + 3 * slices * waves)?;
+        log::debug!(
+            "rays: {slices} slices x {waves} waves x ({} cast + {} shadow + 1 shade) dispatches",
+            chunks.len().max(1),
+            shadow_chunks.len()
+        );
         let target = cx.target;
         let d = &gpu.device;
         let compute = Access::COMPUTE_RW_BUFFER;

@@ -53,13 +53,13 @@ pub fn raster_refusal(scene: &Scene3D) -> Option<String> {
             let mat = &scene.materials[m as usize];
             if mat.kr > 0.0 {
                 return Some(format!(
-                    "object `{}`: its material's `kr` (a mirror) needs rays; rasterizers cannot reflect, and only the host tracer traces mirrors yet (--raster cpu)",
+                    "object `{}`: its material's `kr` (a mirror) needs rays; rasterizers cannot reflect: trace it with --raster rays (GPU) or --raster cpu (the host tracer)",
                     o.name
                 ));
             }
             if mat.refraction.is_some() && mat.transmission.is_none() {
                 return Some(format!(
-                    "object `{}`: its material's `eta` (refraction) needs rays; rasterizers cannot refract, and only the host tracer traces refraction yet (--raster cpu, or set `transparency` to blend instead)",
+                    "object `{}`: its material's `eta` (refraction) needs rays; rasterizers cannot refract: trace it with --raster rays (GPU) or --raster cpu (the host tracer), or set `transparency` to blend instead",
                     o.name
                 ));
             }
