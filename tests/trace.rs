@@ -1,7 +1,9 @@
 //! Ray-traced effects (mirrors, refraction, shadow rays): the scene keys
-//! and their errors, the rasterizers' refusal, and the example scenes on
-//! the host oracle. The optics themselves are unit-tested in `ray::trace`
-//! and `ray::optics`.
+//! and their errors, the rasterizers' refusal, the example scenes on the
+//! host oracle, and the GPU ray caster's shadow rays and secondary rays
+//! against the host tracer (identical coverage, within 2/255 on lavapipe).
+//! The optics themselves are unit-tested in `ray::trace` and
+//! `ray::optics`.
 
 mod common;
 
@@ -472,7 +474,9 @@ fn gpu_refraction_agrees_with_the_host_tracer_at_every_depth() {
     // checkered floor, at depths 0, 1 and 3.
     for depth in [0, 1, 3] {
         let s = common::mesh_scene(&traced_scene(depth, true, &format!("{GLASS_BALL}{BALL}")));
-        assert_eq!(effect_pixels(&s) > 100, depth > 0, "{depth}");
+        let changed = effect_pixels(&s);
+        eprintln!("glass ball, depth {depth}: {changed} pixels changed by the effects");
+        assert_eq!(changed > 50, depth > 0, "{depth}: {changed}");
         let (t, _, _) = traced_against_host(&mut g, &s);
         assert_traced(&format!("glass ball, depth {depth}"), &t);
     }

@@ -61,7 +61,7 @@ use crate::shade::{pack, Effects};
 pub const REGISTRATION: Registration = Registration {
     info: StrategyInfo {
         name: "rays",
-        about: "compute ray casting in f64: one primary ray per pixel against triangles (watertight) and exact solids (CSG by interval classification); exact shapes drawn exactly",
+        about: "compute ray casting in f64: one primary ray per pixel against triangles (watertight) and exact solids (CSG by interval classification); exact shapes drawn exactly; shadow rays, mirrors and refraction traced by waves of secondary rays",
         draws: Draws {
             lines: Lines::None,
             polygons: false,
@@ -132,6 +132,12 @@ struct TracePush {
 /// to their 32-byte alignment).
 pub const RAY_LEG_BYTES: u64 = 192;
 const RAY_TRACE_PIXEL_BYTES: u64 = 64;
+
+/// `ray_trace.glsl`'s `RAY_MEDIA`, the media a leg can be inside: a leg
+/// crosses at most one surface per bounce, so the deepest scene fits and no
+/// scene is refused for its nesting.
+const RAY_MEDIA: u32 = 8;
+const _: () = assert!(crate::ray::trace::MAX_DEPTH <= RAY_MEDIA);
 
 /// How many waves of secondary rays `scene` needs: the most legs one pixel
 /// can follow. Each hit above the scene's depth spawns a mirror leg (Kr >
