@@ -245,6 +245,15 @@ pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
                 let corners = box_corners(lo, hi).map(|c| m.transform_point3(c));
                 p.bound(corners, k as u32, 1);
             }
+            if exact.solid.has_mesh() {
+                return Err(GpuError::Unsupported {
+                    strategy: "rays",
+                    reason: format!(
+                        "object `{}`: CSG mesh leaves are cast on the host only (try --raster cpu)",
+                        object.name
+                    ),
+                });
+            }
             let first = p.program.len() as u32;
             let mut cost = COST_SOLID;
             let mut depth = 0;
@@ -486,6 +495,8 @@ fn flatten(
             *max_depth = (*max_depth).max(*depth);
             spans
         }
+        // Refused by `pack` before flattening (mesh leaves are host-only).
+        Csg::Mesh { .. } => 0,
         Csg::Transform(t) => flatten(&t.child, m * t.matrix, p, cost, depth, max_depth),
         Csg::Node { op, left, right } => {
             let a = flatten(left, m, p, cost, depth, max_depth);

@@ -48,6 +48,7 @@ use crate::gpu::resident::{Resident, Scratch};
 use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
 use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::ray::csg::{Csg, Op};
+use crate::ray::mesh_leaf::MeshLeaf;
 use crate::ray::shape::Primitive;
 use crate::scene::file3d::shape::{canonical_mesh, place};
 use crate::scene::space::{Culling, Object, Scene3D, ShadingModel, Tessellation};
@@ -308,18 +309,23 @@ fn mask_trees(
     Ok((masked, plain))
 }
 
+/// A leaf's surface: a primitive, tessellated at the tree's `segments`, or
+/// a closed mesh, drawn by its own triangles.
+enum Leaf {
+    Primitive(Primitive),
+    Mesh(Arc<MeshLeaf>),
+}
+
 /// Appends `c`'s post-order program and its leaves (placed by `m`).
-fn walk(
-    c: &Csg,
-    m: DMat4,
-    base: u32,
-    words: &mut Vec<u32>,
-    leaves: &mut Vec<(Primitive, DMat4, u32)>,
-) {
+fn walk(c: &Csg, m: DMat4, base: u32, words: &mut Vec<u32>, leaves: &mut Vec<(Leaf, DMat4, u32)>) {
     match c {
         Csg::Leaf { primitive, id } => {
             words.push(base + id);
-            leaves.push((*primitive, m, base + id));
+            leaves.push((Leaf::Primitive(*primitive), m, base + id));
+        }
+        Csg::Mesh { mesh, id } => {
+            words.push(base + id);
+            leaves.push((Leaf::Mesh(mesh.clone()), m, base + id));
         }
         Csg::Node { op, left, right } => {
             walk(left, m, base, words, leaves);
@@ -378,15 +384,19 @@ fn trees(scene: &Scene3D) -> GpuResult<Trees> {
                 o.name
             )));
         }
-        for (primitive, m, leaf) in leaves {
-            if primitive == Primitive::HalfSpace {
-                return Err(refuse(format!(
-                    "object {:?}: a half-space leaf has no closed surface to count parity on",
-                    o.name
-                )));
-            }
-            let mesh = canonical_mesh(primitive, exact.leaf_segments)
-                .map_err(|e| refuse(format!("object {:?}: {e}", o.name)))?;
+        for (shape, m, leaf) in leaves {
+            let mesh = match shape {
+                Leaf::Primitive(Primitive::HalfSpace) => {
+                    return Err(refuse(format!(
+                        "object {:?}: a half-space leaf has no closed surface to count parity on",
+                        o.name
+                    )))
+                }
+                Leaf::Primitive(p) => canonical_mesh(p, exact.leaf_segments)
+                    .map_err(|e| refuse(format!("object {:?}: {e}", o.name)))?,
+                // Closed by construction (checked at load): parity holds.
+                Leaf::Mesh(mesh) => mesh.mesh.clone(),
+            };
             let front = place(mesh, &m);
             // The back faces: turned round, normals too, so the stage's
             // screen culling keeps exactly the faces turned away and each

@@ -8,9 +8,17 @@
 //! several boundaries coincide, the left operand's surface is the one
 //! reported (a fixed tie rule, so A n B and B n A differ only in which of
 //! two coincident surfaces they name, never in their intervals).
+//!
+//! A leaf is a primitive or a closed mesh ([`MeshLeaf`]). A mesh leaf's
+//! triangles are placed where the ray is, as plain meshes' are
+//! ([`Csg::placed`]), so a mesh leaf sees the same vertices, to the bit,
+//! as the same mesh drawn as an object.
 
 use glam::{DMat3, DMat4, DVec3};
 
+use std::sync::Arc;
+
+use super::mesh_leaf::MeshLeaf;
 use super::shape::Primitive;
 use super::{box_corners, Ray, Span};
 
@@ -20,6 +28,10 @@ pub struct Interval {
     pub span: Span,
     pub leaf0: u32,
     pub leaf1: u32,
+    /// The geometric normal at each end (the span's normals are the
+    /// shading normals: equal for primitives, interpolated for meshes).
+    pub face0: DVec3,
+    pub face1: DVec3,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -54,6 +66,11 @@ pub enum Csg {
         right: Box<Csg>,
     },
     Transform(Box<Placed>),
+    /// A closed mesh; shared, as its triangles may be many.
+    Mesh {
+        mesh: Arc<MeshLeaf>,
+        id: u32,
+    },
 }
 
 /// A subtree placed by a transform.
@@ -91,6 +108,37 @@ impl Csg {
         }))
     }
 
+    /// `self` placed by `m`, for casting rays in the placed space: mesh
+    /// leaves get their triangles placed by the product of `m` and the
+    /// transforms above them (as [`super::world::place_mesh`] places a
+    /// plain mesh), so the ray meets the same vertices a plain mesh under
+    /// that matrix has; primitives keep their transforms. A tree without
+    /// mesh leaves is just `Csg::transformed(m, self)`.
+    pub fn placed(&self, m: DMat4) -> Csg {
+        if !self.has_mesh() {
+            return Csg::transformed(m, self.clone());
+        }
+        match self {
+            Csg::Leaf { .. } => Csg::transformed(m, self.clone()),
+            Csg::Mesh { mesh, id } => Csg::Mesh {
+                mesh: Arc::new(mesh.placed(m)),
+                id: *id,
+            },
+            Csg::Transform(t) => t.child.placed(m * t.matrix),
+            Csg::Node { op, left, right } => Csg::op(*op, left.placed(m), right.placed(m)),
+        }
+    }
+
+    /// Whether any leaf is a mesh.
+    pub fn has_mesh(&self) -> bool {
+        match self {
+            Csg::Leaf { .. } => false,
+            Csg::Mesh { .. } => true,
+            Csg::Transform(t) => t.child.has_mesh(),
+            Csg::Node { left, right, .. } => left.has_mesh() || right.has_mesh(),
+        }
+    }
+
     /// A box holding the solid, `(lo, hi)`; infinite along any axis it is
     /// unbounded in (a half-space not cut by a bounded operand). Leaves are
     /// bounded by their canonical extents, transforms by their boxes'
@@ -99,6 +147,7 @@ impl Csg {
         let everything = (DVec3::NEG_INFINITY, DVec3::INFINITY);
         match self {
             Csg::Leaf { primitive, .. } => primitive.bounds(),
+            Csg::Mesh { mesh, .. } => (mesh.lo, mesh.hi),
             Csg::Transform(t) => {
                 let (lo, hi) = t.child.bounds();
                 if !(lo.is_finite() && hi.is_finite()) {
@@ -124,6 +173,7 @@ impl Csg {
     pub fn contains(&self, p: DVec3) -> bool {
         match self {
             Csg::Leaf { primitive, .. } => primitive.contains(p),
+            Csg::Mesh { mesh, .. } => mesh.contains(p),
             Csg::Transform(t) => t.child.contains(t.inverse.transform_point3(p)),
             Csg::Node { op, left, right } => op.holds(left.contains(p), right.contains(p)),
         }
@@ -139,6 +189,19 @@ impl Csg {
                     span,
                     leaf0: *id,
                     leaf1: *id,
+                    face0: span.n0,
+                    face1: span.n1,
+                })
+                .collect(),
+            Csg::Mesh { mesh, id } => mesh
+                .spans(ray)
+                .into_iter()
+                .map(|(span, face0, face1)| Interval {
+                    span,
+                    leaf0: *id,
+                    leaf1: *id,
+                    face0,
+                    face1,
                 })
                 .collect(),
             Csg::Transform(p) => {
@@ -159,6 +222,8 @@ impl Csg {
                     .map(|mut i| {
                         i.span.n0 = map(i.span.n0);
                         i.span.n1 = map(i.span.n1);
+                        i.face0 = map(i.face0);
+                        i.face1 = map(i.face1);
                         i
                     })
                     .collect()
@@ -170,6 +235,22 @@ impl Csg {
     }
 }
 
+/// The first surface crossing of `intervals` strictly after `t_min` (as
+/// [`super::first_crossing`]): its parameter, shading normal and face
+/// normal.
+pub fn first_crossing(intervals: &[Interval], t_min: f64) -> Option<(f64, DVec3, DVec3)> {
+    for i in intervals {
+        let s = &i.span;
+        if s.t0 > t_min {
+            return Some((s.t0, s.n0, i.face0));
+        }
+        if s.t1 > t_min && s.t1.is_finite() {
+            return Some((s.t1, s.n1, i.face1));
+        }
+    }
+    None
+}
+
 /// One boundary in the sweep.
 struct Boundary {
     t: f64,
@@ -177,6 +258,7 @@ struct Boundary {
     left: bool,
     entering: bool,
     normal: DVec3,
+    face: DVec3,
     leaf: u32,
 }
 
@@ -190,6 +272,7 @@ pub fn combine(op: Op, a: &[Interval], b: &[Interval]) -> Vec<Interval> {
                 left,
                 entering: true,
                 normal: i.span.n0,
+                face: i.face0,
                 leaf: i.leaf0,
             });
             events.push(Boundary {
@@ -197,6 +280,7 @@ pub fn combine(op: Op, a: &[Interval], b: &[Interval]) -> Vec<Interval> {
                 left,
                 entering: false,
                 normal: i.span.n1,
+                face: i.face1,
                 leaf: i.leaf1,
             });
         }
@@ -205,7 +289,7 @@ pub fn combine(op: Op, a: &[Interval], b: &[Interval]) -> Vec<Interval> {
     events.sort_by(|x, y| x.t.total_cmp(&y.t).then(y.left.cmp(&x.left)));
     let (mut in_a, mut in_b) = (false, false);
     let mut out = Vec::new();
-    let mut open: Option<(f64, DVec3, u32)> = None;
+    let mut open: Option<(f64, DVec3, DVec3, u32)> = None;
     let mut k = 0;
     while k < events.len() {
         let t = events[k].t;
@@ -237,19 +321,21 @@ pub fn combine(op: Op, a: &[Interval], b: &[Interval]) -> Vec<Interval> {
                 .unwrap_or(&events[k]);
             // The subtracted solid's surfaces face the other way.
             let flip = op == Op::Difference && !surface.left;
-            let normal = if flip {
-                -surface.normal
+            let (normal, face) = if flip {
+                (-surface.normal, -surface.face)
             } else {
-                surface.normal
+                (surface.normal, surface.face)
             };
             if after {
-                open = Some((t, normal, surface.leaf));
-            } else if let Some((t0, n0, leaf0)) = open.take() {
+                open = Some((t, normal, face, surface.leaf));
+            } else if let Some((t0, n0, f0, leaf0)) = open.take() {
                 if t0 < t {
                     out.push(Interval {
                         span: Span::new(t0, n0, t, normal),
                         leaf0,
                         leaf1: surface.leaf,
+                        face0: f0,
+                        face1: face,
                     });
                 }
             }

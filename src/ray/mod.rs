@@ -9,6 +9,7 @@
 
 pub mod cast;
 pub mod csg;
+pub mod mesh_leaf;
 pub mod optics;
 pub mod partition;
 pub mod poly;

@@ -6,12 +6,13 @@
 //! watertight test. One tie rule for everything: the smallest parameter,
 //! then the earlier object, then the earlier triangle.
 
-use glam::DVec3;
+use glam::{DMat4, DVec3};
 
 use super::csg::Csg;
 use super::partition::{KdTree, Split, Triangles, Work};
 use super::triangle::Sheared;
-use super::{first_crossing, Ray};
+use super::Ray;
+use crate::scene::mesh::Mesh;
 use crate::scene::space::{Object, Scene3D};
 
 /// The first surface a ray meets.
@@ -50,8 +51,18 @@ pub fn placed_triangles<'a>(
     object: &'a Object,
 ) -> impl Iterator<Item = Placed> + 'a {
     let m = scene.camera.relative_from(&object.transform);
+    place_mesh(m, &object.mesh).map(move |mut p| {
+        p.material = object.material_of(p.material);
+        p
+    })
+}
+
+/// `mesh`'s triangles placed by `m` as [`placed_triangles`] places an
+/// object's (degenerate ones dropped), with the mesh's own material
+/// indices: one placement for plain meshes and CSG mesh leaves, so both
+/// see bit-identical vertices.
+pub fn place_mesh(m: DMat4, mesh: &Mesh) -> impl Iterator<Item = Placed> + '_ {
     let normal = glam::DMat3::from_mat4(m.inverse()).transpose();
-    let mesh = &object.mesh;
     mesh.triangles.iter().filter_map(move |t| {
         let v = t
             .positions
@@ -66,7 +77,7 @@ pub fn placed_triangles<'a>(
             n: t.normals
                 .map(|i| (normal * mesh.normals[i as usize]).normalize_or_zero()),
             face: cross / len,
-            material: object.material_of(t.material),
+            material: t.material,
         })
     })
 }
@@ -104,7 +115,7 @@ impl World {
             let m = scene.camera.relative_from(&object.transform);
             if let Some(exact) = &object.exact {
                 solids.push(Solid {
-                    csg: Csg::transformed(m, exact.solid.clone()),
+                    csg: exact.solid.placed(m),
                     material: object.material,
                     object: k as u32,
                 });
@@ -167,8 +178,8 @@ impl World {
             t_best = t;
         }
         for solid in &self.solids {
-            let spans: Vec<_> = solid.csg.intervals(ray).iter().map(|i| i.span).collect();
-            let Some((t, n)) = first_crossing(&spans, t_min) else {
+            let intervals = solid.csg.intervals(ray);
+            let Some((t, n, face)) = super::csg::first_crossing(&intervals, t_min) else {
                 continue;
             };
             let nearer = match &best {
@@ -180,7 +191,7 @@ impl World {
                     t,
                     point: ray.at(t),
                     normal: n,
-                    face: n,
+                    face,
                     material: solid.material,
                     object: solid.object,
                 });

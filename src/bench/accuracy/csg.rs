@@ -357,6 +357,9 @@ fn leaf_bytes(csg: &crate::ray::csg::Csg, segments: u32) -> usize {
             crate::scene::file3d::shape::canonical_mesh(*primitive, segments)
                 .map_or(0, |m| m.triangles.len() * 3 * 4 + m.positions.len() * 3 * 8)
         }
+        Csg::Mesh { mesh, .. } => {
+            mesh.mesh.triangles.len() * 3 * 4 + mesh.mesh.positions.len() * 3 * 8
+        }
         Csg::Node { left, right, .. } => leaf_bytes(left, segments) + leaf_bytes(right, segments),
         Csg::Transform(t) => leaf_bytes(&t.child, segments),
     }

@@ -13,6 +13,7 @@ use serde::Deserialize;
 use super::{Checker, RawTransform, V3};
 use crate::geom::transform::compose;
 use crate::ray::csg::{Csg, Op};
+use crate::ray::mesh_leaf::MeshLeaf;
 use crate::ray::shape::Primitive;
 use crate::ray::voxel::Voxels;
 use crate::scene::mesh::{self, Mesh};
@@ -26,6 +27,11 @@ pub const MAX_LEAVES: usize = 64;
 pub const MAX_DEPTH: usize = 16;
 /// Most voxels along a tree's longest side.
 pub const MAX_VOXELS: i64 = 256;
+/// Most triangles in one mesh leaf (every ray tests them all).
+pub const MAX_MESH_LEAF_TRIANGLES: usize = 100_000;
+/// Most triangle tests voxelising a tree with mesh leaves may take at load
+/// (voxels^3 sample points times the mesh leaves' triangles).
+pub const MAX_VOXEL_MESH_TESTS: f64 = 1e9;
 
 #[derive(Deserialize, Clone, Copy, PartialEq, Eq, Debug)]
 #[serde(rename_all = "lowercase")]
@@ -40,6 +46,8 @@ enum ShapeType {
     Union,
     Intersection,
     Difference,
+    /// A closed mesh as a leaf (`mesh = { ... }`, as an object's).
+    Mesh,
 }
 
 impl ShapeType {
@@ -66,6 +74,8 @@ pub(super) struct RawShape {
     minor: Option<f64>,
     extent: Option<f64>,
     left: Option<Box<RawShape>>,
+    /// A mesh leaf's mesh, parsed as an object's `mesh` table.
+    mesh: Option<Box<super::RawMesh>>,
     right: Option<Box<RawShape>>,
     #[serde(default)]
     transforms: Vec<RawTransform>,
@@ -85,9 +95,24 @@ impl Checker<'_> {
     /// The exact solid of `s` and the mesh the rasterizers draw for it.
     pub(super) fn shape(&self, path: &str, s: &RawShape) -> Result<(Mesh, Exact), SceneError> {
         let mut leaves = 0;
+        if s.kind == ShapeType::Mesh {
+            return Err(self.invalid(
+                format!("{path}.type"),
+                "a mesh leaf belongs inside a CSG tree (union, intersection or difference); draw a lone mesh with the object's `mesh`",
+            ));
+        }
         let solid = self.node(path, s, 0, &mut leaves)?;
         if s.kind.op().is_some() {
             let n = self.count(&format!("{path}.voxels"), s.voxels, 64, 4, MAX_VOXELS)?;
+            let tests = f64::from(n + 2).powi(3) * mesh_triangles(&solid) as f64;
+            if tests > MAX_VOXEL_MESH_TESTS {
+                return Err(self.invalid(
+                    format!("{path}.voxels"),
+                    format!(
+                        "voxelising this tree's mesh leaves at {n} voxels takes about {tests:.1e} triangle tests (at most {MAX_VOXEL_MESH_TESTS:.0e}): lower `voxels` or use smaller meshes"
+                    ),
+                ));
+            }
             // On a tree, `segments` is its leaves' tessellation for the
             // z-buffer CSG path (`raster::zcsg`).
             let leaf_segments = self.count(&format!("{path}.segments"), s.segments, 48, 3, 4096)?;
@@ -178,6 +203,19 @@ impl Checker<'_> {
             &[(s.left.is_some(), "left"), (s.right.is_some(), "right")],
             "a primitive",
         )?;
+        if s.kind == ShapeType::Mesh {
+            let leaf = self.mesh_leaf(path, s)?;
+            let id = self.next_leaf(path, leaves)?;
+            let m = self.matrix(path, &s.transforms)?;
+            return Ok(placed(
+                Csg::Mesh {
+                    mesh: std::sync::Arc::new(leaf),
+                    id,
+                },
+                m,
+            ));
+        }
+        self.reject(path, &[(s.mesh.is_some(), "mesh")], "a primitive")?;
         let leaf = self.leaf(path, s)?;
         let id = *leaves;
         *leaves += 1;
@@ -188,6 +226,42 @@ impl Checker<'_> {
             ));
         }
         Ok(placed(Csg::leaf(leaf.primitive, id), leaf.matrix))
+    }
+
+    /// The next leaf id, refusing a tree with too many leaves.
+    fn next_leaf(&self, path: &str, leaves: &mut u32) -> Result<u32, SceneError> {
+        let id = *leaves;
+        *leaves += 1;
+        if *leaves as usize > MAX_LEAVES {
+            return Err(self.invalid(path, format!("a CSG tree has at most {MAX_LEAVES} leaves")));
+        }
+        Ok(id)
+    }
+
+    /// A mesh leaf: the object mesh parser's mesh, checked closed.
+    fn mesh_leaf(&self, path: &str, s: &RawShape) -> Result<MeshLeaf, SceneError> {
+        self.only(path, s, &[])?;
+        let field = format!("{path}.mesh");
+        let raw = s
+            .mesh
+            .as_deref()
+            .ok_or_else(|| self.invalid(&field, "missing `mesh` (a mesh leaf's triangles)"))?;
+        let (mesh, _materials) = self.mesh(&field, raw)?;
+        // Name the mesh's own file where it has one.
+        let source = match &raw.path {
+            Some(toml::Value::String(f)) => format!("{f}: "),
+            _ => String::new(),
+        };
+        if mesh.triangles.len() > MAX_MESH_LEAF_TRIANGLES {
+            return Err(self.invalid(
+                &field,
+                format!(
+                    "{source}{} triangles; a mesh leaf has at most {MAX_MESH_LEAF_TRIANGLES}",
+                    mesh.triangles.len()
+                ),
+            ));
+        }
+        MeshLeaf::new(mesh).map_err(|e| self.invalid(&field, format!("{source}{e}")))
     }
 
     /// Refuses the parameter keys `s`'s type does not take.
@@ -270,7 +344,9 @@ impl Checker<'_> {
                 }
                 (Primitive::Torus { major, minor }, DMat4::IDENTITY)
             }
-            Union | Intersection | Difference => unreachable!("operations are not leaves"),
+            Union | Intersection | Difference | Mesh => {
+                return Err(self.invalid(path, "not a primitive"))
+            }
         };
         for (i, v) in params.to_cols_array().iter().enumerate() {
             if !v.is_finite() {
@@ -318,6 +394,16 @@ impl Checker<'_> {
         let cell = side / f64::from(n);
         let grid = Voxels::build(solid, lo - cell, hi + cell, n as usize + 2);
         Ok(grid.surface())
+    }
+}
+
+/// The triangles of `solid`'s mesh leaves.
+fn mesh_triangles(solid: &Csg) -> usize {
+    match solid {
+        Csg::Leaf { .. } => 0,
+        Csg::Mesh { mesh, .. } => mesh.triangles.len(),
+        Csg::Transform(t) => mesh_triangles(&t.child),
+        Csg::Node { left, right, .. } => mesh_triangles(left) + mesh_triangles(right),
     }
 }
 
