@@ -419,6 +419,92 @@ mod tests {
         }
     }
 
+    fn mesh(m: crate::scene::mesh::Mesh, id: u32) -> Csg {
+        Csg::Mesh {
+            mesh: Arc::new(MeshLeaf::new(m).unwrap()),
+            id,
+        }
+    }
+
+    fn close(a: &[Interval], b: &[Interval]) -> bool {
+        a.len() == b.len()
+            && a.iter().zip(b).all(|(x, y)| {
+                (x.span.t0 - y.span.t0).abs() < 1e-9 && (x.span.t1 - y.span.t1).abs() < 1e-9
+            })
+    }
+
+    #[test]
+    fn set_identities_hold_with_mesh_leaves() {
+        use crate::scene::mesh;
+        let ball = Csg::transformed(
+            DMat4::from_translation(DVec3::new(0.4, 0.2, 0.0)),
+            mesh(mesh::sphere(1.0, 16, 8).unwrap(), 0),
+        );
+        let ring = Csg::transformed(
+            DMat4::from_rotation_x(0.7),
+            mesh(mesh::torus(1.0, 0.4, 16, 8).unwrap(), 1),
+        );
+        for r in rays(2000) {
+            for x in [ball.clone(), ring.clone()] {
+                let same = spans(&x.intervals(&r));
+                let minus = Csg::op(Op::Difference, x.clone(), x.clone()).intervals(&r);
+                assert!(minus.is_empty(), "A - A = {minus:?}");
+                let union = Csg::op(Op::Union, x.clone(), x.clone()).intervals(&r);
+                assert_eq!(spans(&union), same, "A u A");
+            }
+            for (p, q) in [(ball.clone(), ring.clone()), (ball.clone(), a()), (b(), ring.clone())] {
+                let pq = Csg::op(Op::Intersection, p.clone(), q.clone()).intervals(&r);
+                let qp = Csg::op(Op::Intersection, q, p).intervals(&r);
+                assert_eq!(spans(&pq), spans(&qp), "A n B = B n A");
+            }
+        }
+    }
+
+    /// A mesh of exactly the canonical box, minus a sphere, is the box
+    /// primitive minus the sphere to rounding, on every ray, placed or not.
+    #[test]
+    fn a_box_mesh_leaf_is_the_box_primitive() {
+        let cut = || {
+            Csg::transformed(
+                DMat4::from_translation(DVec3::new(0.6, 0.5, -0.4)),
+                Csg::leaf(Primitive::Sphere, 1),
+            )
+        };
+        let place = DMat4::from_rotation_y(0.3) * DMat4::from_scale(DVec3::new(1.5, 1.0, 0.8));
+        let exact = Csg::transformed(
+            place,
+            Csg::op(Op::Difference, Csg::leaf(Primitive::Box, 0), cut()),
+        );
+        let meshed = Csg::transformed(
+            place,
+            Csg::op(
+                Op::Difference,
+                mesh(crate::scene::mesh::cuboid(DVec3::splat(2.0)).unwrap(), 0),
+                cut(),
+            ),
+        );
+        let camera = DMat4::from_translation(DVec3::new(0.1, -0.2, 0.3));
+        let baked = meshed.placed(camera);
+        let mut nonempty = 0;
+        for r in rays(3000) {
+            let e = exact.intervals(&r);
+            let m = meshed.intervals(&r);
+            assert!(close(&e, &m), "{e:?} vs {m:?}");
+            // The baked tree sees the same solid through the placed ray.
+            let moved = Ray {
+                origin: camera.transform_point3(r.origin),
+                dir: camera.transform_vector3(r.dir),
+            };
+            assert!(close(&m, &baked.intervals(&moved)));
+            for (x, y) in e.iter().zip(&m) {
+                assert!((x.span.n0 - y.span.n0).length() < 1e-9);
+                assert!((x.face1 - y.face1).length() < 1e-9);
+            }
+            nonempty += usize::from(!e.is_empty());
+        }
+        assert!(nonempty > 500, "{nonempty}");
+    }
+
     #[test]
     fn difference_faces_the_cavity_outward() {
         // A unit box minus a sphere of radius 0.5 at its centre, seen along z.

@@ -474,13 +474,17 @@ mod tests {
     use crate::scene::space::Tessellation;
 
     fn load(shape: &str) -> Result<crate::scene::space::Scene3D, String> {
+        load_in(".", shape)
+    }
+
+    fn load_in(dir: &str, shape: &str) -> Result<crate::scene::space::Scene3D, String> {
         let text = format!(
             "width = 8\nheight = 8\n[camera]\ntype = \"look-at\"\nprojection = \"perspective\"\neye = [0, 0, 5]\n\
              center = [0, 0, 0]\nwindow = [-1, -1, 1, 1]\nnear = 1\nfar = 10\n\
              [[objects]]\nshape = {shape}\n"
         );
         let limits = Limits { max_dimension: 64 };
-        parse(&text, "t.toml", std::path::Path::new("."), &limits).map_err(|e| e.to_string())
+        parse(&text, "t.toml", std::path::Path::new(dir), &limits).map_err(|e| e.to_string())
     }
 
     #[test]
@@ -554,6 +558,62 @@ mod tests {
         assert!(e.contains("nest at most 16 deep"), "{e}");
         let e = load("{ type = \"box\" }\nmesh = { type = \"sphere\" }").unwrap_err();
         assert!(e.contains("not both"), "{e}");
+    }
+
+    #[test]
+    fn closed_meshes_are_leaves() {
+        let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+        let s = load_in(
+            assets,
+            "{ type = \"difference\", voxels = 8, left = { type = \"mesh\", mesh = { type = \"obj\", path = \"cube.obj\" }, transforms = [{ scale = [2, 2, 2] }] }, \
+             right = { type = \"mesh\", mesh = { type = \"sphere\", radius = 0.7, segments = 12, rings = 6 } } }",
+        )
+        .unwrap();
+        let solid = &s.objects[0].exact.as_ref().unwrap().solid;
+        assert!(solid.has_mesh());
+        assert!(solid.contains(glam::DVec3::new(0.9, 0.9, 0.9)));
+        assert!(!solid.contains(glam::DVec3::ZERO));
+        assert!(s.objects[0].mesh.signed_volume() > 0.0);
+        for (shape, message) in [
+            (
+                "{ type = \"union\", left = { type = \"mesh\", mesh = { type = \"obj\", path = \"hard-quad-down.obj\" } }, right = { type = \"box\" } }",
+                "t.toml: objects[0].shape.left.mesh: hard-quad-down.obj: the mesh is open: the edge",
+            ),
+            (
+                "{ type = \"union\", left = { type = \"box\" }, right = { type = \"mesh\", mesh = { type = \"obj\", path = \"no-such.obj\" } } }",
+                "t.toml: objects[0].shape.right.mesh: ",
+            ),
+            (
+                "{ type = \"union\", left = { type = \"box\" }, right = { type = \"mesh\" } }",
+                "objects[0].shape.right.mesh: missing `mesh`",
+            ),
+            (
+                "{ type = \"union\", left = { type = \"box\" }, right = { type = \"mesh\", radius = 1, mesh = { type = \"box\" } } }",
+                "objects[0].shape.right.radius: does not apply to a mesh",
+            ),
+            (
+                "{ type = \"union\", left = { type = \"box\", mesh = { type = \"box\" } }, right = { type = \"box\" } }",
+                "objects[0].shape.left.mesh: does not apply to a primitive",
+            ),
+            (
+                "{ type = \"mesh\", mesh = { type = \"box\" } }",
+                "objects[0].shape.type: a mesh leaf belongs inside a CSG tree",
+            ),
+            (
+                "{ type = \"union\", voxels = 256, left = { type = \"box\" }, right = { type = \"mesh\", mesh = { type = \"sphere\", segments = 100, rings = 50 } } }",
+                "objects[0].shape.voxels: voxelising this tree's mesh leaves at 256 voxels",
+            ),
+            (
+                "{ type = \"union\", left = { type = \"box\" }, right = { type = \"mesh\", mesh = { type = \"sphere\", segments = 400, rings = 200 } } }",
+                "objects[0].shape.right.mesh: 159200 triangles; a mesh leaf has at most 100000",
+            ),
+        ] {
+            let e = load_in(assets, shape).unwrap_err();
+            assert!(e.contains(message), "{shape}: {e}");
+            assert!(!e.contains('\n'), "{e}");
+        }
+        let e = load_in(assets, "{ type = \"union\", left = { type = \"box\" }, right = { type = \"mesh\", mesh = { type = \"obj\", path = \"no-such.obj\" } } }").unwrap_err();
+        assert!(e.contains("no-such.obj"), "{e}");
     }
 
     #[test]
