@@ -152,6 +152,12 @@ pub const RAY_LEAF_CYLINDER: u32 = 2;
 pub const RAY_LEAF_CONE: u32 = 3;
 pub const RAY_LEAF_HALF_SPACE: u32 = 4;
 pub const RAY_LEAF_TORUS: u32 = 5;
+/// A closed mesh leaf: its triangles are a range of the triangle buffer,
+/// placed camera-relative (`ray::mesh_leaf`).
+pub const RAY_LEAF_MESH: u32 = 6;
+/// Crossings a mesh leaf keeps along one ray (a convex mesh has two, four
+/// where a ray grazes a silhouette; pack refuses meshes that could need more).
+pub const RAY_MESH_CROSSINGS: u32 = 2 * RAY_SPANS + 4;
 pub const RAY_OP_UNION: u32 = 16;
 pub const RAY_OP_INTERSECTION: u32 = 17;
 pub const RAY_OP_DIFFERENCE: u32 = 18;
@@ -243,6 +249,8 @@ pub fn glsl_header() -> String {
         ("RAY_LEAF_CONE", RAY_LEAF_CONE as i64),
         ("RAY_LEAF_HALF_SPACE", RAY_LEAF_HALF_SPACE as i64),
         ("RAY_LEAF_TORUS", RAY_LEAF_TORUS as i64),
+        ("RAY_LEAF_MESH", RAY_LEAF_MESH as i64),
+        ("RAY_MESH_CROSSINGS", RAY_MESH_CROSSINGS as i64),
         ("RAY_OP_UNION", RAY_OP_UNION as i64),
         ("RAY_OP_INTERSECTION", RAY_OP_INTERSECTION as i64),
         ("RAY_OP_DIFFERENCE", RAY_OP_DIFFERENCE as i64),

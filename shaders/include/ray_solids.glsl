@@ -455,6 +455,87 @@ dvec3 to_parent_normal(RayLeaf leaf, dvec3 n) {
     return unit_or_zero(m);
 }
 
+// ---- closed mesh leaves (ray::mesh_leaf) ----
+
+// Pushes onto slot `top` the spans of the mesh leaf whose `count`
+// triangles start at `first` (placed camera-relative, so `r` is not
+// transformed): every watertight crossing, sorted by t (stably, in mesh
+// order), swept as a winding count with crossings at equal t applied
+// together; a crossing against the face normal enters. Pack bounds the
+// crossings by RAY_MESH_CROSSINGS and the spans by RAY_SPANS.
+void mesh_leaf_spans(uint first, uint count, DRay r, int top) {
+    double ct[RAY_MESH_CROSSINGS];
+    bool ce[RAY_MESH_CROSSINGS];
+    dvec3 cn[RAY_MESH_CROSSINGS];
+    int nc = 0;
+    for (uint k = 0u; k < count; ++k) {
+        RayTriangle tri = triangles[first + k];
+        dvec3 v[3] = dvec3[3](tri.v0.xyz, tri.v1.xyz, tri.v2.xyz);
+        double t;
+        dvec3 w;
+        if (!triangle_hit(r, v, -RAY_INF, RAY_INF, t, w) || nc == RAY_MESH_CROSSINGS) {
+            continue;
+        }
+        // The host's face normal and its sign against the direction.
+        precise dvec3 cr = cross(v[1] - v[0], v[2] - v[0]);
+        precise dvec3 face = cr / sqrt(cr.x * cr.x + cr.y * cr.y + cr.z * cr.z);
+        precise double facing = face.x * r.dir.x + face.y * r.dir.y + face.z * r.dir.z;
+        // The host's interpolated normal (glam's try_normalize), else the face.
+        precise dvec3 n = tri.n0.xyz * w.x + tri.n1.xyz * w.y + tri.n2.xyz * w.z;
+        precise double rcp = 1.0LF / sqrt(n.x * n.x + n.y * n.y + n.z * n.z);
+        n = (rcp > 0.0LF && rcp < RAY_INF) ? n * rcp : dvec3(face);
+        int at = nc;
+        while (at > 0 && ct[at - 1] > t) {
+            ct[at] = ct[at - 1];
+            ce[at] = ce[at - 1];
+            cn[at] = cn[at - 1];
+            at--;
+        }
+        ct[at] = t;
+        ce[at] = facing < 0.0LF;
+        cn[at] = n;
+        nc++;
+    }
+    int n_out = 0;
+    int winding = 0;
+    bool open = false;
+    double open_t = 0.0LF;
+    dvec3 open_n = dvec3(0.0LF);
+    int k = 0;
+    while (k < nc) {
+        double t = ct[k];
+        int end = k;
+        int net = 0;
+        int enter = -1;
+        int leave = -1;
+        while (end < nc && ct[end] == t) {
+            net += ce[end] ? 1 : -1;
+            if (ce[end] && enter < 0) {
+                enter = end;
+            }
+            if (!ce[end] && leave < 0) {
+                leave = end;
+            }
+            end++;
+        }
+        bool before = winding > 0;
+        winding = max(winding + net, 0);
+        bool after = winding > 0;
+        if (!before && after) {
+            open = true;
+            open_t = t;
+            open_n = cn[enter >= 0 ? enter : k];
+        } else if (before && !after && open) {
+            open = false;
+            if (n_out < RAY_SPANS) {
+                stack_spans[top][n_out++] = Span(open_t, t, open_n, cn[leave >= 0 ? leave : k]);
+            }
+        }
+        k = end;
+    }
+    stack_count[top] = n_out;
+}
+
 // The first crossing strictly after t_min of solid `solid` along the
 // camera-relative ray `r` (entering a span, or leaving one the ray starts
 // in), with its outward unit normal.
@@ -465,6 +546,11 @@ bool solid_first_hit(uvec4 solid, DRay r, double t_min, out double t, out dvec3 
         if (node.x >= RAY_OP_UNION) {
             combine(node.x, top - 2);
             top -= 1;
+            continue;
+        }
+        if (node.x == RAY_LEAF_MESH) {
+            mesh_leaf_spans(node.y, node.z, r, top);
+            top += 1;
             continue;
         }
         RayLeaf leaf = leaves[node.y];

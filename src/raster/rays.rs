@@ -53,6 +53,7 @@ use crate::gpu::sync::{barrier, image_barrier, memory_barrier, Access};
 use crate::gpu::{Gpu, GpuError, GpuResult};
 use crate::ray::box_corners;
 use crate::ray::csg::{Csg, Op};
+use crate::ray::mesh_leaf::MeshLeaf;
 use crate::ray::shape::Primitive;
 use crate::ray::world::{placed_triangles, Placed};
 use crate::scene::space::Scene3D;
@@ -244,15 +245,6 @@ pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
             if lo.is_finite() && hi.is_finite() {
                 let corners = box_corners(lo, hi).map(|c| m.transform_point3(c));
                 p.bound(corners, k as u32, 1);
-            }
-            if exact.solid.has_mesh() {
-                return Err(GpuError::Unsupported {
-                    strategy: "rays",
-                    reason: format!(
-                        "object `{}`: CSG mesh leaves are cast on the host only (try --raster cpu)",
-                        object.name
-                    ),
-                });
             }
             let first = p.program.len() as u32;
             let mut cost = COST_SOLID;
@@ -495,8 +487,7 @@ fn flatten(
             *max_depth = (*max_depth).max(*depth);
             spans
         }
-        // Refused by `pack` before flattening (mesh leaves are host-only).
-        Csg::Mesh { .. } => 0,
+        Csg::Mesh { mesh, .. } => flatten_mesh(mesh, m, p, cost, depth, max_depth),
         Csg::Transform(t) => flatten(&t.child, m * t.matrix, p, cost, depth, max_depth),
         Csg::Node { op, left, right } => {
             let a = flatten(left, m, p, cost, depth, max_depth);
@@ -515,6 +506,42 @@ fn flatten(
             }
         }
     }
+}
+
+/// Appends a mesh leaf: its triangles placed by `m` (as the host's
+/// `Csg::placed` places them) at the end of the triangle buffer, and a
+/// program node naming their range. Returns the most spans it can give:
+/// 1 for a convex mesh, else half its triangles (a line crosses each at
+/// most once), which `pack` refuses past RAY_SPANS; either way the
+/// crossings fit RAY_MESH_CROSSINGS.
+fn flatten_mesh(
+    mesh: &MeshLeaf,
+    m: DMat4,
+    p: &mut Packed,
+    cost: &mut u64,
+    depth: &mut usize,
+    max_depth: &mut usize,
+) -> usize {
+    let placed = mesh.placed(m);
+    let first = p.triangles.len() as u32;
+    for t in &placed.triangles {
+        p.triangles.push(GpuRayTriangle {
+            v: t.v.map(|x| v4(x, 0.0)),
+            n: t.n.map(|n| v4(n, 0.0)),
+            face: v4(t.face, 0.0),
+        });
+    }
+    let count = placed.triangles.len();
+    *cost += COST_LEAF + COST_TRIANGLE * count as u64;
+    p.program.push([RAY_LEAF_MESH, first, count as u32, 0]);
+    *depth += 1;
+    *max_depth = (*max_depth).max(*depth);
+    let spans = mesh.max_spans();
+    if spans > 1 && count > RAY_MESH_CROSSINGS as usize {
+        // More crossings than the shader keeps: over the span limit.
+        return spans.max(RAY_SPANS as usize + 1);
+    }
+    spans
 }
 
 /// A dispatch's run of items: they are all solids (and their boxes) or all

@@ -452,7 +452,11 @@ mod tests {
                 let union = Csg::op(Op::Union, x.clone(), x.clone()).intervals(&r);
                 assert_eq!(spans(&union), same, "A u A");
             }
-            for (p, q) in [(ball.clone(), ring.clone()), (ball.clone(), a()), (b(), ring.clone())] {
+            for (p, q) in [
+                (ball.clone(), ring.clone()),
+                (ball.clone(), a()),
+                (b(), ring.clone()),
+            ] {
                 let pq = Csg::op(Op::Intersection, p.clone(), q.clone()).intervals(&r);
                 let qp = Csg::op(Op::Intersection, q, p).intervals(&r);
                 assert_eq!(spans(&pq), spans(&qp), "A n B = B n A");

@@ -213,18 +213,22 @@ impl MeshLeaf {
 
     /// The most spans a ray can have: half the triangles a line can cross,
     /// 1 for a convex mesh (every triangle's plane has the whole mesh
-    /// behind it).
+    /// behind it, to a rounding tolerance).
     pub fn max_spans(&self) -> usize {
-        let convex = self.triangles.iter().all(|t| {
-            let d0 = t.face.dot(t.v[0]);
-            // A tolerance of the mesh's own size: flat faces split in two
-            // triangles are coplanar up to rounding.
-            let eps = 1e-9 * (self.hi - self.lo).max_element().max(1e-300);
-            self.triangles
-                .iter()
-                .flat_map(|u| u.v)
-                .all(|v| t.face.dot(v) - d0 <= eps)
-        });
+        // Quadratic: past a few thousand triangles the mesh counts as
+        // non-convex without looking.
+        let small = self.triangles.len() <= 4096;
+        let convex = small
+            && self.triangles.iter().all(|t| {
+                let d0 = t.face.dot(t.v[0]);
+                // A tolerance of the mesh's own size: flat faces split in two
+                // triangles are coplanar up to rounding.
+                let eps = 1e-9 * (self.hi - self.lo).max_element().max(1e-300);
+                self.triangles
+                    .iter()
+                    .flat_map(|u| u.v)
+                    .all(|v| t.face.dot(v) - d0 <= eps)
+            });
         if convex {
             1
         } else {

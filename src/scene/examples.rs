@@ -23,6 +23,7 @@ pub struct Example {
 /// Every `assets/*.toml`, in name order.
 pub const EXAMPLES: &[Example] = &[
     shipped("clipping.toml", include_str!("../../assets/clipping.toml")),
+    shipped("csg-mesh.toml", include_str!("../../assets/csg-mesh.toml")),
     shipped("csg-part.toml", include_str!("../../assets/csg-part.toml")),
     Example {
         file: "default.toml",
