@@ -230,4 +230,18 @@ fn the_gpu_ray_caster_refuses_a_mesh_leaf_past_its_lists() {
         matches!(&err, GpuError::Unsupported { reason, .. } if reason.contains("object `ring`") && reason.contains("intervals")),
         "{err}"
     );
+    // Convex leaves too big together for the loop budget: refused, not
+    // left to hang.
+    let ball = "{ type = \"mesh\", mesh = { type = \"sphere\", segments = 60, rings = 26 } }";
+    let s = scene(&format!(
+        "name = \"ball\"\nshape = {{ type = \"union\", voxels = 4, left = {ball}, right = {{ type = \"union\", left = {ball}, right = {ball} }} }}"
+    ));
+    let err = match g.inner().render_mesh("rays", &s, Variant::Specialised) {
+        Err(e) => e,
+        Ok(_) => panic!("a 16k-triangle mesh leaf was cast"),
+    };
+    assert!(
+        matches!(&err, GpuError::Unsupported { reason, .. } if reason.contains("object `ball`") && reason.contains("loop steps")),
+        "{err}"
+    );
 }
