@@ -208,7 +208,7 @@ fn the_gpu_ray_caster_casts_mesh_leaves_as_the_host_does() {
     for (name, s) in [("cut box", cut_box(32)), ("csg-mesh.toml", example)] {
         let (coverage, shading, both) = rays_against_host(&s);
         eprintln!("{name}: coverage {coverage}, shading {shading}, {both} pixels");
-        assert!(both > 300, "{name}: {both}");
+        assert!(both > 400, "{name}: {both}");
         assert_eq!((coverage, shading), (0, 0), "{name}");
     }
 }
