@@ -51,6 +51,8 @@ pub enum OpenMesh {
     Winding(DVec3, DVec3),
     #[error("the mesh is wound inside out (its volume is negative)")]
     InsideOut,
+    #[error("the mesh encloses no volume (its faces cancel, as a sheet's two sides do)")]
+    NoVolume,
 }
 
 /// The fixed direction of the inside test's ray: off every axis and
@@ -117,7 +119,11 @@ impl MeshLeaf {
         if triangles.is_empty() {
             return Err(OpenMesh::Empty);
         }
-        if mesh.signed_volume() <= 0.0 {
+        let volume = mesh.signed_volume();
+        if volume == 0.0 {
+            return Err(OpenMesh::NoVolume);
+        }
+        if volume < 0.0 || volume.is_nan() {
             return Err(OpenMesh::InsideOut);
         }
         Ok(MeshLeaf::from_triangles(mesh, triangles))
@@ -274,6 +280,14 @@ mod tests {
         }
         assert_eq!(MeshLeaf::new(inverted), Err(OpenMesh::InsideOut));
         assert_eq!(MeshLeaf::new(Mesh::default()), Err(OpenMesh::Empty));
+        // A sheet: one triangle and its back face close every edge.
+        let mut sheet = mesh::cuboid(DVec3::ONE).unwrap();
+        let front = sheet.triangles[0];
+        let mut back = front;
+        back.positions.swap(1, 2);
+        back.normals.swap(1, 2);
+        sheet.triangles = vec![front, back];
+        assert_eq!(MeshLeaf::new(sheet), Err(OpenMesh::NoVolume));
     }
 
     /// Rays through the cube's corners, along its edges and across its
