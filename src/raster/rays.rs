@@ -689,6 +689,28 @@ fn shadow_lights(scene: &Scene3D) -> Vec<[f64; 4]> {
 
 const SHADE_BINDINGS: usize = 11;
 
+/// A lighting pass (`ray_shade.comp`, `ray_bounce.comp`) in the job's
+/// shader variant, reading the shadow masks where `shadows`: storage
+/// buffers but for the target image at `SHADE_BINDINGS - 1`.
+fn lighting_pipeline(
+    cx: &mut Context,
+    job: &MeshJob,
+    name: &str,
+    shadows: bool,
+    bindings: usize,
+    push: u32,
+) -> GpuResult<Pipeline> {
+    let extra: &[(&str, Option<&str>)] = if shadows {
+        &[("RAY_SHADOWS", None)]
+    } else {
+        &[]
+    };
+    let code = job.effects.spirv_with(cx.compiler, name, extra)?;
+    let mut kinds = vec![vk::DescriptorType::STORAGE_BUFFER; bindings];
+    kinds[SHADE_BINDINGS - 1] = vk::DescriptorType::STORAGE_IMAGE;
+    pipeline::compute(cx.gpu, &code, &kinds, push)
+}
+
 impl Rays {
     fn new(gpu: &Gpu) -> GpuResult<Rays> {
         let sb = vk::DescriptorType::STORAGE_BUFFER;
@@ -775,19 +797,16 @@ impl Rays {
         }
         let key = (job.effects, shadows);
         if let std::collections::hash_map::Entry::Vacant(slot) = self.shades.entry(key) {
-            let extra: &[(&str, Option<&str>)] = if shadows {
-                &[("RAY_SHADOWS", None)]
-            } else {
-                &[]
-            };
-            let code = job
-                .effects
-                .spirv_with(cx.compiler, "ray_shade.comp", extra)?;
-            let sb = vk::DescriptorType::STORAGE_BUFFER;
-            let mut kinds = vec![sb; SHADE_BINDINGS + usize::from(shadows)];
-            kinds[SHADE_BINDINGS - 1] = vk::DescriptorType::STORAGE_IMAGE;
             let push = std::mem::size_of::<RayPush>() as u32;
-            slot.insert(pipeline::compute(gpu, &code, &kinds, push)?);
+            let bindings = SHADE_BINDINGS + usize::from(shadows);
+            slot.insert(lighting_pipeline(
+                cx,
+                job,
+                "ray_shade.comp",
+                shadows,
+                bindings,
+                push,
+            )?);
         }
         // Secondary rays on demand: only a scene with Kr or eta runs waves.
         let traced = wanted.reflection || wanted.refraction;
@@ -1055,19 +1074,17 @@ impl Rays {
         }
         let key = (job.effects, shadows);
         if let std::collections::hash_map::Entry::Vacant(slot) = self.bounces.entry(key) {
-            let extra: &[(&str, Option<&str>)] = if shadows {
-                &[("RAY_SHADOWS", None)]
-            } else {
-                &[]
-            };
-            let code = job
-                .effects
-                .spirv_with(cx.compiler, "ray_bounce.comp", extra)?;
             // As the shade pass, then the masks (bound even without
             // shadows), the optics, the trace pixels and the legs.
-            let mut kinds = vec![sb; SHADE_BINDINGS + 4];
-            kinds[SHADE_BINDINGS - 1] = vk::DescriptorType::STORAGE_IMAGE;
-            slot.insert(pipeline::compute(gpu, &code, &kinds, push)?);
+            let bindings = SHADE_BINDINGS + 4;
+            slot.insert(lighting_pipeline(
+                cx,
+                job,
+                "ray_bounce.comp",
+                shadows,
+                bindings,
+                push,
+            )?);
         }
         Ok(())
     }
