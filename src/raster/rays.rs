@@ -206,6 +206,34 @@ fn v4(v: DVec3, w: f64) -> [f64; 4] {
     [v.x, v.y, v.z, w]
 }
 
+impl From<&Placed> for GpuRayTriangle {
+    fn from(t: &Placed) -> GpuRayTriangle {
+        GpuRayTriangle {
+            v: t.v.map(|x| v4(x, 0.0)),
+            n: t.n.map(|n| v4(n, 0.0)),
+            face: v4(t.face, 0.0),
+        }
+    }
+}
+
+/// What one CSG program costs a ray as it is flattened: loop steps, and the
+/// operand lists on the stack now and at most.
+#[derive(Default)]
+struct Tally {
+    cost: u64,
+    depth: usize,
+    max_depth: usize,
+}
+
+impl Tally {
+    /// A leaf pushes one operand list.
+    fn leaf(&mut self, cost: u64) {
+        self.cost += cost;
+        self.depth += 1;
+        self.max_depth = self.max_depth.max(self.depth);
+    }
+}
+
 impl Packed {
     /// Appends a box around `points` bounding the next `skip` items; its
     /// faces are moved out by a relative 1e-9 so rounding in the ray's box
@@ -247,17 +275,11 @@ pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
                 p.bound(corners, k as u32, 1);
             }
             let first = p.program.len() as u32;
-            let mut cost = COST_SOLID;
-            let mut depth = 0;
-            let mut max_depth = 0;
-            let spans = flatten(
-                &exact.solid,
-                m,
-                &mut p,
-                &mut cost,
-                &mut depth,
-                &mut max_depth,
-            );
+            let mut tally = Tally {
+                cost: COST_SOLID,
+                ..Tally::default()
+            };
+            let spans = flatten(&exact.solid, m, &mut p, &mut tally);
             let refuse = |why: String| GpuError::Unsupported {
                 strategy: "rays",
                 reason: format!("object `{}`: {why}", object.name),
@@ -267,14 +289,16 @@ pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
                     "its CSG tree may cut a ray into {spans} intervals; the ray caster keeps {RAY_SPANS} per operand"
                 )));
             }
-            if max_depth > RAY_STACK as usize {
+            if tally.max_depth > RAY_STACK as usize {
                 return Err(refuse(format!(
-                    "its CSG tree needs {max_depth} operand lists at once; the ray caster keeps {RAY_STACK}"
+                    "its CSG tree needs {} operand lists at once; the ray caster keeps {RAY_STACK}",
+                    tally.max_depth
                 )));
             }
-            if cost > LOOP_BUDGET / 2 {
+            if tally.cost > LOOP_BUDGET / 2 {
                 return Err(refuse(format!(
-                    "one ray through its CSG tree may take {cost} loop steps, past the budget of {}",
+                    "one ray through its CSG tree may take {} loop steps, past the budget of {}",
+                    tally.cost,
                     LOOP_BUDGET / 2
                 )));
             }
@@ -285,7 +309,7 @@ pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
                 object.material,
             ]);
             p.solids.push([first, p.program.len() as u32 - first, 0, 0]);
-            p.costs.push(cost);
+            p.costs.push(tally.cost);
             continue;
         }
         let placed: Vec<_> = placed_triangles(scene, object).collect();
@@ -304,11 +328,7 @@ pub fn pack(scene: &Scene3D) -> GpuResult<Packed> {
 fn bound_tree(p: &mut Packed, tris: &[Placed], object: u32) {
     let base = p.triangles.len() as u32;
     for t in tris {
-        p.triangles.push(GpuRayTriangle {
-            v: t.v.map(|x| v4(x, 0.0)),
-            n: t.n.map(|n| v4(n, 0.0)),
-            face: v4(t.face, 0.0),
-        });
+        p.triangles.push(GpuRayTriangle::from(t));
     }
     let centroids: Vec<DVec3> = tris
         .iter()
@@ -451,15 +471,8 @@ impl Tree<'_> {
 
 /// Appends `csg`'s post-order program under placement `m`; returns the
 /// most intervals its result can hold along one ray, tracking the cost and
-/// the operand stack's depth.
-fn flatten(
-    csg: &Csg,
-    m: DMat4,
-    p: &mut Packed,
-    cost: &mut u64,
-    depth: &mut usize,
-    max_depth: &mut usize,
-) -> usize {
+/// the operand stack's depth in `tally`.
+fn flatten(csg: &Csg, m: DMat4, p: &mut Packed, tally: &mut Tally) -> usize {
     match csg {
         Csg::Leaf { primitive, .. } => {
             let inverse = m.inverse();
@@ -472,28 +485,26 @@ fn flatten(
                 Primitive::HalfSpace => (RAY_LEAF_HALF_SPACE, [0.0; 2], 1),
                 Primitive::Torus { major, minor } => (RAY_LEAF_TORUS, [major, minor], 2),
             };
-            *cost += if code == RAY_LEAF_TORUS {
+            tally.leaf(if code == RAY_LEAF_TORUS {
                 COST_TORUS
             } else {
                 COST_LEAF
-            };
+            });
             p.program.push([code, p.leaves.len() as u32, 0, 0]);
             p.leaves.push(GpuRayLeaf {
                 inverse: inverse.to_cols_array_2d(),
                 params: [params[0], params[1], 0.0, 0.0],
                 normal: [normal.x_axis, normal.y_axis, normal.z_axis].map(|c| v4(c, 0.0)),
             });
-            *depth += 1;
-            *max_depth = (*max_depth).max(*depth);
             spans
         }
-        Csg::Mesh { mesh, .. } => flatten_mesh(mesh, m, p, cost, depth, max_depth),
-        Csg::Transform(t) => flatten(&t.child, m * t.matrix, p, cost, depth, max_depth),
+        Csg::Mesh { mesh, .. } => flatten_mesh(mesh, m, p, tally),
+        Csg::Transform(t) => flatten(&t.child, m * t.matrix, p, tally),
         Csg::Node { op, left, right } => {
-            let a = flatten(left, m, p, cost, depth, max_depth);
-            let b = flatten(right, m, p, cost, depth, max_depth);
-            *cost += COST_OP;
-            *depth -= 1;
+            let a = flatten(left, m, p, tally);
+            let b = flatten(right, m, p, tally);
+            tally.cost += COST_OP;
+            tally.depth -= 1;
             let code = match op {
                 Op::Union => RAY_OP_UNION,
                 Op::Intersection => RAY_OP_INTERSECTION,
@@ -514,28 +525,15 @@ fn flatten(
 /// 1 for a convex mesh, else half its triangles (a line crosses each at
 /// most once), which `pack` refuses past RAY_SPANS; either way the
 /// crossings fit RAY_MESH_CROSSINGS.
-fn flatten_mesh(
-    mesh: &MeshLeaf,
-    m: DMat4,
-    p: &mut Packed,
-    cost: &mut u64,
-    depth: &mut usize,
-    max_depth: &mut usize,
-) -> usize {
+fn flatten_mesh(mesh: &MeshLeaf, m: DMat4, p: &mut Packed, tally: &mut Tally) -> usize {
     let placed = mesh.placed(m);
     let first = p.triangles.len() as u32;
     for t in &placed.triangles {
-        p.triangles.push(GpuRayTriangle {
-            v: t.v.map(|x| v4(x, 0.0)),
-            n: t.n.map(|n| v4(n, 0.0)),
-            face: v4(t.face, 0.0),
-        });
+        p.triangles.push(GpuRayTriangle::from(t));
     }
     let count = placed.triangles.len();
-    *cost += COST_LEAF + COST_TRIANGLE * count as u64;
+    tally.leaf(COST_LEAF + COST_TRIANGLE * count as u64);
     p.program.push([RAY_LEAF_MESH, first, count as u32, 0]);
-    *depth += 1;
-    *max_depth = (*max_depth).max(*depth);
     let spans = mesh.max_spans();
     if spans > 1 && count > RAY_MESH_CROSSINGS as usize {
         // More crossings than the shader keeps: over the span limit.
