@@ -6,7 +6,6 @@
 mod common;
 
 use trazo::bench::accuracy::csg::{agreement, at_resolution};
-use trazo::compare::SHADING_BOUND;
 use trazo::gpu::GpuError;
 use trazo::raster::voxels::{host_march, march_on_device, March};
 use trazo::raster::zcsg::{self, NONE};
@@ -163,42 +162,6 @@ fn voxels_of_mesh_leaves_converge_to_the_exact_cast() {
     assert_eq!(last.map(|l| l.0), Some(0));
 }
 
-/// (pixels covered by one and not the other, covered pixels beyond the
-/// shading bound, pixels covered by both).
-fn rays_against_host(scene: &Scene3D) -> (usize, usize, usize) {
-    let mut g = common::gpu();
-    let gpu = g
-        .inner()
-        .render_mesh("rays", scene, Variant::Specialised)
-        .unwrap();
-    let host = render::render(scene);
-    let (mut coverage, mut shading, mut both) = (0, 0, 0);
-    let bg = scene.background;
-    for (i, (a, b)) in gpu
-        .frame
-        .image
-        .pixels()
-        .zip(host.image.pixels())
-        .enumerate()
-    {
-        let gpu_covered = a.0 != bg;
-        let host_covered = host.object[i] != MISS;
-        if gpu_covered != host_covered {
-            coverage += 1;
-        } else if gpu_covered {
-            both += 1;
-            if a.0
-                .iter()
-                .zip(b.0)
-                .any(|(x, y)| x.abs_diff(y) > SHADING_BOUND)
-            {
-                shading += 1;
-            }
-        }
-    }
-    (coverage, shading, both)
-}
-
 /// The GPU ray caster walks a mesh leaf's triangles with the host's
 /// watertight test and winding sweep: identical coverage, colours within
 /// the f32 lighting bound (2/255), on the cut box and the example.
@@ -206,7 +169,7 @@ fn rays_against_host(scene: &Scene3D) -> (usize, usize, usize) {
 fn the_gpu_ray_caster_casts_mesh_leaves_as_the_host_does() {
     let example = common::mesh_scene(&std::fs::read_to_string("assets/csg-mesh.toml").unwrap());
     for (name, s) in [("cut box", cut_box(32)), ("csg-mesh.toml", example)] {
-        let (coverage, shading, both) = rays_against_host(&s);
+        let (coverage, shading, both) = common::rays_against_host(&s);
         eprintln!("{name}: coverage {coverage}, shading {shading}, {both} pixels");
         assert!(both > 400, "{name}: {both}");
         assert_eq!((coverage, shading), (0, 0), "{name}");

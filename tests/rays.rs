@@ -5,7 +5,6 @@
 mod common;
 
 use trazo::compare::SHADING_BOUND;
-use trazo::ray::cast::MISS;
 use trazo::ray::render;
 use trazo::render::Variant;
 use trazo::scene::space::Scene3D;
@@ -25,34 +24,7 @@ fn scaled(file: &str, factor: u32) -> Scene3D {
 /// (pixels covered by one and not the other, covered pixels beyond the
 /// shading bound).
 fn against_host(scene: &Scene3D) -> (usize, usize) {
-    let mut g = common::gpu();
-    let gpu = g
-        .inner()
-        .render_mesh("rays", scene, Variant::Specialised)
-        .unwrap();
-    let host = render::render(scene);
-    let (mut coverage, mut shading) = (0, 0);
-    let bg = scene.background;
-    for (i, (a, b)) in gpu
-        .frame
-        .image
-        .pixels()
-        .zip(host.image.pixels())
-        .enumerate()
-    {
-        let gpu_covered = a.0 != bg;
-        let host_covered = host.object[i] != MISS;
-        if gpu_covered != host_covered {
-            coverage += 1;
-        } else if a
-            .0
-            .iter()
-            .zip(b.0)
-            .any(|(x, y)| x.abs_diff(y) > SHADING_BOUND)
-        {
-            shading += 1;
-        }
-    }
+    let (coverage, shading, _) = common::rays_against_host(scene);
     (coverage, shading)
 }
 

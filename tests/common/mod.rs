@@ -429,3 +429,40 @@ pub fn drawn_strategies(
         .copied()
         .collect()
 }
+
+/// The GPU ray caster (`rays`) against the host's f64 cast of `scene`:
+/// (pixels covered by one and not the other, covered pixels beyond the
+/// shading bound, pixels covered by both).
+pub fn rays_against_host(scene: &Scene3D) -> (usize, usize, usize) {
+    let mut g = gpu();
+    let gpu = g
+        .inner()
+        .render_mesh("rays", scene, trazo::render::Variant::Specialised)
+        .unwrap();
+    let host = trazo::ray::render::render(scene);
+    let (mut coverage, mut shading, mut both) = (0, 0, 0);
+    let bg = scene.background;
+    for (i, (a, b)) in gpu
+        .frame
+        .image
+        .pixels()
+        .zip(host.image.pixels())
+        .enumerate()
+    {
+        let gpu_covered = a.0 != bg;
+        let host_covered = host.object[i] != trazo::ray::cast::MISS;
+        if gpu_covered != host_covered {
+            coverage += 1;
+        } else if gpu_covered {
+            both += 1;
+            if a.0
+                .iter()
+                .zip(b.0)
+                .any(|(x, y)| x.abs_diff(y) > trazo::compare::SHADING_BOUND)
+            {
+                shading += 1;
+            }
+        }
+    }
+    (coverage, shading, both)
+}
